@@ -1,0 +1,114 @@
+// The forecast driver shared by the CLI and the ROS node: vents, schedule, outputs and volume bookkeeping
+// around one Solver.
+#pragma once
+
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "lava_forecast/core/raster.hpp"
+#include "lava_forecast/core/scene.hpp"
+#include "lava_forecast/core/solver.hpp"
+#include "lava_forecast/core/terrain.hpp"
+
+namespace lava {
+
+/// erupted = resident + outflow. Resident includes lava a vent has erupted but not yet cut into a particle.
+struct VolumeBudget {
+  double erupted = 0.0;   ///< integral of every vent's rate so far [m3]
+  double resident = 0.0;  ///< on the map: particles plus vents' pending volume [m3]
+  double outflow = 0.0;   ///< left the map or entered nodata [m3]
+  /// |erupted - resident - outflow| / max(erupted, tiny)
+  double relativeError() const;
+};
+
+struct Progress {
+  double sim_time = 0.0;   ///< [s]
+  double end_time = 0.0;   ///< [s]
+  double wall_time = 0.0;  ///< since run() started [s]
+  std::size_t particles = 0;
+  std::size_t steps = 0;
+  VolumeBudget budget;
+  double speedup() const { return wall_time > 0 ? (sim_time - start_time) / wall_time : 0.0; }
+  double start_time = 0.0;
+};
+
+/// Rasters on the DEM grid. Thickness [m] at the end; max thickness [m] over the run; arrival time [s since the
+/// driver's start time] when the thickness first exceeded the threshold, NaN where never.
+struct ForecastFields {
+  Grid<float> thickness;
+  Grid<float> max_thickness;
+  Grid<float> arrival_time;
+};
+
+struct ForecastSummary {
+  VolumeBudget budget;
+  std::size_t particles = 0;
+  std::size_t steps = 0;
+  double start_time = 0.0;      ///< [s]
+  double sim_time = 0.0;        ///< simulated span [s]
+  double wall_time = 0.0;       ///< [s]
+  double inundated_area = 0.0;  ///< area whose thickness ever exceeded the threshold [m2]
+  double max_thickness = 0.0;   ///< [m]
+  double dt_min = 0.0, dt_max = 0.0;  ///< [s]
+  std::string backend;
+  Numerics numerics;
+};
+
+class ForecastDriver {
+ public:
+  /// Validates the scene against the terrain (throws InputError) and builds the solver.
+  ForecastDriver(std::shared_ptr<const Terrain> terrain, const Scene& scene, std::string* log = nullptr);
+  ~ForecastDriver();
+
+  /// An independent copy of the current state (its own solver), for running a forecast ahead of a nowcast.
+  std::unique_ptr<ForecastDriver> fork() const;
+
+  /// Advances to t_end [s], calling `progress` about every `progress_period` wall seconds.
+  void run(double t_end, const std::function<void(const Progress&)>& progress = {}, double progress_period = 1.0);
+
+  /// Replaces the vents from now on. Lava that a removed vent erupted but had not yet released is released now.
+  /// Throws InputError (and changes nothing) when a vent is off the map or on nodata.
+  void setVents(const std::vector<Vent>& vents);
+  /// Replaces the terrain (same or other grid). Particles left on nodata or off the map become outflow.
+  void setTerrain(std::shared_ptr<const Terrain> terrain);
+  /// Restarts the output layers (max thickness, arrival time) from the current time.
+  void resetOutputs();
+
+  double time() const;
+  VolumeBudget budget() const;
+  const Scene& scene() const { return scene_; }
+  const Terrain& terrain() const { return *terrain_; }
+  const Solver& solver() const { return *solver_; }
+  ParticleSet particles() const { return solver_->particles(); }
+
+  /// Thickness [m] on the DEM grid now (volume-conserving splat, vents' pending volume included).
+  Grid<float> thicknessNow() const;
+  ForecastFields fields() const;
+  ForecastSummary summary() const;
+
+ private:
+  struct VentState;
+  ForecastDriver(const ForecastDriver& other);  // used by fork()
+  void releaseVentVolume(double t0, double t1);
+  void sampleOutputs();
+  double nextEvent(double t, double t_end) const;
+
+  std::shared_ptr<const Terrain> terrain_;
+  Scene scene_;
+  Numerics num_;
+  std::unique_ptr<Solver> solver_;
+  std::vector<VentState> vents_;
+  double erupted_ = 0.0;
+  double start_time_ = 0.0;
+  double monitor_interval_ = 60.0;
+  double next_sample_ = 0.0;
+  Grid<float> max_thickness_, arrival_time_;
+  std::size_t steps_ = 0;
+  double dt_min_ = 0.0, dt_max_ = 0.0;
+  double wall_time_ = 0.0;
+};
+
+}  // namespace lava

@@ -1,0 +1,53 @@
+// CPU backend of the Green-kernel lava model.
+//
+// Kedadry Y., Cordonnier G. (2024). Fast simulation of viscous lava flow using Green's functions as a smoothing
+// kernel. Eurographics 2024 Posters. Decisions on the paper's loose points are in docs/method.md.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "lava_forecast/core/neighbor_grid.hpp"
+#include "lava_forecast/core/solver.hpp"
+
+namespace lava {
+
+class KedadryCordonnier2024Cpu final : public Solver {
+ public:
+  KedadryCordonnier2024Cpu(const Numerics& num, std::shared_ptr<const Terrain> terrain);
+
+  const char* name() const override { return "cpu"; }
+  void setTerrain(std::shared_ptr<const Terrain> terrain) override;
+  void addParticles(const std::vector<Vec2>& positions, const std::vector<double>& volumes) override;
+  void setParticles(const ParticleSet& particles) override;
+  ParticleSet particles() const override { return p_; }
+  std::size_t size() const override { return p_.size(); }
+  double time() const override { return t_; }
+  void setTime(double t) override { t_ = t; }
+  StepStats advance(double t_target) override;
+  double residentVolume() const override { return p_.totalVolume(); }
+  double outflowVolume() const override { return outflow_; }
+  void setOutflowVolume(double v) override { outflow_ = v; }
+  std::vector<double> clearance(const std::vector<Vec2>& points, double radius) const override;
+  void depositVolume(const RasterGeometry& geo, std::vector<double>& cell_volume) const override;
+
+  /// One evaluation of thickness, surface gradient and velocity at the current positions; returns the
+  /// stable step [s]. Public so tests can check fields without moving particles.
+  double computeFields();
+  const std::vector<double>& surfaceGradientX() const { return gsx_; }
+  const std::vector<double>& surfaceGradientY() const { return gsy_; }
+  const std::vector<double>& surface() const { return s_; }
+
+ private:
+  NeighborGrid::Periodicity periodicity() const;
+  void removeOutflow();
+
+  std::shared_ptr<const Terrain> terrain_;
+  ParticleSet p_;
+  double t_ = 0.0;
+  double outflow_ = 0.0;
+  NeighborGrid grid_;
+  std::vector<double> area_, rs_, s_, cgx_, cgy_, gsx_, gsy_, q0x_, q0y_, u0_;
+};
+
+}  // namespace lava

@@ -1,0 +1,37 @@
+// Resolved numerical settings: every "auto" of SolverOptions turned into a number for one scene.
+#pragma once
+
+#include "lava_forecast/core/scene.hpp"
+
+namespace lava {
+
+/// What a solver needs to run, all derived once from a Scene (see deriveNumerics and docs/method.md).
+struct Numerics {
+  LavaProperties lava;
+  VelocityModel velocity = VelocityModel::Green;
+  KernelKind kernel = KernelKind::Exact;
+  double alpha = 2.5;             ///< [-]
+  double spacing = 1.0;           ///< nominal particle spacing dx_p [m]
+  double particle_volume = 1.0;   ///< volume a vent gives each new particle [m3]
+  double support = 2.0;           ///< nominal thickness-kernel (Wendland C2) support radius R_s [m]
+  double min_support = 1.0;       ///< adaptive support radius bounds [m]: R_i = eta sqrt(V_i/h_i) clamped
+  double max_support = 8.0;
+  double kernel_extent = 8.231;   ///< kR at which the Green tail equals the tolerance [-]
+  double max_green_radius = 6.0;  ///< cap of the Green support radius [m]
+  double cfl = 0.3;               ///< [-]
+  double diffusion_number = 0.2;  ///< [-]
+  double min_thickness = 1e-3;    ///< [m]
+  double shifting = 0.1;          ///< [-]
+  std::size_t max_particles = 2000000;
+  int threads = 0;
+};
+
+class Terrain;
+/// Derives the numerics of a scene on a terrain: the particle spacing follows the DEM cell and a lubrication
+/// estimate of the flow thickness, unless the scene sets them.
+Numerics deriveNumerics(const Scene& scene, const Terrain& terrain);
+
+/// Solves kR K1(kR) = tail for kR (the truncation radius in units of 1/k).
+double kernelExtentForTail(double tail);
+
+}  // namespace lava

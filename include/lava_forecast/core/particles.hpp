@@ -1,0 +1,33 @@
+// Host-side particle state, structure of arrays. The CUDA backend mirrors it with d_ arrays.
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+namespace lava {
+
+/// Depth-averaged lava particles. A particle carries a fixed volume; its thickness is recomputed from its
+/// neighbours every step, so the area it covers is volume / thickness.
+struct ParticleSet {
+  std::vector<double> x, y;    ///< position [m]
+  std::vector<double> volume;  ///< lava volume [m3], constant for the particle's life
+  std::vector<double> h;       ///< thickness at the last step [m]
+  std::vector<double> ux, uy;  ///< depth-averaged velocity at the last step [m/s]
+  std::vector<double> support; ///< thickness-kernel support radius R_i [m]; 0 = not yet set (nominal)
+
+  std::size_t size() const { return x.size(); }
+  void resize(std::size_t n) {
+    x.resize(n); y.resize(n); volume.resize(n); h.resize(n); ux.resize(n); uy.resize(n); support.resize(n);
+  }
+  void push(double px, double py, double v) {
+    x.push_back(px); y.push_back(py); volume.push_back(v); h.push_back(0.0); ux.push_back(0.0); uy.push_back(0.0);
+    support.push_back(0.0);
+  }
+  double totalVolume() const {
+    double s = 0.0;
+    for (double v : volume) s += v;
+    return s;
+  }
+};
+
+}  // namespace lava

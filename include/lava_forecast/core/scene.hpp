@@ -1,0 +1,82 @@
+// What to simulate: lava, vents, duration and numerical options. Filled from YAML (io/scene_yaml) or ROS.
+#pragma once
+
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "lava_forecast/core/types.hpp"
+
+namespace lava {
+
+/// Isothermal Newtonian lava.
+struct LavaProperties {
+  double density = 2600.0;    ///< rho [kg/m3]
+  double viscosity = 1000.0;  ///< mu [Pa s]
+  double gravity = 9.81;      ///< g [m/s2]
+  /// c = rho g / (3 mu) [1/(m s)], the lubrication mobility of PHYSICS.md A.
+  double mobility() const { return density * gravity / (3.0 * viscosity); }
+};
+
+/// An effusion-rate schedule [s] -> [m3/s]. Points are linearly interpolated; before the first point the rate
+/// is zero, after the last point the last rate holds. The vent only erupts inside [start, end).
+struct RateSchedule {
+  std::vector<std::pair<double, double>> points;  ///< (time [s], rate [m3/s]), times strictly increasing
+  double start = 0.0;                             ///< [s]
+  double end = 1e300;                             ///< [s]
+
+  static RateSchedule constant(double rate, double start = 0.0, double end = 1e300);
+  double rate(double t) const;                    ///< [m3/s]
+  double volume(double t0, double t1) const;      ///< exact integral of rate over [t0, t1] [m3]
+  double maxRate() const;                         ///< [m3/s]
+  /// Times in (t0, t1) where the rate changes slope (schedule points, start, end), for step alignment.
+  std::vector<double> breakpoints(double t0, double t1) const;
+};
+
+struct Vent {
+  std::string id;
+  Vec2 position;       ///< map coordinates [m]
+  RateSchedule rate;
+};
+
+/// Numerical settings. Zero means "derive from the scene" (see core/auto_params.hpp and docs/method.md).
+struct SolverOptions {
+  Backend backend = Backend::Auto;
+  VelocityModel velocity = VelocityModel::Green;
+  KernelKind kernel = KernelKind::Exact;
+  double alpha = 2.5;               ///< velocity-profile shape factor (5/2 for the Galerkin parabola) [-]
+  double particle_spacing = 0.0;    ///< nominal particle spacing dx_p [m]; 0 = auto
+  double reference_thickness = 0.0; ///< thickness a particle of the nominal spacing represents [m]; 0 = auto
+  double smoothing_ratio = 2.5;     ///< eta: thickness-kernel support radius / local spacing sqrt(V/h) [-]
+  double kernel_tail = 1e-3;        ///< Green-kernel mass left out by truncation, kR K1(kR) [-]
+  double max_kernel_ratio = 3.0;    ///< largest Green support radius / thickness support radius [-]
+  double cfl = 0.3;                 ///< advection: fraction of the local spacing a particle moves per step [-]
+  double diffusion_number = 0.2;    ///< fraction of the explicit diffusive limit used per step [-]
+  double min_thickness = 1e-3;      ///< floor of h in k = sqrt(alpha)/h and in ubar = q/h [m]
+  double shifting = 0.1;            ///< particle-shifting coefficient against clumping (0 = off) [-]
+  std::size_t max_particles = 2000000;
+  int threads = 0;                  ///< CPU threads; 0 = all cores
+};
+
+/// Outputs and their sampling.
+struct OutputOptions {
+  double arrival_threshold = 0.1;  ///< thickness that counts as inundated [m]
+  double monitor_interval = 0.0;   ///< sampling of max thickness and arrival time [s]; 0 = auto
+};
+
+struct Scene {
+  std::string terrain_file;  ///< absolute path once loaded from YAML
+  LavaProperties lava;
+  std::vector<Vent> vents;
+  double duration = 0.0;     ///< simulated time [s]
+  SolverOptions solver;
+  OutputOptions output;
+};
+
+/// Throws InputError naming the first problem: no vents, a negative or non-finite rate or duration, etc.
+/// Map-dependent checks (vent off the map or on nodata) are in validateVents.
+void validateScene(const Scene& s);
+class Terrain;
+void validateVents(const Scene& s, const Terrain& t);
+
+}  // namespace lava

@@ -1,0 +1,67 @@
+// The one interface every backend implements, and the one place a backend is chosen.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "lava_forecast/core/numerics.hpp"
+#include "lava_forecast/core/particles.hpp"
+#include "lava_forecast/core/raster.hpp"
+#include "lava_forecast/core/scene.hpp"
+#include "lava_forecast/core/terrain.hpp"
+
+namespace lava {
+
+struct StepStats {
+  std::size_t steps = 0;
+  double dt_min = 0.0;  ///< smallest step taken [s]
+  double dt_max = 0.0;  ///< largest step taken [s]
+};
+
+/// A particle solver of the Kedadry & Cordonnier (2024) model. It owns the particles and the outflow count;
+/// vents, schedules and output layers belong to the ForecastDriver.
+class Solver {
+ public:
+  virtual ~Solver() = default;
+  virtual const char* name() const = 0;
+
+  /// Replaces the bed. Particles that now stand on no data or off the map become outflow at the next step.
+  virtual void setTerrain(std::shared_ptr<const Terrain> terrain) = 0;
+  virtual void addParticles(const std::vector<Vec2>& positions, const std::vector<double>& volumes) = 0;
+  virtual void setParticles(const ParticleSet& particles) = 0;
+  /// Copies the state to the host (for outputs; not called per step).
+  virtual ParticleSet particles() const = 0;
+  virtual std::size_t size() const = 0;
+
+  virtual double time() const = 0;  ///< [s]
+  virtual void setTime(double t) = 0;
+  /// Steps adaptively from time() to exactly t_target.
+  virtual StepStats advance(double t_target) = 0;
+
+  virtual double residentVolume() const = 0;  ///< sum of particle volumes [m3]
+  virtual double outflowVolume() const = 0;   ///< volume removed at map edges and nodata since creation [m3]
+  virtual void setOutflowVolume(double v) = 0;
+
+  /// Distance [m] from each query point to its nearest particle; +inf when none lies within `radius`.
+  virtual std::vector<double> clearance(const std::vector<Vec2>& points, double radius) const = 0;
+  /// Adds every particle's volume [m3] to `cell_volume` (one value per cell of `geo`), spread by the thickness
+  /// kernel and renormalised over cells with terrain data, so that the sum is exactly the resident volume.
+  virtual void depositVolume(const RasterGeometry& geo, std::vector<double>& cell_volume) const = 0;
+
+  const Numerics& numerics() const { return num_; }
+
+ protected:
+  explicit Solver(const Numerics& num) : num_(num) {}
+  Numerics num_;
+};
+
+/// True when a CUDA device is usable by this build (false in builds without CUDA, or with no driver / GPU).
+bool cudaAvailable(std::string* why = nullptr);
+
+/// Builds the solver for `backend`. Auto picks CUDA when cudaAvailable(), else the CPU, and says so in `log`.
+/// Throws InputError when `Cuda` is asked for and none is usable.
+std::unique_ptr<Solver> makeSolver(Backend backend, const Numerics& num, std::shared_ptr<const Terrain> terrain,
+                                   std::string* log = nullptr);
+
+}  // namespace lava

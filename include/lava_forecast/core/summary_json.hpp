@@ -1,0 +1,18 @@
+// The run summary as JSON, for the CLI's summary.json and the ROS node's status. No JSON library: the core
+// builds on machines that only have Eigen.
+#pragma once
+
+#include <string>
+
+#include "lava_forecast/core/forecast_driver.hpp"
+
+namespace lava {
+
+/// A pretty-printed JSON object (trailing newline included) with the volume budget [m3], particle and step
+/// counts, times [s], speedup (simulated span / wall time), inundated area [m2], max thickness [m], step range
+/// [s], backend, and a nested "numerics" object with the resolved numerical settings. Keys carry their unit
+/// as a suffix (_m3, _s, ...). Numbers are written with the shortest text that parses back to the same double;
+/// NaN and infinities become null.
+std::string summaryJson(const ForecastSummary& s);
+
+}  // namespace lava

@@ -1,0 +1,210 @@
+// lava_sim: the offline forecast. Scene YAML in, GeoTIFF layers and a JSON summary out.
+//
+//   lava_sim --scene FILE.yaml --out DIR [--backend auto|cpu|cuda] [--quiet]
+//
+// Exit status: 0 done; 2 unusable input (scene, terrain, vents, output folder) or bad usage; 1 anything else.
+
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <string>
+
+#include "lava_forecast/core/forecast_driver.hpp"
+#include "lava_forecast/core/summary_json.hpp"
+#include "lava_forecast/core/types.hpp"
+#include "lava_forecast/io/gdal_raster.hpp"
+#include "lava_forecast/io/scene_yaml.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr const char* kUsage =
+    "usage: lava_sim --scene FILE.yaml --out DIR [--backend auto|cpu|cuda] [--quiet]\n"
+    "  --scene FILE   scene to simulate (terrain, vents, lava, duration, solver, output)\n"
+    "  --out DIR      folder for thickness.tif, max_thickness.tif, arrival_time.tif, summary.json (created)\n"
+    "  --backend B    overrides the scene's solver.backend\n"
+    "  --quiet        print errors only\n";
+
+struct UsageError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+struct Args {
+  std::string scene, out;
+  std::optional<lava::Backend> backend;
+  bool quiet = false;
+  bool help = false;
+};
+
+Args parseArgs(int argc, char** argv) {
+  Args a;
+  for (int i = 1; i < argc; ++i) {
+    std::string arg = argv[i];
+    std::string value;
+    bool has_value = false;
+    if (auto eq = arg.find('='); arg.rfind("--", 0) == 0 && eq != std::string::npos) {
+      value = arg.substr(eq + 1);
+      arg = arg.substr(0, eq);
+      has_value = true;
+    }
+    auto takeValue = [&]() {
+      if (has_value) return value;
+      if (i + 1 >= argc) throw UsageError("option '" + arg + "' needs a value");
+      return std::string(argv[++i]);
+    };
+    if (arg == "--scene") {
+      a.scene = takeValue();
+    } else if (arg == "--out") {
+      a.out = takeValue();
+    } else if (arg == "--backend") {
+      const std::string b = takeValue();
+      if (b == "auto") a.backend = lava::Backend::Auto;
+      else if (b == "cpu") a.backend = lava::Backend::Cpu;
+      else if (b == "cuda") a.backend = lava::Backend::Cuda;
+      else throw UsageError("unknown backend '" + b + "' (expected auto, cpu or cuda)");
+    } else if (arg == "--quiet" && !has_value) {
+      a.quiet = true;
+    } else if ((arg == "--help" || arg == "-h") && !has_value) {
+      a.help = true;
+    } else {
+      throw UsageError("unknown argument '" + std::string(argv[i]) + "'");
+    }
+  }
+  if (a.help) return a;
+  if (a.scene.empty()) throw UsageError("--scene is required");
+  if (a.out.empty()) throw UsageError("--out is required");
+  return a;
+}
+
+/// hh:mm:ss; hours grow past 99 rather than wrap.
+std::string clock(double seconds) {
+  if (!std::isfinite(seconds) || seconds < 0) return "--:--:--";
+  const long long s = std::llround(seconds);
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%02lld:%02lld:%02lld", s / 3600, s / 60 % 60, s % 60);
+  return buf;
+}
+
+std::string progressLine(const lava::Progress& p) {
+  const double span = p.end_time - p.start_time;
+  const double frac = span > 0 ? (p.sim_time - p.start_time) / span : 1.0;
+  const double speed = p.speedup();
+  const double eta = speed > 0 ? (p.end_time - p.sim_time) / speed : NAN;
+  char speed_txt[32];
+  if (speed >= 10 || speed <= 0)
+    std::snprintf(speed_txt, sizeof speed_txt, "%.0f", speed);
+  else
+    std::snprintf(speed_txt, sizeof speed_txt, "%.2g", speed);
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "[lava_sim]  sim %s / %s  %3.0f%%  particles %zu  speed %sx real time  ETA %s",
+                clock(p.sim_time - p.start_time).c_str(), clock(span).c_str(), 100.0 * frac, p.particles, speed_txt,
+                clock(eta).c_str());
+  return buf;
+}
+
+void printLog(const std::string& log) {
+  std::istringstream in(log);
+  for (std::string line; std::getline(in, line);)
+    if (!line.empty()) std::cout << "[lava_sim] " << line << "\n";
+}
+
+void writeText(const fs::path& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+  out.close();
+  if (!out) throw lava::InputError("cannot write '" + path.string() + "': " + std::strerror(errno));
+}
+
+int run(const Args& a) {
+  lava::Scene scene = lava::loadScene(a.scene);
+  if (a.backend) scene.solver.backend = *a.backend;
+  auto terrain = std::make_shared<const lava::Terrain>(lava::loadTerrain(scene.terrain_file));
+  const lava::RasterGeometry& geo = terrain->geometry();
+  if (!a.quiet)
+    std::cout << "[lava_sim] terrain " << scene.terrain_file << ": " << geo.cols << " x " << geo.rows << " cells of "
+              << geo.dx << " m, " << scene.vents.size() << " vent(s), " << scene.duration << " s to simulate\n";
+
+  std::string log;
+  lava::ForecastDriver driver(terrain, scene, &log);
+  if (!a.quiet) printLog(log);
+
+  // Made before the run so that an unusable folder fails in seconds, not after the forecast.
+  const fs::path out(a.out);
+  std::error_code ec;
+  fs::create_directories(out, ec);
+  if (ec || !fs::is_directory(out))
+    throw lava::InputError("cannot create output folder '" + out.string() + "': " +
+                           (ec ? ec.message() : "not a directory"));
+
+  const bool tty = isatty(fileno(stderr));
+  bool progress_shown = false;
+  auto progress = [&](const lava::Progress& p) {
+    if (a.quiet) return;
+    if (tty)
+      std::fprintf(stderr, "\r%s\033[K", progressLine(p).c_str());
+    else
+      std::fprintf(stderr, "%s\n", progressLine(p).c_str());
+    std::fflush(stderr);
+    progress_shown = true;
+  };
+  std::cout.flush();
+  driver.run(driver.time() + scene.duration, progress, 1.0);
+  if (tty && progress_shown) std::fputc('\n', stderr);
+
+  const lava::ForecastFields fields = driver.fields();
+  lava::writeGeoTiff((out / "thickness.tif").string(), fields.thickness);
+  lava::writeGeoTiff((out / "max_thickness.tif").string(), fields.max_thickness);
+  lava::writeGeoTiff((out / "arrival_time.tif").string(), fields.arrival_time);
+  const lava::ForecastSummary summary = driver.summary();
+  writeText(out / "summary.json", lava::summaryJson(summary));
+
+  if (!a.quiet) {
+    const lava::VolumeBudget& b = summary.budget;
+    std::cout << "[lava_sim] wrote thickness.tif, max_thickness.tif, arrival_time.tif, summary.json to "
+              << out.string() << "\n";
+    char buf[256];
+    std::snprintf(buf, sizeof buf,
+                  "[lava_sim] volume: erupted %.6g m3 = resident %.6g m3 + outflow %.6g m3 (relative error %.2g)\n",
+                  b.erupted, b.resident, b.outflow, b.relativeError());
+    std::cout << buf;
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Args args;
+  try {
+    args = parseArgs(argc, argv);
+  } catch (const UsageError& e) {
+    std::cerr << "lava_sim: error: " << e.what() << "\n" << kUsage;
+    return 2;
+  }
+  if (args.help) {
+    std::cout << kUsage;
+    return 0;
+  }
+  try {
+    return run(args);
+  } catch (const lava::InputError& e) {
+    std::cerr << "lava_sim: error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "lava_sim: internal error: " << e.what() << "\n";
+    return 1;
+  } catch (...) {
+    std::cerr << "lava_sim: internal error: unknown exception\n";
+    return 1;
+  }
+}

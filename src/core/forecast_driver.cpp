@@ -1,0 +1,293 @@
+#include "lava_forecast/core/forecast_driver.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <iostream>
+#include <limits>
+
+namespace lava {
+
+namespace {
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+using Clock = std::chrono::steady_clock;
+}  // namespace
+
+double VolumeBudget::relativeError() const {
+  return std::abs(erupted - resident - outflow) / std::max(erupted, 1e-300);
+}
+
+/// A vent, the lava it erupted but has not yet cut into a particle, and its candidate seeding sites.
+struct ForecastDriver::VentState {
+  Vent vent;
+  double pending = 0.0;       ///< [m3]
+  std::vector<Vec2> sites;    ///< candidate positions for new particles [m]
+  bool warned_budget = false;
+};
+
+namespace {
+/// Hexagonal candidate sites within `radius` of the vent, nearest first, on valid terrain only.
+std::vector<Vec2> seedingSites(Vec2 c, double spacing, double radius, const Terrain& t) {
+  std::vector<std::pair<double, Vec2>> s;
+  const double a = 0.5 * spacing, row = a * std::sqrt(3.0) / 2.0;
+  const int n = static_cast<int>(std::ceil(radius / row)) + 1;
+  for (int j = -n; j <= n; ++j) {
+    for (int i = -n; i <= n; ++i) {
+      const Vec2 p{c.x + (i + 0.5 * (j & 1)) * a, c.y + j * row};
+      const double d = std::hypot(p.x - c.x, p.y - c.y);
+      if (d <= radius && t.valid(p.x, p.y)) s.push_back({d, p});
+    }
+  }
+  std::stable_sort(s.begin(), s.end(), [](const auto& l, const auto& r) { return l.first < r.first; });
+  std::vector<Vec2> out;
+  for (const auto& e : s) out.push_back(e.second);
+  if (out.empty()) out.push_back(c);
+  return out;
+}
+}  // namespace
+
+ForecastDriver::ForecastDriver(std::shared_ptr<const Terrain> terrain, const Scene& scene, std::string* log)
+    : terrain_(std::move(terrain)), scene_(scene) {
+  validateScene(scene_);
+  validateVents(scene_, *terrain_);
+  num_ = deriveNumerics(scene_, *terrain_);
+  solver_ = makeSolver(scene_.solver.backend, num_, terrain_, log);
+  for (const Vent& v : scene_.vents) vents_.push_back({v, 0.0, seedingSites(v.position, num_.spacing, 1.5 * num_.spacing, *terrain_)});
+  monitor_interval_ = scene_.output.monitor_interval > 0 ? scene_.output.monitor_interval
+                                                         : std::max(1.0, scene_.duration / 1000.0);
+  resetOutputs();
+}
+
+ForecastDriver::ForecastDriver(const ForecastDriver& o)
+    : terrain_(o.terrain_), scene_(o.scene_), num_(o.num_), vents_(o.vents_), erupted_(o.erupted_),
+      start_time_(o.start_time_), monitor_interval_(o.monitor_interval_), next_sample_(o.next_sample_),
+      max_thickness_(o.max_thickness_), arrival_time_(o.arrival_time_), steps_(o.steps_), dt_min_(o.dt_min_),
+      dt_max_(o.dt_max_) {
+  Backend b = std::string(o.solver_->name()) == "cuda" ? Backend::Cuda : Backend::Cpu;
+  solver_ = makeSolver(b, num_, terrain_);
+  solver_->setParticles(o.solver_->particles());
+  solver_->setTime(o.solver_->time());
+  solver_->setOutflowVolume(o.solver_->outflowVolume());
+}
+
+ForecastDriver::~ForecastDriver() = default;
+
+std::unique_ptr<ForecastDriver> ForecastDriver::fork() const {
+  return std::unique_ptr<ForecastDriver>(new ForecastDriver(*this));
+}
+
+double ForecastDriver::time() const { return solver_->time(); }
+
+VolumeBudget ForecastDriver::budget() const {
+  VolumeBudget b;
+  b.erupted = erupted_;
+  b.resident = solver_->residentVolume();
+  for (const VentState& v : vents_) b.resident += v.pending;
+  b.outflow = solver_->outflowVolume();
+  return b;
+}
+
+void ForecastDriver::resetOutputs() {
+  start_time_ = solver_->time();
+  next_sample_ = start_time_;
+  max_thickness_ = Grid<float>(terrain_->geometry(), 0.0f);
+  arrival_time_ = Grid<float>::filledNaN(terrain_->geometry());
+  steps_ = 0;
+  dt_min_ = dt_max_ = 0.0;
+  wall_time_ = 0.0;
+}
+
+void ForecastDriver::setVents(const std::vector<Vent>& vents) {
+  Scene next = scene_;
+  next.vents = vents;
+  validateScene(next);
+  validateVents(next, *terrain_);
+  std::vector<VentState> states;
+  for (const Vent& v : vents) {
+    VentState s{v, 0.0, seedingSites(v.position, num_.spacing, 1.5 * num_.spacing, *terrain_)};
+    for (VentState& old : vents_) {
+      if (old.vent.id == v.id && old.vent.position.x == v.position.x && old.vent.position.y == v.position.y) {
+        s.pending = old.pending;  // same vent, revised rate: its pending lava stays with it
+        old.pending = 0.0;
+      }
+    }
+    states.push_back(std::move(s));
+  }
+  // Lava of vents that closed or moved is released where it erupted, as one last (smaller) particle.
+  for (VentState& old : vents_) {
+    if (old.pending > 0) solver_->addParticles({old.sites.front()}, {old.pending});
+  }
+  vents_ = std::move(states);
+  scene_.vents = vents;
+}
+
+void ForecastDriver::setTerrain(std::shared_ptr<const Terrain> terrain) {
+  terrain_ = std::move(terrain);
+  solver_->setTerrain(terrain_);
+  for (VentState& v : vents_) {
+    v.sites = seedingSites(v.vent.position, num_.spacing, 1.5 * num_.spacing, *terrain_);
+    if (!terrain_->valid(v.vent.position.x, v.vent.position.y)) {
+      // The vent's ground became no data: what it erupted leaves the domain with it.
+      solver_->setOutflowVolume(solver_->outflowVolume() + v.pending);
+      v.pending = 0.0;
+    }
+  }
+  if (!max_thickness_.geo.sameGrid(terrain_->geometry())) resetOutputs();
+}
+
+void ForecastDriver::releaseVentVolume(double t0, double t1) {
+  const double vp = num_.particle_volume;
+  for (VentState& v : vents_) {
+    const double dv = v.vent.rate.volume(t0, t1);
+    erupted_ += dv;
+    v.pending += dv;
+    // A vent that will erupt no more releases its remainder now, so no lava waits at a dead vent.
+    const bool finished = t1 >= v.vent.rate.end || (v.vent.rate.rate(t1) == 0 && v.vent.rate.points.back().first <= t1);
+    std::size_t count = static_cast<std::size_t>(std::floor(v.pending / vp));
+    const bool tail = finished && v.pending - count * vp > 1e-12 * vp;
+    const std::size_t room = num_.max_particles > solver_->size() ? num_.max_particles - solver_->size() : 0;
+    std::size_t want = count + (tail ? 1 : 0);
+    if (want > room) {
+      if (!v.warned_budget)
+        std::cerr << "lava_forecast: particle budget of " << num_.max_particles << " reached: vent '" << v.vent.id
+                  << "' holds its lava at the vent (counted as resident) until particles leave\n";
+      v.warned_budget = true;
+      want = room;
+    }
+    if (want == 0) continue;
+    std::vector<double> clear = solver_->clearance(v.sites, 2.0 * num_.spacing);
+    std::vector<Vec2> pos;
+    std::vector<double> vol;
+    for (std::size_t k = 0; k < want; ++k) {
+      // The emptiest site, nearest to the vent on ties: new lava never lands on an existing particle.
+      const std::size_t best = static_cast<std::size_t>(std::max_element(clear.begin(), clear.end()) - clear.begin());
+      const Vec2 p = v.sites[best];
+      const double volume = k < count ? vp : v.pending;
+      pos.push_back(p);
+      vol.push_back(volume);
+      v.pending -= volume;
+      for (std::size_t s = 0; s < v.sites.size(); ++s)
+        clear[s] = std::min(clear[s], std::hypot(v.sites[s].x - p.x, v.sites[s].y - p.y));
+    }
+    if (v.pending < 0) v.pending = 0.0;  // the tail particle took everything
+    solver_->addParticles(pos, vol);
+  }
+}
+
+double ForecastDriver::nextEvent(double t, double t_end) const {
+  double next = std::min(t_end, next_sample_ > t ? next_sample_ : t + monitor_interval_);
+  double qsum = 0.0;
+  for (const VentState& v : vents_) {
+    for (double b : v.vent.rate.breakpoints(t, next)) next = std::min(next, b);
+    qsum += v.vent.rate.rate(t);
+  }
+  // Release lava in portions of a few particles per vent, so new particles enter close to when they erupted.
+  if (qsum > 0) next = std::min(next, t + 4.0 * num_.particle_volume / qsum * std::max<std::size_t>(1, vents_.size()));
+  return next;
+}
+
+void ForecastDriver::sampleOutputs() {
+  const Grid<float> th = thicknessNow();
+  const float thr = static_cast<float>(scene_.output.arrival_threshold);
+  const float since = static_cast<float>(solver_->time() - start_time_);
+  for (std::size_t i = 0; i < th.data.size(); ++i) {
+    const float h = th.data[i];
+    if (!(h > 0)) continue;
+    max_thickness_.data[i] = std::max(max_thickness_.data[i], h);
+    if (h >= thr && std::isnan(arrival_time_.data[i])) arrival_time_.data[i] = since;
+  }
+}
+
+void ForecastDriver::run(double t_end, const std::function<void(const Progress&)>& progress, double period) {
+  const auto wall0 = Clock::now();
+  auto last_report = wall0;
+  const double t_start = solver_->time();
+  auto report = [&]() {
+    if (!progress) return;
+    Progress p;
+    p.sim_time = solver_->time();
+    p.start_time = t_start;
+    p.end_time = t_end;
+    p.wall_time = std::chrono::duration<double>(Clock::now() - wall0).count();
+    p.particles = solver_->size();
+    p.steps = steps_;
+    p.budget = budget();
+    progress(p);
+  };
+  if (solver_->time() >= next_sample_) {
+    sampleOutputs();
+    next_sample_ = solver_->time() + monitor_interval_;
+  }
+  while (solver_->time() < t_end) {
+    const double t0 = solver_->time();
+    const double t1 = nextEvent(t0, t_end);
+    const StepStats st = solver_->advance(t1);
+    releaseVentVolume(t0, t1);
+    if (st.steps > 0 && st.dt_max > 0) {
+      dt_min_ = dt_min_ > 0 ? std::min(dt_min_, st.dt_min) : st.dt_min;
+      dt_max_ = std::max(dt_max_, st.dt_max);
+    }
+    steps_ += st.steps;
+    if (solver_->time() >= next_sample_ || solver_->time() >= t_end) {
+      sampleOutputs();
+      next_sample_ = solver_->time() + monitor_interval_;
+    }
+    if (std::chrono::duration<double>(Clock::now() - last_report).count() >= period) {
+      last_report = Clock::now();
+      report();
+    }
+  }
+  wall_time_ += std::chrono::duration<double>(Clock::now() - wall0).count();
+  report();
+}
+
+Grid<float> ForecastDriver::thicknessNow() const {
+  const RasterGeometry& geo = terrain_->geometry();
+  std::vector<double> vol;
+  solver_->depositVolume(geo, vol);
+  for (const VentState& v : vents_) {
+    if (v.pending <= 0) continue;
+    const Vec2 p = v.sites.front();
+    vol[static_cast<std::size_t>(geo.rowOf(p.y)) * geo.cols + geo.colOf(p.x)] += v.pending;
+  }
+  Grid<float> out(geo);
+  const double inv_area = 1.0 / geo.cellArea();
+  const Grid<double>& z = terrain_->elevation();
+  for (std::size_t i = 0; i < vol.size(); ++i)
+    out.data[i] = std::isnan(z.data[i]) ? static_cast<float>(kNaN) : static_cast<float>(vol[i] * inv_area);
+  return out;
+}
+
+ForecastFields ForecastDriver::fields() const {
+  ForecastFields f;
+  f.thickness = thicknessNow();
+  f.max_thickness = max_thickness_;
+  f.arrival_time = arrival_time_;
+  for (std::size_t i = 0; i < f.thickness.data.size(); ++i) {
+    if (std::isnan(f.thickness.data[i])) f.max_thickness.data[i] = static_cast<float>(kNaN);
+    else f.max_thickness.data[i] = std::max(f.max_thickness.data[i], f.thickness.data[i]);
+  }
+  return f;
+}
+
+ForecastSummary ForecastDriver::summary() const {
+  ForecastSummary s;
+  s.budget = budget();
+  s.particles = solver_->size();
+  s.steps = steps_;
+  s.start_time = start_time_;
+  s.sim_time = solver_->time() - start_time_;
+  s.wall_time = wall_time_;
+  s.dt_min = dt_min_;
+  s.dt_max = dt_max_;
+  s.backend = solver_->name();
+  s.numerics = num_;
+  const double area = terrain_->geometry().cellArea();
+  for (std::size_t i = 0; i < arrival_time_.data.size(); ++i) {
+    if (!std::isnan(arrival_time_.data[i])) s.inundated_area += area;
+    if (max_thickness_.data[i] > s.max_thickness) s.max_thickness = max_thickness_.data[i];
+  }
+  return s;
+}
+
+}  // namespace lava

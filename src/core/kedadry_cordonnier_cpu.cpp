@@ -1,0 +1,317 @@
+#include "lava_forecast/core/kedadry_cordonnier_cpu.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "lava_forecast/core/fixed_point.hpp"
+#include "lava_forecast/core/green_kernel.hpp"
+#include "lava_forecast/core/sph_kernel.hpp"
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+namespace lava {
+
+namespace {
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr int kMinNeighbours = 7;  // self included; a well-spread interior particle has about pi eta^2 = 20
+
+/// Central-difference bed slope over +-d [m]; one-sided or the point slope where the stencil leaves the data.
+Vec2 smoothedBedGradient(const Terrain& t, double x, double y, double d) {
+  const double h0 = t.height(x, y);
+  auto axis = [&](double ax, double ay, double point) {
+    const double hp = t.height(x + ax * d, y + ay * d), hm = t.height(x - ax * d, y - ay * d);
+    if (!std::isnan(hp) && !std::isnan(hm)) return (hp - hm) / (2 * d);
+    if (!std::isnan(hp)) return (hp - h0) / d;
+    if (!std::isnan(hm)) return (h0 - hm) / d;
+    return point;
+  };
+  const Vec2 g = t.gradient(x, y);
+  return {axis(1, 0, g.x), axis(0, 1, g.y)};
+}
+}
+
+KedadryCordonnier2024Cpu::KedadryCordonnier2024Cpu(const Numerics& num, std::shared_ptr<const Terrain> terrain)
+    : Solver(num), terrain_(std::move(terrain)) {
+#ifdef _OPENMP
+  if (num_.threads > 0) omp_set_num_threads(num_.threads);
+#endif
+}
+
+void KedadryCordonnier2024Cpu::setTerrain(std::shared_ptr<const Terrain> terrain) {
+  terrain_ = std::move(terrain);
+  removeOutflow();
+}
+
+void KedadryCordonnier2024Cpu::addParticles(const std::vector<Vec2>& pos, const std::vector<double>& vol) {
+  for (std::size_t i = 0; i < pos.size(); ++i) p_.push(pos[i].x, pos[i].y, vol[i]);
+}
+
+void KedadryCordonnier2024Cpu::setParticles(const ParticleSet& particles) {
+  p_ = particles;
+  p_.resize(p_.x.size());  // diagnostics missing from the caller's set start at zero
+}
+
+NeighborGrid::Periodicity KedadryCordonnier2024Cpu::periodicity() const {
+  NeighborGrid::Periodicity per;
+  const RasterGeometry& g = terrain_->geometry();
+  per.x = terrain_->periodicX();
+  per.y = terrain_->periodicY();
+  per.x_min = g.x_min;
+  per.y_min = g.yMin();
+  per.lx = g.cols * g.dx;
+  per.ly = g.rows * g.dy;
+  return per;
+}
+
+double KedadryCordonnier2024Cpu::computeFields() {
+  const std::size_t n = p_.size();
+  if (n == 0) return kInf;
+  area_.resize(n); rs_.resize(n); s_.resize(n); cgx_.resize(n); cgy_.resize(n); gsx_.resize(n); gsy_.resize(n); q0x_.resize(n); q0y_.resize(n); u0_.resize(n);
+  grid_.build(p_.x.data(), p_.y.data(), n, num_.support, periodicity());
+  const Terrain& terrain = *terrain_;
+  const double* X = p_.x.data();
+  const double* Y = p_.y.data();
+  const double* V = p_.volume.data();
+  double* H = p_.h.data();
+
+  // 1. Thickness by SPH summation (the particle's own volume included) with the support radius R_i found at the
+  //    previous step; then R_i = eta sqrt(V_i/h_i) for the next one, so each particle keeps about pi eta^2
+  //    neighbours as the flow thickens or thins. That rule assumes well-spread particles: a particle with fewer
+  //    than kMinNeighbours (an isolated one, or a clump) widens its support instead, else a clump would measure
+  //    itself ever thicker and run away (docs/method.md, "Supports").
+  double* RS = p_.support.data();
+  const double eta = num_.support / num_.spacing;
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t i = 0; i < static_cast<std::ptrdiff_t>(n); ++i) {
+    const double R = RS[i] > 0 ? RS[i] : num_.support;
+    std::int64_t acc = 0;
+    int count = 0;
+    const double distinct2 = 0.0025 * R * R;  // neighbours closer than R/20 count as the same place
+    grid_.forEach(X[i], Y[i], R, [&](std::uint32_t j, double, double, double r2) {
+      acc += fixedpoint::toFixed(V[j] * wendland::value(std::sqrt(r2), R));
+      count += (r2 > distinct2 || j == static_cast<std::uint32_t>(i)) ? 1 : 0;
+    });
+    const double h = fixedpoint::toDouble(acc);
+    H[i] = h;
+    rs_[i] = R;
+    area_[i] = V[i] / h;
+    s_[i] = terrain.height(X[i], Y[i]) + h;
+    double next = eta * std::sqrt(area_[i]);
+    if (count < kMinNeighbours) next = std::max(next, 1.3 * R);
+    RS[i] = std::clamp(next, num_.min_support, num_.max_support);
+  }
+
+  // 2. Surface gradient, zero-order consistent (exactly zero where S_j == S_i) and corrected to be exact for
+  //    linear surfaces; where the neighbourhood is too sparse to fix a plane the terrain slope fills in.
+  const double c = num_.lava.mobility();
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t i = 0; i < static_cast<std::ptrdiff_t>(n); ++i) {
+    double m00 = 0, m01 = 0, m11 = 0, gx = 0, gy = 0, cx = 0, cy = 0;
+    const double si = s_[i], R = rs_[i];
+    grid_.forEach(X[i], Y[i], R, [&](std::uint32_t j, double dx, double dy, double r2) {
+      if (j == static_cast<std::uint32_t>(i)) return;
+      const double r = std::sqrt(r2);
+      const double w = area_[j] * wendland::derivOverR(r, R);
+      m00 -= w * dx * dx; m01 -= w * dx * dy; m11 -= w * dy * dy;
+      const double ds = (s_[j] - si) * w;
+      gx += ds * dx; gy += ds * dy;
+      // Concentration gradient for particle shifting; coincident pairs part along an index-derived direction.
+      if (r > 1e-9 * R) {
+        const double wc = area_[j] * spiky::derivOverR(r, R);
+        cx += wc * dx; cy += wc * dy;
+      } else {
+        const double ang = 2.399963229728653 * static_cast<double>(std::min<std::uint32_t>(i, j) + 1) +
+                           (j > static_cast<std::uint32_t>(i) ? 0.0 : 3.141592653589793);
+        const double wc = area_[j] * 9.549296585513721 / (R * R * R);
+        cx -= wc * std::cos(ang); cy -= wc * std::sin(ang);
+      }
+    });
+    cgx_[i] = cx;
+    cgy_[i] = cy;
+    const double tr = 0.5 * (m00 + m11);
+    const double det = m00 * m11 - m01 * m01;
+    const double lmin = tr - std::sqrt(std::max(0.0, tr * tr - det));
+    constexpr double tau = 0.5;  // smallest eigenvalue trusted (1 for a full, uniform neighbourhood)
+    double sx, sy;
+    if (lmin >= tau) {
+      sx = (m11 * gx - m01 * gy) / det;
+      sy = (m00 * gy - m01 * gx) / det;
+    } else {
+      // Prior for directions the neighbourhood cannot resolve: the bed slope averaged over the support (a
+      // point slope would pull particles onto the kinks of the bilinear DEM) plus the slope of the
+      // reconstructed lava thickness, sum_j V_j grad W_ij, which pushes away from piled-up lava.
+      Vec2 gh = smoothedBedGradient(terrain, X[i], Y[i], 0.5 * R);
+      grid_.forEach(X[i], Y[i], R, [&](std::uint32_t j, double dx, double dy, double r2) {
+        const double w = V[j] * wendland::derivOverR(std::sqrt(r2), R);
+        gh.x += w * dx;
+        gh.y += w * dy;
+      });
+      const double a = m00 + (tau - lmin), b = m01, d = m11 + (tau - lmin);
+      const double rx = gx - (m00 * gh.x + m01 * gh.y), ry = gy - (m01 * gh.x + m11 * gh.y);
+      const double dt = a * d - b * b;
+      sx = gh.x + (d * rx - b * ry) / dt;
+      sy = gh.y + (a * ry - b * rx) / dt;
+    }
+    gsx_[i] = sx;
+    gsy_[i] = sy;
+    const double h = H[i];
+    // 0-th order lubrication flux q0 = -c h^3 grad S and speed |ubar0| = c h^2 |grad S| (PHYSICS.md A).
+    q0x_[i] = -c * h * h * h * sx;
+    q0y_[i] = -c * h * h * h * sy;
+    u0_[i] = c * h * h * std::hypot(sx, sy);
+  }
+
+  // 3. Velocity. Green: the flux is the Shepard-normalised Green-kernel average of q0 (docs/method.md), with
+  //    k = sqrt(alpha)/h of the receiving particle; ubar = q/h, bounded by the fastest 0-th order speed around.
+  const bool green = num_.velocity == VelocityModel::Green;
+  const double hmin = num_.min_thickness;
+  const double sqa = std::sqrt(num_.alpha);
+  double dt_min = kInf;
+#pragma omp parallel for schedule(static) reduction(min : dt_min)
+  for (std::ptrdiff_t i = 0; i < static_cast<std::ptrdiff_t>(n); ++i) {
+    const double h = std::max(H[i], hmin);
+    double ux, uy, l_eff = 0.0;
+    if (green) {
+      const double k = sqa / h;
+      double Rg = std::min(num_.kernel_extent / k, num_.max_green_radius);
+      if (num_.kernel == KernelKind::Series) Rg = std::min(Rg, bessel::kPaperSeriesZero / k);
+      const green::TruncatedWeights<double> w(k, Rg, num_.kernel);
+      double sum = w.self(area_[i]);
+      double qx = sum * q0x_[i], qy = sum * q0y_[i], umax = u0_[i];
+      grid_.forEach(X[i], Y[i], Rg, [&](std::uint32_t j, double, double, double r2) {
+        if (j == static_cast<std::uint32_t>(i)) return;
+        const double wij = w.neighbour(std::sqrt(r2), area_[j]);
+        if (wij <= 0) return;
+        sum += wij;
+        qx += wij * q0x_[j];
+        qy += wij * q0y_[j];
+        umax = std::max(umax, u0_[j]);
+      });
+      if (!(sum > 0)) {  // nothing resolves the kernel: the local limit
+        sum = 1.0;
+        qx = q0x_[i];
+        qy = q0y_[i];
+      }
+      ux = qx / (sum * h);
+      uy = qy / (sum * h);
+      const double u = std::hypot(ux, uy);
+      if (u > umax) {
+        ux *= umax / u;
+        uy *= umax / u;
+      }
+      l_eff = std::min(1.0 / k, Rg / 3.0);
+    } else {
+      ux = q0x_[i] / h;
+      uy = q0y_[i] / h;
+    }
+    p_.ux[i] = ux;
+    p_.uy[i] = uy;
+    // Step limits: advection by a fraction of the local spacing, and the explicit diffusive limit of the SPH
+    // lubrication operator, widened where the Green kernel smooths short waves (docs/method.md, "Time step").
+    const double u = std::hypot(ux, uy);
+    const double dt_adv = u > 0 ? num_.cfl * std::sqrt(area_[i]) / u : kInf;
+    const double D = c * h * h * h;
+    const double dt_diff = num_.diffusion_number * (rs_[i] * rs_[i] + 6.25 * l_eff * l_eff) / D;
+    dt_min = std::min(dt_min, std::min(dt_adv, dt_diff));
+  }
+  return dt_min;
+}
+
+void KedadryCordonnier2024Cpu::removeOutflow() {
+  std::size_t n = p_.size();
+  for (std::size_t i = 0; i < n;) {
+    if (terrain_->valid(p_.x[i], p_.y[i])) {
+      ++i;
+      continue;
+    }
+    outflow_ += p_.volume[i];
+    --n;
+    p_.x[i] = p_.x[n]; p_.y[i] = p_.y[n]; p_.volume[i] = p_.volume[n];
+    p_.h[i] = p_.h[n]; p_.ux[i] = p_.ux[n]; p_.uy[i] = p_.uy[n]; p_.support[i] = p_.support[n];
+  }
+  p_.resize(n);
+}
+
+StepStats KedadryCordonnier2024Cpu::advance(double t_target) {
+  StepStats st;
+  st.dt_min = kInf;
+  removeOutflow();
+  while (t_ < t_target) {
+    const double remaining = t_target - t_;
+    const double dt_stable = computeFields();
+    if (!(dt_stable > 0)) throw std::runtime_error("solver: non-positive or NaN time step at t = " + std::to_string(t_));
+    // Take the remainder in one go when it is within 1% of a stable step, so no sliver steps are left.
+    const double dt = remaining <= 1.01 * dt_stable ? remaining : dt_stable;
+    const std::size_t n = p_.size();
+    const double cs = num_.shifting;
+#pragma omp parallel for schedule(static)
+    for (std::ptrdiff_t i = 0; i < static_cast<std::ptrdiff_t>(n); ++i) {
+      // Particle shifting (Skillen et al. 2013): move against the concentration gradient by a fraction of the
+      // step's own displacement, so resting lava is never shifted and moving lava cannot clump.
+      const double step = std::hypot(p_.ux[i], p_.uy[i]) * dt;
+      double sx = cs * rs_[i] * step * cgx_[i], sy = cs * rs_[i] * step * cgy_[i];
+      const double s = std::hypot(sx, sy), smax = 0.25 * step;
+      if (s > smax) { sx *= smax / s; sy *= smax / s; }
+      const Vec2 w = terrain_->wrap({p_.x[i] + p_.ux[i] * dt + sx, p_.y[i] + p_.uy[i] * dt + sy});
+      p_.x[i] = w.x;
+      p_.y[i] = w.y;
+    }
+    removeOutflow();
+    t_ = dt == remaining ? t_target : t_ + dt;
+    ++st.steps;
+    if (n > 0) {
+      st.dt_min = std::min(st.dt_min, dt);
+      st.dt_max = std::max(st.dt_max, dt);
+    }
+  }
+  if (st.dt_min == kInf) st.dt_min = 0.0;
+  return st;
+}
+
+std::vector<double> KedadryCordonnier2024Cpu::clearance(const std::vector<Vec2>& points, double radius) const {
+  std::vector<double> out(points.size(), kInf);
+  if (p_.size() == 0) return out;
+  NeighborGrid g;
+  g.build(p_.x.data(), p_.y.data(), p_.size(), radius, periodicity());
+  for (std::size_t q = 0; q < points.size(); ++q) {
+    double best = kInf;
+    g.forEach(points[q].x, points[q].y, radius, [&](std::uint32_t, double, double, double r2) {
+      best = std::min(best, r2);
+    });
+    out[q] = std::sqrt(best);
+  }
+  return out;
+}
+
+void KedadryCordonnier2024Cpu::depositVolume(const RasterGeometry& geo, std::vector<double>& cell_volume) const {
+  cell_volume.resize(geo.size(), 0.0);
+  std::vector<std::pair<std::size_t, double>> w;
+  for (std::size_t i = 0; i < p_.size(); ++i) {
+    const double x = p_.x[i], y = p_.y[i];
+    const double R = p_.support[i] > 0 ? p_.support[i] : num_.support;
+    const int rc = static_cast<int>(std::ceil(R / geo.dx)) + 1, rr = static_cast<int>(std::ceil(R / geo.dy)) + 1;
+    const int c0 = geo.colOf(x), r0 = geo.rowOf(y);
+    w.clear();
+    double sum = 0.0;
+    for (int r = std::max(0, r0 - rr); r <= std::min(geo.rows - 1, r0 + rr); ++r) {
+      for (int c = std::max(0, c0 - rc); c <= std::min(geo.cols - 1, c0 + rc); ++c) {
+        const double cx = geo.cellCentreX(c), cy = geo.cellCentreY(r);
+        const double wk = wendland::value(std::hypot(cx - x, cy - y), R);
+        if (wk <= 0 || !terrain_->valid(cx, cy)) continue;
+        w.emplace_back(static_cast<std::size_t>(r) * geo.cols + c, wk);
+        sum += wk;
+      }
+    }
+    if (sum > 0) {
+      for (const auto& [cell, wk] : w) cell_volume[cell] += p_.volume[i] * (wk / sum);
+    } else if (c0 >= 0 && c0 < geo.cols && r0 >= 0 && r0 < geo.rows) {
+      cell_volume[static_cast<std::size_t>(r0) * geo.cols + c0] += p_.volume[i];  // kernel smaller than a cell
+    }
+  }
+}
+
+}  // namespace lava

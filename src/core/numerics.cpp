@@ -1,0 +1,65 @@
+#include "lava_forecast/core/numerics.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "lava_forecast/core/green_kernel.hpp"
+#include "lava_forecast/core/terrain.hpp"
+
+namespace lava {
+
+double kernelExtentForTail(double tail) {
+  // kR K1(kR) falls monotonically from 1 (kR -> 0) to 0.
+  double lo = 1e-6, hi = 60.0;
+  for (int i = 0; i < 200; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (green::tailMass(mid) > tail ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+Numerics deriveNumerics(const Scene& scene, const Terrain& terrain) {
+  const SolverOptions& o = scene.solver;
+  Numerics n;
+  n.lava = scene.lava;
+  n.velocity = o.velocity;
+  n.kernel = o.kernel;
+  n.alpha = o.alpha;
+  n.cfl = o.cfl;
+  n.diffusion_number = o.diffusion_number;
+  n.min_thickness = o.min_thickness;
+  n.shifting = o.shifting;
+  n.max_particles = o.max_particles;
+  n.threads = o.threads;
+
+  double volume = 0.0, qmax = 0.0;
+  for (const Vent& v : scene.vents) {
+    volume += v.rate.volume(0.0, scene.duration);
+    qmax = std::max(qmax, v.rate.maxRate());
+  }
+  // Thickness scale of a flow fed at qmax on a flat bed (Huppert's constant-flux current, PHYSICS.md C1):
+  // the mean of (Q/c)^(1/4) Phi over the current is about 0.8 (Q/c)^(1/4). Steeper beds give thinner flows.
+  const double c = scene.lava.mobility();
+  double h_ref = o.reference_thickness;
+  if (h_ref <= 0) h_ref = qmax > 0 ? std::clamp(0.8 * std::pow(qmax / c, 0.25), 0.05, 50.0) : 1.0;
+
+  // Spacing: about 1e4 particles for the whole erupted volume, but no coarser than two DEM cells and no finer
+  // than a third of one (finer particles than the terrain only sample the same bilinear facets).
+  const double cell = std::min(terrain.geometry().dx, terrain.geometry().dy);
+  double dx = o.particle_spacing;
+  if (dx <= 0) {
+    const double target = 1e4;
+    dx = volume > 0 ? std::sqrt(volume / (h_ref * target)) : cell;
+    dx = std::clamp(dx, cell / 3.0, 2.0 * cell);
+  }
+  n.spacing = dx;
+  n.particle_volume = h_ref * dx * dx;
+  n.support = o.smoothing_ratio * dx;
+  n.min_support = 0.5 * n.support;
+  n.max_support = 4.0 * n.support;
+  n.kernel_extent = kernelExtentForTail(o.kernel_tail);
+  n.max_green_radius = o.max_kernel_ratio * n.support;
+  return n;
+}
+
+}  // namespace lava

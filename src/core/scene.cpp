@@ -1,0 +1,124 @@
+#include "lava_forecast/core/scene.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "lava_forecast/core/terrain.hpp"
+
+namespace lava {
+
+RateSchedule RateSchedule::constant(double rate, double start, double end) {
+  RateSchedule s;
+  s.points = {{start, rate}};
+  s.start = start;
+  s.end = end;
+  return s;
+}
+
+double RateSchedule::rate(double t) const {
+  if (points.empty() || t < start || t >= end || t < points.front().first) return 0.0;
+  if (t >= points.back().first) return points.back().second;
+  const auto it = std::upper_bound(points.begin(), points.end(), t,
+                                   [](double v, const std::pair<double, double>& p) { return v < p.first; });
+  const auto& b = *it;
+  const auto& a = *(it - 1);
+  return a.second + (b.second - a.second) * (t - a.first) / (b.first - a.first);
+}
+
+std::vector<double> RateSchedule::breakpoints(double t0, double t1) const {
+  std::vector<double> out;
+  auto add = [&](double t) {
+    if (t > t0 && t < t1) out.push_back(t);
+  };
+  add(start);
+  add(end);
+  for (const auto& p : points) add(p.first);
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
+}
+
+double RateSchedule::volume(double t0, double t1) const {
+  if (!(t1 > t0)) return 0.0;
+  // Linear between breakpoints, so the midpoint rule is exact on each piece.
+  std::vector<double> t = breakpoints(t0, t1);
+  t.insert(t.begin(), t0);
+  t.push_back(t1);
+  double v = 0.0;
+  for (std::size_t i = 0; i + 1 < t.size(); ++i) v += (t[i + 1] - t[i]) * rate(0.5 * (t[i] + t[i + 1]));
+  return v;
+}
+
+double RateSchedule::maxRate() const {
+  double m = 0.0;
+  for (const auto& p : points) m = std::max(m, p.second);
+  return m;
+}
+
+namespace {
+void require(bool ok, const std::string& what) {
+  if (!ok) throw InputError(what);
+}
+std::string num(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+}  // namespace
+
+void validateScene(const Scene& s) {
+  require(std::isfinite(s.duration) && s.duration > 0, "duration must be a positive number of seconds (got " +
+                                                           num(s.duration) + ")");
+  const LavaProperties& l = s.lava;
+  require(std::isfinite(l.density) && l.density > 0, "lava.density must be positive [kg/m3] (got " + num(l.density) + ")");
+  require(std::isfinite(l.viscosity) && l.viscosity > 0,
+          "lava.viscosity must be positive [Pa s] (got " + num(l.viscosity) + ")");
+  require(std::isfinite(l.gravity) && l.gravity > 0, "gravity must be positive");
+  for (const Vent& v : s.vents) {
+    const std::string who = "vent '" + v.id + "'";
+    require(std::isfinite(v.position.x) && std::isfinite(v.position.y), who + ": position is not finite");
+    require(!v.rate.points.empty(), who + ": no effusion rate given");
+    require(std::isfinite(v.rate.start) && !std::isnan(v.rate.end) && v.rate.end > v.rate.start,
+            who + ": end must come after start");
+    double last = -1e300;
+    for (const auto& p : v.rate.points) {
+      require(std::isfinite(p.first), who + ": schedule time is not finite");
+      require(p.first > last, who + ": schedule times must increase strictly");
+      require(std::isfinite(p.second), who + ": effusion rate is not finite");
+      require(p.second >= 0, who + ": negative effusion rate " + num(p.second) + " m3/s");
+      last = p.first;
+    }
+  }
+  const SolverOptions& o = s.solver;
+  require(o.alpha > 0 && std::isfinite(o.alpha), "solver.alpha must be positive");
+  require(o.particle_spacing >= 0 && std::isfinite(o.particle_spacing), "solver.particle_spacing must be >= 0 [m]");
+  require(o.reference_thickness >= 0 && std::isfinite(o.reference_thickness),
+          "solver.reference_thickness must be >= 0 [m]");
+  require(o.smoothing_ratio >= 1 && o.smoothing_ratio <= 5, "solver.smoothing_ratio must lie in [1, 5]");
+  require(o.kernel_tail > 0 && o.kernel_tail < 0.5, "solver.kernel_tail must lie in (0, 0.5)");
+  require(o.max_kernel_ratio >= 1 && o.max_kernel_ratio <= 10, "solver.max_kernel_ratio must lie in [1, 10]");
+  require(o.cfl > 0 && o.cfl <= 1, "solver.cfl must lie in (0, 1]");
+  require(o.diffusion_number > 0 && o.diffusion_number <= 1, "solver.diffusion_number must lie in (0, 1]");
+  require(o.min_thickness > 0 && std::isfinite(o.min_thickness), "solver.min_thickness must be positive [m]");
+  require(o.shifting >= 0 && o.shifting <= 1, "solver.shifting must lie in [0, 1]");
+  require(o.max_particles >= 1, "solver.max_particles must be at least 1");
+  require(o.threads >= 0, "solver.threads must be >= 0");
+  require(s.output.arrival_threshold > 0 && std::isfinite(s.output.arrival_threshold),
+          "output.arrival_threshold must be positive [m]");
+  require(s.output.monitor_interval >= 0 && std::isfinite(s.output.monitor_interval),
+          "output.monitor_interval must be >= 0 [s]");
+}
+
+void validateVents(const Scene& s, const Terrain& t) {
+  const RasterGeometry& g = t.geometry();
+  for (const Vent& v : s.vents) {
+    const std::string at = "vent '" + v.id + "' at (" + num(v.position.x) + ", " + num(v.position.y) + ")";
+    require(g.contains(v.position.x, v.position.y),
+            at + " is outside the map (x " + num(g.x_min) + " .. " + num(g.xMax()) + ", y " + num(g.yMin()) +
+                " .. " + num(g.y_max) + ")");
+    require(t.valid(v.position.x, v.position.y), at + " is on a nodata cell of the map");
+  }
+}
+
+}  // namespace lava

@@ -1,0 +1,40 @@
+// The one place a backend is chosen.
+#include <memory>
+
+#include "lava_forecast/core/kedadry_cordonnier_cpu.hpp"
+#include "lava_forecast/core/solver.hpp"
+
+#ifdef LAVA_HAVE_CUDA
+#include "lava_forecast/cuda/cuda_solver.hpp"
+#endif
+
+namespace lava {
+
+bool cudaAvailable(std::string* why) {
+#ifdef LAVA_HAVE_CUDA
+  return cudaDeviceUsable(why);
+#else
+  if (why) *why = "this build has no CUDA backend";
+  return false;
+#endif
+}
+
+std::unique_ptr<Solver> makeSolver(Backend backend, const Numerics& num, std::shared_ptr<const Terrain> terrain,
+                                   std::string* log) {
+  std::string why;
+  if (backend == Backend::Cuda || backend == Backend::Auto) {
+    if (cudaAvailable(&why)) {
+#ifdef LAVA_HAVE_CUDA
+      if (log) *log = "backend: cuda";
+      return makeCudaSolver(num, std::move(terrain));
+#endif
+    }
+    if (backend == Backend::Cuda) throw InputError("backend 'cuda' asked for, but no GPU is usable: " + why);
+    if (log) *log = "backend: cpu (auto: no usable GPU, " + why + ")";
+  } else if (log) {
+    *log = "backend: cpu";
+  }
+  return std::make_unique<KedadryCordonnier2024Cpu>(num, std::move(terrain));
+}
+
+}  // namespace lava

@@ -1,0 +1,123 @@
+#include "lava_forecast/core/summary_json.hpp"
+
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+
+namespace lava {
+namespace {
+
+/// Writes one "key": value line per call and takes care of the commas and indentation.
+class JsonObject {
+ public:
+  JsonObject(std::string& out, int indent) : out_(out), indent_(indent) { out_ += "{\n"; }
+
+  void number(const char* key, double v) {
+    beginKey(key);
+    if (!std::isfinite(v)) {
+      out_ += "null";
+      return;
+    }
+    char buf[64];
+    auto res = std::to_chars(buf, buf + sizeof buf, v);  // shortest round-trip text, locale-independent
+    out_.append(buf, res.ptr);
+  }
+  void integer(const char* key, unsigned long long v) {
+    beginKey(key);
+    out_ += std::to_string(v);
+  }
+  void string(const char* key, const std::string& v) {
+    beginKey(key);
+    appendString(v);
+  }
+  /// Starts a nested object; write into it, then call its close().
+  JsonObject object(const char* key) {
+    beginKey(key);
+    return JsonObject(out_, indent_ + 2);
+  }
+  void close() {
+    out_ += '\n';
+    out_.append(static_cast<std::size_t>(indent_), ' ');
+    out_ += '}';
+  }
+
+ private:
+  void beginKey(const char* key) {
+    if (!first_) out_ += ",\n";
+    first_ = false;
+    out_.append(static_cast<std::size_t>(indent_ + 2), ' ');
+    appendString(key);
+    out_ += ": ";
+  }
+  void appendString(const std::string& s) {
+    out_ += '"';
+    for (unsigned char c : s) {
+      switch (c) {
+        case '"': out_ += "\\\""; break;
+        case '\\': out_ += "\\\\"; break;
+        case '\n': out_ += "\\n"; break;
+        case '\r': out_ += "\\r"; break;
+        case '\t': out_ += "\\t"; break;
+        default:
+          if (c < 0x20) {
+            char buf[8];
+            std::snprintf(buf, sizeof buf, "\\u%04x", c);
+            out_ += buf;
+          } else {
+            out_ += static_cast<char>(c);
+          }
+      }
+    }
+    out_ += '"';
+  }
+
+  std::string& out_;
+  int indent_;
+  bool first_ = true;
+};
+
+}  // namespace
+
+std::string summaryJson(const ForecastSummary& s) {
+  std::string out;
+  JsonObject o(out, 0);
+  o.number("erupted_volume_m3", s.budget.erupted);
+  o.number("resident_volume_m3", s.budget.resident);
+  o.number("outflow_volume_m3", s.budget.outflow);
+  o.number("volume_relative_error", s.budget.relativeError());
+  o.integer("particles", s.particles);
+  o.integer("steps", s.steps);
+  o.number("start_time_s", s.start_time);
+  o.number("sim_time_s", s.sim_time);
+  o.number("wall_time_s", s.wall_time);
+  o.number("speedup", s.sim_time / s.wall_time);  // wall time 0 gives inf or NaN, written as null
+  o.number("inundated_area_m2", s.inundated_area);
+  o.number("max_thickness_m", s.max_thickness);
+  o.number("dt_min_s", s.dt_min);
+  o.number("dt_max_s", s.dt_max);
+  o.string("backend", s.backend);
+
+  const Numerics& n = s.numerics;
+  JsonObject num = o.object("numerics");
+  num.number("particle_spacing_m", n.spacing);
+  num.number("particle_volume_m3", n.particle_volume);
+  num.number("support_radius_m", n.support);
+  num.number("alpha", n.alpha);
+  num.string("velocity", toString(n.velocity));
+  num.string("kernel", toString(n.kernel));
+  num.number("cfl", n.cfl);
+  num.number("diffusion_number", n.diffusion_number);
+  num.number("kernel_extent", n.kernel_extent);
+  num.number("max_green_radius_m", n.max_green_radius);
+  num.number("min_thickness_m", n.min_thickness);
+  num.integer("max_particles", n.max_particles);
+  num.number("density_kg_m3", n.lava.density);
+  num.number("viscosity_pa_s", n.lava.viscosity);
+  num.number("gravity_m_s2", n.lava.gravity);
+  num.close();
+  o.close();
+  out += '\n';
+  return out;
+}
+
+}  // namespace lava

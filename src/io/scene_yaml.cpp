@@ -1,0 +1,286 @@
+#include "lava_forecast/io/scene_yaml.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <set>
+#include <sstream>
+#include <vector>
+
+#include <yaml-cpp/yaml.h>
+
+#include "lava_forecast/core/types.hpp"
+
+namespace lava {
+namespace {
+
+namespace fs = std::filesystem;
+
+/// One parse of one document. Every message names the key's path ('solver.cfl', 'vents[1].rate'), the source
+/// and, where yaml-cpp knows it, the line.
+class SceneParser {
+ public:
+  SceneParser(std::string base_dir, std::string source) : base_dir_(std::move(base_dir)), source_(std::move(source)) {}
+
+  Scene parse(const std::string& text) {
+    YAML::Node root;
+    try {
+      root = YAML::Load(text);
+    } catch (const YAML::Exception& e) {
+      throw InputError("invalid YAML: " + e.msg + where(e.mark));
+    }
+    if (root.IsNull()) throw InputError("empty scene (it needs terrain, vents and duration)" + where(YAML::Mark::null_mark()));
+
+    Scene s;
+    const Children top = children(root, "", {"terrain", "vents", "lava", "duration", "solver", "output"});
+    terrain(require(top, root, "", "terrain"), s);
+    vents(require(top, root, "", "vents"), s);
+    s.duration = number(require(top, root, "", "duration"), "duration");
+    if (const YAML::Node* n = find(top, "lava")) lava(*n, s.lava);
+    if (const YAML::Node* n = find(top, "solver")) solver(*n, s.solver);
+    if (const YAML::Node* n = find(top, "output")) output(*n, s.output);
+
+    try {
+      validateScene(s);
+    } catch (const InputError& e) {
+      throw InputError(std::string(e.what()) + " in " + source_);
+    }
+    return s;
+  }
+
+ private:
+  using Children = std::map<std::string, YAML::Node>;
+
+  static std::string join(const std::string& parent, const std::string& key) {
+    return parent.empty() ? key : parent + "." + key;
+  }
+
+  /// " in <source> (line N; <hint>)", the parenthesis only with something in it.
+  std::string where(const YAML::Mark& m, const std::string& hint = "") const {
+    std::string w = " in " + source_, note;
+    if (!m.is_null()) note = "line " + std::to_string(m.line + 1);
+    if (!hint.empty()) note += (note.empty() ? "" : "; ") + hint;
+    if (!note.empty()) w += " (" + note + ")";
+    return w;
+  }
+  [[noreturn]] void fail(const std::string& problem, const YAML::Node& at, const std::string& hint = "") const {
+    throw InputError(problem + where(at.Mark(), hint));
+  }
+
+  /// The entries of a map, refusing non-maps, duplicate keys and keys not in `known`.
+  Children children(const YAML::Node& n, const std::string& path, std::initializer_list<const char*> known) const {
+    if (!n.IsMap()) fail((path.empty() ? std::string("the scene") : "'" + path + "'") + " must be a mapping", n);
+    Children out;
+    for (const auto& kv : n) {
+      if (!kv.first.IsScalar()) fail("a key under '" + path + "' is not a plain name", kv.first);
+      const std::string key = kv.first.Scalar();
+      bool ok = false;
+      for (const char* k : known) ok = ok || key == k;
+      if (!ok) {
+        std::string list;
+        for (const char* k : known) list += (list.empty() ? "" : ", ") + std::string(k);
+        fail("unknown key '" + join(path, key) + "'", kv.first, "known keys: " + list);
+      }
+      if (!out.emplace(key, kv.second).second) fail("duplicate key '" + join(path, key) + "'", kv.first);
+    }
+    return out;
+  }
+  static const YAML::Node* find(const Children& c, const char* key) {
+    auto it = c.find(key);
+    return it == c.end() ? nullptr : &it->second;
+  }
+  const YAML::Node& require(const Children& c, const YAML::Node& parent, const std::string& path,
+                            const char* key) const {
+    const YAML::Node* n = find(c, key);
+    if (!n) fail("missing required key '" + join(path, key) + "'", parent);
+    return *n;
+  }
+
+  double number(const YAML::Node& n, const std::string& path) const {
+    if (n.IsScalar()) {
+      try {
+        return n.as<double>();
+      } catch (const YAML::Exception&) {
+      }
+      fail("'" + path + "' must be a number, got '" + n.Scalar() + "'", n);
+    }
+    fail("'" + path + "' must be a number", n);
+  }
+  /// `auto` means 0 for the options whose 0 asks the solver to derive the value.
+  double numberOrAuto(const YAML::Node& n, const std::string& path) const {
+    if (n.IsScalar() && n.Scalar() == "auto") return 0.0;
+    return number(n, path);
+  }
+  long long integer(const YAML::Node& n, const std::string& path, long long lo, long long hi) const {
+    if (n.IsScalar()) {
+      long long v = 0;
+      bool ok = true;
+      try {
+        v = n.as<long long>();
+      } catch (const YAML::Exception&) {
+        ok = false;
+      }
+      if (!ok) {  // 1e6 is a fine way to write a count
+        try {
+          const double d = n.as<double>();
+          ok = d == std::floor(d) && std::abs(d) < 9e18;
+          v = ok ? static_cast<long long>(d) : 0;
+        } catch (const YAML::Exception&) {
+        }
+      }
+      if (!ok) fail("'" + path + "' must be an integer, got '" + n.Scalar() + "'", n);
+      if (v < lo || v > hi)
+        fail("'" + path + "' must be between " + std::to_string(lo) + " and " + std::to_string(hi), n);
+      return v;
+    }
+    fail("'" + path + "' must be an integer", n);
+  }
+  std::string text(const YAML::Node& n, const std::string& path) const {
+    if (!n.IsScalar()) fail("'" + path + "' must be a string", n);
+    return n.Scalar();
+  }
+  template <class E>
+  E choice(const YAML::Node& n, const std::string& path, std::initializer_list<std::pair<const char*, E>> options) const {
+    const std::string v = text(n, path);
+    std::string list;
+    for (const auto& [name, value] : options) {
+      if (v == name) return value;
+      list += (list.empty() ? "" : ", ") + std::string(name);
+    }
+    fail("'" + path + "' has unknown value '" + v + "' (expected one of: " + list + ")", n);
+  }
+
+  void terrain(const YAML::Node& n, Scene& s) const {
+    const Children c = children(n, "terrain", {"file"});
+    const YAML::Node& file = require(c, n, "terrain", "file");
+    fs::path p = text(file, "terrain.file");
+    if (p.empty()) fail("'terrain.file' is empty", file);
+    if (p.is_relative()) p = (base_dir_.empty() ? fs::current_path() : fs::path(base_dir_)) / p;
+    p = fs::absolute(p).lexically_normal();
+    std::error_code ec;
+    if (!fs::exists(p, ec)) fail("terrain file not found: " + p.string(), file);
+    s.terrain_file = p.string();
+  }
+
+  void vents(const YAML::Node& n, Scene& s) const {
+    if (!n.IsSequence()) fail("'vents' must be a list of vents", n);
+    if (n.size() == 0) fail("'vents' is empty: a scene needs at least one vent", n);
+    std::set<std::string> ids;
+    for (std::size_t i = 0; i < n.size(); ++i) {
+      const YAML::Node& v = n[i];
+      const std::string path = "vents[" + std::to_string(i) + "]";
+      const Children c = children(v, path, {"id", "x", "y", "rate", "start", "end"});
+      Vent vent;
+      const YAML::Node* id = find(c, "id");
+      vent.id = id ? text(*id, path + ".id") : "vent" + std::to_string(i);
+      if (!ids.insert(vent.id).second) fail("duplicate vent id '" + vent.id + "' at '" + path + "'", v);
+      vent.position.x = number(require(c, v, path, "x"), path + ".x");
+      vent.position.y = number(require(c, v, path, "y"), path + ".y");
+      const YAML::Node* start = find(c, "start");
+      const YAML::Node* end = find(c, "end");
+      const double t0 = start ? number(*start, path + ".start") : 0.0;
+      const double t1 = end ? number(*end, path + ".end") : 1e300;
+      const YAML::Node& rate = require(c, v, path, "rate");
+      if (rate.IsSequence()) {
+        vent.rate.points = schedule(rate, path + ".rate");
+        vent.rate.start = t0;
+        vent.rate.end = t1;
+      } else {
+        vent.rate = RateSchedule::constant(number(rate, path + ".rate"), t0, t1);
+      }
+      s.vents.push_back(std::move(vent));
+    }
+  }
+
+  std::vector<std::pair<double, double>> schedule(const YAML::Node& n, const std::string& path) const {
+    if (n.size() == 0) fail("'" + path + "' needs at least one [time, rate] pair", n);
+    std::vector<std::pair<double, double>> pts;
+    for (std::size_t j = 0; j < n.size(); ++j) {
+      const YAML::Node& p = n[j];
+      const std::string pp = path + "[" + std::to_string(j) + "]";
+      if (!p.IsSequence() || p.size() != 2) fail("'" + pp + "' must be a [time s, rate m3/s] pair", p);
+      const double t = number(p[0], pp + "[0]");
+      const double r = number(p[1], pp + "[1]");
+      if (!pts.empty() && !(t > pts.back().first))
+        fail("'" + path + "': schedule times must be strictly increasing (" + std::to_string(t) + " s after " +
+                 std::to_string(pts.back().first) + " s)",
+             p);
+      pts.emplace_back(t, r);
+    }
+    return pts;
+  }
+
+  void lava(const YAML::Node& n, LavaProperties& l) const {
+    const Children c = children(n, "lava", {"density", "viscosity", "gravity"});
+    if (const YAML::Node* v = find(c, "density")) l.density = number(*v, "lava.density");
+    if (const YAML::Node* v = find(c, "viscosity")) l.viscosity = number(*v, "lava.viscosity");
+    if (const YAML::Node* v = find(c, "gravity")) l.gravity = number(*v, "lava.gravity");
+  }
+
+  void solver(const YAML::Node& n, SolverOptions& o) const {
+    const Children c = children(n, "solver",
+                                {"backend", "velocity", "kernel", "alpha", "particle_spacing", "reference_thickness",
+                                 "smoothing_ratio", "kernel_tail", "max_kernel_ratio", "cfl", "diffusion_number",
+                                 "min_thickness", "shifting", "max_particles", "threads"});
+    if (const YAML::Node* v = find(c, "backend"))
+      o.backend = choice<Backend>(*v, "solver.backend",
+                                  {{"auto", Backend::Auto}, {"cpu", Backend::Cpu}, {"cuda", Backend::Cuda}});
+    if (const YAML::Node* v = find(c, "velocity"))
+      o.velocity = choice<VelocityModel>(*v, "solver.velocity",
+                                         {{"green", VelocityModel::Green}, {"local", VelocityModel::Local}});
+    if (const YAML::Node* v = find(c, "kernel"))
+      o.kernel = choice<KernelKind>(*v, "solver.kernel", {{"exact", KernelKind::Exact}, {"series", KernelKind::Series}});
+    const std::pair<const char*, double SolverOptions::*> reals[] = {
+        {"alpha", &SolverOptions::alpha},
+        {"smoothing_ratio", &SolverOptions::smoothing_ratio},
+        {"kernel_tail", &SolverOptions::kernel_tail},
+        {"max_kernel_ratio", &SolverOptions::max_kernel_ratio},
+        {"cfl", &SolverOptions::cfl},
+        {"diffusion_number", &SolverOptions::diffusion_number},
+        {"min_thickness", &SolverOptions::min_thickness},
+        {"shifting", &SolverOptions::shifting}};
+    for (const auto& [key, member] : reals)
+      if (const YAML::Node* v = find(c, key)) o.*member = number(*v, join("solver", key));
+    if (const YAML::Node* v = find(c, "particle_spacing"))
+      o.particle_spacing = numberOrAuto(*v, "solver.particle_spacing");
+    if (const YAML::Node* v = find(c, "reference_thickness"))
+      o.reference_thickness = numberOrAuto(*v, "solver.reference_thickness");
+    if (const YAML::Node* v = find(c, "max_particles"))
+      o.max_particles = static_cast<std::size_t>(
+          integer(*v, "solver.max_particles", 1, std::numeric_limits<long long>::max()));
+    if (const YAML::Node* v = find(c, "threads")) {
+      o.threads = (v->IsScalar() && v->Scalar() == "auto")
+                      ? 0
+                      : static_cast<int>(integer(*v, "solver.threads", 0, std::numeric_limits<int>::max()));
+    }
+  }
+
+  void output(const YAML::Node& n, OutputOptions& o) const {
+    const Children c = children(n, "output", {"arrival_threshold", "monitor_interval"});
+    if (const YAML::Node* v = find(c, "arrival_threshold")) o.arrival_threshold = number(*v, "output.arrival_threshold");
+    if (const YAML::Node* v = find(c, "monitor_interval")) o.monitor_interval = numberOrAuto(*v, "output.monitor_interval");
+  }
+
+  std::string base_dir_;
+  std::string source_;
+};
+
+}  // namespace
+
+Scene parseScene(const std::string& yaml_text, const std::string& base_dir, const std::string& source) {
+  return SceneParser(base_dir, source).parse(yaml_text);
+}
+
+Scene loadScene(const std::string& path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) throw InputError("scene file not found: " + path);
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (!in) throw InputError("cannot read scene file: " + path);
+  return parseScene(text.str(), fs::absolute(path).parent_path().string(), path);
+}
+
+}  // namespace lava

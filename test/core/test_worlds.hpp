@@ -1,0 +1,60 @@
+// Analytic test worlds: terrains given by formulas, sampled on fine rasters, and particle lattices.
+#pragma once
+
+#include <cmath>
+#include <functional>
+#include <memory>
+
+#include "lava_forecast/core/kedadry_cordonnier_cpu.hpp"
+#include "lava_forecast/core/numerics.hpp"
+#include "lava_forecast/core/terrain.hpp"
+
+namespace lava {
+namespace testing_worlds {
+
+/// A terrain z = f(x, y) [m] on cols x rows cells of size dx [m], lower-left corner at (x0, y0).
+inline std::shared_ptr<Terrain> makeTerrain(int cols, int rows, double dx, double x0, double y0,
+                                            const std::function<double(double, double)>& f) {
+  Grid<double> g;
+  g.geo.cols = cols;
+  g.geo.rows = rows;
+  g.geo.dx = g.geo.dy = dx;
+  g.geo.x_min = x0;
+  g.geo.y_max = y0 + rows * dx;
+  g.data.resize(g.geo.size());
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c) g.at(c, r) = f(g.geo.cellCentreX(c), g.geo.cellCentreY(r));
+  return std::make_shared<Terrain>(std::move(g));
+}
+
+/// Numerics for a test: explicit spacing and particle volume, everything else at the defaults.
+inline Numerics makeNumerics(double spacing, double ref_thickness, VelocityModel v = VelocityModel::Green,
+                             double viscosity = 1000.0) {
+  Scene s;
+  s.lava.viscosity = viscosity;
+  s.duration = 1.0;
+  s.solver.particle_spacing = spacing;
+  s.solver.reference_thickness = ref_thickness;
+  s.solver.velocity = v;
+  Grid<double> g;
+  g.geo.cols = g.geo.rows = 2;
+  g.data.assign(4, 0.0);
+  return deriveNumerics(s, Terrain(g));
+}
+
+/// Square lattice of spacing a [m] over [x0, x1) x [y0, y1), each particle holding h a^2 [m3].
+inline void fillLattice(Solver& s, double x0, double x1, double y0, double y1, double a, double h,
+                        const std::function<bool(double, double)>& keep = {}) {
+  std::vector<Vec2> pos;
+  std::vector<double> vol;
+  for (double y = y0 + 0.5 * a; y < y1; y += a)
+    for (double x = x0 + 0.5 * a; x < x1; x += a)
+      if (!keep || keep(x, y)) {
+        pos.push_back({x, y});
+        vol.push_back(h * a * a);
+      }
+  s.addParticles(pos, vol);
+}
+
+}  // namespace testing_worlds
+}  // namespace lava

@@ -1,0 +1,231 @@
+// Scene YAML parsing: the CLI's file format.
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "lava_forecast/core/types.hpp"
+#include "lava_forecast/io/scene_yaml.hpp"
+#include "test_support.hpp"
+
+using lava::InputError;
+using lava::Scene;
+using lava_test::ScratchDir;
+
+namespace {
+
+/// A folder holding a (dummy) terrain file, since the parser only checks that the file exists.
+class SceneYaml : public ::testing::Test {
+ protected:
+  void SetUp() override { dir_.write("dem.tif", "placeholder"); }
+
+  Scene parse(const std::string& yaml) { return lava::parseScene(yaml, dir_.path().string(), "test.yaml"); }
+  /// The InputError message for `yaml`; fails the test when it parses.
+  std::string error(const std::string& yaml) {
+    try {
+      parse(yaml);
+    } catch (const InputError& e) {
+      return e.what();
+    }
+    ADD_FAILURE() << "no InputError for:\n" << yaml;
+    return {};
+  }
+  void expectError(const std::string& yaml, std::initializer_list<std::string> parts) {
+    const std::string msg = error(yaml);
+    for (const std::string& p : parts) EXPECT_NE(msg.find(p), std::string::npos) << "'" << p << "' not in: " << msg;
+  }
+
+  ScratchDir dir_;
+};
+
+const std::string kVents = "vents:\n  - {x: 562650.0, y: 5116370.0, rate: 50.0}\n";
+const std::string kValid = "terrain: {file: dem.tif}\n" + kVents + "duration: 21600.0\n";
+
+TEST_F(SceneYaml, FullSceneWithConstantRateAndSchedule) {
+  const Scene s = parse(R"(
+terrain: {file: dem.tif}
+vents:
+  - {x: 562650.0, y: 5116370.0, rate: 50.0, start: 10.0, end: 21600.0}
+  - id: north
+    x: 562000
+    y: 5117000
+    rate: [[0, 10.0], [3600, 50.0], [7200, 0]]
+    start: 60
+lava: {density: 2500.0, viscosity: 1.0e4, gravity: 9.8}
+duration: 21600.0
+solver:
+  backend: cpu
+  velocity: local
+  kernel: series
+  alpha: 3
+  particle_spacing: 7.5
+  reference_thickness: auto
+  smoothing_ratio: 2.5
+  kernel_tail: 1e-4
+  max_kernel_ratio: 4
+  cfl: 0.25
+  diffusion_number: 0.1
+  min_thickness: 0.01
+  max_particles: 1e6
+  threads: 2
+output: {arrival_threshold: 0.5, monitor_interval: 30}
+)");
+  EXPECT_EQ(s.terrain_file, (dir_.path() / "dem.tif").lexically_normal().string());
+  ASSERT_EQ(s.vents.size(), 2u);
+  EXPECT_EQ(s.vents[0].id, "vent0");
+  EXPECT_EQ(s.vents[0].position.x, 562650.0);
+  EXPECT_EQ(s.vents[0].position.y, 5116370.0);
+  EXPECT_EQ(s.vents[0].rate.start, 10.0);
+  EXPECT_EQ(s.vents[0].rate.end, 21600.0);
+  EXPECT_DOUBLE_EQ(s.vents[0].rate.rate(100.0), 50.0);
+  EXPECT_EQ(s.vents[1].id, "north");
+  ASSERT_EQ(s.vents[1].rate.points.size(), 3u);
+  EXPECT_EQ(s.vents[1].rate.points[1].first, 3600.0);
+  EXPECT_EQ(s.vents[1].rate.points[1].second, 50.0);
+  EXPECT_EQ(s.vents[1].rate.start, 60.0);
+  EXPECT_EQ(s.vents[1].rate.end, 1e300);
+  EXPECT_DOUBLE_EQ(s.vents[1].rate.rate(1800.0), 30.0);
+  EXPECT_EQ(s.lava.density, 2500.0);
+  EXPECT_EQ(s.lava.viscosity, 1e4);
+  EXPECT_EQ(s.lava.gravity, 9.8);
+  EXPECT_EQ(s.duration, 21600.0);
+  EXPECT_EQ(s.solver.backend, lava::Backend::Cpu);
+  EXPECT_EQ(s.solver.velocity, lava::VelocityModel::Local);
+  EXPECT_EQ(s.solver.kernel, lava::KernelKind::Series);
+  EXPECT_EQ(s.solver.alpha, 3.0);
+  EXPECT_EQ(s.solver.particle_spacing, 7.5);
+  EXPECT_EQ(s.solver.reference_thickness, 0.0);
+  EXPECT_EQ(s.solver.smoothing_ratio, 2.5);
+  EXPECT_EQ(s.solver.kernel_tail, 1e-4);
+  EXPECT_EQ(s.solver.max_kernel_ratio, 4.0);
+  EXPECT_EQ(s.solver.cfl, 0.25);
+  EXPECT_EQ(s.solver.diffusion_number, 0.1);
+  EXPECT_EQ(s.solver.min_thickness, 0.01);
+  EXPECT_EQ(s.solver.max_particles, 1000000u);
+  EXPECT_EQ(s.solver.threads, 2);
+  EXPECT_EQ(s.output.arrival_threshold, 0.5);
+  EXPECT_EQ(s.output.monitor_interval, 30.0);
+}
+
+TEST_F(SceneYaml, MinimalSceneTakesDefaults) {
+  const Scene s = parse(kValid);
+  const lava::SolverOptions def_solver;
+  const lava::LavaProperties def_lava;
+  EXPECT_EQ(s.solver.backend, def_solver.backend);
+  EXPECT_EQ(s.solver.cfl, def_solver.cfl);
+  EXPECT_EQ(s.solver.max_particles, def_solver.max_particles);
+  EXPECT_EQ(s.lava.viscosity, def_lava.viscosity);
+  EXPECT_EQ(s.vents[0].rate.start, 0.0);
+  EXPECT_EQ(s.vents[0].rate.end, 1e300);
+  EXPECT_EQ(s.output.arrival_threshold, lava::OutputOptions().arrival_threshold);
+}
+
+TEST_F(SceneYaml, AbsoluteTerrainPathIsKept) {
+  const std::string abs = (dir_.path() / "dem.tif").string();
+  const Scene s = lava::parseScene("terrain: {file: '" + abs + "'}\n" + kVents + "duration: 1\n", "/nonexistent",
+                                   "x.yaml");
+  EXPECT_EQ(s.terrain_file, abs);
+}
+
+TEST_F(SceneYaml, LoadSceneResolvesTerrainAgainstTheSceneFolder) {
+  lava_test::fs::create_directories(dir_.path() / "scenes");
+  const std::string p = dir_.write("scenes/s.yaml", "terrain: {file: ../dem.tif}\n" + kVents + "duration: 5\n");
+  const Scene s = lava::loadScene(p);
+  EXPECT_EQ(s.terrain_file, (dir_.path() / "dem.tif").lexically_normal().string());
+  EXPECT_EQ(s.duration, 5.0);
+
+  const std::string missing = dir_ / "nope.yaml";
+  try {
+    lava::loadScene(missing);
+    FAIL() << "no InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(missing), std::string::npos) << e.what();
+  }
+  const std::string bad = dir_.write("bad.yaml", kValid + "colour: red\n");
+  try {
+    lava::loadScene(bad);
+    FAIL() << "no InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("unknown key 'colour' in " + bad), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(SceneYaml, UnknownKeysNameTheirPath) {
+  expectError(kValid + "colour: red\n", {"unknown key 'colour'", "test.yaml"});
+  expectError(kValid + "solver: {backend: cpu, foo: 1}\n", {"unknown key 'solver.foo'", "test.yaml"});
+  expectError(kValid + "lava: {density: 2600, temperature: 1100}\n", {"unknown key 'lava.temperature'"});
+  expectError(kValid + "output: {arrival: 1}\n", {"unknown key 'output.arrival'"});
+  expectError("terrain: {file: dem.tif, band: 2}\n" + kVents + "duration: 1\n", {"unknown key 'terrain.band'"});
+  expectError("terrain: {file: dem.tif}\nvents:\n  - {x: 1, y: 2, rate: 3, colour: red}\nduration: 1\n",
+              {"unknown key 'vents[0].colour'"});
+}
+
+TEST_F(SceneYaml, MissingRequiredKeys) {
+  expectError("terrain: {file: dem.tif}\n" + kVents, {"missing required key 'duration'"});
+  expectError(kVents + "duration: 1\n", {"missing required key 'terrain'"});
+  expectError("terrain: {}\n" + kVents + "duration: 1\n", {"missing required key 'terrain.file'"});
+  expectError("terrain: {file: dem.tif}\nduration: 1\n", {"missing required key 'vents'"});
+  expectError("terrain: {file: dem.tif}\nvents:\n  - {x: 1, rate: 3}\nduration: 1\n",
+              {"missing required key 'vents[0].y'"});
+  expectError("", {"empty scene"});
+}
+
+TEST_F(SceneYaml, MissingTerrainFile) {
+  expectError("terrain: {file: nowhere/dem.tif}\n" + kVents + "duration: 1\n",
+              {"terrain file not found: ", "nowhere/dem.tif"});
+}
+
+TEST_F(SceneYaml, WrongTypesNameTheKey) {
+  expectError("terrain: {file: dem.tif}\n" + kVents + "duration: long\n", {"'duration' must be a number", "long"});
+  expectError(kValid + "solver: {cfl: [1, 2]}\n", {"'solver.cfl' must be a number"});
+  expectError(kValid + "solver: {threads: 1.5}\n", {"'solver.threads' must be an integer"});
+  expectError(kValid + "solver: {max_particles: 0}\n", {"'solver.max_particles' must be between"});
+  expectError(kValid + "solver: 3\n", {"'solver' must be a mapping"});
+  expectError("terrain: dem.tif\n" + kVents + "duration: 1\n", {"'terrain' must be a mapping"});
+  expectError("terrain: {file: dem.tif}\nvents: {x: 1}\nduration: 1\n", {"'vents' must be a list"});
+  expectError("terrain: {file: dem.tif}\nvents:\n  - {x: east, y: 2, rate: 3}\nduration: 1\n",
+              {"'vents[0].x' must be a number"});
+  expectError(kValid + "lava: {viscosity: }\n", {"'lava.viscosity' must be a number"});
+}
+
+TEST_F(SceneYaml, EnumValues) {
+  expectError(kValid + "solver: {backend: gpu}\n", {"'solver.backend' has unknown value 'gpu'", "auto, cpu, cuda"});
+  expectError(kValid + "solver: {velocity: fast}\n", {"'solver.velocity' has unknown value 'fast'"});
+  expectError(kValid + "solver: {kernel: approx}\n", {"'solver.kernel' has unknown value 'approx'"});
+  EXPECT_EQ(parse(kValid + "solver: {backend: cuda}\n").solver.backend, lava::Backend::Cuda);
+  EXPECT_EQ(parse(kValid + "solver: {backend: auto}\n").solver.backend, lava::Backend::Auto);
+}
+
+TEST_F(SceneYaml, ScheduleMustBeStrictlyIncreasingPairs) {
+  const std::string head = "terrain: {file: dem.tif}\nduration: 100\nvents:\n";
+  expectError(head + "  - {x: 1, y: 2, rate: [[0, 1], [10, 2], [10, 3]]}\n",
+              {"'vents[0].rate'", "strictly increasing"});
+  expectError(head + "  - {x: 1, y: 2, rate: [[0, 1], [20, 2], [10, 3]]}\n", {"strictly increasing"});
+  expectError(head + "  - {x: 1, y: 2, rate: [[0, 1, 2]]}\n", {"'vents[0].rate[0]' must be a [time s, rate m3/s] pair"});
+  expectError(head + "  - {x: 1, y: 2, rate: []}\n", {"'vents[0].rate' needs at least one"});
+}
+
+// The messages come from validateScene (core); only their gist is checked here.
+TEST_F(SceneYaml, ValidateSceneRejectsNegativeRateAndDuration) {
+  expectError("terrain: {file: dem.tif}\nvents:\n  - {x: 1, y: 2, rate: -5}\nduration: 100\n",
+              {"negative", "test.yaml"});
+  expectError("terrain: {file: dem.tif}\nvents:\n  - {x: 1, y: 2, rate: [[0, 1], [10, -2]]}\nduration: 100\n",
+              {"negative", "test.yaml"});
+  expectError("terrain: {file: dem.tif}\n" + kVents + "duration: -1\n", {"duration", "test.yaml"});
+  expectError("terrain: {file: dem.tif}\n" + kVents + "duration: 0\n", {"duration", "test.yaml"});
+  expectError(kValid + "lava: {viscosity: -3}\n", {"viscosity", "test.yaml"});
+}
+
+TEST_F(SceneYaml, EmptyVentListIsRefused) {
+  expectError("terrain: {file: dem.tif}\nvents: []\nduration: 100\n", {"'vents' is empty", "test.yaml"});
+}
+
+TEST_F(SceneYaml, DuplicateKeysAndVentIds) {
+  expectError(kValid + "duration: 5\n", {"duplicate key 'duration'"});
+  expectError("terrain: {file: dem.tif}\nvents:\n  - {id: a, x: 1, y: 2, rate: 3}\n  - {id: a, x: 1, y: 2, rate: 3}\n"
+              "duration: 1\n",
+              {"duplicate vent id 'a'"});
+}
+
+TEST_F(SceneYaml, InvalidYamlSaysWhere) { expectError(kValid + "solver: {backend: [cpu\n", {"invalid YAML", "line"}); }
+
+}  // namespace
