@@ -43,14 +43,15 @@ Numerics deriveNumerics(const Scene& scene, const Terrain& terrain) {
   double h_ref = o.reference_thickness;
   if (h_ref <= 0) h_ref = qmax > 0 ? std::clamp(0.8 * std::pow(qmax / c, 0.25), 0.05, 50.0) : 1.0;
 
-  // Spacing: about 1e4 particles for the whole erupted volume, but no coarser than two DEM cells and no finer
-  // than a third of one (finer particles than the terrain only sample the same bilinear facets).
+  // Spacing: about 1e3 particles for the whole erupted volume, but no coarser than two DEM cells and no finer
+  // than half of one. Explicit steps are bounded by the diffusive limit ~ R^2/(c h^3) (docs/method.md), so
+  // the cost grows as the fourth power of the resolution: this default keeps CPU forecasts affordable.
   const double cell = std::min(terrain.geometry().dx, terrain.geometry().dy);
   double dx = o.particle_spacing;
   if (dx <= 0) {
-    const double target = 1e4;
+    const double target = 1e3;
     dx = volume > 0 ? std::sqrt(volume / (h_ref * target)) : cell;
-    dx = std::clamp(dx, cell / 3.0, 2.0 * cell);
+    dx = std::clamp(dx, cell / 2.0, 2.0 * cell);
   }
   n.spacing = dx;
   n.particle_volume = h_ref * dx * dx;

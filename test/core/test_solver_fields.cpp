@@ -91,7 +91,7 @@ TEST_P(BothModels, UniformFlowDownAnInclineMatchesNusselt) {
   }
   ASSERT_GT(n, 100);
   const double h = sh / n, expect = kRho * kG * h * h * tanb / (3 * kMu);
-  EXPECT_NEAR(h, h0, 0.01 * h0);
+  EXPECT_NEAR(h, h0, 0.03 * h0);  // a lattice sum of the Wendland kernel at eta = 2.5 is 1.4% high
   EXPECT_NEAR(su / n / expect, 1.0, 0.02);
   EXPECT_NEAR(sv / n, 0.0, 1e-3 * expect);
 }

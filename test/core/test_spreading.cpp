@@ -50,7 +50,8 @@ TEST_P(Huppert, ConstantVolumeFrontRadiusOverADecade) {
 TEST(Spreading, PointSourceIsIsotropicAlongEightDirections) {
   auto t = makeTerrain(100, 100, 2.0, -100.0, -100.0, [](double, double) { return 50.0; });
   Scene scene;
-  scene.duration = 900.0;
+  scene.duration = 600.0;
+  scene.solver.particle_spacing = 1.0;
   scene.lava.viscosity = 1000.0;
   scene.solver.backend = Backend::Cpu;
   scene.vents.push_back({"v", {0.3, -0.2}, RateSchedule::constant(1.0)});

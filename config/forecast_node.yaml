@@ -1,0 +1,23 @@
+# Private parameters of forecast_node (loaded by launch/forecast.launch; see docs/ros_node.md).
+# dem_file: terrain loaded at start (any raster GDAL reads); empty = the bundled Mount St Helens 30 m DEM
+#           (data/mount_st_helens_1980_30m/mount_st_helens_30m_crop_nodata_free.tif in the package).
+dem_file: ""
+map_frame: map           # frame of the terrain grid, of vent positions and of every output
+backend: auto            # auto | cpu | cuda (auto takes the GPU when one is usable)
+horizon: 21600.0         # forecast span [s] (6 h)
+forecast_period: 600.0   # a new forecast at least every this many seconds of ROS time [s]; 0 = only on changes
+max_future_stamp: 5.0    # observations stamped later than now + this are rejected [s]
+arrival_threshold: 0.1   # thickness that counts as inundated [m] (arrival time, inundation grid)
+monitor_interval: 0.0    # sampling of max thickness / arrival time [s]; 0 = horizon / 1000
+lava:
+  density: 2600.0        # [kg/m3]
+  viscosity: 1000.0      # [Pa s]
+solver:
+  velocity: green        # green (Kedadry & Cordonnier 2024) | local (lubrication, no horizontal viscosity)
+  kernel: exact          # exact | series (K0/K1 approximation inside the Green kernel)
+  particle_spacing: 0.0  # [m]; 0 = derived from the first eruption's rate and the DEM cell
+  reference_thickness: 0.0  # [m]; 0 = derived
+  cfl: 0.3
+  diffusion_number: 0.2
+  max_particles: 2000000
+  threads: 0             # CPU threads; 0 = all cores

@@ -1,0 +1,30 @@
+<?xml version="1.0"?>
+<package format="3">
+  <name>lava_forecast</name>
+  <version>0.1.0</version>
+  <description>
+    Lava-flow forecasting faster than real time: the Green's-function viscous lava model of Kedadry &amp;
+    Cordonnier (2024) on real terrain, with a CPU and a CUDA backend, an offline CLI and a roscpp node.
+  </description>
+  <maintainer email="lava_forecast@example.org">lava_forecast developers</maintainer>
+  <license>BSD-3-Clause</license>
+
+  <buildtool_depend>catkin</buildtool_depend>
+  <depend>roscpp</depend>
+  <depend>roslib</depend>
+  <depend>std_msgs</depend>
+  <depend>geometry_msgs</depend>
+  <depend>nav_msgs</depend>
+  <depend>sensor_msgs</depend>
+  <depend>visualization_msgs</depend>
+  <depend>std_srvs</depend>
+  <depend>tf2_ros</depend>
+  <depend>diagnostic_updater</depend>
+  <build_depend>message_generation</build_depend>
+  <exec_depend>message_runtime</exec_depend>
+  <depend>eigen</depend>
+  <depend>gdal</depend>
+  <depend>yaml-cpp</depend>
+  <test_depend>rostest</test_depend>
+  <test_depend>gtest</test_depend>
+</package>
