@@ -247,3 +247,17 @@ TEST(Raster, LoadTerrainKeepsTheGrid) {
 }
 
 }  // namespace
+
+TEST(Raster, UsgsDemReadsLikeItsGeoTiffConversion) {
+  // The GeoTIFF was made from this .dem by gdal_translate (data/README.md): same posts, same nodata.
+  const Grid<double> dem = lava::readRaster(kData + "SainteHelens.dem");
+  const Grid<double> tif = lava::readRaster(kData + "mount_st_helens_30m.tif");
+  EXPECT_TRUE(dem.geo.sameGrid(tif.geo)) << dem.geo.cols << "x" << dem.geo.rows << " at " << dem.geo.x_min << ", "
+                                         << dem.geo.y_max;
+  ASSERT_EQ(dem.data.size(), tif.data.size());
+  for (std::size_t i = 0; i < dem.data.size(); ++i) {
+    if (std::isnan(tif.data[i])) ASSERT_TRUE(std::isnan(dem.data[i])) << "cell " << i;
+    else ASSERT_EQ(dem.data[i], tif.data[i]) << "cell " << i;
+  }
+  EXPECT_FALSE(dem.geo.crs.empty());
+}
