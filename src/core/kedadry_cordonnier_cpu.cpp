@@ -5,6 +5,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "lava_forecast/core/deposit.hpp"
 #include "lava_forecast/core/fixed_point.hpp"
 #include "lava_forecast/core/green_kernel.hpp"
 #include "lava_forecast/core/sph_kernel.hpp"
@@ -288,30 +289,7 @@ std::vector<double> KedadryCordonnier2024Cpu::clearance(const std::vector<Vec2>&
 }
 
 void KedadryCordonnier2024Cpu::depositVolume(const RasterGeometry& geo, std::vector<double>& cell_volume) const {
-  cell_volume.resize(geo.size(), 0.0);
-  std::vector<std::pair<std::size_t, double>> w;
-  for (std::size_t i = 0; i < p_.size(); ++i) {
-    const double x = p_.x[i], y = p_.y[i];
-    const double R = p_.support[i] > 0 ? p_.support[i] : num_.support;
-    const int rc = static_cast<int>(std::ceil(R / geo.dx)) + 1, rr = static_cast<int>(std::ceil(R / geo.dy)) + 1;
-    const int c0 = geo.colOf(x), r0 = geo.rowOf(y);
-    w.clear();
-    double sum = 0.0;
-    for (int r = std::max(0, r0 - rr); r <= std::min(geo.rows - 1, r0 + rr); ++r) {
-      for (int c = std::max(0, c0 - rc); c <= std::min(geo.cols - 1, c0 + rc); ++c) {
-        const double cx = geo.cellCentreX(c), cy = geo.cellCentreY(r);
-        const double wk = wendland::value(std::hypot(cx - x, cy - y), R);
-        if (wk <= 0 || !terrain_->valid(cx, cy)) continue;
-        w.emplace_back(static_cast<std::size_t>(r) * geo.cols + c, wk);
-        sum += wk;
-      }
-    }
-    if (sum > 0) {
-      for (const auto& [cell, wk] : w) cell_volume[cell] += p_.volume[i] * (wk / sum);
-    } else if (c0 >= 0 && c0 < geo.cols && r0 >= 0 && r0 < geo.rows) {
-      cell_volume[static_cast<std::size_t>(r0) * geo.cols + c0] += p_.volume[i];  // kernel smaller than a cell
-    }
-  }
+  depositParticles(p_, num_.support, *terrain_, geo, cell_volume);
 }
 
 }  // namespace lava

@@ -1,0 +1,111 @@
+// The default scene (Mount St Helens crater, 50 m3/s for 6 h, config/scenes/st_helens.yaml) forecast with each
+// backend in the same run: wall time, particles, steps, speed-up over real time, and how far the GPU's rasters
+// lie from the CPU's. Reads the bundled ESRI ASCII copy of the DEM, so it needs neither GDAL nor ROS (the GPU
+// machine has neither). A benchmark: it prints what it measured and asserts nothing.
+//
+//   lava_scene_bench [--duration S] [--spacing M] [--backends cuda,cpu] [--dem FILE.asc]
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "lava_forecast/core/ascii_grid.hpp"
+#include "lava_forecast/core/forecast_driver.hpp"
+#include "lava_forecast/core/solver.hpp"
+#include "lava_forecast/core/terrain.hpp"
+
+using namespace lava;
+
+namespace {
+
+struct Result {
+  std::string backend;
+  ForecastSummary summary;
+  ForecastFields fields;
+};
+
+/// The default scene's vent and lava (config/scenes/st_helens.yaml), built in code: the YAML reader is in the
+/// GDAL-side I/O library.
+Scene defaultScene(double duration, double spacing, Backend backend) {
+  Scene s;
+  s.lava.density = 2600.0;
+  s.lava.viscosity = 1000.0;
+  s.duration = duration;
+  s.vents.push_back({"crater_floor", {562650.0, 5116370.0}, RateSchedule::constant(50.0, 0.0, 21600.0)});
+  s.solver.backend = backend;
+  s.solver.particle_spacing = spacing;
+  s.output.arrival_threshold = 0.1;
+  return s;
+}
+
+double maxAbsDiff(const Grid<float>& a, const Grid<float>& b) {
+  double m = 0;
+  for (std::size_t i = 0; i < a.data.size(); ++i) {
+    const double d = std::abs(double(a.data[i]) - double(b.data[i]));
+    if (std::isfinite(d)) m = std::max(m, d);
+  }
+  return m;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  double duration = 21600.0, spacing = 0.0;
+  std::string backends = "cuda,cpu";
+  std::string dem = std::string(LAVA_SOURCE_DIR) + "/data/mount_st_helens_1980_30m/mount_st_helens_30m_crop_nodata_free.asc";
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--duration") && i + 1 < argc) duration = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--spacing") && i + 1 < argc) spacing = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--backends") && i + 1 < argc) backends = argv[++i];
+    else if (!std::strcmp(argv[i], "--dem") && i + 1 < argc) dem = argv[++i];
+    else {
+      std::fprintf(stderr, "usage: %s [--duration S] [--spacing M] [--backends cuda,cpu] [--dem FILE.asc]\n", argv[0]);
+      return 2;
+    }
+  }
+  auto terrain = std::make_shared<const Terrain>(readAsciiGrid(dem));
+  std::vector<Result> results;
+  std::stringstream list(backends);
+  std::string name;
+  while (std::getline(list, name, ',')) {
+    const Backend b = name == "cuda" ? Backend::Cuda : Backend::Cpu;
+    std::string why;
+    if (b == Backend::Cuda && !cudaAvailable(&why)) {
+      std::printf("# cuda: skipped (%s)\n", why.c_str());
+      continue;
+    }
+    ForecastDriver d(terrain, defaultScene(duration, spacing, b));
+    std::printf("# %s: spacing %.2f m, support %.2f m\n", d.solver().name(), d.summary().numerics.spacing,
+                d.summary().numerics.support);
+    std::fflush(stdout);
+    d.run(duration, [](const Progress& p) {
+      std::printf("#   sim %7.0f s  particles %zu  speed %.0fx\n", p.sim_time, p.particles, p.speedup());
+      std::fflush(stdout);
+    }, 30.0);
+    results.push_back({d.solver().name(), d.summary(), d.fields()});
+  }
+  std::printf("\n| backend | sim [s] | wall [s] | speed-up | particles | steps | steps/s | dt min..max [s] | erupted [m3] |"
+              " volume error | inundated [km2] | max h [m] |\n|---|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|\n");
+  for (const Result& r : results) {
+    const ForecastSummary& s = r.summary;
+    std::printf("| %s | %.0f | %.2f | %.0f | %zu | %zu | %.0f | %.3g..%.3g | %.6g | %.1e | %.4f | %.2f |\n",
+                r.backend.c_str(), s.sim_time, s.wall_time, s.sim_time / s.wall_time, s.particles, s.steps,
+                s.steps / s.wall_time, s.dt_min, s.dt_max, s.budget.erupted, s.budget.relativeError(),
+                s.inundated_area * 1e-6, s.max_thickness);
+  }
+  if (results.size() == 2) {
+    const Result &a = results[0], &b = results[1];
+    std::printf("\n%s vs %s: max |thickness diff| %.3f m, max |max-thickness diff| %.3f m, inundated area ratio "
+                "%.4f, resident volume ratio %.9f\n", a.backend.c_str(), b.backend.c_str(),
+                maxAbsDiff(a.fields.thickness, b.fields.thickness),
+                maxAbsDiff(a.fields.max_thickness, b.fields.max_thickness),
+                a.summary.inundated_area / b.summary.inundated_area,
+                a.summary.budget.resident / b.summary.budget.resident);
+  }
+  return 0;
+}

@@ -1,0 +1,69 @@
+// CUDA backend of the Green-kernel lava model (issue 4). Plain C++: no CUDA types cross this header, so the core,
+// the tests and the benchmark include it with the host compiler. The device state lives behind `Impl`
+// (src/cuda/kedadry_cordonnier_cuda.cu).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "lava_forecast/core/solver.hpp"
+
+namespace lava {
+
+/// True when the CUDA runtime reports at least one device. Never throws: with no driver (cudaGetDeviceCount
+/// fails, e.g. error 35) or no device it returns false and says why in `why`.
+bool cudaDeviceUsable(std::string* why);
+
+/// The factory's seam (core/solver_factory.cpp): a KedadryCordonnier2024Cuda on device 0.
+std::unique_ptr<Solver> makeCudaSolver(const Numerics& num, std::shared_ptr<const Terrain> terrain);
+
+/// Same physics as KedadryCordonnier2024Cpu (computeFields/advance), with the state kept on the GPU.
+/// Precision: double in every kernel (the CPU's arithmetic, step for step), int64 fixed point for thickness.
+class KedadryCordonnier2024Cuda final : public Solver {
+ public:
+  KedadryCordonnier2024Cuda(const Numerics& num, std::shared_ptr<const Terrain> terrain);
+  ~KedadryCordonnier2024Cuda() override;
+  KedadryCordonnier2024Cuda(const KedadryCordonnier2024Cuda&) = delete;
+  KedadryCordonnier2024Cuda& operator=(const KedadryCordonnier2024Cuda&) = delete;
+
+  const char* name() const override { return "cuda"; }
+  void setTerrain(std::shared_ptr<const Terrain> terrain) override;
+  void addParticles(const std::vector<Vec2>& positions, const std::vector<double>& volumes) override;
+  void setParticles(const ParticleSet& particles) override;
+  ParticleSet particles() const override;
+  std::size_t size() const override;
+  double time() const override;
+  void setTime(double t) override;
+  StepStats advance(double t_target) override;
+  double residentVolume() const override;
+  double outflowVolume() const override;
+  void setOutflowVolume(double v) override;
+  std::vector<double> clearance(const std::vector<Vec2>& points, double radius) const override;
+  void depositVolume(const RasterGeometry& geo, std::vector<double>& cell_volume) const override;
+
+  /// One evaluation of the fields at the current positions (particles are not moved, none are removed);
+  /// returns the stable step [s]. Mirrors KedadryCordonnier2024Cpu::computeFields for tests and the benchmark.
+  double computeFields();
+
+  /// Phases timed with cudaEvents when profiling is on (adds a device synchronisation per phase).
+  enum Phase { kSort = 0, kThickness, kGradient, kConvolution, kAdvection, kCompaction, kPhaseCount };
+  static const char* phaseName(int phase);
+  void setProfiling(bool on);
+  /// Accumulated milliseconds per phase since the last resetProfile(); and neighbour pairs visited (r < radius)
+  /// by the thickness, gradient and convolution loops.
+  std::array<double, kPhaseCount> phaseMilliseconds() const;
+  std::uint64_t pairInteractions() const;
+  void resetProfile();
+  /// Device name, for reports.
+  std::string deviceName() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> d_;
+  std::shared_ptr<const Terrain> terrain_;
+};
+
+}  // namespace lava

@@ -1,0 +1,1159 @@
+// CUDA backend of the Kedadry & Cordonnier (2024) Green-kernel model: the physics of
+// src/core/kedadry_cordonnier_cpu.cpp, kernel for kernel, with the particle state kept on the device.
+//
+// One step on the device (no host round trip):
+//   sort        bbox (cub::DeviceReduce) -> gridSetupDevice -> keysDevice -> cub::DeviceRadixSort::SortPairs ->
+//               gatherDevice (particle arrays into cell order, so neighbour loops read contiguous memory) ->
+//               cellRangesDevice (start/end of each cell in the sorted order)
+//   thickness   thicknessDevice   Wendland summation, int64 fixed point, adaptive support with the min-neighbour rule
+//   gradient    gradientDevice    corrected surface gradient, fallback, spiky concentration gradient, q0, u0
+//   convolution velocityDevice    Green-kernel Shepard flux, velocity cap, per-particle stable dt
+//               -> cub::DeviceReduce::Min into device memory -> stepControlDevice (dt, t, stats on the device)
+//   advection   advectDevice      forward Euler + shifting, wrap, nodata/off-map particles flagged dead and their
+//                                 volume added to the device outflow (double)
+// Dead particles keep their last valid position and get the key past the last cell, so they sort to the end and
+// no neighbour loop sees them; cub::DeviceSelect::Flagged compacts them away once per batch of steps, which is
+// also the only point where the host reads the step state (time, step count, error flag, particle count).
+//
+// Precision: double throughout (the CPU's arithmetic), int64 fixed point for thickness (bit-identical to the CPU
+// for identical neighbourhoods). The one intended difference from the CPU is the index used to part exactly
+// coincident particles (sorted index here, insertion index there).
+#include "lava_forecast/cuda/cuda_solver.hpp"
+
+#include <cuda_runtime.h>
+#include <math_constants.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+#include <cub/device/device_radix_sort.cuh>
+#include <cub/device/device_reduce.cuh>
+#include <cub/device/device_select.cuh>
+
+#include "lava_forecast/core/deposit.hpp"
+#include "lava_forecast/core/fixed_point.hpp"
+#include "lava_forecast/core/green_kernel.hpp"
+#include "lava_forecast/core/neighbor_grid.hpp"
+#include "lava_forecast/core/sph_kernel.hpp"
+
+#define LAVA_CUDA_CHECK(expr)                                                                                    \
+  do {                                                                                                           \
+    const cudaError_t lava_err_ = (expr);                                                                        \
+    if (lava_err_ != cudaSuccess)                                                                                \
+      throw std::runtime_error(std::string(__FILE__) + ":" + std::to_string(__LINE__) + ": " #expr ": " +        \
+                               cudaGetErrorName(lava_err_) + " (" + cudaGetErrorString(lava_err_) + ")");        \
+  } while (0)
+/// After every kernel launch: configuration errors at once; LAVA_CUDA_SYNC_CHECK=1 builds also synchronise.
+#ifdef LAVA_CUDA_SYNC_CHECK
+#define LAVA_CUDA_LAUNCH_CHECK()                 \
+  do {                                           \
+    LAVA_CUDA_CHECK(cudaGetLastError());         \
+    LAVA_CUDA_CHECK(cudaDeviceSynchronize());    \
+  } while (0)
+#else
+#define LAVA_CUDA_LAUNCH_CHECK() LAVA_CUDA_CHECK(cudaGetLastError())
+#endif
+
+namespace lava {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr int kMinNeighbours = 7;  // as the CPU
+constexpr int kBlock = 128;
+
+inline unsigned blocksFor(std::size_t n) { return static_cast<unsigned>((n + kBlock - 1) / kBlock); }
+
+// ------------------------------------------------------------------ small device helpers (std:: semantics) --
+__device__ __forceinline__ double dmin(double a, double b) { return b < a ? b : a; }  // std::min
+__device__ __forceinline__ double dmax(double a, double b) { return a < b ? b : a; }  // std::max
+__device__ __forceinline__ double dclamp(double v, double lo, double hi) { return v < lo ? lo : (hi < v ? hi : v); }
+__device__ __forceinline__ int iclamp(int v, int lo, int hi) { return v < lo ? lo : (hi < v ? hi : v); }
+
+// ------------------------------------------------------------------ terrain (core/terrain.cpp on the device) --
+struct DevTerrain {
+  const double* z = nullptr;
+  int cols = 0, rows = 0;
+  double x_min = 0, y_max = 0, dx = 1, dy = 1;
+  bool px = false, py = false;
+
+  __device__ double xMax() const { return x_min + cols * dx; }
+  __device__ double yMin() const { return y_max - rows * dy; }
+  __device__ double at(int c, int r) const { return z[static_cast<std::size_t>(r) * cols + c]; }
+  __device__ int colOf(double x) const { return static_cast<int>(floor((x - x_min) / dx)); }
+  __device__ int rowOf(double y) const { return static_cast<int>(floor((y_max - y) / dy)); }
+
+  __device__ void wrap(double& x, double& y) const {
+    if (px) {
+      const double L = cols * dx;
+      x = x_min + (x - x_min) - L * floor((x - x_min) / L);
+    }
+    if (py) {
+      const double L = rows * dy;
+      const double ymin = yMin();
+      y = ymin + (y - ymin) - L * floor((y - ymin) / L);
+    }
+  }
+  __device__ bool valid(double x, double y) const {
+    wrap(x, y);
+    if (!(x >= x_min && x < xMax() && y > yMin() && y <= y_max)) return false;
+    const int c = min(colOf(x), cols - 1), r = min(rowOf(y), rows - 1);
+    return !isnan(at(c, r));
+  }
+  __device__ bool stencil(double x, double y, double v[4], double& tx, double& ty) const {
+    wrap(x, y);
+    if (!(x >= x_min && x < xMax() && y > yMin() && y <= y_max)) return false;
+    const int cc = min(colOf(x), cols - 1), cr = min(rowOf(y), rows - 1);
+    const double own = at(cc, cr);
+    if (isnan(own)) return false;
+    const double fx = (x - x_min) / dx - 0.5, fy = (y_max - y) / dy - 0.5;
+    int i0 = static_cast<int>(floor(fx)), j0 = static_cast<int>(floor(fy));
+    if (!px) i0 = iclamp(i0, 0, max(0, cols - 2));
+    if (!py) j0 = iclamp(j0, 0, max(0, rows - 2));
+    tx = cols > 1 || px ? fx - i0 : 0.0;
+    ty = rows > 1 || py ? fy - j0 : 0.0;
+    auto pick = [&](int i, int j) {
+      if (px) i = (i % cols + cols) % cols;
+      if (py) j = (j % rows + rows) % rows;
+      i = iclamp(i, 0, cols - 1);
+      j = iclamp(j, 0, rows - 1);
+      const double zz = at(i, j);
+      return isnan(zz) ? own : zz;
+    };
+    v[0] = pick(i0, j0);
+    v[1] = pick(i0 + 1, j0);
+    v[2] = pick(i0, j0 + 1);
+    v[3] = pick(i0 + 1, j0 + 1);
+    return true;
+  }
+  __device__ double height(double x, double y) const {
+    double v[4], tx, ty;
+    if (!stencil(x, y, v, tx, ty)) return CUDART_NAN;
+    return (v[0] * (1 - tx) + v[1] * tx) * (1 - ty) + (v[2] * (1 - tx) + v[3] * tx) * ty;
+  }
+  __device__ void gradient(double x, double y, double& gx, double& gy) const {
+    double v[4], tx, ty;
+    if (!stencil(x, y, v, tx, ty)) {
+      gx = gy = 0.0;
+      return;
+    }
+    gx = ((v[1] - v[0]) * (1 - ty) + (v[3] - v[2]) * ty) / dx;
+    gy = -(((v[2] - v[0]) * (1 - tx) + (v[3] - v[1]) * tx) / dy);
+  }
+};
+
+/// The CPU's smoothedBedGradient.
+__device__ void smoothedBedGradient(const DevTerrain& t, double x, double y, double d, double& ox, double& oy) {
+  const double h0 = t.height(x, y);
+  double gx, gy;
+  t.gradient(x, y, gx, gy);
+  auto axis = [&](double ax, double ay, double point) {
+    const double hp = t.height(x + ax * d, y + ay * d), hm = t.height(x - ax * d, y - ay * d);
+    if (!isnan(hp) && !isnan(hm)) return (hp - hm) / (2 * d);
+    if (!isnan(hp)) return (hp - h0) / d;
+    if (!isnan(hm)) return (h0 - hm) / d;
+    return point;
+  };
+  ox = axis(1, 0, gx);
+  oy = axis(0, 1, gy);
+}
+
+// ------------------------------------------------------------------ neighbour grid (core/neighbor_grid.cpp) --
+struct GridParams {
+  double x0, y0, wx, wy, lx, ly;
+  int nx, ny;
+  int px, py;
+};
+
+__device__ __forceinline__ int clampIndex(double v, int n) {
+  if (!(v > 0)) return 0;
+  return v >= n - 1 ? n - 1 : static_cast<int>(v);
+}
+__device__ __forceinline__ int cellX(const GridParams& g, double x) {
+  const double v = floor((x - g.x0) / g.wx);
+  if (g.px) {
+    const int i = static_cast<int>(v) % g.nx;
+    return i < 0 ? i + g.nx : i;
+  }
+  return clampIndex(v, g.nx);
+}
+__device__ __forceinline__ int cellY(const GridParams& g, double y) {
+  const double v = floor((y - g.y0) / g.wy);
+  if (g.py) {
+    const int j = static_cast<int>(v) % g.ny;
+    return j < 0 ? j + g.ny : j;
+  }
+  return clampIndex(v, g.ny);
+}
+
+/// NeighborGrid::forEach over sorted arrays: f(j, dx, dy, r2) with j the sorted index.
+template <class F>
+__device__ __forceinline__ void forEachNeighbour(const GridParams& g, const unsigned* __restrict__ cstart,
+                                                 const unsigned* __restrict__ cend, const double* __restrict__ X,
+                                                 const double* __restrict__ Y, double px, double py, double radius,
+                                                 F&& f) {
+  const int rx = static_cast<int>(ceil(radius / g.wx)), ry = static_cast<int>(ceil(radius / g.wy));
+  const int ci = cellX(g, px), cj = cellY(g, py);
+  const double r2max = radius * radius;
+  const bool all_y = g.py && 2 * ry + 1 > g.ny, all_x = g.px && 2 * rx + 1 > g.nx;
+  const int jlo = all_y ? 0 : cj - ry, jhi = all_y ? g.ny - 1 : cj + ry;
+  const int ilo = all_x ? 0 : ci - rx, ihi = all_x ? g.nx - 1 : ci + rx;
+  for (int jj = jlo; jj <= jhi; ++jj) {
+    int j = jj;
+    if (g.py) {
+      j %= g.ny;
+      if (j < 0) j += g.ny;
+    } else if (j < 0 || j >= g.ny) {
+      continue;
+    }
+    // Contiguous run of cells along x in the sorted order: one [start, end) range per row when not wrapping.
+    for (int ii = ilo; ii <= ihi; ++ii) {
+      int i = ii;
+      if (g.px) {
+        i %= g.nx;
+        if (i < 0) i += g.nx;
+      } else if (i < 0 || i >= g.nx) {
+        continue;
+      }
+      const std::size_t c = static_cast<std::size_t>(j) * g.nx + i;
+      const unsigned s1 = cend[c];
+      for (unsigned s = cstart[c]; s < s1; ++s) {
+        double dx = px - X[s], dy = py - Y[s];
+        if (g.px) dx -= g.lx * rint(dx / g.lx);  // std::round rounds half away from zero; see below
+        if (g.py) dy -= g.ly * rint(dy / g.ly);
+        const double r2 = dx * dx + dy * dy;
+        if (r2 < r2max) f(s, dx, dy, r2);
+      }
+    }
+  }
+}
+// Note on the minimum image: the CPU uses std::round (half away from zero), rint is half to even; they differ only
+// for |dx| exactly half a period, which the radius limit (<= half the period) excludes from every sum.
+
+// ------------------------------------------------------------------ parameters and state --------------------
+struct NumParams {
+  double support, eta, min_support, max_support;
+  double mobility, sqa, kernel_extent, max_green_radius, hmin;
+  double cfl, diffusion_number, shifting;
+  KernelKind kernel;
+  int green;
+};
+
+struct StepState {
+  double t, t_target, dt;
+  double dt_min, dt_max;
+  double outflow;
+  unsigned long long steps;
+  int active;  // this step moves particles
+  int error;   // non-positive or NaN step
+  double error_t;
+};
+
+struct Arrays {  // the persistent particle state, one buffer set
+  double *x, *y, *vol, *h, *ux, *uy, *rs;
+  unsigned char* alive;
+};
+
+struct Scratch {  // per-step fields
+  double *rsu, *area, *s, *cgx, *cgy, *gsx, *gsy, *q0x, *q0y, *u0, *dtp;
+};
+
+__device__ __forceinline__ bool finished(const StepState* st) { return st && (st->error || !(st->t < st->t_target)); }
+
+/// Profiling only: one atomic per converged group of lanes (the lanes that reach this point together).
+__device__ __forceinline__ void addPairs(unsigned long long* pairs, unsigned long long n) {
+  if (!pairs) return;
+  const unsigned mask = __activemask();
+  const unsigned sum = __reduce_add_sync(mask, static_cast<unsigned>(n));
+  if ((threadIdx.x & 31u) == static_cast<unsigned>(__ffs(mask) - 1)) atomicAdd(pairs, static_cast<unsigned long long>(sum));
+}
+
+// ------------------------------------------------------------------ kernels ----------------------------------
+__global__ void gridSetupDevice(const double* bbox, std::size_t n, double cell, int px, int py, double per_x0,
+                                double per_y0, double per_lx, double per_ly, unsigned cap, GridParams* out) {
+  GridParams g;
+  g.px = px;
+  g.py = py;
+  g.lx = per_lx;
+  g.ly = per_ly;
+  const double xmin = bbox[0], xmax = bbox[1], ymin = bbox[2], ymax = bbox[3];
+  const double max_cells = 4.0 * static_cast<double>(n) + 1024.0;
+  auto axis = [&](bool periodic, double lo, double hi, double period, double& origin, double& width, int& count) {
+    if (periodic) {
+      origin = lo;
+      count = max(1, static_cast<int>(floor(period / cell)));
+      width = period / count;
+    } else {
+      origin = lo;
+      count = max(1, static_cast<int>(floor((hi - lo) / cell)) + 1);
+      width = cell;
+    }
+  };
+  axis(px, px ? per_x0 : xmin, xmax, per_lx, g.x0, g.wx, g.nx);
+  axis(py, py ? per_y0 : ymin, ymax, per_ly, g.y0, g.wy, g.ny);
+  while (static_cast<double>(g.nx) * g.ny > max_cells || static_cast<double>(g.nx) * g.ny > cap) {
+    cell *= 2.0;
+    axis(px, px ? per_x0 : xmin, xmax, per_lx, g.x0, g.wx, g.nx);
+    axis(py, py ? per_y0 : ymin, ymax, per_ly, g.y0, g.wy, g.ny);
+  }
+  *out = g;
+}
+
+__global__ void keysDevice(std::size_t n, const double* __restrict__ X, const double* __restrict__ Y,
+                           const unsigned char* __restrict__ alive, const GridParams* gp, unsigned sentinel,
+                           unsigned* __restrict__ key) {
+  const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
+  if (i >= n) return;
+  const GridParams g = *gp;
+  key[i] = alive[i] ? static_cast<unsigned>(cellY(g, Y[i]) * g.nx + cellX(g, X[i])) : sentinel;
+}
+
+__global__ void iotaDevice(std::size_t n, unsigned* v) {
+  const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
+  if (i < n) v[i] = static_cast<unsigned>(i);
+}
+
+__global__ void gatherDevice(std::size_t n, const unsigned* __restrict__ order, Arrays src, Arrays dst) {
+  const std::size_t s = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
+  if (s >= n) return;
+  const unsigned j = order[s];
+  dst.x[s] = src.x[j];
+  dst.y[s] = src.y[j];
+  dst.vol[s] = src.vol[j];
+  dst.h[s] = src.h[j];
+  dst.ux[s] = src.ux[j];
+  dst.uy[s] = src.uy[j];
+  dst.rs[s] = src.rs[j];
+  dst.alive[s] = src.alive[j];
+}
+
+__global__ void cellRangesDevice(std::size_t n, const unsigned* __restrict__ key, unsigned sentinel,
+                                 unsigned* __restrict__ cstart, unsigned* __restrict__ cend) {
+  const std::size_t s = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
+  if (s >= n) return;
+  const unsigned k = key[s];
+  if (k >= sentinel) return;
+  if (s == 0 || key[s - 1] != k) cstart[k] = static_cast<unsigned>(s);
+  if (s == n - 1 || key[s + 1] != k) cend[k] = static_cast<unsigned>(s + 1);
+}
+
+/// 1. Thickness and the next support radius.
+__global__ void thicknessDevice(std::size_t n, Arrays p, Scratch f, const GridParams* gp,
+                                const unsigned* __restrict__ cstart, const unsigned* __restrict__ cend,
+                                DevTerrain terrain, NumParams np, const StepState* st, unsigned long long* pairs) {
+  const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
+  if (i >= n || finished(st) || !p.alive[i]) return;
+  const GridParams g = *gp;
+  const double xi = p.x[i], yi = p.y[i];
+  const double R = p.rs[i] > 0 ? p.rs[i] : np.support;
+  const double* __restrict__ V = p.vol;
+  std::int64_t acc = 0;
+  int count = 0;
+  unsigned long long visited = 0;
+  const double distinct2 = 0.0025 * R * R;
+  forEachNeighbour(g, cstart, cend, p.x, p.y, xi, yi, R, [&](unsigned j, double, double, double r2) {
+    acc += fixedpoint::toFixed(V[j] * wendland::value(sqrt(r2), R));
+    count += (r2 > distinct2 || j == static_cast<unsigned>(i)) ? 1 : 0;
+    ++visited;
+  });
+  const double h = fixedpoint::toDouble(acc);
+  p.h[i] = h;
+  f.rsu[i] = R;
+  const double area = V[i] / h;
+  f.area[i] = area;
+  f.s[i] = terrain.height(xi, yi) + h;
+  double next = np.eta * sqrt(area);
+  if (count < kMinNeighbours) next = dmax(next, 1.3 * R);
+  p.rs[i] = dclamp(next, np.min_support, np.max_support);
+  addPairs(pairs, visited);
+}
+
+/// 2. Corrected surface gradient (with the CPU's fallback), concentration gradient, 0-th order flux and speed.
+__global__ void gradientDevice(std::size_t n, Arrays p, Scratch f, const GridParams* gp,
+                               const unsigned* __restrict__ cstart, const unsigned* __restrict__ cend,
+                               DevTerrain terrain, NumParams np, const StepState* st, unsigned long long* pairs) {
+  const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
+  if (i >= n || finished(st) || !p.alive[i]) return;
+  const GridParams g = *gp;
+  const double xi = p.x[i], yi = p.y[i];
+  const double* __restrict__ A = f.area;
+  const double* __restrict__ S = f.s;
+  const unsigned ui = static_cast<unsigned>(i);
+  double m00 = 0, m01 = 0, m11 = 0, gx = 0, gy = 0, cx = 0, cy = 0;
+  const double si = S[i], R = f.rsu[i];
+  unsigned long long visited = 0;
+  forEachNeighbour(g, cstart, cend, p.x, p.y, xi, yi, R, [&](unsigned j, double dx, double dy, double r2) {
+    ++visited;
+    if (j == ui) return;
+    const double r = sqrt(r2);
+    const double w = A[j] * wendland::derivOverR(r, R);
+    m00 -= w * dx * dx; m01 -= w * dx * dy; m11 -= w * dy * dy;
+    const double ds = (S[j] - si) * w;
+    gx += ds * dx; gy += ds * dy;
+    if (r > 1e-9 * R) {
+      const double wc = A[j] * spiky::derivOverR(r, R);
+      cx += wc * dx; cy += wc * dy;
+    } else {
+      const double ang = 2.399963229728653 * static_cast<double>(min(ui, j) + 1) +
+                         (j > ui ? 0.0 : 3.141592653589793);
+      const double wc = A[j] * 9.549296585513721 / (R * R * R);
+      cx -= wc * cos(ang); cy -= wc * sin(ang);
+    }
+  });
+  f.cgx[i] = cx;
+  f.cgy[i] = cy;
+  const double tr = 0.5 * (m00 + m11);
+  const double det = m00 * m11 - m01 * m01;
+  const double lmin = tr - sqrt(dmax(0.0, tr * tr - det));
+  constexpr double tau = 0.5;
+  double sx, sy;
+  if (lmin >= tau) {
+    sx = (m11 * gx - m01 * gy) / det;
+    sy = (m00 * gy - m01 * gx) / det;
+  } else {
+    double ghx, ghy;
+    smoothedBedGradient(terrain, xi, yi, 0.5 * R, ghx, ghy);
+    const double* __restrict__ V = p.vol;
+    forEachNeighbour(g, cstart, cend, p.x, p.y, xi, yi, R, [&](unsigned j, double dx, double dy, double r2) {
+      const double w = V[j] * wendland::derivOverR(sqrt(r2), R);
+      ghx += w * dx;
+      ghy += w * dy;
+    });
+    const double a = m00 + (tau - lmin), b = m01, d = m11 + (tau - lmin);
+    const double rx = gx - (m00 * ghx + m01 * ghy), ry = gy - (m01 * ghx + m11 * ghy);
+    const double dd = a * d - b * b;
+    sx = ghx + (d * rx - b * ry) / dd;
+    sy = ghy + (a * ry - b * rx) / dd;
+  }
+  f.gsx[i] = sx;
+  f.gsy[i] = sy;
+  const double h = p.h[i], c = np.mobility;
+  f.q0x[i] = -c * h * h * h * sx;
+  f.q0y[i] = -c * h * h * h * sy;
+  f.u0[i] = c * h * h * hypot(sx, sy);
+  addPairs(pairs, visited);
+}
+
+/// 3. Green-kernel Shepard velocity (or the local closed form), the cap, and the particle's stable step.
+__global__ void velocityDevice(std::size_t n, Arrays p, Scratch f, const GridParams* gp,
+                               const unsigned* __restrict__ cstart, const unsigned* __restrict__ cend, NumParams np,
+                               const StepState* st, unsigned long long* pairs) {
+  const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
+  if (i >= n) return;
+  if (finished(st)) return;
+  if (!p.alive[i]) {
+    f.dtp[i] = CUDART_INF;
+    return;
+  }
+  const GridParams g = *gp;
+  const unsigned ui = static_cast<unsigned>(i);
+  const double* __restrict__ A = f.area;
+  const double* __restrict__ QX = f.q0x;
+  const double* __restrict__ QY = f.q0y;
+  const double* __restrict__ U0 = f.u0;
+  const double h = dmax(p.h[i], np.hmin);
+  double ux, uy, l_eff = 0.0;
+  unsigned long long visited = 0;
+  if (np.green) {
+    const double k = np.sqa / h;
+    double Rg = dmin(np.kernel_extent / k, np.max_green_radius);
+    if (np.kernel == KernelKind::Series) Rg = dmin(Rg, bessel::kPaperSeriesZero / k);
+    const green::TruncatedWeights<double> w(k, Rg, np.kernel);
+    double sum = w.self(A[i]);
+    double qx = sum * QX[i], qy = sum * QY[i], umax = U0[i];
+    forEachNeighbour(g, cstart, cend, p.x, p.y, p.x[i], p.y[i], Rg, [&](unsigned j, double, double, double r2) {
+      ++visited;
+      if (j == ui) return;
+      const double wij = w.neighbour(sqrt(r2), A[j]);
+      if (wij <= 0) return;
+      sum += wij;
+      qx += wij * QX[j];
+      qy += wij * QY[j];
+      umax = dmax(umax, U0[j]);
+    });
+    if (!(sum > 0)) {
+      sum = 1.0;
+      qx = QX[i];
+      qy = QY[i];
+    }
+    ux = qx / (sum * h);
+    uy = qy / (sum * h);
+    const double u = hypot(ux, uy);
+    if (u > umax) {
+      ux *= umax / u;
+      uy *= umax / u;
+    }
+    l_eff = dmin(1.0 / k, Rg / 3.0);
+  } else {
+    ux = QX[i] / h;
+    uy = QY[i] / h;
+  }
+  p.ux[i] = ux;
+  p.uy[i] = uy;
+  const double u = hypot(ux, uy);
+  const double dt_adv = u > 0 ? np.cfl * sqrt(A[i]) / u : CUDART_INF;
+  const double D = np.mobility * h * h * h;
+  const double rs = f.rsu[i];
+  const double dt_diff = np.diffusion_number * (rs * rs + 6.25 * l_eff * l_eff) / D;
+  f.dtp[i] = dmin(dt_adv, dt_diff);
+  addPairs(pairs, visited);
+}
+
+/// The CPU's step logic, on one thread: dt from the reduced stable step, time, statistics, error flag.
+__global__ void stepControlDevice(const double* dt_stable_p, StepState* st) {
+  st->active = 0;
+  if (st->error || !(st->t < st->t_target)) return;
+  const double dt_stable = *dt_stable_p;
+  if (!(dt_stable > 0)) {
+    st->error = 1;
+    st->error_t = st->t;
+    return;
+  }
+  const double remaining = st->t_target - st->t;
+  const double dt = remaining <= 1.01 * dt_stable ? remaining : dt_stable;
+  st->dt = dt;
+  st->active = 1;
+  st->t = dt == remaining ? st->t_target : st->t + dt;
+  ++st->steps;
+  if (isfinite(dt_stable)) {  // the CPU counts dt only while particles exist; then dt_stable is finite
+    st->dt_min = dmin(st->dt_min, dt);
+    st->dt_max = dmax(st->dt_max, dt);
+  }
+}
+
+/// 4. Forward Euler with particle shifting; particles landing on nodata or off the map become outflow.
+__global__ void advectDevice(std::size_t n, Arrays p, Scratch f, DevTerrain terrain, double shifting,
+                             StepState* st) {
+  const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
+  if (i >= n || !st->active || !p.alive[i]) return;
+  const double dt = st->dt;
+  const double ux = p.ux[i], uy = p.uy[i];
+  const double step = hypot(ux, uy) * dt;
+  const double rs = f.rsu[i];
+  double sx = shifting * rs * step * f.cgx[i], sy = shifting * rs * step * f.cgy[i];
+  const double s = hypot(sx, sy), smax = 0.25 * step;
+  if (s > smax) {
+    sx *= smax / s;
+    sy *= smax / s;
+  }
+  double x = p.x[i] + ux * dt + sx, y = p.y[i] + uy * dt + sy;
+  terrain.wrap(x, y);
+  if (terrain.valid(x, y)) {
+    p.x[i] = x;
+    p.y[i] = y;
+  } else {  // keeps its last position, so it cannot stretch the grid's bounding box, and sorts to the end
+    p.alive[i] = 0;
+    atomicAdd(&st->outflow, p.vol[i]);
+  }
+}
+
+/// Flags particles that stand on no data or off the map (the CPU's removeOutflow at the start of advance and
+/// after setTerrain).
+__global__ void validateDevice(std::size_t n, Arrays p, DevTerrain terrain, StepState* st) {
+  const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
+  if (i >= n || !p.alive[i]) return;
+  if (!terrain.valid(p.x[i], p.y[i])) {
+    p.alive[i] = 0;
+    atomicAdd(&st->outflow, p.vol[i]);
+  }
+}
+
+/// Squared distance from each query point to its nearest particle within `radius` (as bit patterns: non-negative
+/// doubles order like their 64-bit integers, so atomicMin on the bits is a min on the values).
+__global__ void clearanceDevice(std::size_t n, const double* __restrict__ X, const double* __restrict__ Y,
+                                const double* __restrict__ qx, const double* __restrict__ qy, int nq, double radius,
+                                int px, int py, double lx, double ly, unsigned long long* best) {
+  const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
+  if (i >= n) return;
+  const double xi = X[i], yi = Y[i], r2max = radius * radius;
+  for (int q = 0; q < nq; ++q) {
+    double dx = qx[q] - xi, dy = qy[q] - yi;
+    if (px) dx -= lx * round(dx / lx);
+    if (py) dy -= ly * round(dy / ly);
+    const double r2 = __dadd_rn(__dmul_rn(dx, dx), __dmul_rn(dy, dy));  // no FMA: the CPU's rounding
+    if (r2 < r2max) atomicMin(&best[q], static_cast<unsigned long long>(__double_as_longlong(r2)));
+  }
+}
+
+__global__ void probeDevice(int* out) { *out = 42; }
+
+// ------------------------------------------------------------------ host-side buffer helper -----------------
+template <class T>
+struct DBuf {
+  T* p = nullptr;
+  std::size_t cap = 0;
+  DBuf() = default;
+  DBuf(const DBuf&) = delete;
+  DBuf& operator=(const DBuf&) = delete;
+  ~DBuf() {
+    if (p) cudaFree(p);
+  }
+  /// Grows to at least n elements; keeps the first `keep` elements.
+  void reserve(std::size_t n, std::size_t keep = 0) {
+    if (n <= cap) return;
+    const std::size_t nc = std::max<std::size_t>(n, cap + cap / 2);
+    T* q = nullptr;
+    LAVA_CUDA_CHECK(cudaMalloc(&q, nc * sizeof(T)));
+    if (p && keep) LAVA_CUDA_CHECK(cudaMemcpy(q, p, std::min(keep, cap) * sizeof(T), cudaMemcpyDeviceToDevice));
+    if (p) cudaFree(p);
+    p = q;
+    cap = nc;
+  }
+  void swap(DBuf& o) {
+    std::swap(p, o.p);
+    std::swap(cap, o.cap);
+  }
+};
+
+struct ParticleBuffers {
+  DBuf<double> x, y, vol, h, ux, uy, rs;
+  DBuf<unsigned char> alive;
+  void reserve(std::size_t n, std::size_t keep) {
+    x.reserve(n, keep); y.reserve(n, keep); vol.reserve(n, keep); h.reserve(n, keep);
+    ux.reserve(n, keep); uy.reserve(n, keep); rs.reserve(n, keep); alive.reserve(n, keep);
+  }
+  Arrays arrays() { return {x.p, y.p, vol.p, h.p, ux.p, uy.p, rs.p, alive.p}; }
+  void swap(ParticleBuffers& o) {
+    x.swap(o.x); y.swap(o.y); vol.swap(o.vol); h.swap(o.h); ux.swap(o.ux); uy.swap(o.uy); rs.swap(o.rs);
+    alive.swap(o.alive);
+  }
+};
+
+unsigned bitsFor(unsigned v) {
+  unsigned b = 1;
+  while (b < 32 && (1ull << b) <= v) ++b;
+  return b;
+}
+
+}  // namespace
+
+// ================================================================== Impl ====================================
+struct KedadryCordonnier2024Cuda::Impl {
+  Numerics num;
+  NumParams np{};
+  DevTerrain dterrain;
+  DBuf<double> d_z;
+  Periodicity per;
+
+  ParticleBuffers d_p, d_alt;  // current state and the gather / compaction target
+  DBuf<double> d_rsu, d_area, d_s, d_cgx, d_cgy, d_gsx, d_gsy, d_q0x, d_q0y, d_u0, d_dtp;
+  DBuf<unsigned> d_key, d_key_sorted, d_iota, d_order, d_cstart, d_cend;
+  DBuf<unsigned char> d_temp;
+  DBuf<double> d_bbox;        // xmin xmax ymin ymax
+  DBuf<double> d_dtmin;       // reduced stable step
+  DBuf<double> d_sum;         // resident volume
+  DBuf<GridParams> d_grid;
+  DBuf<StepState> d_state;
+  DBuf<unsigned long long> d_pairs;
+  DBuf<int> d_nsel;
+
+  std::size_t n = 0;           // particles in the arrays (live ones, outside advance)
+  double t = 0.0;
+  double h_outflow = 0.0;      // mirror of d_state->outflow outside advance
+  double dt_last = 0.0;        // last step taken, to size the next batch
+  unsigned cap_cells = 0;
+  std::size_t iota_n = 0;
+
+  bool profiling = false;
+  std::array<double, kPhaseCount> ms{};
+  cudaEvent_t ev[kPhaseCount + 1]{};
+  unsigned long long h_pairs = 0;
+
+  Impl() {
+    d_bbox.reserve(4);
+    d_dtmin.reserve(1);
+    d_sum.reserve(1);
+    d_grid.reserve(1);
+    d_state.reserve(1);
+    d_pairs.reserve(1);
+    d_nsel.reserve(1);
+    for (auto& e : ev) LAVA_CUDA_CHECK(cudaEventCreate(&e));
+    LAVA_CUDA_CHECK(cudaMemset(d_pairs.p, 0, sizeof(unsigned long long)));
+  }
+  ~Impl() {
+    for (auto& e : ev)
+      if (e) cudaEventDestroy(e);
+  }
+
+  void setNumerics(const Numerics& nm) {
+    num = nm;
+    np.support = nm.support;
+    np.eta = nm.support / nm.spacing;
+    np.min_support = nm.min_support;
+    np.max_support = nm.max_support;
+    np.mobility = nm.lava.mobility();
+    np.sqa = std::sqrt(nm.alpha);
+    np.kernel_extent = nm.kernel_extent;
+    np.max_green_radius = nm.max_green_radius;
+    np.hmin = nm.min_thickness;
+    np.cfl = nm.cfl;
+    np.diffusion_number = nm.diffusion_number;
+    np.shifting = nm.shifting;
+    np.kernel = nm.kernel;
+    np.green = nm.velocity == VelocityModel::Green ? 1 : 0;
+  }
+
+  void uploadTerrain(const Terrain& t) {
+    const RasterGeometry& g = t.geometry();
+    d_z.reserve(g.size());
+    LAVA_CUDA_CHECK(cudaMemcpy(d_z.p, t.elevation().data.data(), g.size() * sizeof(double), cudaMemcpyHostToDevice));
+    dterrain.z = d_z.p;
+    dterrain.cols = g.cols;
+    dterrain.rows = g.rows;
+    dterrain.x_min = g.x_min;
+    dterrain.y_max = g.y_max;
+    dterrain.dx = g.dx;
+    dterrain.dy = g.dy;
+    dterrain.px = t.periodicX();
+    dterrain.py = t.periodicY();
+    per.x = t.periodicX();
+    per.y = t.periodicY();
+    per.x_min = g.x_min;
+    per.y_min = g.yMin();
+    per.lx = g.cols * g.dx;
+    per.ly = g.rows * g.dy;
+  }
+
+  void reserveParticles(std::size_t m) {
+    d_p.reserve(m, n);
+    d_alt.reserve(m, 0);
+  }
+
+  void reserveScratch(std::size_t m) {
+    for (DBuf<double>* b : {&d_rsu, &d_area, &d_s, &d_cgx, &d_cgy, &d_gsx, &d_gsy, &d_q0x, &d_q0y, &d_u0, &d_dtp})
+      b->reserve(m);
+    d_key.reserve(m);
+    d_key_sorted.reserve(m);
+    d_order.reserve(m);
+    d_iota.reserve(m);
+    if (iota_n < m) {
+      iotaDevice<<<blocksFor(d_iota.cap), kBlock>>>(d_iota.cap, d_iota.p);
+      LAVA_CUDA_LAUNCH_CHECK();
+      iota_n = d_iota.cap;
+    }
+    // Cells: the CPU's bound, 4n + 1024.
+    const double want = 4.0 * static_cast<double>(m) + 1024.0;
+    cap_cells = static_cast<unsigned>(std::min(want, 2.0e9));
+    d_cstart.reserve(cap_cells + 1);
+    d_cend.reserve(cap_cells + 1);
+    // CUB temporary storage: the largest of the calls made with m items.
+    std::size_t bytes = 0, b = 0;
+    const unsigned bits = bitsFor(cap_cells);
+    LAVA_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(nullptr, b, d_key.p, d_key_sorted.p, d_iota.p, d_order.p,
+                                                    static_cast<int>(m), 0, bits));
+    bytes = std::max(bytes, b);
+    LAVA_CUDA_CHECK(cub::DeviceReduce::Min(nullptr, b, d_p.x.p, d_bbox.p, static_cast<int>(m)));
+    bytes = std::max(bytes, b);
+    LAVA_CUDA_CHECK(cub::DeviceReduce::Max(nullptr, b, d_p.x.p, d_bbox.p, static_cast<int>(m)));
+    bytes = std::max(bytes, b);
+    LAVA_CUDA_CHECK(cub::DeviceReduce::Sum(nullptr, b, d_p.vol.p, d_sum.p, static_cast<int>(m)));
+    bytes = std::max(bytes, b);
+    LAVA_CUDA_CHECK(cub::DeviceSelect::Flagged(nullptr, b, d_p.x.p, d_p.alive.p, d_alt.x.p, d_nsel.p,
+                                               static_cast<int>(m)));
+    bytes = std::max(bytes, b);
+    LAVA_CUDA_CHECK(cub::DeviceSelect::Flagged(nullptr, b, d_p.alive.p, d_p.alive.p, d_alt.alive.p, d_nsel.p,
+                                               static_cast<int>(m)));
+    bytes = std::max(bytes, b);
+    d_temp.reserve(bytes + 256);
+  }
+
+  void mark(int phase) {
+    if (profiling) LAVA_CUDA_CHECK(cudaEventRecord(ev[phase]));
+  }
+  void collect(int first, int last) {  // events first..last bound phases first..last-1
+    if (!profiling) return;
+    LAVA_CUDA_CHECK(cudaEventSynchronize(ev[last]));
+    for (int k = first; k < last; ++k) {
+      float m = 0;
+      LAVA_CUDA_CHECK(cudaEventElapsedTime(&m, ev[k], ev[k + 1]));
+      ms[k] += m;
+    }
+  }
+  unsigned long long* pairsPtr() { return profiling ? d_pairs.p : nullptr; }
+
+  /// Grid, sort by cell key, gather into sorted order, cell ranges.
+  void sortStep() {
+    const int m = static_cast<int>(n);
+    std::size_t bytes = d_temp.cap;
+    LAVA_CUDA_CHECK(cub::DeviceReduce::Min(d_temp.p, bytes, d_p.x.p, d_bbox.p + 0, m));
+    bytes = d_temp.cap;
+    LAVA_CUDA_CHECK(cub::DeviceReduce::Max(d_temp.p, bytes, d_p.x.p, d_bbox.p + 1, m));
+    bytes = d_temp.cap;
+    LAVA_CUDA_CHECK(cub::DeviceReduce::Min(d_temp.p, bytes, d_p.y.p, d_bbox.p + 2, m));
+    bytes = d_temp.cap;
+    LAVA_CUDA_CHECK(cub::DeviceReduce::Max(d_temp.p, bytes, d_p.y.p, d_bbox.p + 3, m));
+    gridSetupDevice<<<1, 1>>>(d_bbox.p, n, num.support, per.x, per.y, per.x_min, per.y_min, per.lx, per.ly,
+                              cap_cells, d_grid.p);
+    LAVA_CUDA_LAUNCH_CHECK();
+    keysDevice<<<blocksFor(n), kBlock>>>(n, d_p.x.p, d_p.y.p, d_p.alive.p, d_grid.p, cap_cells, d_key.p);
+    LAVA_CUDA_LAUNCH_CHECK();
+    bytes = d_temp.cap;
+    LAVA_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(d_temp.p, bytes, d_key.p, d_key_sorted.p, d_iota.p, d_order.p,
+                                                    m, 0, bitsFor(cap_cells)));
+    gatherDevice<<<blocksFor(n), kBlock>>>(n, d_order.p, d_p.arrays(), d_alt.arrays());
+    LAVA_CUDA_LAUNCH_CHECK();
+    d_p.swap(d_alt);
+    LAVA_CUDA_CHECK(cudaMemsetAsync(d_cstart.p, 0, (cap_cells + 1) * sizeof(unsigned)));
+    LAVA_CUDA_CHECK(cudaMemsetAsync(d_cend.p, 0, (cap_cells + 1) * sizeof(unsigned)));
+    cellRangesDevice<<<blocksFor(n), kBlock>>>(n, d_key_sorted.p, cap_cells, d_cstart.p, d_cend.p);
+    LAVA_CUDA_LAUNCH_CHECK();
+  }
+
+  Scratch scratch() {
+    return {d_rsu.p, d_area.p, d_s.p, d_cgx.p, d_cgy.p, d_gsx.p, d_gsy.p, d_q0x.p, d_q0y.p, d_u0.p, d_dtp.p};
+  }
+
+  /// Sort + thickness + gradient + convolution + min-reduction of the stable step into d_dtmin.
+  void fields(const StepState* st) {
+    mark(kSort);
+    sortStep();
+    mark(kThickness);
+    const Scratch f = scratch();
+    thicknessDevice<<<blocksFor(n), kBlock>>>(n, d_p.arrays(), f, d_grid.p, d_cstart.p, d_cend.p, dterrain, np, st,
+                                              pairsPtr());
+    LAVA_CUDA_LAUNCH_CHECK();
+    mark(kGradient);
+    gradientDevice<<<blocksFor(n), kBlock>>>(n, d_p.arrays(), f, d_grid.p, d_cstart.p, d_cend.p, dterrain, np, st,
+                                             pairsPtr());
+    LAVA_CUDA_LAUNCH_CHECK();
+    mark(kConvolution);
+    velocityDevice<<<blocksFor(n), kBlock>>>(n, d_p.arrays(), f, d_grid.p, d_cstart.p, d_cend.p, np, st,
+                                             pairsPtr());
+    LAVA_CUDA_LAUNCH_CHECK();
+    std::size_t bytes = d_temp.cap;
+    LAVA_CUDA_CHECK(cub::DeviceReduce::Min(d_temp.p, bytes, d_dtp.p, d_dtmin.p, static_cast<int>(n)));
+  }
+
+  /// Removes dead particles (cub::DeviceSelect::Flagged) and returns the survivors' count (synchronises).
+  void compact() {
+    if (n == 0) return;
+    const int m = static_cast<int>(n);
+    Arrays a = d_p.arrays(), b = d_alt.arrays();
+    double* src[] = {a.x, a.y, a.vol, a.h, a.ux, a.uy, a.rs};
+    double* dst[] = {b.x, b.y, b.vol, b.h, b.ux, b.uy, b.rs};
+    for (int k = 0; k < 7; ++k) {
+      std::size_t bytes = d_temp.cap;
+      LAVA_CUDA_CHECK(cub::DeviceSelect::Flagged(d_temp.p, bytes, src[k], a.alive, dst[k], d_nsel.p, m));
+    }
+    int kept = 0;
+    LAVA_CUDA_CHECK(cudaMemcpy(&kept, d_nsel.p, sizeof(int), cudaMemcpyDeviceToHost));
+    LAVA_CUDA_CHECK(cudaMemset(b.alive, 1, d_alt.alive.cap));
+    d_p.swap(d_alt);
+    n = static_cast<std::size_t>(kept);
+  }
+
+  StepState hostState() {
+    StepState s{};
+    LAVA_CUDA_CHECK(cudaMemcpy(&s, d_state.p, sizeof(StepState), cudaMemcpyDeviceToHost));
+    return s;
+  }
+  void putState(const StepState& s) {
+    LAVA_CUDA_CHECK(cudaMemcpy(d_state.p, &s, sizeof(StepState), cudaMemcpyHostToDevice));
+  }
+
+  /// The CPU's removeOutflow: flag, count into the outflow, compact.
+  void removeOutflow() {
+    if (n == 0) return;
+    StepState s{};
+    s.outflow = h_outflow;
+    s.t = t;
+    s.t_target = t;
+    putState(s);
+    validateDevice<<<blocksFor(n), kBlock>>>(n, d_p.arrays(), dterrain, d_state.p);
+    LAVA_CUDA_LAUNCH_CHECK();
+    reserveScratch(n);
+    compact();
+    h_outflow = hostState().outflow;
+  }
+};
+
+// ================================================================== public API ==============================
+bool cudaDeviceUsable(std::string* why) {
+  static int cached = -1;
+  static std::string cached_why;
+  if (cached < 0) {
+    int count = 0;
+    const cudaError_t e = cudaGetDeviceCount(&count);
+    if (e != cudaSuccess) {
+      cached = 0;
+      cached_why = std::string("cudaGetDeviceCount failed: error ") + std::to_string(static_cast<int>(e)) + " " +
+                   cudaGetErrorName(e) + " (" + cudaGetErrorString(e) + ")";
+      cudaGetLastError();
+    } else if (count == 0) {
+      cached = 0;
+      cached_why = "no CUDA device";
+    } else {
+      // A kernel of this build must run on device 0 (catches architectures the build has no code for).
+      int* d = nullptr;
+      int h = 0;
+      cudaError_t r = cudaMalloc(&d, sizeof(int));
+      if (r == cudaSuccess) {
+        probeDevice<<<1, 1>>>(d);
+        r = cudaGetLastError();
+        if (r == cudaSuccess) r = cudaMemcpy(&h, d, sizeof(int), cudaMemcpyDeviceToHost);
+        cudaFree(d);
+      }
+      if (r != cudaSuccess || h != 42) {
+        cached = 0;
+        cached_why = std::string("a CUDA device is present but a probe kernel failed: ") + cudaGetErrorName(r) +
+                     " (" + cudaGetErrorString(r) + ")";
+        cudaGetLastError();
+      } else {
+        cached = 1;
+        cudaDeviceProp prop{};
+        if (cudaGetDeviceProperties(&prop, 0) == cudaSuccess) cached_why = prop.name;
+      }
+    }
+  }
+  if (why) *why = cached_why;
+  return cached == 1;
+}
+
+std::unique_ptr<Solver> makeCudaSolver(const Numerics& num, std::shared_ptr<const Terrain> terrain) {
+  return std::make_unique<KedadryCordonnier2024Cuda>(num, std::move(terrain));
+}
+
+KedadryCordonnier2024Cuda::KedadryCordonnier2024Cuda(const Numerics& num, std::shared_ptr<const Terrain> terrain)
+    : Solver(num), d_(std::make_unique<Impl>()), terrain_(std::move(terrain)) {
+  if (!terrain_) throw std::invalid_argument("KedadryCordonnier2024Cuda: no terrain");
+  d_->setNumerics(num);
+  d_->uploadTerrain(*terrain_);
+}
+
+KedadryCordonnier2024Cuda::~KedadryCordonnier2024Cuda() = default;
+
+void KedadryCordonnier2024Cuda::setTerrain(std::shared_ptr<const Terrain> terrain) {
+  terrain_ = std::move(terrain);
+  d_->uploadTerrain(*terrain_);
+  d_->removeOutflow();
+}
+
+void KedadryCordonnier2024Cuda::addParticles(const std::vector<Vec2>& pos, const std::vector<double>& vol) {
+  const std::size_t add = std::min(pos.size(), vol.size());
+  if (add == 0) return;
+  Impl& d = *d_;
+  const std::size_t n0 = d.n, n1 = n0 + add;
+  d.reserveParticles(n1);
+  std::vector<double> hx(add), hy(add);
+  for (std::size_t i = 0; i < add; ++i) {
+    hx[i] = pos[i].x;
+    hy[i] = pos[i].y;
+  }
+  LAVA_CUDA_CHECK(cudaMemcpy(d.d_p.x.p + n0, hx.data(), add * sizeof(double), cudaMemcpyHostToDevice));
+  LAVA_CUDA_CHECK(cudaMemcpy(d.d_p.y.p + n0, hy.data(), add * sizeof(double), cudaMemcpyHostToDevice));
+  LAVA_CUDA_CHECK(cudaMemcpy(d.d_p.vol.p + n0, vol.data(), add * sizeof(double), cudaMemcpyHostToDevice));
+  for (double* p : {d.d_p.h.p, d.d_p.ux.p, d.d_p.uy.p, d.d_p.rs.p})
+    LAVA_CUDA_CHECK(cudaMemset(p + n0, 0, add * sizeof(double)));
+  LAVA_CUDA_CHECK(cudaMemset(d.d_p.alive.p + n0, 1, add));
+  d.n = n1;
+}
+
+void KedadryCordonnier2024Cuda::setParticles(const ParticleSet& ps) {
+  Impl& d = *d_;
+  const std::size_t m = ps.x.size();
+  d.n = 0;
+  d.reserveParticles(std::max<std::size_t>(m, 1));
+  auto put = [&](double* dst, const std::vector<double>& src) {
+    std::vector<double> v(src.begin(), src.begin() + std::min(src.size(), m));
+    v.resize(m, 0.0);  // diagnostics missing from the caller's set start at zero
+    if (m) LAVA_CUDA_CHECK(cudaMemcpy(dst, v.data(), m * sizeof(double), cudaMemcpyHostToDevice));
+  };
+  put(d.d_p.x.p, ps.x);
+  put(d.d_p.y.p, ps.y);
+  put(d.d_p.vol.p, ps.volume);
+  put(d.d_p.h.p, ps.h);
+  put(d.d_p.ux.p, ps.ux);
+  put(d.d_p.uy.p, ps.uy);
+  put(d.d_p.rs.p, ps.support);
+  if (m) LAVA_CUDA_CHECK(cudaMemset(d.d_p.alive.p, 1, m));
+  d.n = m;
+}
+
+ParticleSet KedadryCordonnier2024Cuda::particles() const {
+  Impl& d = *d_;
+  ParticleSet ps;
+  ps.resize(d.n);
+  if (d.n == 0) return ps;
+  LAVA_CUDA_CHECK(cudaDeviceSynchronize());
+  auto get = [&](std::vector<double>& dst, const double* src) {
+    LAVA_CUDA_CHECK(cudaMemcpy(dst.data(), src, d.n * sizeof(double), cudaMemcpyDeviceToHost));
+  };
+  get(ps.x, d.d_p.x.p);
+  get(ps.y, d.d_p.y.p);
+  get(ps.volume, d.d_p.vol.p);
+  get(ps.h, d.d_p.h.p);
+  get(ps.ux, d.d_p.ux.p);
+  get(ps.uy, d.d_p.uy.p);
+  get(ps.support, d.d_p.rs.p);
+  return ps;
+}
+
+std::size_t KedadryCordonnier2024Cuda::size() const { return d_->n; }
+double KedadryCordonnier2024Cuda::time() const { return d_->t; }
+void KedadryCordonnier2024Cuda::setTime(double t) { d_->t = t; }
+double KedadryCordonnier2024Cuda::outflowVolume() const { return d_->h_outflow; }
+void KedadryCordonnier2024Cuda::setOutflowVolume(double v) { d_->h_outflow = v; }
+
+double KedadryCordonnier2024Cuda::residentVolume() const {
+  Impl& d = *d_;
+  if (d.n == 0) return 0.0;
+  d.reserveScratch(d.n);
+  std::size_t bytes = d.d_temp.cap;
+  LAVA_CUDA_CHECK(cub::DeviceReduce::Sum(d.d_temp.p, bytes, d.d_p.vol.p, d.d_sum.p, static_cast<int>(d.n)));
+  double s = 0.0;
+  LAVA_CUDA_CHECK(cudaMemcpy(&s, d.d_sum.p, sizeof(double), cudaMemcpyDeviceToHost));
+  return s;
+}
+
+double KedadryCordonnier2024Cuda::computeFields() {
+  Impl& d = *d_;
+  if (d.n == 0) return kInf;
+  d.reserveScratch(d.n);
+  d.fields(nullptr);
+  d.mark(kAdvection);
+  d.collect(kSort, kAdvection);
+  double dt = 0.0;
+  LAVA_CUDA_CHECK(cudaMemcpy(&dt, d.d_dtmin.p, sizeof(double), cudaMemcpyDeviceToHost));
+  return dt;
+}
+
+StepStats KedadryCordonnier2024Cuda::advance(double t_target) {
+  Impl& d = *d_;
+  StepStats st;
+  st.dt_min = kInf;
+  d.removeOutflow();
+  if (!(d.t < t_target)) {
+    st.dt_min = 0.0;
+    return st;
+  }
+  if (d.n == 0) {  // the CPU takes one step of the whole remainder
+    d.t = t_target;
+    st.steps = 1;
+    st.dt_min = 0.0;
+    return st;
+  }
+  StepState s{};
+  s.t = d.t;
+  s.t_target = t_target;
+  s.dt_min = kInf;
+  s.dt_max = 0.0;
+  s.outflow = d.h_outflow;
+  d.putState(s);
+  std::size_t batch = 4;
+  if (d.dt_last > 0) batch = static_cast<std::size_t>(std::ceil((t_target - d.t) / d.dt_last * 1.05)) + 1;
+  for (;;) {
+    batch = std::clamp<std::size_t>(batch, 1, 128);
+    d.reserveScratch(d.n);
+    for (std::size_t k = 0; k < batch; ++k) {
+      d.fields(d.d_state.p);
+      stepControlDevice<<<1, 1>>>(d.d_dtmin.p, d.d_state.p);
+      LAVA_CUDA_LAUNCH_CHECK();
+      d.mark(kAdvection);
+      advectDevice<<<blocksFor(d.n), kBlock>>>(d.n, d.d_p.arrays(), d.scratch(), d.dterrain, d.np.shifting,
+                                               d.d_state.p);
+      LAVA_CUDA_LAUNCH_CHECK();
+      d.mark(kCompaction);
+      d.collect(kSort, kCompaction);
+    }
+    d.mark(kCompaction);
+    d.compact();  // synchronises
+    d.mark(kPhaseCount);
+    d.collect(kCompaction, kPhaseCount);
+    s = d.hostState();
+    d.t = s.t;
+    d.h_outflow = s.outflow;
+    if (s.error) throw std::runtime_error("solver: non-positive or NaN time step at t = " + std::to_string(s.error_t));
+    if (!(s.t < t_target)) break;
+    if (d.n == 0) {  // everything left the map: the remainder in one step, as the CPU
+      ++s.steps;
+      d.t = t_target;
+      break;
+    }
+    const double dt_now = s.steps > 0 && s.dt_max > 0 ? s.dt_min : 0.0;  // conservative: the smallest so far
+    batch = dt_now > 0 ? static_cast<std::size_t>(std::ceil((t_target - s.t) / dt_now)) + 1 : 4;
+  }
+  st.steps = static_cast<std::size_t>(s.steps);
+  st.dt_min = s.dt_min == kInf ? 0.0 : s.dt_min;
+  st.dt_max = s.dt_max;
+  if (st.dt_max > 0) d.dt_last = st.dt_max;
+  return st;
+}
+
+std::vector<double> KedadryCordonnier2024Cuda::clearance(const std::vector<Vec2>& points, double radius) const {
+  // Brute force on the device over all particles for the few query points (vent sites): no grid to build, and
+  // only the answers cross the bus. Same distances as the CPU's grid query (minimum image on periodic axes).
+  std::vector<double> out(points.size(), kInf);
+  Impl& d = *d_;
+  if (d.n == 0 || points.empty()) return out;
+  const std::size_t nq = points.size();
+  std::vector<double> hq(2 * nq);
+  for (std::size_t q = 0; q < nq; ++q) {
+    hq[q] = points[q].x;
+    hq[nq + q] = points[q].y;
+  }
+  std::vector<unsigned long long> best(nq);
+  const double inf = kInf;
+  unsigned long long inf_bits;
+  std::memcpy(&inf_bits, &inf, sizeof inf);
+  std::fill(best.begin(), best.end(), inf_bits);
+  DBuf<double> d_q;
+  DBuf<unsigned long long> d_best;
+  d_q.reserve(2 * nq);
+  d_best.reserve(nq);
+  LAVA_CUDA_CHECK(cudaMemcpy(d_q.p, hq.data(), 2 * nq * sizeof(double), cudaMemcpyHostToDevice));
+  LAVA_CUDA_CHECK(cudaMemcpy(d_best.p, best.data(), nq * sizeof(unsigned long long), cudaMemcpyHostToDevice));
+  clearanceDevice<<<blocksFor(d.n), kBlock>>>(d.n, d.d_p.x.p, d.d_p.y.p, d_q.p, d_q.p + nq, static_cast<int>(nq),
+                                              radius, d.per.x, d.per.y, d.per.lx, d.per.ly, d_best.p);
+  LAVA_CUDA_LAUNCH_CHECK();
+  LAVA_CUDA_CHECK(cudaMemcpy(best.data(), d_best.p, nq * sizeof(unsigned long long), cudaMemcpyDeviceToHost));
+  for (std::size_t q = 0; q < nq; ++q) {
+    double r2;
+    std::memcpy(&r2, &best[q], sizeof r2);
+    out[q] = std::sqrt(r2);
+  }
+  return out;
+}
+
+void KedadryCordonnier2024Cuda::depositVolume(const RasterGeometry& geo, std::vector<double>& cell_volume) const {
+  // Once per output, on the host with the CPU backend's rule: the copy is a few arrays, and the scatter done in
+  // order makes CPU and GPU rasters of the same particles agree to the bit.
+  depositParticles(particles(), num_.support, *terrain_, geo, cell_volume);
+}
+
+const char* KedadryCordonnier2024Cuda::phaseName(int phase) {
+  static const char* names[] = {"sort", "thickness", "gradient", "convolution", "advection", "compaction"};
+  return phase >= 0 && phase < kPhaseCount ? names[phase] : "?";
+}
+
+void KedadryCordonnier2024Cuda::setProfiling(bool on) { d_->profiling = on; }
+
+std::array<double, KedadryCordonnier2024Cuda::kPhaseCount> KedadryCordonnier2024Cuda::phaseMilliseconds() const {
+  return d_->ms;
+}
+
+std::uint64_t KedadryCordonnier2024Cuda::pairInteractions() const {
+  unsigned long long v = 0;
+  LAVA_CUDA_CHECK(cudaMemcpy(&v, d_->d_pairs.p, sizeof(v), cudaMemcpyDeviceToHost));
+  return v;
+}
+
+void KedadryCordonnier2024Cuda::resetProfile() {
+  d_->ms.fill(0.0);
+  LAVA_CUDA_CHECK(cudaMemset(d_->d_pairs.p, 0, sizeof(unsigned long long)));
+}
+
+std::string KedadryCordonnier2024Cuda::deviceName() const {
+  cudaDeviceProp prop{};
+  int dev = 0;
+  LAVA_CUDA_CHECK(cudaGetDevice(&dev));
+  LAVA_CUDA_CHECK(cudaGetDeviceProperties(&prop, dev));
+  return prop.name;
+}
+
+}  // namespace lava

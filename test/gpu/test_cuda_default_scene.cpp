@@ -1,0 +1,57 @@
+// The default scene (Mount St Helens crater, 50 m3/s) on both backends: the first hour of the forecast agrees.
+// Reads the bundled ESRI ASCII copy of the DEM (no GDAL on the GPU machine). Skips where no GPU is usable.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+
+#include "lava_forecast/core/ascii_grid.hpp"
+#include "lava_forecast/core/forecast_driver.hpp"
+
+using namespace lava;
+
+namespace {
+
+// Tolerances, with why: the backends take the same steps in the same order, but CUDA's FMA contraction and
+// summation order differ in the last bits, which grows in a chaotic particle flow; fronts and volumes are
+// what the product reports, so those are pinned tight, the rasters loosely.
+constexpr double kVolumeTol = 1e-6;      // relative, resident and outflow
+constexpr double kAreaTol = 0.03;        // relative, inundated area (front position)
+constexpr double kThicknessTol = 0.15;   // of the peak thickness, cell by cell
+
+Scene craterScene(Backend b, double duration) {
+  Scene s;
+  s.duration = duration;
+  s.vents.push_back({"crater_floor", {562650.0, 5116370.0}, RateSchedule::constant(50.0, 0.0, 21600.0)});
+  s.solver.backend = b;
+  return s;
+}
+
+}  // namespace
+
+TEST(CudaDefaultScene, FirstHourAgreesWithTheCpu) {
+  std::string why;
+  if (!cudaAvailable(&why)) GTEST_SKIP() << "no usable GPU: " << why;
+  auto terrain = std::make_shared<const Terrain>(readAsciiGrid(
+      std::string(LAVA_SOURCE_DIR) + "/data/mount_st_helens_1980_30m/mount_st_helens_30m_crop_nodata_free.asc"));
+  const double T = 3600.0;
+  ForecastDriver cpu(terrain, craterScene(Backend::Cpu, T)), gpu(terrain, craterScene(Backend::Cuda, T));
+  ASSERT_STREQ(gpu.solver().name(), "cuda");
+  cpu.run(T);
+  gpu.run(T);
+  const ForecastSummary sc = cpu.summary(), sg = gpu.summary();
+  EXPECT_LT(sg.budget.relativeError(), 1e-9);
+  EXPECT_NEAR(sg.budget.erupted, 50.0 * T, 1e-9 * 50.0 * T);
+  EXPECT_NEAR(sg.budget.resident, sc.budget.resident, kVolumeTol * sc.budget.erupted);
+  EXPECT_NEAR(sg.budget.outflow, sc.budget.outflow, kVolumeTol * sc.budget.erupted);
+  EXPECT_EQ(sg.particles, sc.particles);
+  EXPECT_NEAR(sg.inundated_area / sc.inundated_area, 1.0, kAreaTol);
+  const ForecastFields fc = cpu.fields(), fg = gpu.fields();
+  double worst = 0;
+  for (std::size_t i = 0; i < fc.thickness.data.size(); ++i)
+    worst = std::max(worst, std::abs(double(fc.thickness.data[i]) - double(fg.thickness.data[i])));
+  EXPECT_LT(worst, kThicknessTol * sc.max_thickness) << "peak thickness " << sc.max_thickness << " m";
+  std::printf("[ default scene 1 h ] cpu %zu steps %.2f s, gpu %zu steps %.2f s, max |dh| %.3f m of %.2f m, "
+              "area ratio %.4f\n", sc.steps, sc.wall_time, sg.steps, sg.wall_time, worst, sc.max_thickness,
+              sg.inundated_area / sc.inundated_area);
+}

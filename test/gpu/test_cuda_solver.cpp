@@ -1,0 +1,272 @@
+// The CUDA backend against the CPU backend on the analytic worlds (issue 4). Every test skips where no GPU is
+// usable (the CPU-only CI machine), so this suite is safe to run anywhere.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <random>
+#include <tuple>
+
+#include "../core/test_worlds.hpp"
+#include "lava_forecast/core/forecast_driver.hpp"
+#include "lava_forecast/cuda/cuda_solver.hpp"
+
+using namespace lava;
+using namespace lava::testing_worlds;
+
+#define REQUIRE_GPU()                                                  \
+  do {                                                                 \
+    std::string why;                                                   \
+    if (!lava::cudaAvailable(&why)) GTEST_SKIP() << "no usable GPU: " << why; \
+  } while (0)
+
+namespace {
+
+/// Front radius from the volume-weighted second moment: for Huppert's profile <r^2> = (3/7) r_N^2.
+double frontRadius(const ParticleSet& p, double cx, double cy) {
+  double m = 0, v = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double r2 = (p.x[i] - cx) * (p.x[i] - cx) + (p.y[i] - cy) * (p.y[i] - cy);
+    m += p.volume[i] * r2;
+    v += p.volume[i];
+  }
+  return std::sqrt(7.0 / 3.0 * m / v);
+}
+
+Vec2 centroid(const ParticleSet& p) {
+  double mx = 0, my = 0, v = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    mx += p.volume[i] * p.x[i];
+    my += p.volume[i] * p.y[i];
+    v += p.volume[i];
+  }
+  return {mx / v, my / v};
+}
+
+/// Particles ordered by position, so the two backends' sets (CPU: insertion order, GPU: cell order) line up.
+std::vector<std::size_t> byPosition(const ParticleSet& p) {
+  std::vector<std::size_t> idx(p.size());
+  std::iota(idx.begin(), idx.end(), 0);
+  std::sort(idx.begin(), idx.end(), [&](std::size_t a, std::size_t b) {
+    return std::tie(p.x[a], p.y[a]) < std::tie(p.x[b], p.y[b]);
+  });
+  return idx;
+}
+
+double maxAbsDiff(const std::vector<double>& a, const std::vector<double>& b) {
+  double m = 0;
+  for (std::size_t i = 0; i < std::min(a.size(), b.size()); ++i) m = std::max(m, std::abs(a[i] - b[i]));
+  return m;
+}
+
+/// The Huppert disc of test_spreading.cpp (PHYSICS.md C1): V = 1000 m3 released as a disc of radius 12 m.
+ParticleSet huppertDisc(const Numerics& num, const std::shared_ptr<Terrain>& t, double V) {
+  KedadryCordonnier2024Cpu s(num, t);
+  const double r0 = 12.0, h0 = V / (M_PI * r0 * r0);
+  fillLattice(s, -r0, r0, -r0, r0, 1.0, h0, [&](double x, double y) { return x * x + y * y < r0 * r0; });
+  ParticleSet p = s.particles();
+  const double scale = V / p.totalVolume();
+  for (double& v : p.volume) v *= scale;
+  return p;
+}
+
+}  // namespace
+
+TEST(CudaSolver, FactoryGivesTheCudaBackend) {
+  REQUIRE_GPU();
+  auto t = makeTerrain(10, 10, 1.0, 0.0, 0.0, [](double, double) { return 0.0; });
+  std::string log;
+  auto s = makeSolver(Backend::Cuda, makeNumerics(1.0, 1.0), t, &log);
+  EXPECT_STREQ(s->name(), "cuda") << log;
+  auto a = makeSolver(Backend::Auto, makeNumerics(1.0, 1.0), t, &log);
+  EXPECT_STREQ(a->name(), "cuda") << log;
+}
+
+class CudaBothModels : public ::testing::TestWithParam<VelocityModel> {};
+INSTANTIATE_TEST_SUITE_P(Velocity, CudaBothModels, ::testing::Values(VelocityModel::Green, VelocityModel::Local),
+                         [](const auto& info) { return std::string(toString(info.param)); });
+
+TEST_P(CudaBothModels, FlatPeriodicLatticeGivesExactlyZeroVelocity) {
+  REQUIRE_GPU();
+  auto t = makeTerrain(24, 24, 1.0, 0.0, 0.0, [](double, double) { return 100.0; });
+  t->setPeriodic(true, true);
+  KedadryCordonnier2024Cuda s(makeNumerics(1.0, 2.0, GetParam()), t);
+  fillLattice(s, 0, 24, 0, 24, 1.0, 2.0);
+  for (int step = 0; step < 3; ++step) {
+    s.computeFields();
+    const ParticleSet p = s.particles();
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      ASSERT_EQ(p.ux[i], 0.0) << "particle " << i;
+      ASSERT_EQ(p.uy[i], 0.0) << "particle " << i;
+      ASSERT_EQ(p.h[i], p.h[0]) << "particle " << i;
+    }
+  }
+  ParticleSet before = s.particles();
+  s.advance(1.0);
+  ParticleSet after = s.particles();
+  ASSERT_EQ(before.size(), after.size());
+  const auto ib = byPosition(before), ia = byPosition(after);
+  for (std::size_t k = 0; k < ib.size(); ++k) {
+    EXPECT_EQ(before.x[ib[k]], after.x[ia[k]]);
+    EXPECT_EQ(before.y[ib[k]], after.y[ia[k]]);
+  }
+  EXPECT_EQ(s.time(), 1.0);
+}
+
+TEST_P(CudaBothModels, OneEvaluationMatchesTheCpuParticleByParticle) {
+  // A jittered lattice on a tilted plane with a free edge: interior (corrected gradient) and edge particles
+  // (the fallback prior) both occur. Thickness is fixed point on both sides; the rest is double arithmetic
+  // summed in another order (and with FMA on the GPU), so it agrees to round-off.
+  REQUIRE_GPU();
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> jitter(-0.25, 0.25);
+  auto t = makeTerrain(60, 60, 1.0, 0.0, 0.0, [](double x, double y) { return 0.05 * x + 0.02 * y; });
+  const Numerics num = makeNumerics(1.0, 1.0, GetParam());
+  KedadryCordonnier2024Cpu cpu(num, t);
+  KedadryCordonnier2024Cuda gpu(num, t);
+  std::vector<Vec2> pos;
+  std::vector<double> vol;
+  for (int j = 0; j < 40; ++j)
+    for (int i = 0; i < 40; ++i)
+      if ((i - 20) * (i - 20) + (j - 20) * (j - 20) < 380) {
+        pos.push_back({10 + i + 0.5 + jitter(rng), 10 + j + 0.5 + jitter(rng)});
+        vol.push_back(0.5 + 0.01 * ((i * 7 + j * 3) % 50));
+      }
+  cpu.addParticles(pos, vol);
+  gpu.addParticles(pos, vol);
+  double dt_c = 0, dt_g = 0;
+  for (int k = 0; k < 3; ++k) {  // adaptive supports evolve identically
+    dt_c = cpu.computeFields();
+    dt_g = gpu.computeFields();
+  }
+  EXPECT_NEAR(dt_g / dt_c, 1.0, 1e-9);
+  const ParticleSet pc = cpu.particles(), pg = gpu.particles();
+  ASSERT_EQ(pc.size(), pg.size());
+  const auto ic = byPosition(pc), ig = byPosition(pg);
+  double umax = 0;
+  for (std::size_t i = 0; i < pc.size(); ++i) umax = std::max(umax, std::hypot(pc.ux[i], pc.uy[i]));
+  ASSERT_GT(umax, 0);
+  for (std::size_t k = 0; k < ic.size(); ++k) {
+    const std::size_t a = ic[k], b = ig[k];
+    ASSERT_EQ(pc.x[a], pg.x[b]);
+    ASSERT_NEAR(pc.h[a], pg.h[b], 1e-10) << "particle at " << pc.x[a] << ", " << pc.y[a];
+    ASSERT_NEAR(pc.support[a], pg.support[b], 1e-9);
+    ASSERT_NEAR(pc.ux[a], pg.ux[b], 1e-8 * umax) << "particle at " << pc.x[a] << ", " << pc.y[a];
+    ASSERT_NEAR(pc.uy[a], pg.uy[b], 1e-8 * umax) << "particle at " << pc.x[a] << ", " << pc.y[a];
+  }
+}
+
+TEST_P(CudaBothModels, HuppertDiscAgreesWithTheCpu) {
+  // PHYSICS.md C1 on a flat plane; both backends from the same state to the same times.
+  REQUIRE_GPU();
+  const double V = 1000.0, mu = 1000.0;
+  auto t = makeTerrain(100, 100, 2.0, -100.0, -100.0, [](double, double) { return 0.0; });
+  const Numerics num = makeNumerics(1.0, V / (M_PI * 144.0), GetParam(), mu);
+  const ParticleSet p0 = huppertDisc(num, t, V);
+  KedadryCordonnier2024Cpu cpu(num, t);
+  KedadryCordonnier2024Cuda gpu(num, t);
+  cpu.setParticles(p0);
+  gpu.setParticles(p0);
+  const double c = 2600.0 * 9.81 / (3 * mu), eta = 0.893914;
+  for (double time : {1e3, 5e3}) {
+    const StepStats sc = cpu.advance(time);
+    const StepStats sg = gpu.advance(time);
+    EXPECT_EQ(gpu.time(), time);
+    const ParticleSet a = cpu.particles(), b = gpu.particles();
+    const double rc = frontRadius(a, 0, 0), rg = frontRadius(b, 0, 0);
+    const double expect = eta * std::pow(c * V * V * V * time, 0.125);
+    EXPECT_NEAR(rg / rc, 1.0, 0.01) << "t = " << time << ": cpu " << rc << " m, gpu " << rg << " m";
+    EXPECT_NEAR(rg / expect, 1.0, 0.05) << "t = " << time << ": gpu " << rg << " m, Huppert " << expect << " m";
+    EXPECT_NEAR(double(sg.steps) / double(sc.steps), 1.0, 0.05) << sc.steps << " cpu steps, " << sg.steps << " gpu";
+    EXPECT_NEAR(gpu.residentVolume() + gpu.outflowVolume(), V, 1e-6 * V);
+    EXPECT_NEAR(gpu.residentVolume() + gpu.outflowVolume(), cpu.residentVolume() + cpu.outflowVolume(), 1e-6 * V);
+    // Thickness rasters on the DEM grid: same deposit rule, so the difference is the particles' drift apart.
+    std::vector<double> vc, vg;
+    cpu.depositVolume(t->geometry(), vc);
+    gpu.depositVolume(t->geometry(), vg);
+    const double area = t->geometry().cellArea();
+    double hmax = 0;
+    for (double& v : vc) hmax = std::max(hmax, v /= area);
+    for (double& v : vg) v /= area;
+    EXPECT_LT(maxAbsDiff(vc, vg), 0.05 * hmax) << "t = " << time << ", peak thickness " << hmax << " m";
+    double sum = 0;
+    for (double v : vg) sum += v * area;
+    EXPECT_NEAR(sum, gpu.residentVolume(), 1e-9 * V);
+  }
+}
+
+TEST_P(CudaBothModels, UniformSheetOnAnInclineAgreesWithTheCpu) {
+  // A uniform sheet on a 10% incline (PHYSICS.md C3), periodic across the slope, running off the low edge.
+  REQUIRE_GPU();
+  const double tanb = 0.1, h0 = 1.0, a = 1.0, mu = 1000.0;
+  auto t = makeTerrain(120, 40, 1.0, 0.0, 0.0, [&](double x, double) { return -tanb * x; });
+  t->setPeriodic(false, true);
+  const Numerics num = makeNumerics(a, h0, GetParam(), mu);
+  KedadryCordonnier2024Cpu cpu(num, t);
+  KedadryCordonnier2024Cuda gpu(num, t);
+  fillLattice(cpu, 10, 60, 0, 40, a, h0);
+  fillLattice(gpu, 10, 60, 0, 40, a, h0);
+  const double V0 = cpu.residentVolume();
+  EXPECT_NEAR(gpu.residentVolume(), V0, 1e-12 * V0);
+  const double u_nusselt = 2600.0 * 9.81 * h0 * h0 * tanb / (3 * mu);
+  const double t_end = 60.0 / u_nusselt;  // the sheet moves ~60 m: its front leaves the map at x = 120
+  for (double time : {0.5 * t_end, t_end}) {
+    cpu.advance(time);
+    gpu.advance(time);
+    const ParticleSet pc = cpu.particles(), pg = gpu.particles();
+    const Vec2 cc = centroid(pc), cg = centroid(pg);
+    const double moved = cc.x - 35.0;
+    EXPECT_GT(moved, 5.0);
+    EXPECT_NEAR(cg.x - 35.0, moved, 0.01 * moved) << "t = " << time;
+    EXPECT_NEAR(cg.y, cc.y, 0.05);
+    EXPECT_NEAR(gpu.residentVolume() + gpu.outflowVolume(), V0, 1e-6 * V0);
+    EXPECT_NEAR(gpu.outflowVolume(), cpu.outflowVolume(), 0.02 * V0);
+    std::vector<double> vc, vg;
+    cpu.depositVolume(t->geometry(), vc);
+    gpu.depositVolume(t->geometry(), vg);
+    EXPECT_LT(maxAbsDiff(vc, vg), 0.1 * h0) << "t = " << time;  // cell area 1 m2: volume = thickness
+  }
+  EXPECT_GT(gpu.outflowVolume(), 0.0) << "the sheet must reach the low edge";
+}
+
+TEST(CudaSolver, VolumeConservedWithOutflowAtEdgesAndNodata) {
+  // test_volume_budget.cpp through the driver with the CUDA backend: erupted = resident + outflow.
+  REQUIRE_GPU();
+  auto t = makeTerrain(60, 30, 5.0, 0.0, 0.0, [](double x, double y) {
+    return (x > 140 && x < 160 && y > 60 && y < 90) ? NAN : 0.2 * x;
+  });
+  Scene scene;
+  scene.duration = 3000.0;
+  scene.lava.viscosity = 100.0;
+  scene.solver.backend = Backend::Cuda;
+  RateSchedule sched;
+  sched.points = {{0.0, 2.0}, {1000.0, 8.0}, {2000.0, 8.0}};
+  sched.end = 2500.0;
+  scene.vents.push_back({"a", {250.0, 75.0}, sched});
+  ForecastDriver d(t, scene);
+  ASSERT_STREQ(d.solver().name(), "cuda");
+  for (double time = 100; time <= scene.duration; time += 100) {
+    d.run(time);
+    ASSERT_LT(d.budget().relativeError(), 1e-9) << "t = " << time;
+  }
+  const VolumeBudget b = d.budget();
+  EXPECT_NEAR(b.erupted, sched.volume(0, 2500), 1e-9 * b.erupted);
+  EXPECT_GT(b.outflow, 0.1 * b.erupted) << "the test must actually lose lava over the edge";
+  const Grid<float> th = d.thicknessNow();
+  double sum = 0;
+  for (float h : th.data) if (!std::isnan(h)) sum += h;
+  EXPECT_NEAR(sum * t->geometry().cellArea(), b.resident, 1e-6 * b.resident);
+}
+
+TEST(CudaSolver, ClearanceMatchesTheCpu) {
+  REQUIRE_GPU();
+  auto t = makeTerrain(40, 40, 1.0, 0.0, 0.0, [](double, double) { return 0.0; });
+  const Numerics num = makeNumerics(1.0, 1.0);
+  KedadryCordonnier2024Cpu cpu(num, t);
+  KedadryCordonnier2024Cuda gpu(num, t);
+  fillLattice(cpu, 10, 20, 10, 20, 1.0, 1.0);
+  fillLattice(gpu, 10, 20, 10, 20, 1.0, 1.0);
+  const std::vector<Vec2> q = {{0, 0}, {15, 15}, {22.3, 14.1}, {30, 30}};
+  EXPECT_EQ(cpu.clearance(q, 5.0), gpu.clearance(q, 5.0));
+}
