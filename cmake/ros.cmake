@@ -1,2 +1,61 @@
-# ROS layer: messages, the node, rostests. Filled in by the node issue; for now the package only declares itself.
-catkin_package()
+# ROS layer: messages, the forecast node, the scripted observer and the rostests. Included from CMakeLists.txt
+# when catkin is found, before the core and I/O targets exist: the targets that link them are declared at the
+# end of the top-level CMakeLists.txt (cmake_language(DEFER), CMake >= 3.19), once LAVA_HAVE_IO is known.
+
+find_package(catkin REQUIRED COMPONENTS roscpp roslib message_generation std_msgs geometry_msgs nav_msgs sensor_msgs
+             visualization_msgs std_srvs tf2_ros diagnostic_updater)
+
+add_message_files(DIRECTORY msg FILES TerrainMap.msg VentObservation.msg FlowForecast.msg)
+generate_messages(DEPENDENCIES std_msgs geometry_msgs nav_msgs)
+
+catkin_package(
+  INCLUDE_DIRS include
+  CATKIN_DEPENDS roscpp roslib message_runtime std_msgs geometry_msgs nav_msgs sensor_msgs visualization_msgs std_srvs
+                 tf2_ros diagnostic_updater)
+
+catkin_install_python(PROGRAMS scripts/vent_observer.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+
+function(_lava_ros_targets)
+  if(NOT LAVA_HAVE_IO)
+    message(WARNING "lava_forecast: GDAL/yaml-cpp not found: the ROS node (it loads its DEM through GDAL) is not built")
+    return()
+  endif()
+  add_library(lava_ros STATIC src/ros/ros_conversions.cpp)
+  target_include_directories(lava_ros PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                             ${CATKIN_DEVEL_PREFIX}/${CATKIN_GLOBAL_INCLUDE_DESTINATION})
+  target_include_directories(lava_ros SYSTEM PUBLIC ${catkin_INCLUDE_DIRS})
+  target_link_libraries(lava_ros PUBLIC lava_core ${catkin_LIBRARIES})
+  target_compile_options(lava_ros PRIVATE -Wall -Wextra)
+  add_dependencies(lava_ros ${PROJECT_NAME}_generate_messages_cpp)
+
+  add_executable(forecast_node src/ros/forecast_node.cpp)
+  target_link_libraries(forecast_node PRIVATE lava_ros lava_io ${catkin_LIBRARIES})
+  target_compile_options(forecast_node PRIVATE -Wall -Wextra)
+  target_compile_definitions(forecast_node PRIVATE LAVA_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  add_dependencies(forecast_node ${PROJECT_NAME}_generate_messages_cpp)
+
+  if(TARGET GTest::gtest_main)
+    add_executable(lava_ros_tests test/ros/test_ros_conversions.cpp)
+    target_include_directories(lava_ros_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/ros)
+    target_link_libraries(lava_ros_tests PRIVATE lava_ros GTest::gtest_main)
+    gtest_discover_tests(lava_ros_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS rosconv)
+  endif()
+
+  if(CATKIN_ENABLE_TESTING)
+    find_package(rostest REQUIRED)
+    file(GLOB _lava_rostests RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} CONFIGURE_DEPENDS test/ros/*.test)
+    foreach(t ${_lava_rostests})
+      add_rostest(${t} DEPENDENCIES forecast_node ${PROJECT_NAME}_generate_messages_py)
+      string(REPLACE "/" "_" _name ${t})
+      # ctest runs them (catkin registers each as _ctest_<pkg>_rostest_<name>); label them so that
+      # scripts/test can run them after the gtest suites, one at a time.
+      set_tests_properties(_ctest_${PROJECT_NAME}_rostest_${_name} PROPERTIES LABELS ros TIMEOUT 300 RUN_SERIAL ON)
+    endforeach()
+  endif()
+endfunction()
+
+if(CMAKE_VERSION VERSION_LESS 3.19)
+  message(WARNING "lava_forecast: CMake >= 3.19 is needed to build the ROS node; only the messages are built")
+else()
+  cmake_language(DEFER DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR} CALL _lava_ros_targets)
+endif()

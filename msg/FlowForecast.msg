@@ -1,0 +1,26 @@
+# A lava-flow forecast on the terrain grid.
+# header.stamp: forecast start (the nowcast time it was forked at); header.frame_id: the node's map_frame.
+std_msgs/Header header
+# Grid of every layer below (same layout as TerrainMap: row-major from the lower-left origin).
+nav_msgs/MapMetaData info
+# Forecast span [s]: the layers describe [header.stamp, header.stamp + horizon].
+float64 horizon
+# Lava thickness at header.stamp + horizon [m]; NaN on no-data cells.
+float32[] thickness
+# Largest thickness over the span [m]; NaN on no-data cells.
+float32[] max_thickness
+# First time the thickness exceeded the arrival threshold [s since header.stamp]; NaN where never.
+float32[] arrival_time
+# Probability that the cell is inundated (thickness >= threshold) within the span [0..1]; NaN on no data.
+# A single deterministic run gives 0 or 1.
+float32[] inundation_probability
+# Volume budget at header.stamp + horizon, cumulative since the eruption began [m3]:
+# erupted_volume = resident_volume + outflow_volume.
+float64 erupted_volume
+float64 resident_volume
+float64 outflow_volume
+# Particles at the end of the forecast.
+uint32 particles
+# Wall-clock time the forecast took [s], and horizon / wall_time [-].
+float64 wall_time
+float64 speedup

@@ -1,0 +1,15 @@
+# One observation of an eruptive vent. The latest accepted observation of a vent_id holds until the next one.
+# header.stamp: time the observation refers to (the rate applies from then on); header.frame_id: frame of position.
+std_msgs/Header header
+# Identifies the vent across observations (non-empty).
+string vent_id
+# Vent position; x, y are used, z is ignored (the vent sits on the terrain).
+geometry_msgs/Point position
+# Effusion rate [m3/s] (dense-rock lava volume per second), >= 0 and finite.
+float64 effusion_rate
+# One-sigma uncertainty of effusion_rate [m3/s] (recorded; the deterministic forecast does not use it yet).
+float64 effusion_rate_stddev
+# Lava temperature at the vent [K] (informational; the isothermal model uses the node's viscosity).
+float64 temperature
+# false: the vent has stopped erupting (it is removed; lava already erupted keeps flowing).
+bool active

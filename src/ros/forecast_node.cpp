@@ -1,0 +1,663 @@
+// forecast_node: keeps a nowcast of the lava flow at ROS time and publishes forecasts ahead of it.
+//
+// Inputs are checked in the callbacks (cheap checks only) and queued as events; one worker thread applies the
+// events in order to the nowcast ForecastDriver, advances it to ROS time, forks it and runs the fork to
+// now + horizon. Callbacks never wait for the worker; inputs that arrive during a forecast are taken by the next
+// one (one pending forecast at most, no backlog). See docs/ros_node.md.
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <deque>
+#include <limits>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <diagnostic_updater/diagnostic_updater.h>
+#include <lava_forecast/FlowForecast.h>
+#include <lava_forecast/TerrainMap.h>
+#include <lava_forecast/VentObservation.h>
+#include <nav_msgs/OccupancyGrid.h>
+#include <ros/package.h>
+#include <ros/ros.h>
+#include <sensor_msgs/PointCloud2.h>
+#include <sensor_msgs/point_cloud2_iterator.h>
+#include <std_srvs/Trigger.h>
+#include <tf2/LinearMath/Transform.h>
+#include <tf2_ros/buffer.h>
+#include <tf2_ros/transform_listener.h>
+#include <visualization_msgs/MarkerArray.h>
+
+#include "lava_forecast/core/forecast_driver.hpp"
+#include "lava_forecast/core/scene.hpp"
+#include "lava_forecast/io/gdal_raster.hpp"
+#include "lava_forecast/ros/topics.hpp"
+#include "ros_conversions.hpp"
+
+namespace {
+
+constexpr const char* kDefaultDem = "data/mount_st_helens_1980_30m/mount_st_helens_30m_crop_nodata_free.tif";
+
+/// The latest accepted observation of a vent, in ROS time.
+struct VentObs {
+  std::string id;
+  double x = 0, y = 0;
+  double rate = 0;   ///< [m3/s]
+  double since = 0;  ///< ROS time of the observation [s]
+};
+
+struct Event {
+  enum Kind { Terrain, Vents, Reset } kind = Vents;
+  double t = 0;  ///< ROS time [s]
+  std::shared_ptr<const lava::Terrain> terrain;
+  std::vector<VentObs> vents;  ///< every active vent after the observation
+};
+
+struct Cancelled {};
+
+std::string num(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+class ForecastNode {
+ public:
+  ForecastNode() : pnh_("~"), tf_listener_(tf_buffer_), updater_(nh_, pnh_) {
+    readParams();
+    std::string dem = pnh_.param<std::string>("dem_file", "");
+    if (dem.empty()) {
+      std::string pkg = ros::package::getPath("lava_forecast");
+      if (pkg.empty()) pkg = LAVA_SOURCE_DIR;
+      dem = pkg + "/" + kDefaultDem;
+    }
+    terrain_ = std::make_shared<const lava::Terrain>(lava::loadTerrain(dem));
+    const lava::RasterGeometry& g = terrain_->geometry();
+    ROS_INFO("forecast_node: terrain %s: %d x %d cells of %g m, x %.1f .. %.1f, y %.1f .. %.1f; frame '%s'",
+             dem.c_str(), g.cols, g.rows, g.dx, g.x_min, g.xMax(), g.yMin(), g.y_max, map_frame_.c_str());
+    worker_terrain_ = terrain_;
+
+    forecast_pub_ = nh_.advertise<lava_forecast::FlowForecast>(lava::topics::kForecast, 2);
+    inundation_pub_ = nh_.advertise<nav_msgs::OccupancyGrid>(lava::topics::kInundation, 1, true);
+    terrain_pub_ = nh_.advertise<lava_forecast::TerrainMap>(lava::topics::kTerrainMap, 1, true);
+    markers_pub_ = nh_.advertise<visualization_msgs::MarkerArray>(
+        lava::topics::kMarkers, 1, [this](const ros::SingleSubscriberPublisher&) { publishMarkers(); },
+        ros::SubscriberStatusCallback(), ros::VoidConstPtr(), true);
+    particles_pub_ = nh_.advertise<sensor_msgs::PointCloud2>(lava::topics::kParticles, 1);
+    terrain_sub_ = nh_.subscribe(lava::topics::kTerrain, 2, &ForecastNode::onTerrain, this);
+    vents_sub_ = nh_.subscribe(lava::topics::kVents, 50, &ForecastNode::onVent, this);
+    run_srv_ = pnh_.advertiseService(lava::topics::kRunForecast, &ForecastNode::onRunForecast, this);
+    reset_srv_ = pnh_.advertiseService(lava::topics::kReset, &ForecastNode::onReset, this);
+
+    terrain_pub_.publish(lava::rosconv::terrainToMsg(*terrain_, map_frame_, ros::Time::now()));
+
+    updater_.setHardwareID(std::string("lava_forecast/") + lava::toString(scene_.solver.backend));
+    updater_.add("forecast", this, &ForecastNode::diagnose);
+    diag_timer_ = nh_.createWallTimer(ros::WallDuration(1.0), [this](const ros::WallTimerEvent&) { updater_.force_update(); });
+    if (forecast_period_ > 0)
+      period_timer_ = nh_.createTimer(ros::Duration(forecast_period_), [this](const ros::TimerEvent&) {
+        request("period");
+      });
+    worker_ = std::thread([this] { workerLoop(); });
+  }
+
+  ~ForecastNode() {
+    {
+      std::lock_guard<std::mutex> lk(mutex_);
+      stop_ = true;
+    }
+    cv_.notify_all();
+    if (worker_.joinable()) worker_.join();
+  }
+
+ private:
+  // ------------------------------------------------------------------------------------------- parameters --
+  void readParams() {
+    map_frame_ = pnh_.param<std::string>("map_frame", "map");
+    horizon_ = pnh_.param("horizon", 21600.0);
+    forecast_period_ = pnh_.param("forecast_period", 600.0);
+    max_future_ = pnh_.param("max_future_stamp", 5.0);
+    const std::string backend = pnh_.param<std::string>("backend", "auto");
+    if (backend == "auto") scene_.solver.backend = lava::Backend::Auto;
+    else if (backend == "cpu") scene_.solver.backend = lava::Backend::Cpu;
+    else if (backend == "cuda") scene_.solver.backend = lava::Backend::Cuda;
+    else throw lava::InputError("~backend must be auto, cpu or cuda (got '" + backend + "')");
+    scene_.lava.density = pnh_.param("lava/density", scene_.lava.density);
+    scene_.lava.viscosity = pnh_.param("lava/viscosity", scene_.lava.viscosity);
+    lava::SolverOptions& o = scene_.solver;
+    const std::string velocity = pnh_.param<std::string>("solver/velocity", "green");
+    if (velocity == "green") o.velocity = lava::VelocityModel::Green;
+    else if (velocity == "local") o.velocity = lava::VelocityModel::Local;
+    else throw lava::InputError("~solver/velocity must be green or local (got '" + velocity + "')");
+    const std::string kernel = pnh_.param<std::string>("solver/kernel", "exact");
+    if (kernel == "exact") o.kernel = lava::KernelKind::Exact;
+    else if (kernel == "series") o.kernel = lava::KernelKind::Series;
+    else throw lava::InputError("~solver/kernel must be exact or series (got '" + kernel + "')");
+    o.particle_spacing = pnh_.param("solver/particle_spacing", o.particle_spacing);
+    o.reference_thickness = pnh_.param("solver/reference_thickness", o.reference_thickness);
+    o.cfl = pnh_.param("solver/cfl", o.cfl);
+    o.diffusion_number = pnh_.param("solver/diffusion_number", o.diffusion_number);
+    o.max_particles = static_cast<std::size_t>(pnh_.param("solver/max_particles", static_cast<int>(o.max_particles)));
+    o.threads = pnh_.param("solver/threads", o.threads);
+    scene_.output.arrival_threshold = pnh_.param("arrival_threshold", scene_.output.arrival_threshold);
+    scene_.output.monitor_interval = pnh_.param("monitor_interval", scene_.output.monitor_interval);
+    if (!(std::isfinite(horizon_) && horizon_ > 0)) throw lava::InputError("~horizon must be positive [s]");
+    scene_.duration = horizon_;
+    lava::validateScene(scene_);
+  }
+
+  // --------------------------------------------------------------------------------------------- rejects --
+  /// Logs and counts a rejected input. `spinner`: called from the ROS spinner thread (the updater is not
+  /// thread-safe, so the worker leaves the next diagnostics to the 1 Hz timer).
+  void reject(const std::string& input, const std::string& why, bool spinner = true, bool error = true) {
+    if (error) ROS_ERROR("forecast_node: %s rejected: %s", input.c_str(), why.c_str());
+    else ROS_WARN("forecast_node: %s rejected: %s", input.c_str(), why.c_str());
+    {
+      std::lock_guard<std::mutex> lk(stats_mutex_);
+      ++rejected_[input];
+      last_rejection_ = input + ": " + why;
+      last_rejection_wall_ = ros::WallTime::now();
+    }
+    if (spinner) updater_.force_update();
+  }
+
+  /// Transform from `frame` into map_frame_, or false. Empty frame means map_frame_.
+  bool frameTransform(const std::string& frame, tf2::Transform& out, std::string& why) {
+    out.setIdentity();
+    if (frame.empty() || frame == map_frame_) return true;
+    try {
+      const geometry_msgs::TransformStamped ts = tf_buffer_.lookupTransform(map_frame_, frame, ros::Time(0));
+      const auto& t = ts.transform.translation;
+      const auto& q = ts.transform.rotation;
+      out = tf2::Transform(tf2::Quaternion(q.x, q.y, q.z, q.w), tf2::Vector3(t.x, t.y, t.z));
+      return true;
+    } catch (const tf2::TransformException& e) {
+      why = "unknown frame '" + frame + "' (not '" + map_frame_ + "' and no tf2 transform: " + e.what() + ")";
+      return false;
+    }
+  }
+
+  /// ROS time of a message stamp, or false when it is too far in the future. A zero stamp means now.
+  bool stampTime(const ros::Time& stamp, double& t, std::string& why) {
+    const double now = ros::Time::now().toSec();
+    t = stamp.isZero() ? now : stamp.toSec();
+    if (t > now + max_future_) {
+      why = "stamp " + num(t) + " is " + num(t - now) + " s in the future (limit ~max_future_stamp = " +
+            num(max_future_) + " s)";
+      return false;
+    }
+    return true;
+  }
+
+  // ------------------------------------------------------------------------------------------- callbacks --
+  void onTerrain(const lava_forecast::TerrainMap::ConstPtr& msg) {
+    try {
+      double t;
+      std::string why;
+      if (!stampTime(msg->header.stamp, t, why)) return reject("terrain", why);
+      tf2::Transform tf;
+      if (!frameTransform(msg->header.frame_id, tf, why)) return reject("terrain", why);
+      lava_forecast::TerrainMap m = *msg;
+      if (msg->header.frame_id != map_frame_ && !msg->header.frame_id.empty()) {
+        const tf2::Quaternion q = tf.getRotation();
+        if (std::abs(q.x()) + std::abs(q.y()) + std::abs(q.z()) > 1e-9)
+          return reject("terrain", "the transform from '" + msg->header.frame_id + "' to '" + map_frame_ +
+                                       "' rotates the grid: only translations are supported");
+        m.info.origin.position.x += tf.getOrigin().x();
+        m.info.origin.position.y += tf.getOrigin().y();
+      }
+      lava::Grid<double> z = lava::rosconv::elevationFromMsg(m);
+      const lava::RasterGeometry& cur = terrain_->geometry();
+      std::shared_ptr<const lava::Terrain> next;
+      std::string what;
+      if (lava::rosconv::overlaps(cur, z.geo) && !lava::rosconv::covers(z.geo, cur)) {
+        std::size_t changed = 0;
+        lava::Grid<double> merged = lava::rosconv::patchGrid(terrain_->elevation(), z, &changed);
+        next = std::make_shared<const lava::Terrain>(std::move(merged));
+        what = "patch of " + std::to_string(z.geo.cols) + " x " + std::to_string(z.geo.rows) + " cells updated " +
+               std::to_string(changed) + " cells";
+      } else {
+        if (z.geo.crs.empty()) z.geo.crs = cur.crs;
+        next = std::make_shared<const lava::Terrain>(std::move(z));
+        what = "replaced by a " + std::to_string(next->geometry().cols) + " x " +
+               std::to_string(next->geometry().rows) + " grid of " + num(next->geometry().dx) + " m";
+      }
+      // Active vents must stay on the map.
+      lava::Scene s = scene_;
+      s.vents.clear();
+      for (const auto& kv : vents_) s.vents.push_back({kv.second.id, {kv.second.x, kv.second.y}, lava::RateSchedule::constant(1.0)});
+      lava::validateVents(s, *next);
+      terrain_ = next;
+      ROS_INFO("forecast_node: terrain %s", what.c_str());
+      terrain_pub_.publish(lava::rosconv::terrainToMsg(*terrain_, map_frame_, ros::Time::now()));
+      {
+        std::lock_guard<std::mutex> lk(stats_mutex_);
+        ++accepted_terrain_;
+      }
+      Event e;
+      e.kind = Event::Terrain;
+      e.t = t;
+      e.terrain = terrain_;
+      push(std::move(e), "terrain");
+    } catch (const lava::InputError& e) {
+      reject("terrain", e.what());
+    }
+  }
+
+  void onVent(const lava_forecast::VentObservation::ConstPtr& msg) {
+    try {
+      double t;
+      std::string why;
+      const std::string who = "vent observation '" + msg->vent_id + "'";
+      if (msg->vent_id.empty()) return reject("vent", "vent_id is empty");
+      if (!stampTime(msg->header.stamp, t, why)) return reject("vent", who + ": " + why);
+      tf2::Transform tf;
+      if (!frameTransform(msg->header.frame_id, tf, why)) return reject("vent", who + ": " + why);
+      const tf2::Vector3 p = tf * tf2::Vector3(msg->position.x, msg->position.y, msg->position.z);
+      if (!std::isfinite(p.x()) || !std::isfinite(p.y())) return reject("vent", who + ": position is not finite");
+      auto it = vents_.find(msg->vent_id);
+      if (!msg->active) {
+        if (it == vents_.end()) {
+          ROS_WARN("forecast_node: %s: inactive vent that is not erupting, ignored", who.c_str());
+          return;
+        }
+        vents_.erase(it);
+        ROS_INFO("forecast_node: vent '%s' stopped", msg->vent_id.c_str());
+      } else {
+        if (!std::isfinite(msg->effusion_rate) || msg->effusion_rate < 0)
+          return reject("vent", who + ": effusion rate must be finite and >= 0 m3/s (got " + num(msg->effusion_rate) + ")");
+        lava::Scene s = scene_;
+        s.vents = {{msg->vent_id, {p.x(), p.y()}, lava::RateSchedule::constant(msg->effusion_rate)}};
+        lava::validateVents(s, *terrain_);  // off the map or on nodata: InputError
+        if (it != vents_.end() && it->second.x == p.x() && it->second.y == p.y() &&
+            it->second.rate == msg->effusion_rate) {
+          ROS_DEBUG("forecast_node: %s: no change", who.c_str());
+          return;
+        }
+        ROS_INFO("forecast_node: vent '%s' at (%.1f, %.1f): %g m3/s from t = %.3f", msg->vent_id.c_str(), p.x(),
+                 p.y(), msg->effusion_rate, t);
+        vents_[msg->vent_id] = VentObs{msg->vent_id, p.x(), p.y(), msg->effusion_rate, t};
+      }
+      {
+        std::lock_guard<std::mutex> lk(stats_mutex_);
+        ++accepted_vents_;
+      }
+      Event e;
+      e.kind = Event::Vents;
+      e.t = t;
+      for (const auto& kv : vents_) e.vents.push_back(kv.second);
+      publishMarkers();
+      push(std::move(e), "vent observation");
+    } catch (const lava::InputError& e) {
+      reject("vent", "vent observation '" + msg->vent_id + "': " + e.what());
+    }
+  }
+
+  bool onRunForecast(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
+    const bool busy = request("service");
+    res.success = true;
+    res.message = busy ? "forecast queued: it starts when the running one ends" : "forecast started";
+    return true;
+  }
+
+  bool onReset(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
+    vents_.clear();
+    Event e;
+    e.kind = Event::Reset;
+    e.t = ros::Time::now().toSec();
+    push(std::move(e), "reset");
+    publishMarkers();
+    res.success = true;
+    res.message = "vents and lava dropped; the terrain is kept";
+    return true;
+  }
+
+  /// Queues an event and asks for a forecast.
+  void push(Event e, const std::string& reason) {
+    {
+      std::lock_guard<std::mutex> lk(mutex_);
+      events_.push_back(std::move(e));
+      requested_ = true;
+      reason_ = reason;
+    }
+    cv_.notify_one();
+  }
+  /// Asks for a forecast; true when one is running (the request waits for it).
+  bool request(const std::string& reason) {
+    bool busy;
+    {
+      std::lock_guard<std::mutex> lk(mutex_);
+      requested_ = true;
+      reason_ = reason;
+      busy = busy_;
+    }
+    cv_.notify_one();
+    return busy;
+  }
+
+  // ---------------------------------------------------------------------------------------------- worker --
+  void workerLoop() {
+    while (true) {
+      std::deque<Event> events;
+      std::string reason;
+      {
+        std::unique_lock<std::mutex> lk(mutex_);
+        cv_.wait(lk, [this] { return stop_ || requested_; });
+        if (stop_) return;
+        events.swap(events_);
+        reason = reason_;
+        requested_ = false;
+        busy_ = true;
+      }
+      try {
+        cycle(events, reason);
+      } catch (const Cancelled&) {
+        return;
+      } catch (const std::exception& e) {
+        ROS_ERROR("forecast_node: forecast failed: %s", e.what());
+        std::lock_guard<std::mutex> lk(stats_mutex_);
+        ++failed_;
+        last_failed_ = true;
+        last_failure_ = e.what();
+      }
+      std::lock_guard<std::mutex> lk(mutex_);
+      busy_ = false;
+    }
+  }
+
+  bool stopping() {
+    std::lock_guard<std::mutex> lk(mutex_);
+    return stop_ || !ros::ok();
+  }
+  std::function<void(const lava::Progress&)> cancelHook() {
+    return [this](const lava::Progress&) {
+      if (stopping()) throw Cancelled{};
+    };
+  }
+
+  /// True while nothing has erupted and nothing will without a new observation: the nowcast may be rebuilt
+  /// (new epoch, numerics derived from the vents) without losing anything.
+  bool pristine() const {
+    if (!nowcast_) return true;
+    const lava::VolumeBudget b = nowcast_->budget();
+    if (b.erupted > 0 || b.resident > 0) return false;
+    for (const VentObs& v : worker_vents_)
+      if (v.rate > 0) return false;
+    return true;
+  }
+
+  std::vector<lava::Vent> driverVents(const std::vector<VentObs>& obs) const {
+    std::vector<lava::Vent> out;
+    for (const VentObs& v : obs)
+      out.push_back({v.id, {v.x, v.y}, lava::RateSchedule::constant(v.rate, std::max(0.0, v.since - epoch_))});
+    return out;
+  }
+
+  void rebuild(double t) {
+    epoch_ = t;
+    lava::Scene s = scene_;
+    s.vents = driverVents(worker_vents_);
+    std::string log;
+    nowcast_ = std::make_unique<lava::ForecastDriver>(worker_terrain_, s, &log);
+    if (!log.empty() && log != last_build_log_) ROS_INFO("forecast_node: %s", log.c_str());
+    last_build_log_ = log;
+  }
+
+  /// Advances the nowcast to ROS time t (never backwards).
+  void advanceTo(double t) {
+    if (pristine()) {
+      if (!nowcast_ || t > epoch_) rebuild(t);
+      return;
+    }
+    const double rel = t - epoch_;
+    if (rel > nowcast_->time()) nowcast_->run(rel, cancelHook(), 0.5);
+  }
+
+  double nowcastRosTime() const { return epoch_ + (nowcast_ ? nowcast_->time() : 0.0); }
+
+  void apply(const Event& e) {
+    // Events older than the nowcast take effect at the nowcast's time.
+    advanceTo(e.t);
+    switch (e.kind) {
+      case Event::Reset:
+        worker_vents_.clear();
+        nowcast_.reset();
+        rebuild(std::max(e.t, nowcastRosTime()));
+        ROS_INFO("forecast_node: reset: vents and lava dropped");
+        break;
+      case Event::Terrain:
+        try {
+          lava::Scene s = scene_;
+          s.vents = driverVents(worker_vents_);
+          lava::validateVents(s, *e.terrain);
+          worker_terrain_ = e.terrain;
+          if (pristine()) rebuild(std::max(e.t, nowcastRosTime()));
+          else nowcast_->setTerrain(worker_terrain_);
+        } catch (const lava::InputError& err) {
+          reject("terrain", err.what(), false);
+        }
+        break;
+      case Event::Vents: {
+        const std::vector<VentObs> before = worker_vents_;
+        const bool was_pristine = pristine();
+        worker_vents_ = e.vents;
+        try {
+          if (was_pristine) {
+            rebuild(std::max(e.t, nowcastRosTime()));  // numerics from the new vents
+          } else {
+            nowcast_->setVents(driverVents(worker_vents_));
+          }
+        } catch (const lava::InputError& err) {
+          worker_vents_ = before;
+          if (was_pristine) rebuild(nowcastRosTime());
+          reject("vent", err.what(), false);
+        }
+        break;
+      }
+    }
+  }
+
+  void cycle(std::deque<Event>& events, const std::string& reason) {
+    const auto wall0 = std::chrono::steady_clock::now();
+    for (const Event& e : events) apply(e);
+    const double now = ros::Time::now().toSec();
+    advanceTo(now);
+    if (nowcastRosTime() > now + 60.0)
+      ROS_WARN("forecast_node: ROS time (%.3f) is %.0f s behind the nowcast (did the clock jump back? ~reset "
+               "restarts the nowcast): forecasting from the nowcast's time", now, nowcastRosTime() - now);
+    const double catchup = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+
+    std::unique_ptr<lava::ForecastDriver> fc = nowcast_->fork();
+    fc->resetOutputs();
+    const double t0 = fc->time();
+    fc->run(t0 + horizon_, cancelHook(), 0.5);
+    const lava::ForecastFields fields = fc->fields();
+    const lava::ForecastSummary summary = fc->summary();
+    const ros::Time stamp(epoch_ + t0);
+
+    lava_forecast::FlowForecast msg = lava::rosconv::forecastToMsg(fields, summary, scene_.output.arrival_threshold);
+    msg.header.stamp = stamp;
+    msg.header.frame_id = map_frame_;
+    msg.info.map_load_time = stamp;
+    msg.horizon = horizon_;
+    forecast_pub_.publish(msg);
+    inundation_pub_.publish(lava::rosconv::occupancyFromThickness(fields.max_thickness,
+                                                                  scene_.output.arrival_threshold, map_frame_, stamp));
+    if (particles_pub_.getNumSubscribers() > 0) publishParticles(*fc, stamp + ros::Duration(horizon_));
+    const double latency = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+    ROS_INFO("forecast_node: forecast (%s) from t = %.3f over %g s: %zu particles, erupted %.6g m3 = resident "
+             "%.6g + outflow %.6g, %.3g s wall (x%.0f real time), catch-up %.3g s, latency %.3g s",
+             reason.c_str(), stamp.toSec(), horizon_, summary.particles, summary.budget.erupted,
+             summary.budget.resident, summary.budget.outflow, summary.wall_time, msg.speedup, catchup, latency);
+    std::lock_guard<std::mutex> lk(stats_mutex_);
+    ++forecasts_;
+    last_failed_ = false;
+    last_summary_ = summary;
+    last_latency_ = latency;
+    last_stamp_ = stamp.toSec();
+    nowcast_time_ = nowcastRosTime();
+  }
+
+  // ---------------------------------------------------------------------------------------------- output --
+  void publishMarkers() {
+    if (markers_pub_.getNumSubscribers() == 0) return;
+    visualization_msgs::MarkerArray arr;
+    visualization_msgs::Marker clear;
+    clear.action = visualization_msgs::Marker::DELETEALL;
+    arr.markers.push_back(clear);
+    int id = 0;
+    for (const auto& kv : vents_) {
+      const VentObs& v = kv.second;
+      const double z = terrain_->valid(v.x, v.y) ? terrain_->height(v.x, v.y) : 0.0;
+      visualization_msgs::Marker m;
+      m.header.frame_id = map_frame_;
+      m.header.stamp = ros::Time::now();
+      m.ns = "vents";
+      m.id = id++;
+      m.type = visualization_msgs::Marker::SPHERE;
+      m.action = visualization_msgs::Marker::ADD;
+      m.pose.position.x = v.x;
+      m.pose.position.y = v.y;
+      m.pose.position.z = z;
+      m.pose.orientation.w = 1.0;
+      m.scale.x = m.scale.y = m.scale.z = 3.0 * terrain_->geometry().dx;
+      m.color.r = 1.0f;
+      m.color.g = 0.3f;
+      m.color.b = 0.0f;
+      m.color.a = 1.0f;
+      arr.markers.push_back(m);
+      visualization_msgs::Marker t = m;
+      t.ns = "vent_labels";
+      t.type = visualization_msgs::Marker::TEXT_VIEW_FACING;
+      t.pose.position.z = z + 4.0 * terrain_->geometry().dx;
+      t.scale.x = t.scale.y = 0.0;
+      t.scale.z = 2.0 * terrain_->geometry().dx;
+      t.color.r = t.color.g = t.color.b = 1.0f;
+      t.text = v.id + ": " + num(v.rate) + " m3/s";
+      arr.markers.push_back(t);
+    }
+    markers_pub_.publish(arr);
+  }
+
+  void publishParticles(const lava::ForecastDriver& d, const ros::Time& stamp) {
+    const lava::ParticleSet p = d.particles();
+    sensor_msgs::PointCloud2 cloud;
+    cloud.header.frame_id = map_frame_;
+    cloud.header.stamp = stamp;
+    sensor_msgs::PointCloud2Modifier mod(cloud);
+    mod.setPointCloud2Fields(5, "x", 1, sensor_msgs::PointField::FLOAT32, "y", 1, sensor_msgs::PointField::FLOAT32,
+                             "z", 1, sensor_msgs::PointField::FLOAT32, "thickness", 1,
+                             sensor_msgs::PointField::FLOAT32, "speed", 1, sensor_msgs::PointField::FLOAT32);
+    mod.resize(p.size());
+    sensor_msgs::PointCloud2Iterator<float> x(cloud, "x"), y(cloud, "y"), z(cloud, "z"), h(cloud, "thickness"),
+        s(cloud, "speed");
+    const lava::Terrain& t = d.terrain();
+    for (std::size_t i = 0; i < p.size(); ++i, ++x, ++y, ++z, ++h, ++s) {
+      const double bed = t.valid(p.x[i], p.y[i]) ? t.height(p.x[i], p.y[i]) : 0.0;
+      *x = static_cast<float>(p.x[i]);
+      *y = static_cast<float>(p.y[i]);
+      *z = static_cast<float>(bed + p.h[i]);
+      *h = static_cast<float>(p.h[i]);
+      *s = static_cast<float>(std::hypot(p.ux[i], p.uy[i]));
+    }
+    particles_pub_.publish(cloud);
+  }
+
+  void diagnose(diagnostic_updater::DiagnosticStatusWrapper& st) {
+    std::lock_guard<std::mutex> lk(stats_mutex_);
+    std::size_t rejected = 0;
+    for (const auto& kv : rejected_) rejected += kv.second;
+    const bool recent_reject = rejected > 0 && (ros::WallTime::now() - last_rejection_wall_).toSec() < 10.0;
+    if (last_failed_) st.summary(diagnostic_msgs::DiagnosticStatus::ERROR, "forecast failed: " + last_failure_);
+    else if (recent_reject) st.summary(diagnostic_msgs::DiagnosticStatus::WARN, "input rejected: " + last_rejection_);
+    else if (forecasts_ == 0) st.summary(diagnostic_msgs::DiagnosticStatus::OK, "waiting for the first forecast");
+    else st.summary(diagnostic_msgs::DiagnosticStatus::OK, "forecasting");
+    st.add("forecasts", forecasts_);
+    st.add("failed forecasts", failed_);
+    st.add("accepted terrain maps", accepted_terrain_);
+    st.add("accepted vent observations", accepted_vents_);
+    st.add("rejected inputs", rejected);
+    st.add("rejected terrain maps", rejected_.count("terrain") ? rejected_.at("terrain") : 0);
+    st.add("rejected vent observations", rejected_.count("vent") ? rejected_.at("vent") : 0);
+    st.add("last rejection", last_rejection_);
+    st.add("horizon [s]", horizon_);
+    if (forecasts_ > 0) {
+      st.add("last forecast stamp [s]", last_stamp_);
+      st.add("nowcast time [s]", nowcast_time_);
+      st.add("backend", last_summary_.backend);
+      st.add("particles", last_summary_.particles);
+      st.add("forecast wall time [s]", last_summary_.wall_time);
+      st.add("speedup [x real time]", last_summary_.wall_time > 0 ? last_summary_.sim_time / last_summary_.wall_time : 0.0);
+      st.add("latency [s]", last_latency_);
+      st.add("erupted volume [m3]", last_summary_.budget.erupted);
+      st.add("volume budget relative error", last_summary_.budget.relativeError());
+    }
+  }
+
+  ros::NodeHandle nh_, pnh_;
+  tf2_ros::Buffer tf_buffer_;
+  tf2_ros::TransformListener tf_listener_;
+  diagnostic_updater::Updater updater_;
+  ros::Publisher forecast_pub_, inundation_pub_, terrain_pub_, markers_pub_, particles_pub_;
+  ros::Subscriber terrain_sub_, vents_sub_;
+  ros::ServiceServer run_srv_, reset_srv_;
+  ros::WallTimer diag_timer_;
+  ros::Timer period_timer_;
+
+  // Parameters.
+  lava::Scene scene_;
+  std::string map_frame_;
+  double horizon_ = 21600.0, forecast_period_ = 600.0, max_future_ = 5.0;
+
+  // Callback side (ROS spinner thread only).
+  std::shared_ptr<const lava::Terrain> terrain_;
+  std::map<std::string, VentObs> vents_;
+
+  // Shared with the worker.
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::deque<Event> events_;
+  bool requested_ = false, busy_ = false, stop_ = false;
+  std::string reason_;
+
+  // Worker side.
+  std::thread worker_;
+  std::unique_ptr<lava::ForecastDriver> nowcast_;
+  std::shared_ptr<const lava::Terrain> worker_terrain_;
+  std::vector<VentObs> worker_vents_;
+  double epoch_ = 0.0;  ///< ROS time of the nowcast's time 0 [s]
+  std::string last_build_log_;
+
+  // Statistics (stats_mutex_).
+  std::mutex stats_mutex_;
+  std::map<std::string, std::size_t> rejected_;
+  std::string last_rejection_, last_failure_;
+  ros::WallTime last_rejection_wall_;
+  bool last_failed_ = false;
+  std::size_t forecasts_ = 0, failed_ = 0, accepted_terrain_ = 0, accepted_vents_ = 0;
+  lava::ForecastSummary last_summary_;
+  double last_latency_ = 0.0, last_stamp_ = 0.0, nowcast_time_ = 0.0;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ros::init(argc, argv, "forecast_node");
+  try {
+    ForecastNode node;
+    ros::spin();
+  } catch (const lava::InputError& e) {
+    ROS_FATAL("forecast_node: %s", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    ROS_FATAL("forecast_node: internal error: %s", e.what());
+    return 1;
+  }
+  return 0;
+}

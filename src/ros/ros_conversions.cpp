@@ -1,0 +1,188 @@
+#include "ros_conversions.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "lava_forecast/core/types.hpp"
+
+namespace lava::rosconv {
+
+namespace {
+std::string num(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+}  // namespace
+
+RasterGeometry geometryFromInfo(const nav_msgs::MapMetaData& info) {
+  if (info.width == 0 || info.height == 0)
+    throw InputError("map is empty (" + std::to_string(info.width) + " x " + std::to_string(info.height) + " cells)");
+  if (!std::isfinite(info.resolution) || !(info.resolution > 0))
+    throw InputError("map resolution must be a positive number of metres per cell (got " + num(info.resolution) + ")");
+  const auto& p = info.origin.position;
+  if (!std::isfinite(p.x) || !std::isfinite(p.y)) throw InputError("map origin is not finite");
+  const auto& q = info.origin.orientation;
+  const double qn = std::sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w);
+  // An all-zero quaternion (a default-constructed message) is taken as the identity.
+  if (qn > 0 && (std::abs(q.x) + std::abs(q.y) + std::abs(q.z)) / qn > 1e-9)
+    throw InputError("map origin is rotated: only axis-aligned grids are supported");
+  RasterGeometry g;
+  g.cols = static_cast<int>(info.width);
+  g.rows = static_cast<int>(info.height);
+  g.dx = g.dy = info.resolution;
+  g.x_min = p.x;
+  g.y_max = p.y + g.rows * g.dy;
+  return g;
+}
+
+nav_msgs::MapMetaData infoFromGeometry(const RasterGeometry& g, const ros::Time& stamp) {
+  nav_msgs::MapMetaData info;
+  info.map_load_time = stamp;
+  info.resolution = static_cast<float>(g.dx);
+  info.width = static_cast<uint32_t>(g.cols);
+  info.height = static_cast<uint32_t>(g.rows);
+  info.origin.position.x = g.x_min;
+  info.origin.position.y = g.yMin();
+  info.origin.position.z = 0.0;
+  info.origin.orientation.w = 1.0;
+  return info;
+}
+
+namespace {
+template <class T>
+std::vector<float> flip(const Grid<T>& g) {
+  const int cols = g.geo.cols, rows = g.geo.rows;
+  std::vector<float> out(g.geo.size());
+  for (int r = 0; r < rows; ++r) {
+    const std::size_t dst = static_cast<std::size_t>(rows - 1 - r) * cols;
+    for (int c = 0; c < cols; ++c) out[dst + c] = static_cast<float>(g.at(c, r));
+  }
+  return out;
+}
+}  // namespace
+
+std::vector<float> toRosOrder(const Grid<float>& g) { return flip(g); }
+std::vector<float> toRosOrder(const Grid<double>& g) { return flip(g); }
+
+template <class T>
+Grid<T> fromRosOrder(const RasterGeometry& geo, const std::vector<float>& v) {
+  Grid<T> g(geo);
+  for (int r = 0; r < geo.rows; ++r) {
+    const std::size_t src = static_cast<std::size_t>(geo.rows - 1 - r) * geo.cols;
+    for (int c = 0; c < geo.cols; ++c) g.at(c, r) = static_cast<T>(v[src + c]);
+  }
+  return g;
+}
+template Grid<float> fromRosOrder<float>(const RasterGeometry&, const std::vector<float>&);
+template Grid<double> fromRosOrder<double>(const RasterGeometry&, const std::vector<float>&);
+
+Grid<double> elevationFromMsg(const lava_forecast::TerrainMap& m) {
+  RasterGeometry geo = geometryFromInfo(m.info);
+  if (m.elevation.size() != geo.size())
+    throw InputError("elevation has " + std::to_string(m.elevation.size()) + " values, width * height = " +
+                     std::to_string(m.info.width) + " * " + std::to_string(m.info.height) + " = " +
+                     std::to_string(geo.size()));
+  geo.crs = m.crs;
+  Grid<double> g = fromRosOrder<double>(geo, m.elevation);
+  std::size_t finite = 0;
+  for (double& z : g.data) {
+    if (std::isfinite(z)) ++finite;
+    else z = std::numeric_limits<double>::quiet_NaN();
+  }
+  if (finite == 0) throw InputError("elevation holds no finite value (all NaN or infinite)");
+  return g;
+}
+
+Terrain terrainFromMsg(const lava_forecast::TerrainMap& m) { return Terrain(elevationFromMsg(m)); }
+
+lava_forecast::TerrainMap terrainToMsg(const Terrain& t, const std::string& frame, const ros::Time& stamp) {
+  lava_forecast::TerrainMap m;
+  m.header.frame_id = frame;
+  m.header.stamp = stamp;
+  m.info = infoFromGeometry(t.geometry(), stamp);
+  m.elevation = toRosOrder(t.elevation());
+  m.crs = t.geometry().crs;
+  return m;
+}
+
+bool overlaps(const RasterGeometry& a, const RasterGeometry& b) {
+  return std::min(a.xMax(), b.xMax()) > std::max(a.x_min, b.x_min) &&
+         std::min(a.y_max, b.y_max) > std::max(a.yMin(), b.yMin());
+}
+
+bool covers(const RasterGeometry& o, const RasterGeometry& i) {
+  return o.x_min <= i.x_min && o.xMax() >= i.xMax() && o.yMin() <= i.yMin() && o.y_max >= i.y_max;
+}
+
+Grid<double> patchGrid(const Grid<double>& base, const Grid<double>& patch, std::size_t* changed) {
+  Grid<double> out = base;
+  const RasterGeometry& b = base.geo;
+  const RasterGeometry& p = patch.geo;
+  std::size_t n = 0;
+  for (int r = 0; r < b.rows; ++r) {
+    const double y = b.cellCentreY(r);
+    if (!(y > p.yMin() && y < p.y_max)) continue;
+    // Fractional row in the patch, measured between cell centres, clamped at the edges.
+    const double fr = std::clamp((p.y_max - y) / p.dy - 0.5, 0.0, p.rows - 1.0);
+    const int r0 = std::min(static_cast<int>(std::floor(fr)), p.rows - 1), r1 = std::min(r0 + 1, p.rows - 1);
+    const double wy = fr - r0;
+    for (int c = 0; c < b.cols; ++c) {
+      const double x = b.cellCentreX(c);
+      if (!(x > p.x_min && x < p.xMax())) continue;
+      const double fc = std::clamp((x - p.x_min) / p.dx - 0.5, 0.0, p.cols - 1.0);
+      const int c0 = std::min(static_cast<int>(std::floor(fc)), p.cols - 1), c1 = std::min(c0 + 1, p.cols - 1);
+      const double wx = fc - c0;
+      const double v[4] = {patch.at(c0, r0), patch.at(c1, r0), patch.at(c0, r1), patch.at(c1, r1)};
+      const double w[4] = {(1 - wx) * (1 - wy), wx * (1 - wy), (1 - wx) * wy, wx * wy};
+      double sum = 0, wsum = 0;
+      for (int k = 0; k < 4; ++k) {
+        if (std::isnan(v[k]) || w[k] <= 0) continue;
+        sum += w[k] * v[k];
+        wsum += w[k];
+      }
+      if (wsum <= 0) continue;  // no finite patch value with weight here: the base value stays
+      out.at(c, r) = sum / wsum;
+      ++n;
+    }
+  }
+  if (changed) *changed = n;
+  return out;
+}
+
+lava_forecast::FlowForecast forecastToMsg(const ForecastFields& f, const ForecastSummary& s, double threshold) {
+  lava_forecast::FlowForecast m;
+  m.info = infoFromGeometry(f.thickness.geo);
+  m.thickness = toRosOrder(f.thickness);
+  m.max_thickness = toRosOrder(f.max_thickness);
+  m.arrival_time = toRosOrder(f.arrival_time);
+  m.inundation_probability.resize(m.max_thickness.size());
+  const float thr = static_cast<float>(threshold);
+  for (std::size_t i = 0; i < m.max_thickness.size(); ++i) {
+    const float h = m.max_thickness[i];
+    m.inundation_probability[i] = std::isnan(h) ? std::numeric_limits<float>::quiet_NaN() : (h >= thr ? 1.0f : 0.0f);
+  }
+  m.erupted_volume = s.budget.erupted;
+  m.resident_volume = s.budget.resident;
+  m.outflow_volume = s.budget.outflow;
+  m.particles = static_cast<uint32_t>(s.particles);
+  m.wall_time = s.wall_time;
+  m.speedup = s.wall_time > 0 ? s.sim_time / s.wall_time : 0.0;
+  return m;
+}
+
+nav_msgs::OccupancyGrid occupancyFromThickness(const Grid<float>& thickness, double threshold,
+                                               const std::string& frame, const ros::Time& stamp) {
+  nav_msgs::OccupancyGrid g;
+  g.header.frame_id = frame;
+  g.header.stamp = stamp;
+  g.info = infoFromGeometry(thickness.geo, stamp);
+  const std::vector<float> h = toRosOrder(thickness);
+  g.data.resize(h.size());
+  for (std::size_t i = 0; i < h.size(); ++i) g.data[i] = std::isnan(h[i]) ? -1 : (h[i] >= threshold ? 100 : 0);
+  return g;
+}
+
+}  // namespace lava::rosconv

@@ -1,0 +1,60 @@
+// Conversions between the core types and ROS messages.
+//
+// Grid convention: the core Grid is in GDAL order (row 0 = northern row, origin = north-west corner); ROS maps
+// (nav_msgs/OccupancyGrid, lava_forecast/TerrainMap, FlowForecast) are row-major from info.origin, the
+// lower-left (south-west) corner, row 0 = southern row. Every converter here flips the rows.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <lava_forecast/FlowForecast.h>
+#include <lava_forecast/TerrainMap.h>
+#include <nav_msgs/MapMetaData.h>
+#include <nav_msgs/OccupancyGrid.h>
+#include <ros/time.h>
+
+#include "lava_forecast/core/forecast_driver.hpp"
+#include "lava_forecast/core/raster.hpp"
+#include "lava_forecast/core/terrain.hpp"
+
+namespace lava::rosconv {
+
+/// The core geometry of a ROS map. Throws InputError when width/height are 0, the resolution is not a positive
+/// finite number, the origin is not finite, or the origin is rotated (only axis-aligned grids are supported).
+RasterGeometry geometryFromInfo(const nav_msgs::MapMetaData& info);
+/// info.origin at the south-west corner, identity orientation. RasterGeometry::dx is used as the resolution.
+nav_msgs::MapMetaData infoFromGeometry(const RasterGeometry& g, const ros::Time& stamp = ros::Time());
+
+/// Values in ROS order (row 0 = south) from a GDAL-order grid, and back.
+std::vector<float> toRosOrder(const Grid<float>& g);
+std::vector<float> toRosOrder(const Grid<double>& g);
+template <class T>
+Grid<T> fromRosOrder(const RasterGeometry& geo, const std::vector<float>& v);
+
+/// The elevation grid of a TerrainMap; throws InputError naming the problem: bad geometry (see
+/// geometryFromInfo), elevation length != width * height, no finite elevation.
+Grid<double> elevationFromMsg(const lava_forecast::TerrainMap& m);
+/// Terrain(elevationFromMsg(m)).
+Terrain terrainFromMsg(const lava_forecast::TerrainMap& m);
+lava_forecast::TerrainMap terrainToMsg(const Terrain& t, const std::string& frame, const ros::Time& stamp);
+
+/// Positive-area intersection of the two extents / `outer` covers `inner` entirely.
+bool overlaps(const RasterGeometry& a, const RasterGeometry& b);
+bool covers(const RasterGeometry& outer, const RasterGeometry& inner);
+
+/// `base` with the cells whose centres lie inside `patch`'s extent replaced by the patch resampled bilinearly
+/// between its cell centres (clamped to the nearest centre within half a cell of the patch's edge). NaN patch
+/// cells do not count: the bilinear weights are renormalised over the finite corners, and a cell with no
+/// finite corner of positive weight keeps its base value. `changed` (optional) receives the number of cells written.
+Grid<double> patchGrid(const Grid<double>& base, const Grid<double>& patch, std::size_t* changed = nullptr);
+
+/// The forecast layers and budget as a message. inundation_probability is 1 where max_thickness >= threshold,
+/// 0 elsewhere, NaN on no data (one deterministic run). header and horizon are left to the caller.
+lava_forecast::FlowForecast forecastToMsg(const ForecastFields& f, const ForecastSummary& s, double threshold);
+
+/// 100 where `thickness` >= threshold, 0 below, -1 where NaN (no data).
+nav_msgs::OccupancyGrid occupancyFromThickness(const Grid<float>& thickness, double threshold,
+                                               const std::string& frame, const ros::Time& stamp);
+
+}  // namespace lava::rosconv

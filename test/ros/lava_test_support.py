@@ -1,0 +1,124 @@
+"""Shared harness of the forecast_node rostests: a frozen /clock, publishers, and waits on wall time.
+
+The .test files set /use_sim_time, and the harness publishes a constant /clock at SIM_T: every forecast then
+starts at SIM_T and its erupted volume is exactly (sum of rates) x horizon.
+"""
+import math
+import threading
+import time
+
+import rospy
+from diagnostic_msgs.msg import DiagnosticArray
+from lava_forecast.msg import FlowForecast, TerrainMap, VentObservation
+from nav_msgs.msg import OccupancyGrid
+from rosgraph_msgs.msg import Clock
+
+SIM_T = 1000.0
+CRATER = (562650.0, 5116370.0)   # crater floor of the bundled Mount St Helens DEM
+FLANK = (562500.0, 5117400.0)
+NODE = '/forecast_node'
+
+
+class Harness(object):
+    def __init__(self, name):
+        rospy.init_node(name, anonymous=True)
+        self.lock = threading.Lock()
+        self.forecasts = []
+        self.terrain = None
+        self.terrain_count = 0
+        self.inundation = None
+        self.diag = {}
+        self.clock_pub = rospy.Publisher('/clock', Clock, queue_size=1)
+        self._stop = False
+        self._clock = threading.Thread(target=self._tick)
+        self._clock.daemon = True
+        self._clock.start()
+        self.vent_pub = rospy.Publisher('vents', VentObservation, queue_size=20)
+        self.terrain_pub = rospy.Publisher('terrain', TerrainMap, queue_size=2)
+        rospy.Subscriber('forecast', FlowForecast, self._on_forecast, queue_size=20)
+        rospy.Subscriber('terrain_map', TerrainMap, self._on_terrain, queue_size=2)
+        rospy.Subscriber('inundation', OccupancyGrid, self._on_inundation, queue_size=2)
+        rospy.Subscriber('/diagnostics', DiagnosticArray, self._on_diag, queue_size=20)
+        self.wait(lambda: self.vent_pub.get_num_connections() > 0 and self.terrain_pub.get_num_connections() > 0
+                  and self.terrain is not None, 60, 'the forecast node to connect')
+
+    def _tick(self):
+        msg = Clock()
+        msg.clock = rospy.Time.from_sec(SIM_T)
+        while not self._stop and not rospy.is_shutdown():
+            self.clock_pub.publish(msg)
+            time.sleep(0.05)
+
+    def _on_forecast(self, m):
+        with self.lock:
+            self.forecasts.append(m)
+
+    def _on_terrain(self, m):
+        with self.lock:
+            self.terrain = m
+            self.terrain_count += 1
+
+    def _on_inundation(self, m):
+        with self.lock:
+            self.inundation = m
+
+    def _on_diag(self, arr):
+        for st in arr.status:
+            if st.name.startswith('forecast_node'):
+                with self.lock:
+                    self.diag = {kv.key: kv.value for kv in st.values}
+                    self.diag['_message'] = st.message
+
+    @staticmethod
+    def wait(pred, timeout, what):
+        t_end = time.time() + timeout
+        while time.time() < t_end and not rospy.is_shutdown():
+            r = pred()
+            if r:
+                return r
+            time.sleep(0.05)
+        raise AssertionError('timed out after %g s waiting for %s' % (timeout, what))
+
+    def count(self):
+        with self.lock:
+            return len(self.forecasts)
+
+    def forecast_after(self, n, pred=lambda f: True, timeout=120, what='a forecast'):
+        """The first forecast with index >= n that satisfies pred."""
+        def find():
+            with self.lock:
+                for f in self.forecasts[n:]:
+                    if pred(f):
+                        return f
+            return None
+        return self.wait(find, timeout, what)
+
+    def diag_int(self, key):
+        with self.lock:
+            return int(self.diag.get(key, '0'))
+
+    def wait_rejected(self, key, before, timeout=20):
+        return self.wait(lambda: self.diag_int(key) > before, timeout, 'diagnostics "%s" > %d' % (key, before))
+
+    def vent(self, vent_id, xy, rate, active=True, frame='map', stamp=SIM_T):
+        m = VentObservation()
+        m.header.stamp = rospy.Time.from_sec(stamp)
+        m.header.frame_id = frame
+        m.vent_id = vent_id
+        m.position.x, m.position.y = xy
+        m.effusion_rate = rate
+        m.effusion_rate_stddev = 0.1 * abs(rate) if math.isfinite(rate) else 0.0
+        m.temperature = 1400.0
+        m.active = active
+        self.vent_pub.publish(m)
+
+    def stop(self):
+        self._stop = True
+
+
+def relative(a, b):
+    return abs(a - b) / max(abs(b), 1e-300)
+
+
+def budget_error(f):
+    return abs(f.erupted_volume - f.resident_volume - f.outflow_volume) / max(f.erupted_volume, 1e-300)

@@ -1,0 +1,119 @@
+#!/usr/bin/python3
+"""Bad inputs to forecast_node are rejected (logged, counted in diagnostics) and the node keeps serving."""
+import copy
+import time
+import unittest
+
+import rospy
+import rostest
+from geometry_msgs.msg import TransformStamped
+from tf2_msgs.msg import TFMessage
+
+from lava_test_support import CRATER, FLANK, NODE, SIM_T, Harness, budget_error, relative
+
+TERRAIN = 'rejected terrain maps'
+VENT = 'rejected vent observations'
+
+
+class BadInputs(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.h = Harness('test_bad_inputs')
+        cls.horizon = rospy.get_param(NODE + '/horizon')
+
+    def expect_total(self, n, rate, what):
+        """A forecast (index >= n) whose erupted volume is rate x horizon, with a closed volume budget."""
+        f = self.h.forecast_after(n, lambda f: relative(f.erupted_volume, rate * self.horizon) < 1e-6,
+                                  what='a forecast of %g m3/s after %s' % (rate, what))
+        self.assertLess(budget_error(f), 1e-9, what)
+        return f
+
+    def reject_vent(self, send, what):
+        before = self.h.diag_int(VENT)
+        send()
+        self.h.wait_rejected(VENT, before)
+
+    def reject_terrain(self, msg, what):
+        before = self.h.diag_int(TERRAIN)
+        self.h.terrain_pub.publish(msg)
+        self.h.wait_rejected(TERRAIN, before)
+
+    def test_bad_inputs_then_valid(self):
+        h = self.h
+        n = h.count()
+        h.vent('v1', CRATER, 10.0)
+        self.expect_total(n, 10.0, 'the first vent')
+
+        # Wrong elevation length, then a valid patch (a 10 x 10 block of the lower-left corner, 5 m higher).
+        good = copy.deepcopy(h.terrain)
+        bad = copy.deepcopy(good)
+        bad.elevation = bad.elevation[:-1]
+        self.reject_terrain(bad, 'wrong elevation length')
+        for field, value in (('resolution', 0.0), ('resolution', -30.0)):
+            b = copy.deepcopy(good)
+            setattr(b.info, field, value)
+            self.reject_terrain(b, 'resolution %g' % value)
+        b = copy.deepcopy(good)
+        b.elevation = [float('nan')] * len(b.elevation)
+        self.reject_terrain(b, 'all-NaN elevation')
+
+        w = good.info.width
+        patch = copy.deepcopy(good)
+        patch.header.stamp = rospy.Time.from_sec(SIM_T)
+        patch.info.width = patch.info.height = 10
+        patch.elevation = [good.elevation[r * w + c] + 5.0 for r in range(10) for c in range(10)]
+        seen = h.terrain_count
+        n = h.count()
+        h.terrain_pub.publish(patch)
+        t = h.wait(lambda: h.terrain if h.terrain_count > seen else None, 20, 'the patched terrain_map')
+        self.assertEqual((t.info.width, t.info.height), (good.info.width, good.info.height))
+        for r, c in ((0, 0), (9, 9), (5, 3)):
+            self.assertAlmostEqual(t.elevation[r * w + c], good.elevation[r * w + c] + 5.0, places=3)
+        for r, c in ((10, 10), (0, 10), (100, 100)):
+            self.assertEqual(t.elevation[r * w + c], good.elevation[r * w + c])
+        self.expect_total(n, 10.0, 'a terrain patch')
+
+        # Negative and NaN rates: rejected, v1 keeps its 10 m3/s.
+        self.reject_vent(lambda: h.vent('v1', CRATER, -5.0), 'negative rate')
+        self.reject_vent(lambda: h.vent('v1', CRATER, float('nan')), 'NaN rate')
+        n = h.count()
+        h.vent('v2', FLANK, 5.0)
+        self.expect_total(n, 15.0, 'a negative rate')
+
+        # A vent off the map.
+        self.reject_vent(lambda: h.vent('v3', (0.0, 0.0), 5.0), 'vent off the map')
+        n = h.count()
+        h.vent('v2', FLANK, 7.0)
+        self.expect_total(n, 17.0, 'a vent off the map')
+
+        # An unknown frame.
+        self.reject_vent(lambda: h.vent('v3', FLANK, 5.0, frame='nowhere'), 'unknown frame')
+        n = h.count()
+        h.vent('v3', (FLANK[0] + 300.0, FLANK[1]), 3.0)
+        self.expect_total(n, 20.0, 'an unknown frame')
+
+        # A stamp far in the future.
+        self.reject_vent(lambda: h.vent('v4', CRATER, 5.0, stamp=SIM_T + 1e5), 'future stamp')
+        n = h.count()
+        h.vent('v3', (FLANK[0] + 300.0, FLANK[1]), 0.0, active=False)
+        self.expect_total(n, 17.0, 'a future stamp and a stopped vent')
+
+        # A known frame other than map_frame: positions go through tf2 (a static transform site -> map).
+        tf = TransformStamped()
+        tf.header.stamp = rospy.Time.from_sec(SIM_T)
+        tf.header.frame_id = 'map'
+        tf.child_frame_id = 'site'
+        tf.transform.translation.x, tf.transform.translation.y = FLANK[0] - 300.0, FLANK[1]
+        tf.transform.rotation.w = 1.0
+        tf_pub = rospy.Publisher('/tf_static', TFMessage, queue_size=1, latch=True)
+        tf_pub.publish(TFMessage(transforms=[tf]))
+        time.sleep(1.0)  # the node's tf2 listener takes the latched transform
+        n = h.count()
+        rejected = h.diag_int(VENT)
+        h.vent('v5', (0.0, 0.0), 1.0, frame='site')
+        self.expect_total(n, 18.0, 'a vent in a frame tf2 knows')
+        self.assertEqual(h.diag_int(VENT), rejected)
+
+
+if __name__ == '__main__':
+    rostest.rosrun('lava_forecast', 'bad_inputs', BadInputs)

@@ -1,0 +1,172 @@
+// Unit tests of src/ros/ros_conversions: row order, geometry, patches, occupancy, input checks.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "lava_forecast/core/types.hpp"
+#include "ros_conversions.hpp"
+
+namespace {
+
+using lava::Grid;
+using lava::RasterGeometry;
+namespace rc = lava::rosconv;
+
+RasterGeometry geo(int cols, int rows, double x0, double y_max, double d) {
+  RasterGeometry g;
+  g.cols = cols;
+  g.rows = rows;
+  g.x_min = x0;
+  g.y_max = y_max;
+  g.dx = g.dy = d;
+  return g;
+}
+
+lava_forecast::TerrainMap map3x2() {
+  // ROS order, row 0 = south: south row 1 2 3, north row 4 5 6.
+  lava_forecast::TerrainMap m;
+  m.header.frame_id = "map";
+  m.info.width = 3;
+  m.info.height = 2;
+  m.info.resolution = 10.0f;
+  m.info.origin.position.x = 100.0;
+  m.info.origin.position.y = 200.0;
+  m.info.origin.orientation.w = 1.0;
+  m.elevation = {1, 2, 3, 4, 5, 6};
+  m.crs = "EPSG:26710";
+  return m;
+}
+
+TEST(RosConversions, TerrainMapRowsAreFlippedIntoGdalOrder) {
+  const Grid<double> g = rc::elevationFromMsg(map3x2());
+  EXPECT_EQ(g.geo.cols, 3);
+  EXPECT_EQ(g.geo.rows, 2);
+  EXPECT_DOUBLE_EQ(g.geo.x_min, 100.0);
+  EXPECT_DOUBLE_EQ(g.geo.yMin(), 200.0);
+  EXPECT_DOUBLE_EQ(g.geo.y_max, 220.0);
+  EXPECT_EQ(g.geo.crs, "EPSG:26710");
+  EXPECT_DOUBLE_EQ(g.at(0, 0), 4.0);  // GDAL row 0 = north
+  EXPECT_DOUBLE_EQ(g.at(2, 1), 3.0);
+  lava::Terrain t(g);
+  EXPECT_DOUBLE_EQ(t.height(105.0, 215.0), 4.0);  // north-west cell centre
+  EXPECT_DOUBLE_EQ(t.height(125.0, 205.0), 3.0);  // south-east cell centre
+}
+
+TEST(RosConversions, TerrainRoundTrip) {
+  const lava_forecast::TerrainMap in = map3x2();
+  const lava_forecast::TerrainMap out = rc::terrainToMsg(rc::terrainFromMsg(in), "map", ros::Time(5.0));
+  EXPECT_EQ(out.elevation, in.elevation);
+  EXPECT_EQ(out.info.width, 3u);
+  EXPECT_EQ(out.info.height, 2u);
+  EXPECT_DOUBLE_EQ(out.info.origin.position.x, 100.0);
+  EXPECT_DOUBLE_EQ(out.info.origin.position.y, 200.0);
+  EXPECT_EQ(out.crs, "EPSG:26710");
+}
+
+TEST(RosConversions, BadMapsAreRejected) {
+  lava_forecast::TerrainMap m = map3x2();
+  m.elevation.pop_back();
+  EXPECT_THROW(rc::elevationFromMsg(m), lava::InputError);
+  m = map3x2();
+  m.info.resolution = 0.0f;
+  EXPECT_THROW(rc::elevationFromMsg(m), lava::InputError);
+  m = map3x2();
+  m.info.resolution = -1.0f;
+  EXPECT_THROW(rc::elevationFromMsg(m), lava::InputError);
+  m = map3x2();
+  for (float& z : m.elevation) z = std::numeric_limits<float>::quiet_NaN();
+  m.elevation[2] = std::numeric_limits<float>::infinity();
+  EXPECT_THROW(rc::elevationFromMsg(m), lava::InputError);
+  m = map3x2();
+  m.info.origin.orientation.z = std::sin(0.25);
+  m.info.origin.orientation.w = std::cos(0.25);
+  EXPECT_THROW(rc::elevationFromMsg(m), lava::InputError);
+  m = map3x2();
+  m.info.width = 0;
+  m.elevation.clear();
+  EXPECT_THROW(rc::elevationFromMsg(m), lava::InputError);
+}
+
+TEST(RosConversions, OccupancyFromThickness) {
+  Grid<float> h(geo(2, 2, 0.0, 20.0, 10.0));
+  h.at(0, 0) = 0.5f;                                      // north-west
+  h.at(1, 0) = std::numeric_limits<float>::quiet_NaN();   // north-east
+  h.at(0, 1) = 0.05f;                                     // south-west
+  h.at(1, 1) = 0.1f;                                      // south-east
+  const nav_msgs::OccupancyGrid g = rc::occupancyFromThickness(h, 0.1, "map", ros::Time(1.0));
+  ASSERT_EQ(g.data.size(), 4u);
+  EXPECT_EQ(g.data[0], 0);    // south-west
+  EXPECT_EQ(g.data[1], 100);  // south-east, at the threshold
+  EXPECT_EQ(g.data[2], 100);  // north-west
+  EXPECT_EQ(g.data[3], -1);   // north-east, no data
+  EXPECT_DOUBLE_EQ(g.info.origin.position.y, 0.0);
+}
+
+TEST(RosConversions, PatchResamplesBilinearlyOntoTheBaseGrid) {
+  Grid<double> base(geo(10, 10, 0.0, 100.0, 10.0), 1.0);
+  // A 20 m patch over x 20..60, y 40..80, elevation = x (bilinear reproduces linear fields exactly).
+  Grid<double> patch(geo(2, 2, 20.0, 80.0, 20.0));
+  for (int r = 0; r < 2; ++r)
+    for (int c = 0; c < 2; ++c) patch.at(c, r) = patch.geo.cellCentreX(c);
+  std::size_t changed = 0;
+  const Grid<double> out = rc::patchGrid(base, patch, &changed);
+  EXPECT_EQ(changed, 16u);
+  for (int r = 0; r < 10; ++r) {
+    for (int c = 0; c < 10; ++c) {
+      const double x = base.geo.cellCentreX(c), y = base.geo.cellCentreY(r);
+      if (x > 20 && x < 60 && y > 40 && y < 80)
+        EXPECT_DOUBLE_EQ(out.at(c, r), std::clamp(x, 30.0, 50.0)) << c << " " << r;
+      else
+        EXPECT_DOUBLE_EQ(out.at(c, r), 1.0) << c << " " << r;
+    }
+  }
+  EXPECT_TRUE(rc::overlaps(base.geo, patch.geo));
+  EXPECT_FALSE(rc::covers(patch.geo, base.geo));
+  EXPECT_FALSE(rc::overlaps(base.geo, geo(2, 2, 200.0, 80.0, 20.0)));
+}
+
+TEST(RosConversions, PatchSkipsNoData) {
+  Grid<double> base(geo(2, 1, 0.0, 10.0, 10.0), 7.0);
+  Grid<double> patch = Grid<double>::filledNaN(geo(2, 1, 0.0, 10.0, 10.0));
+  patch.at(1, 0) = 3.0;
+  std::size_t changed = 0;
+  const Grid<double> out = rc::patchGrid(base, patch, &changed);
+  EXPECT_EQ(changed, 1u);
+  EXPECT_DOUBLE_EQ(out.at(0, 0), 7.0);
+  EXPECT_DOUBLE_EQ(out.at(1, 0), 3.0);
+}
+
+TEST(RosConversions, ForecastLayersAndBudget) {
+  lava::ForecastFields f;
+  const RasterGeometry g = geo(1, 2, 0.0, 20.0, 10.0);
+  f.thickness = Grid<float>(g);
+  f.max_thickness = Grid<float>(g);
+  f.arrival_time = Grid<float>::filledNaN(g);
+  f.thickness.at(0, 0) = 0.2f;  // north
+  f.max_thickness.at(0, 0) = 0.3f;
+  f.arrival_time.at(0, 0) = 12.0f;
+  lava::ForecastSummary s;
+  s.budget.erupted = 10.0;
+  s.budget.resident = 6.0;
+  s.budget.outflow = 4.0;
+  s.particles = 3;
+  s.sim_time = 100.0;
+  s.wall_time = 2.0;
+  const lava_forecast::FlowForecast m = rc::forecastToMsg(f, s, 0.1);
+  ASSERT_EQ(m.thickness.size(), 2u);
+  EXPECT_FLOAT_EQ(m.thickness[1], 0.2f);  // ROS row 1 = north
+  EXPECT_FLOAT_EQ(m.max_thickness[1], 0.3f);
+  EXPECT_FLOAT_EQ(m.arrival_time[1], 12.0f);
+  EXPECT_TRUE(std::isnan(m.arrival_time[0]));
+  EXPECT_FLOAT_EQ(m.inundation_probability[1], 1.0f);
+  EXPECT_FLOAT_EQ(m.inundation_probability[0], 0.0f);
+  EXPECT_DOUBLE_EQ(m.erupted_volume, 10.0);
+  EXPECT_DOUBLE_EQ(m.resident_volume, 6.0);
+  EXPECT_DOUBLE_EQ(m.outflow_volume, 4.0);
+  EXPECT_EQ(m.particles, 3u);
+  EXPECT_DOUBLE_EQ(m.speedup, 50.0);
+}
+
+}  // namespace
