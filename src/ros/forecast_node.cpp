@@ -5,11 +5,14 @@
 // now + horizon. Callbacks never wait for the worker; inputs that arrive during a forecast are taken by the next
 // one (one pending forecast at most, no backlog). See docs/ros_node.md.
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
 #include <deque>
+#include <filesystem>
+#include <fstream>
 #include <limits>
 #include <map>
 #include <memory>
@@ -36,6 +39,7 @@
 
 #include "lava_forecast/core/forecast_driver.hpp"
 #include "lava_forecast/core/scene.hpp"
+#include "lava_forecast/core/summary_json.hpp"
 #include "lava_forecast/io/gdal_raster.hpp"
 #include "lava_forecast/ros/topics.hpp"
 #include "ros_conversions.hpp"
@@ -60,6 +64,27 @@ struct Event {
 };
 
 struct Cancelled {};
+
+/// Flood guard of one input topic: a token bucket on wall time (sim time may stand still), at most `rate`
+/// messages a second on average with bursts of `rate`. rate <= 0 admits everything.
+class FloodGate {
+ public:
+  explicit FloodGate(double rate = 0.0) : rate_(rate), tokens_(rate), last_(std::chrono::steady_clock::now()) {}
+  double rate() const { return rate_; }
+  bool admit() {
+    if (rate_ <= 0) return true;
+    const auto now = std::chrono::steady_clock::now();
+    tokens_ = std::min(rate_, tokens_ + rate_ * std::chrono::duration<double>(now - last_).count());
+    last_ = now;
+    if (tokens_ < 1.0) return false;
+    tokens_ -= 1.0;
+    return true;
+  }
+
+ private:
+  double rate_, tokens_;
+  std::chrono::steady_clock::time_point last_;
+};
 
 std::string num(double v) {
   std::ostringstream s;
@@ -123,6 +148,14 @@ class ForecastNode {
     horizon_ = pnh_.param("horizon", 21600.0);
     forecast_period_ = pnh_.param("forecast_period", 600.0);
     max_future_ = pnh_.param("max_future_stamp", 5.0);
+    vent_gate_ = FloodGate(pnh_.param("max_vent_rate", 100.0));
+    terrain_gate_ = FloodGate(pnh_.param("max_terrain_rate", 10.0));
+    output_dir_ = pnh_.param<std::string>("output_dir", "");
+    if (!output_dir_.empty()) {
+      std::error_code ec;
+      std::filesystem::create_directories(output_dir_, ec);
+      if (ec) throw lava::InputError("~output_dir '" + output_dir_ + "' cannot be created: " + ec.message());
+    }
     const std::string backend = pnh_.param<std::string>("backend", "auto");
     if (backend == "auto") scene_.solver.backend = lava::Backend::Auto;
     else if (backend == "cpu") scene_.solver.backend = lava::Backend::Cpu;
@@ -167,6 +200,27 @@ class ForecastNode {
     if (spinner) updater_.force_update();
   }
 
+  /// Counts a message dropped by a flood gate. Logs one ROS_WARN a second at most (with the count since the last
+  /// one) and leaves diagnostics to the 1 Hz timer, so that a flood does not flood the log or /diagnostics.
+  void flooded(const std::string& input, const char* what, const FloodGate& gate, const char* param) {
+    const ros::WallTime now = ros::WallTime::now();
+    std::lock_guard<std::mutex> lk(stats_mutex_);
+    ++rejected_[input];
+    ++flood_dropped_[input];
+    const std::size_t n = ++flood_unlogged_[input];
+    last_rejection_ = input + ": message flood: more than ~" + param + " = " + num(gate.rate()) + " " + what +
+                      " a second";
+    last_rejection_wall_ = now;
+    ros::WallTime& last = flood_logged_[input];
+    if ((now - last).toSec() >= 1.0) {
+      ROS_WARN("forecast_node: %s rejected: message flood: %zu dropped since the last warning (%zu in all), more "
+               "than ~%s = %g a second",
+               what, n, flood_dropped_[input], param, gate.rate());
+      flood_unlogged_[input] = 0;
+      last = now;
+    }
+  }
+
   /// Transform from `frame` into map_frame_, or false. Empty frame means map_frame_.
   bool frameTransform(const std::string& frame, tf2::Transform& out, std::string& why) {
     out.setIdentity();
@@ -197,6 +251,7 @@ class ForecastNode {
 
   // ------------------------------------------------------------------------------------------- callbacks --
   void onTerrain(const lava_forecast::TerrainMap::ConstPtr& msg) {
+    if (!terrain_gate_.admit()) return flooded("terrain", "terrain maps", terrain_gate_, "max_terrain_rate");
     try {
       double t;
       std::string why;
@@ -251,6 +306,7 @@ class ForecastNode {
   }
 
   void onVent(const lava_forecast::VentObservation::ConstPtr& msg) {
+    if (!vent_gate_.admit()) return flooded("vent", "vent observations", vent_gate_, "max_vent_rate");
     try {
       double t;
       std::string why;
@@ -490,6 +546,7 @@ class ForecastNode {
     inundation_pub_.publish(lava::rosconv::occupancyFromThickness(fields.max_thickness,
                                                                   scene_.output.arrival_threshold, map_frame_, stamp));
     if (particles_pub_.getNumSubscribers() > 0) publishParticles(*fc, stamp + ros::Duration(horizon_));
+    if (!output_dir_.empty()) writeOutputs(fields, summary, stamp);
     const double latency = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
     ROS_INFO("forecast_node: forecast (%s) from t = %.3f over %g s: %zu particles, erupted %.6g m3 = resident "
              "%.6g + outflow %.6g, %.3g s wall (x%.0f real time), catch-up %.3g s, latency %.3g s",
@@ -505,6 +562,36 @@ class ForecastNode {
   }
 
   // ---------------------------------------------------------------------------------------------- output --
+  /// The forecast's rasters (GeoTIFF) and summary.json in ~output_dir, replacing the previous forecast's: each
+  /// file is written under a temporary name and renamed, so a reader never sees a half-written file.
+  void writeOutputs(const lava::ForecastFields& f, const lava::ForecastSummary& summary, const ros::Time& stamp) {
+    namespace fs = std::filesystem;
+    const fs::path dir(output_dir_);
+    try {
+      auto tif = [&](const char* name, const lava::Grid<float>& g) {
+        const fs::path tmp = dir / (std::string(".") + name + ".tmp.tif");
+        lava::writeGeoTiff(tmp.string(), g);
+        fs::rename(tmp, dir / (std::string(name) + ".tif"));
+      };
+      tif("thickness", f.thickness);
+      tif("max_thickness", f.max_thickness);
+      tif("arrival_time", f.arrival_time);
+      std::string json = lava::summaryJson(summary);
+      // The ROS side of the forecast: its start (ROS time) and horizon, ahead of the solver's summary.
+      json.insert(json.find('{') + 1, "\n  \"stamp_s\": " + num(stamp.toSec()) + ",\n  \"horizon_s\": " +
+                                          num(horizon_) + ",");
+      const fs::path tmp = dir / ".summary.tmp.json";
+      {
+        std::ofstream out(tmp);
+        out << json;
+        if (!out) throw lava::InputError("cannot write " + tmp.string());
+      }
+      fs::rename(tmp, dir / "summary.json");
+    } catch (const std::exception& e) {
+      ROS_ERROR("forecast_node: ~output_dir: %s", e.what());
+    }
+  }
+
   void publishMarkers() {
     if (markers_pub_.getNumSubscribers() == 0) return;
     visualization_msgs::MarkerArray arr;
@@ -575,7 +662,7 @@ class ForecastNode {
     for (const auto& kv : rejected_) rejected += kv.second;
     const bool recent_reject = rejected > 0 && (ros::WallTime::now() - last_rejection_wall_).toSec() < 10.0;
     if (last_failed_) st.summary(diagnostic_msgs::DiagnosticStatus::ERROR, "forecast failed: " + last_failure_);
-    else if (recent_reject) st.summary(diagnostic_msgs::DiagnosticStatus::WARN, "input rejected: " + last_rejection_);
+    else if (recent_reject) st.summary(diagnostic_msgs::DiagnosticStatus::ERROR, "input rejected: " + last_rejection_);
     else if (forecasts_ == 0) st.summary(diagnostic_msgs::DiagnosticStatus::OK, "waiting for the first forecast");
     else st.summary(diagnostic_msgs::DiagnosticStatus::OK, "forecasting");
     st.add("forecasts", forecasts_);
@@ -585,6 +672,8 @@ class ForecastNode {
     st.add("rejected inputs", rejected);
     st.add("rejected terrain maps", rejected_.count("terrain") ? rejected_.at("terrain") : 0);
     st.add("rejected vent observations", rejected_.count("vent") ? rejected_.at("vent") : 0);
+    st.add("vent observations dropped (flood)", flood_dropped_.count("vent") ? flood_dropped_.at("vent") : 0);
+    st.add("terrain maps dropped (flood)", flood_dropped_.count("terrain") ? flood_dropped_.at("terrain") : 0);
     st.add("last rejection", last_rejection_);
     st.add("horizon [s]", horizon_);
     if (forecasts_ > 0) {
@@ -614,6 +703,8 @@ class ForecastNode {
   lava::Scene scene_;
   std::string map_frame_;
   double horizon_ = 21600.0, forecast_period_ = 600.0, max_future_ = 5.0;
+  std::string output_dir_;
+  FloodGate vent_gate_, terrain_gate_;  // spinner thread only
 
   // Callback side (ROS spinner thread only).
   std::shared_ptr<const lava::Terrain> terrain_;
@@ -636,7 +727,8 @@ class ForecastNode {
 
   // Statistics (stats_mutex_).
   std::mutex stats_mutex_;
-  std::map<std::string, std::size_t> rejected_;
+  std::map<std::string, std::size_t> rejected_, flood_dropped_, flood_unlogged_;
+  std::map<std::string, ros::WallTime> flood_logged_;
   std::string last_rejection_, last_failure_;
   ros::WallTime last_rejection_wall_;
   bool last_failed_ = false;

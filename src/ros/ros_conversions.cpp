@@ -87,12 +87,18 @@ Grid<double> elevationFromMsg(const lava_forecast::TerrainMap& m) {
                      std::to_string(geo.size()));
   geo.crs = m.crs;
   Grid<double> g = fromRosOrder<double>(geo, m.elevation);
-  std::size_t finite = 0;
-  for (double& z : g.data) {
+  // NaN is "no data"; an infinite elevation is a broken survey, not a hole: the whole map is rejected.
+  std::size_t finite = 0, infinite = 0, first_inf = 0;
+  for (std::size_t i = 0; i < m.elevation.size(); ++i) {
+    const float z = m.elevation[i];
     if (std::isfinite(z)) ++finite;
-    else z = std::numeric_limits<double>::quiet_NaN();
+    else if (std::isinf(z) && infinite++ == 0) first_inf = i;
   }
-  if (finite == 0) throw InputError("elevation holds no finite value (all NaN or infinite)");
+  if (infinite > 0)
+    throw InputError("elevation holds " + std::to_string(infinite) + " infinite value(s), the first at row " +
+                     std::to_string(first_inf / m.info.width) + ", column " + std::to_string(first_inf % m.info.width) +
+                     " (ROS order); use NaN for no data");
+  if (finite == 0) throw InputError("elevation holds no finite value (all NaN)");
   return g;
 }
 

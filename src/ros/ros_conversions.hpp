@@ -33,7 +33,8 @@ template <class T>
 Grid<T> fromRosOrder(const RasterGeometry& geo, const std::vector<float>& v);
 
 /// The elevation grid of a TerrainMap; throws InputError naming the problem: bad geometry (see
-/// geometryFromInfo), elevation length != width * height, no finite elevation.
+/// geometryFromInfo), elevation length != width * height, any infinite elevation (NaN is no data), no finite
+/// elevation.
 Grid<double> elevationFromMsg(const lava_forecast::TerrainMap& m);
 /// Terrain(elevationFromMsg(m)).
 Terrain terrainFromMsg(const lava_forecast::TerrainMap& m);

@@ -1,7 +1,7 @@
 """Shared harness of the forecast_node rostests: a frozen /clock, publishers, and waits on wall time.
 
 The .test files set /use_sim_time, and the harness publishes a constant /clock at SIM_T: every forecast then
-starts at SIM_T and its erupted volume is exactly (sum of rates) x horizon.
+starts at SIM_T and its erupted volume is exactly (sum of rates) x horizon. set_clock() moves the frozen clock.
 """
 import math
 import threading
@@ -12,6 +12,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from lava_forecast.msg import FlowForecast, TerrainMap, VentObservation
 from nav_msgs.msg import OccupancyGrid
 from rosgraph_msgs.msg import Clock
+from std_srvs.srv import Trigger
 
 SIM_T = 1000.0
 CRATER = (562650.0, 5116370.0)   # crater floor of the bundled Mount St Helens DEM
@@ -28,6 +29,8 @@ class Harness(object):
         self.terrain_count = 0
         self.inundation = None
         self.diag = {}
+        self.diag_stamp = -1.0
+        self.sim_t = SIM_T
         self.clock_pub = rospy.Publisher('/clock', Clock, queue_size=1)
         self._stop = False
         self._clock = threading.Thread(target=self._tick)
@@ -41,13 +44,24 @@ class Harness(object):
         rospy.Subscriber('/diagnostics', DiagnosticArray, self._on_diag, queue_size=20)
         self.wait(lambda: self.vent_pub.get_num_connections() > 0 and self.terrain_pub.get_num_connections() > 0
                   and self.terrain is not None, 60, 'the forecast node to connect')
+        self.wait_node_clock()
 
     def _tick(self):
         msg = Clock()
-        msg.clock = rospy.Time.from_sec(SIM_T)
         while not self._stop and not rospy.is_shutdown():
+            msg.clock = rospy.Time.from_sec(self.sim_t)
             self.clock_pub.publish(msg)
             time.sleep(0.05)
+
+    def wait_node_clock(self):
+        """Waits until the forecast node's ROS time is the frozen clock: its diagnostics (1 Hz, stamped with
+        its ros::Time::now()) show it."""
+        self.wait(lambda: abs(self.diag_stamp - self.sim_t) < 1e-6, 20, "the node's clock at %g" % self.sim_t)
+
+    def set_clock(self, t):
+        """Freezes /clock at t [s] and waits until the forecast node's ROS time shows it."""
+        self.sim_t = float(t)
+        self.wait_node_clock()
 
     def _on_forecast(self, m):
         with self.lock:
@@ -63,11 +77,14 @@ class Harness(object):
             self.inundation = m
 
     def _on_diag(self, arr):
+        with self.lock:
+            self.diag_stamp = arr.header.stamp.to_sec()
         for st in arr.status:
             if st.name.startswith('forecast_node'):
                 with self.lock:
                     self.diag = {kv.key: kv.value for kv in st.values}
                     self.diag['_message'] = st.message
+                    self.diag['_level'] = st.level
 
     @staticmethod
     def wait(pred, timeout, what):
@@ -100,9 +117,10 @@ class Harness(object):
     def wait_rejected(self, key, before, timeout=20):
         return self.wait(lambda: self.diag_int(key) > before, timeout, 'diagnostics "%s" > %d' % (key, before))
 
-    def vent(self, vent_id, xy, rate, active=True, frame='map', stamp=SIM_T):
+    def vent(self, vent_id, xy, rate, active=True, frame='map', stamp=None, publish=True):
+        """Publishes (or, publish=False, returns) an observation stamped `stamp` [s] (default: the frozen clock)."""
         m = VentObservation()
-        m.header.stamp = rospy.Time.from_sec(stamp)
+        m.header.stamp = rospy.Time.from_sec(self.sim_t if stamp is None else stamp)
         m.header.frame_id = frame
         m.vent_id = vent_id
         m.position.x, m.position.y = xy
@@ -110,7 +128,16 @@ class Harness(object):
         m.effusion_rate_stddev = 0.1 * abs(rate) if math.isfinite(rate) else 0.0
         m.temperature = 1400.0
         m.active = active
-        self.vent_pub.publish(m)
+        if publish:
+            self.vent_pub.publish(m)
+        return m
+
+    def service(self, name):
+        """Calls the node's std_srvs/Trigger service ~name; returns (response, seconds it took)."""
+        rospy.wait_for_service(NODE + '/' + name, timeout=30)
+        t0 = time.time()
+        res = rospy.ServiceProxy(NODE + '/' + name, Trigger)()
+        return res, time.time() - t0
 
     def stop(self):
         self._stop = True

@@ -6,6 +6,7 @@ import unittest
 
 import rospy
 import rostest
+from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import TransformStamped
 from tf2_msgs.msg import TFMessage
 
@@ -37,6 +38,9 @@ class BadInputs(unittest.TestCase):
         before = self.h.diag_int(TERRAIN)
         self.h.terrain_pub.publish(msg)
         self.h.wait_rejected(TERRAIN, before)
+        # diagnostics show the rejection as an ERROR that names it
+        self.h.wait(lambda: self.h.diag.get('_level') == DiagnosticStatus.ERROR
+                    and 'terrain' in self.h.diag.get('_message', ''), 5, 'an ERROR in diagnostics after ' + what)
 
     def test_bad_inputs_then_valid(self):
         h = self.h
@@ -56,6 +60,16 @@ class BadInputs(unittest.TestCase):
         b = copy.deepcopy(good)
         b.elevation = [float('nan')] * len(b.elevation)
         self.reject_terrain(b, 'all-NaN elevation')
+        # Infinite elevations: a few in an otherwise valid patch, and a map of nothing but -inf.
+        b = copy.deepcopy(good)
+        b.elevation = list(b.elevation)
+        for i in (5, 1000, 20000):
+            b.elevation[i] = float('inf')
+        self.reject_terrain(b, 'infinite elevations')
+        b = copy.deepcopy(good)
+        b.elevation = [float('-inf')] * len(b.elevation)
+        self.reject_terrain(b, 'all -inf elevation')
+        self.assertEqual(h.terrain.elevation, good.elevation, 'a rejected map changed terrain_map')
 
         w = good.info.width
         patch = copy.deepcopy(good)
@@ -113,6 +127,27 @@ class BadInputs(unittest.TestCase):
         h.vent('v5', (0.0, 0.0), 1.0, frame='site')
         self.expect_total(n, 18.0, 'a vent in a frame tf2 knows')
         self.assertEqual(h.diag_int(VENT), rejected)
+
+        # A flood of terrain maps (small patches in the far south-west corner, 10 times ~max_terrain_rate):
+        # the excess is dropped with a warning and counted; the node still serves vents and keeps its lava.
+        rate = rospy.get_param(NODE + '/max_terrain_rate')
+        flood = copy.deepcopy(patch)
+        flood.info.width = flood.info.height = 3
+        flood.elevation = [good.elevation[r * w + c] + 5.0 for r in range(3) for c in range(3)]
+        before = h.diag_int(TERRAIN)
+        dropped = h.diag_int('terrain maps dropped (flood)')
+        pub = rospy.Publisher('terrain', type(flood), queue_size=200)
+        h.wait(lambda: pub.get_num_connections() > 0, 10, 'the flood publisher to connect')
+        t0 = time.time()
+        for _ in range(int(10 * rate)):
+            pub.publish(flood)
+            time.sleep(0.1 / rate)
+        self.assertLess(time.time() - t0, 2.0, 'the flood took too long to send')
+        h.wait(lambda: h.diag_int('terrain maps dropped (flood)') > dropped, 10, 'dropped terrain maps in diagnostics')
+        self.assertGreater(h.diag_int(TERRAIN), before)
+        n = h.count()
+        h.vent('v5', (0.0, 0.0), 2.0, frame='site')
+        self.expect_total(n, 19.0, 'a terrain flood')
 
 
 if __name__ == '__main__':

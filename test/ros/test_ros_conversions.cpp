@@ -77,8 +77,15 @@ TEST(RosConversions, BadMapsAreRejected) {
   EXPECT_THROW(rc::elevationFromMsg(m), lava::InputError);
   m = map3x2();
   for (float& z : m.elevation) z = std::numeric_limits<float>::quiet_NaN();
-  m.elevation[2] = std::numeric_limits<float>::infinity();
   EXPECT_THROW(rc::elevationFromMsg(m), lava::InputError);
+  m = map3x2();  // one infinite value among finite ones: rejected, naming the cell
+  m.elevation[4] = -std::numeric_limits<float>::infinity();
+  try {
+    rc::elevationFromMsg(m);
+    ADD_FAILURE() << "an infinite elevation was accepted";
+  } catch (const lava::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("1 infinite value(s), the first at row 1, column 1"), std::string::npos) << e.what();
+  }
   m = map3x2();
   m.info.origin.orientation.z = std::sin(0.25);
   m.info.origin.orientation.w = std::cos(0.25);
