@@ -88,7 +88,7 @@ double now() {
 struct Row {
   std::string scene, backend;
   std::size_t n = 0, steps = 0;
-  double ms_per_step = 0, psps = 0, pairs_per_step = 0;
+  double ms_per_step = 0, ms_per_step_launched = 0, psps = 0, pairs_per_step = 0;
   std::vector<double> phase_ms;  // per step
   std::string note;
 };
@@ -160,6 +160,10 @@ int main(int argc, char** argv) {
           g.steps = steps;
           g.ms_per_step = 1e3 * secs / std::max<std::size_t>(steps, 1);
           g.psps = static_cast<double>(g.n) * steps / secs;
+          s.setGraphs(false);  // the same steps launched one by one: what the CUDA graph saves
+          const auto [lsteps, lsecs] = timeSteps(s, gpu_steps, dt_gpu, noSync);
+          g.ms_per_step_launched = 1e3 * lsecs / std::max<std::size_t>(lsteps, 1);
+          s.setGraphs(true);
           // Profiled pass: phase split and pair count.
           s.setProfiling(true);
           s.resetProfile();
@@ -209,17 +213,19 @@ int main(int argc, char** argv) {
     }
   }
 
-  std::printf("\n| scene | N | backend | steps | ms/step | particle-steps/s | interactions/step | interactions/s |"
+  std::printf("\n| scene | N | backend | steps | ms/step | ms/step no graph | particle-steps/s | interactions/step | interactions/s |"
               " sort | thickness | gradient | convolution | advection | compaction | note |\n");
-  std::printf("|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n");
+  std::printf("|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n");
   for (const Row& r : rows) {
     if (r.steps == 0) {
-      std::printf("| %s | %zu | %s | skipped | | | | | | | | | | | %s |\n", r.scene.c_str(), r.n, r.backend.c_str(),
+      std::printf("| %s | %zu | %s | skipped | | | | | | | | | | | | %s |\n", r.scene.c_str(), r.n, r.backend.c_str(),
                   r.note.c_str());
       continue;
     }
-    std::printf("| %s | %zu | %s | %zu | %.3f | %.3g | %.3g | %.3g |", r.scene.c_str(), r.n, r.backend.c_str(),
-                r.steps, r.ms_per_step, r.psps, r.pairs_per_step,
+    std::printf("| %s | %zu | %s | %zu | %.3f | %s | %.3g | %.3g | %.3g |", r.scene.c_str(), r.n, r.backend.c_str(),
+                r.steps, r.ms_per_step,
+                r.ms_per_step_launched > 0 ? std::to_string(r.ms_per_step_launched).substr(0, 6).c_str() : "",
+                r.psps, r.pairs_per_step,
                 r.pairs_per_step > 0 ? r.pairs_per_step / (r.ms_per_step * 1e-3) : 0.0);
     for (int k = 0; k < 6; ++k) {
       if (k < static_cast<int>(r.phase_ms.size())) std::printf(" %.3f |", r.phase_ms[k]);

@@ -15,9 +15,11 @@
 // no neighbour loop sees them; cub::DeviceSelect::Flagged compacts them away once per batch of steps, which is
 // also the only point where the host reads the step state (time, step count, error flag, particle count).
 //
-// Precision: double throughout (the CPU's arithmetic), int64 fixed point for thickness (bit-identical to the CPU
-// for identical neighbourhoods). The one intended difference from the CPU is the index used to part exactly
-// coincident particles (sorted index here, insertion index there).
+// Precision: positions, thickness and gradients in double (the CPU's arithmetic), int64 fixed point for
+// thickness (bit-identical to the CPU for identical neighbourhoods), float32 Green-kernel weights in the
+// convolution (relative difference from the CPU about 1e-6), double for every volume. The other intended
+// difference from the CPU is the index used to part exactly coincident particles (sorted index here,
+// insertion index there).
 #include "lava_forecast/cuda/cuda_solver.hpp"
 
 #include <cuda_runtime.h>
@@ -464,26 +466,30 @@ __global__ void velocityDevice(std::size_t n, Arrays p, Scratch f, const GridPar
     const double k = np.sqa / h;
     double Rg = dmin(np.kernel_extent / k, np.max_green_radius);
     if (np.kernel == KernelKind::Series) Rg = dmin(Rg, bessel::kPaperSeriesZero / k);
-    const green::TruncatedWeights<double> w(k, Rg, np.kernel);
-    double sum = w.self(A[i]);
-    double qx = sum * QX[i], qy = sum * QY[i], umax = U0[i];
+    // float32 weights (PHYSICS.md B: A&S polynomials, the disc series below ka = 0.5): the Bessel functions are
+    // most of this kernel's arithmetic, and a Shepard ratio needs no more than float's 1e-7. Distances come
+    // from double positions (map coordinates of 5e6 m have a float spacing of 0.5 m).
+    const green::TruncatedWeights<float> w(static_cast<float>(k), static_cast<float>(Rg), np.kernel);
+    float sum = w.self(static_cast<float>(A[i]));
+    float qx = sum * static_cast<float>(QX[i]), qy = sum * static_cast<float>(QY[i]);
+    double umax = U0[i];
     forEachNeighbour(g, cstart, cend, p.x, p.y, p.x[i], p.y[i], Rg, [&](unsigned j, double, double, double r2) {
       ++visited;
       if (j == ui) return;
-      const double wij = w.neighbour(sqrt(r2), A[j]);
-      if (wij <= 0) return;
+      const float wij = w.neighbour(sqrtf(static_cast<float>(r2)), static_cast<float>(A[j]));
+      if (wij <= 0.0f) return;
       sum += wij;
-      qx += wij * QX[j];
-      qy += wij * QY[j];
+      qx += wij * static_cast<float>(QX[j]);
+      qy += wij * static_cast<float>(QY[j]);
       umax = dmax(umax, U0[j]);
     });
-    if (!(sum > 0)) {
-      sum = 1.0;
-      qx = QX[i];
-      qy = QY[i];
+    if (!(sum > 0.0f)) {
+      sum = 1.0f;
+      qx = static_cast<float>(QX[i]);
+      qy = static_cast<float>(QY[i]);
     }
-    ux = qx / (sum * h);
-    uy = qy / (sum * h);
+    ux = static_cast<double>(qx) / (static_cast<double>(sum) * h);
+    uy = static_cast<double>(qy) / (static_cast<double>(sum) * h);
     const double u = hypot(ux, uy);
     if (u > umax) {
       ux *= umax / u;
@@ -660,6 +666,14 @@ struct KedadryCordonnier2024Cuda::Impl {
   unsigned cap_cells = 0;
   std::size_t iota_n = 0;
 
+  // One stream for every per-step launch, so that a batch of steps can be captured as a CUDA graph (the legacy
+  // default stream cannot be captured). Created blocking: host copies on the default stream wait for it.
+  cudaStream_t stream = nullptr;
+  bool use_graphs = true;
+  cudaGraphExec_t graph = nullptr;
+  std::vector<const void*> graph_key;  // what the captured launches baked in: sizes and buffer addresses
+  unsigned terrain_generation = 0;
+
   bool profiling = false;
   std::array<double, kPhaseCount> ms{};
   cudaEvent_t ev[kPhaseCount + 1]{};
@@ -674,9 +688,12 @@ struct KedadryCordonnier2024Cuda::Impl {
     d_pairs.reserve(1);
     d_nsel.reserve(1);
     for (auto& e : ev) LAVA_CUDA_CHECK(cudaEventCreate(&e));
+    LAVA_CUDA_CHECK(cudaStreamCreate(&stream));
     LAVA_CUDA_CHECK(cudaMemset(d_pairs.p, 0, sizeof(unsigned long long)));
   }
   ~Impl() {
+    if (graph) cudaGraphExecDestroy(graph);
+    if (stream) cudaStreamDestroy(stream);
     for (auto& e : ev)
       if (e) cudaEventDestroy(e);
   }
@@ -704,6 +721,7 @@ struct KedadryCordonnier2024Cuda::Impl {
     d_z.reserve(g.size());
     LAVA_CUDA_CHECK(cudaMemcpy(d_z.p, t.elevation().data.data(), g.size() * sizeof(double), cudaMemcpyHostToDevice));
     dterrain.z = d_z.p;
+    ++terrain_generation;
     dterrain.cols = g.cols;
     dterrain.rows = g.rows;
     dterrain.x_min = g.x_min;
@@ -764,7 +782,7 @@ struct KedadryCordonnier2024Cuda::Impl {
   }
 
   void mark(int phase) {
-    if (profiling) LAVA_CUDA_CHECK(cudaEventRecord(ev[phase]));
+    if (profiling) LAVA_CUDA_CHECK(cudaEventRecord(ev[phase], stream));
   }
   void collect(int first, int last) {  // events first..last bound phases first..last-1
     if (!profiling) return;
@@ -781,27 +799,27 @@ struct KedadryCordonnier2024Cuda::Impl {
   void sortStep() {
     const int m = static_cast<int>(n);
     std::size_t bytes = d_temp.cap;
-    LAVA_CUDA_CHECK(cub::DeviceReduce::Min(d_temp.p, bytes, d_p.x.p, d_bbox.p + 0, m));
+    LAVA_CUDA_CHECK(cub::DeviceReduce::Min(d_temp.p, bytes, d_p.x.p, d_bbox.p + 0, m, stream));
     bytes = d_temp.cap;
-    LAVA_CUDA_CHECK(cub::DeviceReduce::Max(d_temp.p, bytes, d_p.x.p, d_bbox.p + 1, m));
+    LAVA_CUDA_CHECK(cub::DeviceReduce::Max(d_temp.p, bytes, d_p.x.p, d_bbox.p + 1, m, stream));
     bytes = d_temp.cap;
-    LAVA_CUDA_CHECK(cub::DeviceReduce::Min(d_temp.p, bytes, d_p.y.p, d_bbox.p + 2, m));
+    LAVA_CUDA_CHECK(cub::DeviceReduce::Min(d_temp.p, bytes, d_p.y.p, d_bbox.p + 2, m, stream));
     bytes = d_temp.cap;
-    LAVA_CUDA_CHECK(cub::DeviceReduce::Max(d_temp.p, bytes, d_p.y.p, d_bbox.p + 3, m));
-    gridSetupDevice<<<1, 1>>>(d_bbox.p, n, num.support, per.x, per.y, per.x_min, per.y_min, per.lx, per.ly,
+    LAVA_CUDA_CHECK(cub::DeviceReduce::Max(d_temp.p, bytes, d_p.y.p, d_bbox.p + 3, m, stream));
+    gridSetupDevice<<<1, 1, 0, stream>>>(d_bbox.p, n, num.support, per.x, per.y, per.x_min, per.y_min, per.lx, per.ly,
                               cap_cells, d_grid.p);
     LAVA_CUDA_LAUNCH_CHECK();
-    keysDevice<<<blocksFor(n), kBlock>>>(n, d_p.x.p, d_p.y.p, d_p.alive.p, d_grid.p, cap_cells, d_key.p);
+    keysDevice<<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.x.p, d_p.y.p, d_p.alive.p, d_grid.p, cap_cells, d_key.p);
     LAVA_CUDA_LAUNCH_CHECK();
     bytes = d_temp.cap;
     LAVA_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(d_temp.p, bytes, d_key.p, d_key_sorted.p, d_iota.p, d_order.p,
-                                                    m, 0, bitsFor(cap_cells)));
-    gatherDevice<<<blocksFor(n), kBlock>>>(n, d_order.p, d_p.arrays(), d_alt.arrays());
+                                                    m, 0, bitsFor(cap_cells), stream));
+    gatherDevice<<<blocksFor(n), kBlock, 0, stream>>>(n, d_order.p, d_p.arrays(), d_alt.arrays());
     LAVA_CUDA_LAUNCH_CHECK();
     d_p.swap(d_alt);
-    LAVA_CUDA_CHECK(cudaMemsetAsync(d_cstart.p, 0, (cap_cells + 1) * sizeof(unsigned)));
-    LAVA_CUDA_CHECK(cudaMemsetAsync(d_cend.p, 0, (cap_cells + 1) * sizeof(unsigned)));
-    cellRangesDevice<<<blocksFor(n), kBlock>>>(n, d_key_sorted.p, cap_cells, d_cstart.p, d_cend.p);
+    LAVA_CUDA_CHECK(cudaMemsetAsync(d_cstart.p, 0, (cap_cells + 1) * sizeof(unsigned), stream));
+    LAVA_CUDA_CHECK(cudaMemsetAsync(d_cend.p, 0, (cap_cells + 1) * sizeof(unsigned), stream));
+    cellRangesDevice<<<blocksFor(n), kBlock, 0, stream>>>(n, d_key_sorted.p, cap_cells, d_cstart.p, d_cend.p);
     LAVA_CUDA_LAUNCH_CHECK();
   }
 
@@ -815,19 +833,67 @@ struct KedadryCordonnier2024Cuda::Impl {
     sortStep();
     mark(kThickness);
     const Scratch f = scratch();
-    thicknessDevice<<<blocksFor(n), kBlock>>>(n, d_p.arrays(), f, d_grid.p, d_cstart.p, d_cend.p, dterrain, np, st,
+    thicknessDevice<<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.arrays(), f, d_grid.p, d_cstart.p, d_cend.p, dterrain, np, st,
                                               pairsPtr());
     LAVA_CUDA_LAUNCH_CHECK();
     mark(kGradient);
-    gradientDevice<<<blocksFor(n), kBlock>>>(n, d_p.arrays(), f, d_grid.p, d_cstart.p, d_cend.p, dterrain, np, st,
+    gradientDevice<<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.arrays(), f, d_grid.p, d_cstart.p, d_cend.p, dterrain, np, st,
                                              pairsPtr());
     LAVA_CUDA_LAUNCH_CHECK();
     mark(kConvolution);
-    velocityDevice<<<blocksFor(n), kBlock>>>(n, d_p.arrays(), f, d_grid.p, d_cstart.p, d_cend.p, np, st,
+    velocityDevice<<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.arrays(), f, d_grid.p, d_cstart.p, d_cend.p, np, st,
                                              pairsPtr());
     LAVA_CUDA_LAUNCH_CHECK();
     std::size_t bytes = d_temp.cap;
-    LAVA_CUDA_CHECK(cub::DeviceReduce::Min(d_temp.p, bytes, d_dtp.p, d_dtmin.p, static_cast<int>(n)));
+    LAVA_CUDA_CHECK(cub::DeviceReduce::Min(d_temp.p, bytes, d_dtp.p, d_dtmin.p, static_cast<int>(n), stream));
+  }
+
+  /// One step of the device state machine: fields, dt on the device, advection. No host synchronisation.
+  void step() {
+    fields(d_state.p);
+    stepControlDevice<<<1, 1, 0, stream>>>(d_dtmin.p, d_state.p);
+    LAVA_CUDA_LAUNCH_CHECK();
+    mark(kAdvection);
+    advectDevice<<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.arrays(), scratch(), dterrain, np.shifting, d_state.p);
+    LAVA_CUDA_LAUNCH_CHECK();
+    mark(kCompaction);
+    collect(kSort, kCompaction);
+  }
+
+  /// A CUDA graph of two steps (two, so that the gather's buffer swaps bring d_p back to where the capture
+  /// found it), captured again whenever the particle count, a buffer or the terrain changed. Replaying it costs
+  /// one launch instead of about twenty per step, which is what bounds small forecasts (the default scene has
+  /// a few hundred particles).
+  void ensureGraph() {
+    const std::vector<const void*> key = {reinterpret_cast<const void*>(n), d_p.x.p, d_alt.x.p, d_temp.p,
+                                          d_cstart.p, d_rsu.p, d_key.p, d_z.p,
+                                          reinterpret_cast<const void*>(static_cast<std::size_t>(terrain_generation))};
+    if (graph && key == graph_key) return;
+    if (graph) LAVA_CUDA_CHECK(cudaGraphExecDestroy(graph));
+    graph = nullptr;
+    cudaGraph_t g = nullptr;
+    LAVA_CUDA_CHECK(cudaStreamBeginCapture(stream, cudaStreamCaptureModeThreadLocal));
+    step();
+    step();
+    LAVA_CUDA_CHECK(cudaStreamEndCapture(stream, &g));
+    LAVA_CUDA_CHECK(cudaGraphInstantiate(&graph, g, 0));
+    LAVA_CUDA_CHECK(cudaGraphDestroy(g));
+    graph_key = key;
+  }
+
+  /// `count` steps (rounded up to even when replaying the graph: steps past t_target do nothing).
+  void steps(std::size_t count) {
+#ifdef LAVA_CUDA_SYNC_CHECK
+    const bool graphs = false;  // a synchronising launch check cannot be captured
+#else
+    const bool graphs = use_graphs && !profiling;
+#endif
+    if (!graphs) {
+      for (std::size_t k = 0; k < count; ++k) step();
+      return;
+    }
+    ensureGraph();
+    for (std::size_t k = 0; k < count; k += 2) LAVA_CUDA_CHECK(cudaGraphLaunch(graph, stream));
   }
 
   /// Removes dead particles (cub::DeviceSelect::Flagged) and returns the survivors' count (synchronises).
@@ -1050,17 +1116,7 @@ StepStats KedadryCordonnier2024Cuda::advance(double t_target) {
   for (;;) {
     batch = std::clamp<std::size_t>(batch, 1, 128);
     d.reserveScratch(d.n);
-    for (std::size_t k = 0; k < batch; ++k) {
-      d.fields(d.d_state.p);
-      stepControlDevice<<<1, 1>>>(d.d_dtmin.p, d.d_state.p);
-      LAVA_CUDA_LAUNCH_CHECK();
-      d.mark(kAdvection);
-      advectDevice<<<blocksFor(d.n), kBlock>>>(d.n, d.d_p.arrays(), d.scratch(), d.dterrain, d.np.shifting,
-                                               d.d_state.p);
-      LAVA_CUDA_LAUNCH_CHECK();
-      d.mark(kCompaction);
-      d.collect(kSort, kCompaction);
-    }
+    d.steps(batch);
     d.mark(kCompaction);
     d.compact();  // synchronises
     d.mark(kPhaseCount);
@@ -1075,7 +1131,9 @@ StepStats KedadryCordonnier2024Cuda::advance(double t_target) {
       d.t = t_target;
       break;
     }
-    const double dt_now = s.steps > 0 && s.dt_max > 0 ? s.dt_min : 0.0;  // conservative: the smallest so far
+    // The next batch from the last step: steps past t_target are wasted work, one batch too few costs only a
+    // host round trip.
+    const double dt_now = s.steps > 0 && s.dt > 0 ? s.dt : 0.0;
     batch = dt_now > 0 ? static_cast<std::size_t>(std::ceil((t_target - s.t) / dt_now)) + 1 : 4;
   }
   st.steps = static_cast<std::size_t>(s.steps);
@@ -1132,6 +1190,7 @@ const char* KedadryCordonnier2024Cuda::phaseName(int phase) {
 }
 
 void KedadryCordonnier2024Cuda::setProfiling(bool on) { d_->profiling = on; }
+void KedadryCordonnier2024Cuda::setGraphs(bool on) { d_->use_graphs = on; }
 
 std::array<double, KedadryCordonnier2024Cuda::kPhaseCount> KedadryCordonnier2024Cuda::phaseMilliseconds() const {
   return d_->ms;

@@ -116,8 +116,9 @@ TEST_P(CudaBothModels, FlatPeriodicLatticeGivesExactlyZeroVelocity) {
 
 TEST_P(CudaBothModels, OneEvaluationMatchesTheCpuParticleByParticle) {
   // A jittered lattice on a tilted plane with a free edge: interior (corrected gradient) and edge particles
-  // (the fallback prior) both occur. Thickness is fixed point on both sides; the rest is double arithmetic
-  // summed in another order (and with FMA on the GPU), so it agrees to round-off.
+  // (the fallback prior) both occur. Thickness is fixed point on both sides; gradients are double arithmetic
+  // summed in another order (and with FMA on the GPU), so they agree to round-off; the GPU's Green weights are
+  // float32 (PHYSICS.md B approximations, about 1e-6 relative), so velocities agree to 2e-5 of the largest.
   REQUIRE_GPU();
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> jitter(-0.25, 0.25);
@@ -140,7 +141,8 @@ TEST_P(CudaBothModels, OneEvaluationMatchesTheCpuParticleByParticle) {
     dt_c = cpu.computeFields();
     dt_g = gpu.computeFields();
   }
-  EXPECT_NEAR(dt_g / dt_c, 1.0, 1e-9);
+  const double utol = GetParam() == VelocityModel::Green ? 2e-5 : 1e-8;
+  EXPECT_NEAR(dt_g / dt_c, 1.0, utol);
   const ParticleSet pc = cpu.particles(), pg = gpu.particles();
   ASSERT_EQ(pc.size(), pg.size());
   const auto ic = byPosition(pc), ig = byPosition(pg);
@@ -152,8 +154,8 @@ TEST_P(CudaBothModels, OneEvaluationMatchesTheCpuParticleByParticle) {
     ASSERT_EQ(pc.x[a], pg.x[b]);
     ASSERT_NEAR(pc.h[a], pg.h[b], 1e-10) << "particle at " << pc.x[a] << ", " << pc.y[a];
     ASSERT_NEAR(pc.support[a], pg.support[b], 1e-9);
-    ASSERT_NEAR(pc.ux[a], pg.ux[b], 1e-8 * umax) << "particle at " << pc.x[a] << ", " << pc.y[a];
-    ASSERT_NEAR(pc.uy[a], pg.uy[b], 1e-8 * umax) << "particle at " << pc.x[a] << ", " << pc.y[a];
+    ASSERT_NEAR(pc.ux[a], pg.ux[b], utol * umax) << "particle at " << pc.x[a] << ", " << pc.y[a];
+    ASSERT_NEAR(pc.uy[a], pg.uy[b], utol * umax) << "particle at " << pc.x[a] << ", " << pc.y[a];
   }
 }
 

@@ -21,7 +21,8 @@ bool cudaDeviceUsable(std::string* why);
 std::unique_ptr<Solver> makeCudaSolver(const Numerics& num, std::shared_ptr<const Terrain> terrain);
 
 /// Same physics as KedadryCordonnier2024Cpu (computeFields/advance), with the state kept on the GPU.
-/// Precision: double in every kernel (the CPU's arithmetic, step for step), int64 fixed point for thickness.
+/// Precision: double positions, thickness (int64 fixed point) and gradients; float32 Green-kernel weights in the
+/// convolution; double volumes.
 class KedadryCordonnier2024Cuda final : public Solver {
  public:
   KedadryCordonnier2024Cuda(const Numerics& num, std::shared_ptr<const Terrain> terrain);
@@ -52,6 +53,8 @@ class KedadryCordonnier2024Cuda final : public Solver {
   enum Phase { kSort = 0, kThickness, kGradient, kConvolution, kAdvection, kCompaction, kPhaseCount };
   static const char* phaseName(int phase);
   void setProfiling(bool on);
+  /// Replays batches of steps as a CUDA graph (default on; profiling runs launch one by one).
+  void setGraphs(bool on);
   /// Accumulated milliseconds per phase since the last resetProfile(); and neighbour pairs visited (r < radius)
   /// by the thickness, gradient and convolution loops.
   std::array<double, kPhaseCount> phaseMilliseconds() const;
