@@ -21,7 +21,8 @@ NODE = '/forecast_node'
 
 
 class Harness(object):
-    def __init__(self, name):
+    def __init__(self, name, sim_clock=True):
+        """sim_clock=False: no /clock (for launch files run on wall time)."""
         rospy.init_node(name, anonymous=True)
         self.lock = threading.Lock()
         self.forecasts = []
@@ -33,9 +34,10 @@ class Harness(object):
         self.sim_t = SIM_T
         self.clock_pub = rospy.Publisher('/clock', Clock, queue_size=1)
         self._stop = False
-        self._clock = threading.Thread(target=self._tick)
-        self._clock.daemon = True
-        self._clock.start()
+        if sim_clock:
+            self._clock = threading.Thread(target=self._tick)
+            self._clock.daemon = True
+            self._clock.start()
         self.vent_pub = rospy.Publisher('vents', VentObservation, queue_size=20)
         self.terrain_pub = rospy.Publisher('terrain', TerrainMap, queue_size=2)
         rospy.Subscriber('forecast', FlowForecast, self._on_forecast, queue_size=20)
@@ -44,7 +46,8 @@ class Harness(object):
         rospy.Subscriber('/diagnostics', DiagnosticArray, self._on_diag, queue_size=20)
         self.wait(lambda: self.vent_pub.get_num_connections() > 0 and self.terrain_pub.get_num_connections() > 0
                   and self.terrain is not None, 60, 'the forecast node to connect')
-        self.wait_node_clock()
+        if sim_clock:
+            self.wait_node_clock()
 
     def _tick(self):
         msg = Clock()

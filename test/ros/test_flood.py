@@ -1,0 +1,98 @@
+#!/usr/bin/python3
+"""A flood of 1000 vent observations in one second (alternating rates on one vent id, some bad ones): the node
+drops the excess (~max_vent_rate) with a warning, keeps forecasting, answers its services within seconds, and
+never forecasts a state that no accepted observation described; the last accepted rate holds afterwards."""
+import math
+import threading
+import time
+import unittest
+
+import rospy
+import rostest
+from lava_forecast.msg import VentObservation
+
+from lava_test_support import CRATER, FLANK, NODE, Harness, budget_error, relative
+
+N = 1000
+RATES = (20.0, 30.0)   # alternating on vent 'flood'
+BASE = 10.0            # vent 'steady', opened before the flood
+FINAL = 25.0
+
+
+class Flood(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.h = Harness('test_flood')
+        cls.horizon = rospy.get_param(NODE + '/horizon')
+
+    def total(self, rate):
+        return rate * self.horizon
+
+    def test_flood(self):
+        h = self.h
+        n = h.count()
+        h.vent('steady', FLANK, BASE)
+        h.forecast_after(n, lambda f: relative(f.erupted_volume, self.total(BASE)) < 1e-6, what='the first forecast')
+
+        msgs = []
+        for i in range(N):
+            if i % 100 == 37:
+                m = h.vent('flood', CRATER, float('nan'), publish=False)   # bad rate
+            elif i % 100 == 73:
+                m = h.vent('flood', (0.0, 0.0), RATES[0], publish=False)   # off the map
+            else:
+                m = h.vent('flood', CRATER, RATES[i % 2], publish=False)
+            msgs.append(m)
+        pub = rospy.Publisher('vents', VentObservation, queue_size=N)
+        h.wait(lambda: pub.get_num_connections() > 0, 10, 'the flood publisher to connect')
+        dropped0 = h.diag_int('vent observations dropped (flood)')
+        n = h.count()
+        sent = {}
+
+        def flood():
+            t0 = time.time()
+            for i, m in enumerate(msgs):
+                pub.publish(m)
+                delay = t0 + (i + 1) * 1.0 / N - time.time()
+                if delay > 0:
+                    time.sleep(delay)
+            sent['seconds'] = time.time() - t0
+
+        th = threading.Thread(target=flood)
+        th.start()
+        time.sleep(0.5)
+        res, took = h.service('run_forecast')   # in the middle of the flood
+        self.assertTrue(res.success, res.message)
+        self.assertLess(took, 3.0, '~run_forecast took %.2f s during the flood' % took)
+        th.join()
+        self.assertLess(sent['seconds'], 1.5, 'the flood took %.2f s to send' % sent['seconds'])
+
+        # Forecasts still come; each describes a state of accepted observations only.
+        allowed = [self.total(BASE + r) for r in (0.0,) + RATES]
+        h.forecast_after(n, what='a forecast after the flood began', timeout=30)
+        res, took = h.service('run_forecast')   # right after the flood
+        self.assertTrue(res.success, res.message)
+        self.assertLess(took, 3.0, '~run_forecast took %.2f s after the flood' % took)
+        h.wait(lambda: h.diag_int('vent observations dropped (flood)') > dropped0 + N // 2, 10,
+               'more than half the flood dropped (diagnostics)')
+        self.assertIn('flood', h.diag.get('last rejection', ''))
+        time.sleep(1.5)  # the token bucket refills
+        with h.lock:
+            during = list(h.forecasts[n:])
+        self.assertTrue(during)
+        for f in during:
+            self.assertTrue(any(relative(f.erupted_volume, a) < 1e-6 for a in allowed),
+                            'forecast of %r m3: no accepted state gives that (allowed %r)' % (f.erupted_volume, allowed))
+            self.assertLess(budget_error(f), 1e-9)
+
+        # The last accepted rate holds: a final observation after the flood.
+        n = h.count()
+        h.vent('flood', CRATER, FINAL)
+        f = h.forecast_after(n, lambda f: relative(f.erupted_volume, self.total(BASE + FINAL)) < 1e-6, timeout=30,
+                             what='a forecast with the last accepted rate')
+        self.assertLess(budget_error(f), 1e-9)
+        self.assertFalse(math.isnan(f.resident_volume))
+
+
+if __name__ == '__main__':
+    rostest.rosrun('lava_forecast', 'flood', Flood)
