@@ -542,11 +542,11 @@ class ForecastNode {
     msg.header.frame_id = map_frame_;
     msg.info.map_load_time = stamp;
     msg.horizon = horizon_;
+    if (!output_dir_.empty()) writeOutputs(fields, summary, stamp);  // before publishing: a listener may stop us
     forecast_pub_.publish(msg);
     inundation_pub_.publish(lava::rosconv::occupancyFromThickness(fields.max_thickness,
                                                                   scene_.output.arrival_threshold, map_frame_, stamp));
     if (particles_pub_.getNumSubscribers() > 0) publishParticles(*fc, stamp + ros::Duration(horizon_));
-    if (!output_dir_.empty()) writeOutputs(fields, summary, stamp);
     const double latency = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
     ROS_INFO("forecast_node: forecast (%s) from t = %.3f over %g s: %zu particles, erupted %.6g m3 = resident "
              "%.6g + outflow %.6g, %.3g s wall (x%.0f real time), catch-up %.3g s, latency %.3g s",
@@ -578,8 +578,10 @@ class ForecastNode {
       tif("arrival_time", f.arrival_time);
       std::string json = lava::summaryJson(summary);
       // The ROS side of the forecast: its start (ROS time) and horizon, ahead of the solver's summary.
-      json.insert(json.find('{') + 1, "\n  \"stamp_s\": " + num(stamp.toSec()) + ",\n  \"horizon_s\": " +
-                                          num(horizon_) + ",");
+      std::ostringstream head;
+      head.precision(17);
+      head << "\n  \"stamp_s\": " << stamp.toSec() << ",\n  \"horizon_s\": " << horizon_ << ",";
+      json.insert(json.find('{') + 1, head.str());
       const fs::path tmp = dir / ".summary.tmp.json";
       {
         std::ofstream out(tmp);
