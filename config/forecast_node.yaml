@@ -7,6 +7,9 @@ backend: auto            # auto | cpu | cuda (auto takes the GPU when one is usa
 horizon: 21600.0         # forecast span [s] (6 h)
 forecast_period: 600.0   # a new forecast at least every this many seconds of ROS time [s]; 0 = only on changes
 max_future_stamp: 5.0    # observations stamped later than now + this are rejected [s]
+max_vent_rate: 100.0     # vent observations a second (wall time, bursts of as many) beyond which a flood is dropped; <= 0 = no limit
+max_terrain_rate: 10.0   # the same for terrain maps
+output_dir: ""           # write each forecast's thickness/max_thickness/arrival_time GeoTIFFs + summary.json here ("" = no)
 arrival_threshold: 0.1   # thickness that counts as inundated [m] (arrival time, inundation grid)
 monitor_interval: 0.0    # sampling of max thickness / arrival time [s]; 0 = horizon / 1000
 lava:

@@ -107,24 +107,34 @@ def vent_msg(o, frame_id):
 
 
 class Reporter(object):
-    """Prints one line per forecast and remembers the latest forecast stamp."""
+    """Prints one line per forecast, with the latency of the observations it is the first to include (ROS time
+    from an observation's stamp to the forecast's arrival), and remembers the latest forecast stamp."""
 
     def __init__(self, report):
         self.report = report
         self.latest = None
         self.count = 0
+        self.pending = []  # (stamp, what) of observations no forecast has included yet
         self.lock = threading.Lock()
         rospy.Subscriber('forecast', FlowForecast, self.on_forecast, queue_size=5)
 
+    def sent(self, stamp, what):
+        with self.lock:
+            self.pending.append((stamp, what))
+
     def on_forecast(self, f):
+        now = rospy.Time.now()
         with self.lock:
             self.count += 1
             self.latest = f.header.stamp
+            done = [p for p in self.pending if p[0] <= f.header.stamp]
+            self.pending = [p for p in self.pending if p[0] > f.header.stamp]
         if self.report:
+            lat = ''.join(', latency of %s %.1f s' % (what, (now - t).to_sec()) for t, what in done)
             print('[demo] forecast %d: start %.1f s, horizon %g s, %d particles, wall %.2f s, speed-up x%.0f, '
-                  'erupted %.6g m3 = resident %.6g + outflow %.6g' %
+                  'erupted %.6g m3 = resident %.6g + outflow %.6g%s' %
                   (self.count, f.header.stamp.to_sec(), f.horizon, f.particles, f.wall_time, f.speedup,
-                   f.erupted_volume, f.resident_volume, f.outflow_volume), flush=True)
+                   f.erupted_volume, f.resident_volume, f.outflow_volume, lat), flush=True)
 
     def stamped_since(self, t):
         with self.lock:
@@ -172,6 +182,7 @@ def main():
                 rospy.loginfo('vent_observer: t = %g s: vent %s %s, %g m3/s', float(o['t']), m.vent_id,
                               'active' if m.active else 'stopped', m.effusion_rate)
             last = m.header.stamp
+            reporter.sent(last, 't = %g s' % float(o['t']))
         if not loop:
             break
     if exit_when_done:

@@ -181,6 +181,9 @@ class ForecastNode {
     scene_.output.arrival_threshold = pnh_.param("arrival_threshold", scene_.output.arrival_threshold);
     scene_.output.monitor_interval = pnh_.param("monitor_interval", scene_.output.monitor_interval);
     if (!(std::isfinite(horizon_) && horizon_ > 0)) throw lava::InputError("~horizon must be positive [s]");
+    if (!(std::isfinite(forecast_period_) && forecast_period_ >= 0))
+      throw lava::InputError("~forecast_period must be >= 0 [s] (0 = off)");
+    if (!(std::isfinite(max_future_) && max_future_ >= 0)) throw lava::InputError("~max_future_stamp must be >= 0 [s]");
     scene_.duration = horizon_;
     lava::validateScene(scene_);
   }
