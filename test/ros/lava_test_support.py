@@ -6,6 +6,7 @@ starts at SIM_T and its erupted volume is exactly (sum of rates) x horizon. set_
 import math
 import threading
 import time
+import unittest
 
 import rospy
 from diagnostic_msgs.msg import DiagnosticArray
@@ -152,3 +153,13 @@ def relative(a, b):
 
 def budget_error(f):
     return abs(f.erupted_volume - f.resident_volume - f.outflow_volume) / max(f.erupted_volume, 1e-300)
+
+
+class NodeTest(unittest.TestCase):
+    """Base of the rostests against forecast_node: one Harness for the class (named after the test module) and
+    the node's ~horizon."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.h = Harness('test_' + cls.__name__.lower())
+        cls.horizon = rospy.get_param(NODE + '/horizon')

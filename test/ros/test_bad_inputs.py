@@ -2,7 +2,6 @@
 """Bad inputs to forecast_node are rejected (logged, counted in diagnostics) and the node keeps serving."""
 import copy
 import time
-import unittest
 
 import rospy
 import rostest
@@ -10,17 +9,13 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import TransformStamped
 from tf2_msgs.msg import TFMessage
 
-from lava_test_support import CRATER, FLANK, NODE, SIM_T, Harness, budget_error, relative
+from lava_test_support import CRATER, FLANK, NODE, SIM_T, NodeTest, budget_error, relative
 
 TERRAIN = 'rejected terrain maps'
 VENT = 'rejected vent observations'
 
 
-class BadInputs(unittest.TestCase):
-    @classmethod
-    def setUpClass(cls):
-        cls.h = Harness('test_bad_inputs')
-        cls.horizon = rospy.get_param(NODE + '/horizon')
+class BadInputs(NodeTest):
 
     def expect_total(self, n, rate, what):
         """A forecast (index >= n) whose erupted volume is rate x horizon, with a closed volume budget."""

@@ -5,13 +5,12 @@ never forecasts a state that no accepted observation described; the last accepte
 import math
 import threading
 import time
-import unittest
 
 import rospy
 import rostest
 from lava_forecast.msg import VentObservation
 
-from lava_test_support import CRATER, FLANK, NODE, Harness, budget_error, relative
+from lava_test_support import CRATER, FLANK, NodeTest, budget_error, relative
 
 N = 1000
 RATES = (20.0, 30.0)   # alternating on vent 'flood'
@@ -19,11 +18,7 @@ BASE = 10.0            # vent 'steady', opened before the flood
 FINAL = 25.0
 
 
-class Flood(unittest.TestCase):
-    @classmethod
-    def setUpClass(cls):
-        cls.h = Harness('test_flood')
-        cls.horizon = rospy.get_param(NODE + '/horizon')
+class Flood(NodeTest):
 
     def total(self, rate):
         return rate * self.horizon

@@ -1,22 +1,17 @@
 #!/usr/bin/python3
 """Nominal rostest of forecast_node: a vent gives a forecast with the right volume; ~run_forecast; ~reset."""
 import math
-import unittest
 
 import rospy
 import rostest
 from std_srvs.srv import Trigger
 
-from lava_test_support import CRATER, NODE, SIM_T, Harness, budget_error, relative
+from lava_test_support import CRATER, NODE, SIM_T, NodeTest, budget_error, relative
 
 RATE = 50.0
 
 
-class Nominal(unittest.TestCase):
-    @classmethod
-    def setUpClass(cls):
-        cls.h = Harness('test_nominal')
-        cls.horizon = rospy.get_param(NODE + '/horizon')
+class Nominal(NodeTest):
 
     def test_1_vent_gives_forecast(self):
         h = self.h

@@ -4,21 +4,19 @@ observation's sim stamp, and ~forecast_period fires on sim time.
 
 Erupted volume of a forecast stamped T with horizon H: sum over vents of rate x (T - opened + H).
 """
-import unittest
 
 import rospy
 import rostest
 
-from lava_test_support import CRATER, FLANK, NODE, SIM_T, Harness, budget_error, relative
+from lava_test_support import CRATER, FLANK, NODE, SIM_T, NodeTest, budget_error, relative
 
 RATE_A, RATE_B = 20.0, 10.0
 
 
-class SimTime(unittest.TestCase):
+class SimTime(NodeTest):
     @classmethod
     def setUpClass(cls):
-        cls.h = Harness('test_sim_time')
-        cls.horizon = rospy.get_param(NODE + '/horizon')
+        super().setUpClass()
         cls.period = rospy.get_param(NODE + '/forecast_period')
 
     def expected(self, t, opened):

@@ -7,12 +7,11 @@ were, and a patch under the flow near the vent must change them (with the same, 
 """
 import copy
 import math
-import unittest
 
 import rospy
 import rostest
 
-from lava_test_support import CRATER, NODE, Harness, budget_error, relative
+from lava_test_support import CRATER, NodeTest, budget_error, relative
 
 RATE = 50.0
 RAISE = 50.0  # [m]
@@ -26,11 +25,7 @@ def changed_cells(a, b):
     return [i for i, (x, y) in enumerate(zip(a, b)) if not (x == y or (math.isnan(x) and math.isnan(y)))]
 
 
-class TerrainPatch(unittest.TestCase):
-    @classmethod
-    def setUpClass(cls):
-        cls.h = Harness('test_terrain_patch')
-        cls.horizon = rospy.get_param(NODE + '/horizon')
+class TerrainPatch(NodeTest):
 
     def patch(self, base, col0, row0, size):
         """A size x size TerrainMap over cells [col0, col0 + size) x [row0, row0 + size) (ROS order) of `base`,
