@@ -14,11 +14,13 @@ B=/tmp/b
 } > "$OUT/build.log" 2>&1 || { tail -50 "$OUT/build.log"; exit 1; }
 tail -3 "$OUT/build.log"
 (cd $B && timeout ${GPU_TEST_TIMEOUT:-240} ./lava_gpu_tests 2>&1) > "$OUT/gpu_tests.log"; grep -E "^\[  (PASSED|FAILED) |FAILED|\[ default" "$OUT/gpu_tests.log" | head -30
-(cd $B && timeout ${CORE_TEST_TIMEOUT:-120} ./lava_core_tests 2>&1) > "$OUT/core_tests.log"; grep -E "^\[  (PASSED|FAILED) " "$OUT/core_tests.log"
+if [ "${CORE_TESTS:-1}" = 1 ]; then
+  (cd $B && timeout ${CORE_TEST_TIMEOUT:-120} ./lava_core_tests 2>&1) > "$OUT/core_tests.log"; grep -E "^\[  (PASSED|FAILED) " "$OUT/core_tests.log"
+fi
 (cd $B && timeout ${BENCH_TIMEOUT:-200} ./lava_bench "$@" 2>&1) > "$OUT/bench.log"; tail -25 "$OUT/bench.log"
 (cd $B && timeout ${SCENE_TIMEOUT:-150} ./lava_scene_bench ${SCENE_ARGS:-} 2>&1) > "$OUT/scene.log"; tail -8 "$OUT/scene.log"
 if [ -n "${NCU:-}" ] && command -v ncu >/dev/null; then
-  (cd $B && timeout 120 ncu --clock-control none -k regex:"velocityDevice|gradientDevice|thicknessDevice" -c 3 \
+  (cd $B && timeout ${NCU_TIMEOUT:-120} ncu --clock-control none -k regex:"velocityDevice|gradientDevice|thicknessDevice" -c 3 \
      --section SpeedOfLight --section Occupancy --section LaunchStats --section MemoryWorkloadAnalysis \
      ./lava_bench --sizes 1e6 --gpu-steps 2 --cpu-max 0 2>&1) > "$OUT/ncu.log"
   grep -E "velocityDevice|gradientDevice|thicknessDevice|Throughput|Duration|Registers|Achieved Occupancy|Theoretical Occupancy|L1/TEX Hit|L2 Hit" "$OUT/ncu.log" | head -60
