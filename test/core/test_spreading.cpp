@@ -9,19 +9,6 @@
 using namespace lava;
 using namespace lava::testing_worlds;
 
-namespace {
-/// Front radius from the volume-weighted second moment: for Huppert's profile <r^2> = (3/7) r_N^2.
-double frontRadius(const ParticleSet& p, double cx, double cy) {
-  double m = 0, v = 0;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    const double r2 = (p.x[i] - cx) * (p.x[i] - cx) + (p.y[i] - cy) * (p.y[i] - cy);
-    m += p.volume[i] * r2;
-    v += p.volume[i];
-  }
-  return std::sqrt(7.0 / 3.0 * m / v);
-}
-}  // namespace
-
 class Huppert : public ::testing::TestWithParam<VelocityModel> {};
 INSTANTIATE_TEST_SUITE_P(Velocity, Huppert, ::testing::Values(VelocityModel::Green, VelocityModel::Local),
                          [](const auto& info) { return std::string(toString(info.param)); });

@@ -11,17 +11,10 @@ using namespace lava::testing_worlds;
 
 TEST(VolumeBudget, ConservedToRoundOffWithOutflowAtEdgesAndNodata) {
   // A 20% incline running off the low (west) edge, with a nodata hole in the flow path.
-  auto t = makeTerrain(60, 30, 5.0, 0.0, 0.0, [](double x, double y) {
-    return (x > 140 && x < 160 && y > 60 && y < 90) ? NAN : 0.2 * x;
-  });
-  Scene scene;
-  scene.duration = 3000.0;
-  scene.lava.viscosity = 100.0;
-  scene.solver.backend = Backend::Cpu;
-  RateSchedule sched;
-  sched.points = {{0.0, 2.0}, {1000.0, 8.0}, {2000.0, 8.0}};
-  sched.end = 2500.0;
-  scene.vents.push_back({"a", {250.0, 75.0}, sched});
+  const OutflowWorld w = outflowWorld(Backend::Cpu);
+  const auto& t = w.terrain;
+  const Scene& scene = w.scene;
+  const RateSchedule& sched = w.schedule;
   ForecastDriver d(t, scene);
   double worst = 0;
   for (double time = 100; time <= scene.duration; time += 100) {

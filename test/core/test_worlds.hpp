@@ -7,6 +7,7 @@
 
 #include "lava_forecast/core/kedadry_cordonnier_cpu.hpp"
 #include "lava_forecast/core/numerics.hpp"
+#include "lava_forecast/core/scene.hpp"
 #include "lava_forecast/core/terrain.hpp"
 
 namespace lava {
@@ -54,6 +55,39 @@ inline void fillLattice(Solver& s, double x0, double x1, double y0, double y1, d
         vol.push_back(h * a * a);
       }
   s.addParticles(pos, vol);
+}
+
+/// Front radius [m] from the volume-weighted second moment about (cx, cy): for Huppert's profile
+/// <r^2> = (3/7) r_N^2.
+inline double frontRadius(const ParticleSet& p, double cx, double cy) {
+  double m = 0, v = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double r2 = (p.x[i] - cx) * (p.x[i] - cx) + (p.y[i] - cy) * (p.y[i] - cy);
+    m += p.volume[i] * r2;
+    v += p.volume[i];
+  }
+  return std::sqrt(7.0 / 3.0 * m / v);
+}
+
+/// The outflow world: a 20% incline (300 x 150 m, 5 m cells) running off its low (west) edge, with a nodata
+/// hole in the flow path, and one vent whose rate ramps 2 -> 8 m3/s and stops at 2500 s; 3000 s long.
+struct OutflowWorld {
+  std::shared_ptr<Terrain> terrain;
+  Scene scene;
+  RateSchedule schedule;
+};
+inline OutflowWorld outflowWorld(Backend backend) {
+  OutflowWorld w;
+  w.terrain = makeTerrain(60, 30, 5.0, 0.0, 0.0, [](double x, double y) {
+    return (x > 140 && x < 160 && y > 60 && y < 90) ? NAN : 0.2 * x;
+  });
+  w.scene.duration = 3000.0;
+  w.scene.lava.viscosity = 100.0;
+  w.scene.solver.backend = backend;
+  w.schedule.points = {{0.0, 2.0}, {1000.0, 8.0}, {2000.0, 8.0}};
+  w.schedule.end = 2500.0;
+  w.scene.vents.push_back({"a", {250.0, 75.0}, w.schedule});
+  return w;
 }
 
 }  // namespace testing_worlds

@@ -23,17 +23,6 @@ using namespace lava::testing_worlds;
 
 namespace {
 
-/// Front radius from the volume-weighted second moment: for Huppert's profile <r^2> = (3/7) r_N^2.
-double frontRadius(const ParticleSet& p, double cx, double cy) {
-  double m = 0, v = 0;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    const double r2 = (p.x[i] - cx) * (p.x[i] - cx) + (p.y[i] - cy) * (p.y[i] - cy);
-    m += p.volume[i] * r2;
-    v += p.volume[i];
-  }
-  return std::sqrt(7.0 / 3.0 * m / v);
-}
-
 Vec2 centroid(const ParticleSet& p) {
   double mx = 0, my = 0, v = 0;
   for (std::size_t i = 0; i < p.size(); ++i) {
@@ -235,17 +224,10 @@ TEST_P(CudaBothModels, UniformSheetOnAnInclineAgreesWithTheCpu) {
 TEST(CudaSolver, VolumeConservedWithOutflowAtEdgesAndNodata) {
   // test_volume_budget.cpp through the driver with the CUDA backend: erupted = resident + outflow.
   REQUIRE_GPU();
-  auto t = makeTerrain(60, 30, 5.0, 0.0, 0.0, [](double x, double y) {
-    return (x > 140 && x < 160 && y > 60 && y < 90) ? NAN : 0.2 * x;
-  });
-  Scene scene;
-  scene.duration = 3000.0;
-  scene.lava.viscosity = 100.0;
-  scene.solver.backend = Backend::Cuda;
-  RateSchedule sched;
-  sched.points = {{0.0, 2.0}, {1000.0, 8.0}, {2000.0, 8.0}};
-  sched.end = 2500.0;
-  scene.vents.push_back({"a", {250.0, 75.0}, sched});
+  const OutflowWorld w = outflowWorld(Backend::Cuda);
+  const auto& t = w.terrain;
+  const Scene& scene = w.scene;
+  const RateSchedule& sched = w.schedule;
   ForecastDriver d(t, scene);
   ASSERT_STREQ(d.solver().name(), "cuda");
   for (double time = 100; time <= scene.duration; time += 100) {
