@@ -22,5 +22,6 @@ solver:
   reference_thickness: 0.0  # [m]; 0 = derived
   cfl: 0.3
   diffusion_number: 0.2
+  relaxation_floor: -1.0 # shortest relaxation time of a particle-scale wave [s]; -1 = auto (horizon x 1e-5), 0 = off
   max_particles: 2000000
   threads: 0             # CPU threads; 0 = all cores

@@ -102,6 +102,8 @@ void validateScene(const Scene& s) {
   require(o.diffusion_number > 0 && o.diffusion_number <= 1, "solver.diffusion_number must lie in (0, 1]");
   require(o.min_thickness > 0 && std::isfinite(o.min_thickness), "solver.min_thickness must be positive [m]");
   require(o.shifting >= 0 && o.shifting <= 1, "solver.shifting must lie in [0, 1]");
+  require(o.relaxation_floor == -1.0 || (o.relaxation_floor >= 0 && std::isfinite(o.relaxation_floor)),
+          "solver.relaxation_floor must be >= 0 [s] (0 = off) or auto");
   require(o.max_particles >= 1, "solver.max_particles must be at least 1");
   require(o.threads >= 0, "solver.threads must be >= 0");
   require(s.output.arrival_threshold > 0 && std::isfinite(s.output.arrival_threshold),

@@ -107,6 +107,7 @@ std::string summaryJson(const ForecastSummary& s) {
   num.string("kernel", toString(n.kernel));
   num.number("cfl", n.cfl);
   num.number("diffusion_number", n.diffusion_number);
+  num.number("relaxation_floor_s", n.relaxation_floor);
   num.number("kernel_extent", n.kernel_extent);
   num.number("max_green_radius_m", n.max_green_radius);
   num.number("min_thickness_m", n.min_thickness);

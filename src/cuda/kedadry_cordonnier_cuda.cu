@@ -150,6 +150,11 @@ struct DevTerrain {
   }
 };
 
+/// KedadryCordonnier2024Cpu::cappedDiffusivity.
+__device__ __forceinline__ double cappedDiffusivity(double D, double R, double floor) {
+  return floor > 0 && D * floor > R * R ? R * R / floor : D;
+}
+
 /// The CPU's smoothedBedGradient.
 __device__ void smoothedBedGradient(const DevTerrain& t, double x, double y, double d, double& ox, double& oy) {
   const double h0 = t.height(x, y);
@@ -242,7 +247,7 @@ __device__ __forceinline__ void forEachNeighbour(const GridParams& g, const unsi
 struct NumParams {
   double support, eta, min_support, max_support;
   double mobility, sqa, kernel_extent, max_green_radius, hmin;
-  double cfl, diffusion_number, shifting;
+  double cfl, diffusion_number, shifting, relaxation_floor;
   KernelKind kernel;
   int green;
 };
@@ -435,10 +440,11 @@ __global__ void gradientDevice(std::size_t n, Arrays p, Scratch f, const GridPar
   }
   f.gsx[i] = sx;
   f.gsy[i] = sy;
-  const double h = p.h[i], c = np.mobility;
-  f.q0x[i] = -c * h * h * h * sx;
-  f.q0y[i] = -c * h * h * h * sy;
-  f.u0[i] = c * h * h * hypot(sx, sy);
+  const double h = p.h[i];
+  const double D = cappedDiffusivity(np.mobility * h * h * h, R, np.relaxation_floor);
+  f.q0x[i] = -D * sx;
+  f.q0y[i] = -D * sy;
+  f.u0[i] = h > 0 ? D / h * hypot(sx, sy) : 0.0;
   addPairs(pairs, visited);
 }
 
@@ -504,8 +510,8 @@ __global__ void velocityDevice(std::size_t n, Arrays p, Scratch f, const GridPar
   p.uy[i] = uy;
   const double u = hypot(ux, uy);
   const double dt_adv = u > 0 ? np.cfl * sqrt(A[i]) / u : CUDART_INF;
-  const double D = np.mobility * h * h * h;
   const double rs = f.rsu[i];
+  const double D = cappedDiffusivity(np.mobility * h * h * h, rs, np.relaxation_floor);
   const double dt_diff = np.diffusion_number * (rs * rs + 6.25 * l_eff * l_eff) / D;
   f.dtp[i] = dmin(dt_adv, dt_diff);
   addPairs(pairs, visited);
@@ -711,6 +717,7 @@ struct KedadryCordonnier2024Cuda::Impl {
     np.hmin = nm.min_thickness;
     np.cfl = nm.cfl;
     np.diffusion_number = nm.diffusion_number;
+    np.relaxation_floor = nm.relaxation_floor;
     np.shifting = nm.shifting;
     np.kernel = nm.kernel;
     np.green = nm.velocity == VelocityModel::Green ? 1 : 0;

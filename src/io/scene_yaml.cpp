@@ -223,7 +223,7 @@ class SceneParser {
     const Children c = children(n, "solver",
                                 {"backend", "velocity", "kernel", "alpha", "particle_spacing", "reference_thickness",
                                  "smoothing_ratio", "kernel_tail", "max_kernel_ratio", "cfl", "diffusion_number",
-                                 "min_thickness", "shifting", "max_particles", "threads"});
+                                 "min_thickness", "shifting", "relaxation_floor", "max_particles", "threads"});
     if (const YAML::Node* v = find(c, "backend"))
       o.backend = choice<Backend>(*v, "solver.backend",
                                   {{"auto", Backend::Auto}, {"cpu", Backend::Cpu}, {"cuda", Backend::Cuda}});
@@ -243,6 +243,9 @@ class SceneParser {
         {"shifting", &SolverOptions::shifting}};
     for (const auto& [key, member] : reals)
       if (const YAML::Node* v = find(c, key)) o.*member = number(*v, join("solver", key));
+    if (const YAML::Node* v = find(c, "relaxation_floor")) {
+      o.relaxation_floor = v->IsScalar() && v->Scalar() == "auto" ? -1.0 : number(*v, "solver.relaxation_floor");
+    }
     if (const YAML::Node* v = find(c, "particle_spacing"))
       o.particle_spacing = numberOrAuto(*v, "solver.particle_spacing");
     if (const YAML::Node* v = find(c, "reference_thickness"))

@@ -176,6 +176,7 @@ class ForecastNode {
     o.reference_thickness = pnh_.param("solver/reference_thickness", o.reference_thickness);
     o.cfl = pnh_.param("solver/cfl", o.cfl);
     o.diffusion_number = pnh_.param("solver/diffusion_number", o.diffusion_number);
+    o.relaxation_floor = pnh_.param("solver/relaxation_floor", o.relaxation_floor);
     o.max_particles = static_cast<std::size_t>(pnh_.param("solver/max_particles", static_cast<int>(o.max_particles)));
     o.threads = pnh_.param("solver/threads", o.threads);
     scene_.output.arrival_threshold = pnh_.param("arrival_threshold", scene_.output.arrival_threshold);

@@ -65,6 +65,7 @@ solver:
   cfl: 0.25
   diffusion_number: 0.1
   min_thickness: 0.01
+  relaxation_floor: 0.5
   max_particles: 1e6
   threads: 2
 output: {arrival_threshold: 0.5, monitor_interval: 30}
@@ -100,6 +101,7 @@ output: {arrival_threshold: 0.5, monitor_interval: 30}
   EXPECT_EQ(s.solver.cfl, 0.25);
   EXPECT_EQ(s.solver.diffusion_number, 0.1);
   EXPECT_EQ(s.solver.min_thickness, 0.01);
+  EXPECT_EQ(s.solver.relaxation_floor, 0.5);
   EXPECT_EQ(s.solver.max_particles, 1000000u);
   EXPECT_EQ(s.solver.threads, 2);
   EXPECT_EQ(s.output.arrival_threshold, 0.5);
@@ -185,6 +187,12 @@ TEST_F(SceneYaml, WrongTypesNameTheKey) {
   expectError("terrain: {file: dem.tif}\nvents:\n  - {x: east, y: 2, rate: 3}\nduration: 1\n",
               {"'vents[0].x' must be a number"});
   expectError(kValid + "lava: {viscosity: }\n", {"'lava.viscosity' must be a number"});
+}
+
+TEST_F(SceneYaml, RelaxationFloorTakesAutoSecondsOrZero) {
+  EXPECT_EQ(parse(kValid + "solver: {relaxation_floor: auto}\n").solver.relaxation_floor, -1.0);
+  EXPECT_EQ(parse(kValid + "solver: {relaxation_floor: 0}\n").solver.relaxation_floor, 0.0);
+  EXPECT_THROW(lava::validateScene(parse(kValid + "solver: {relaxation_floor: -2}\n")), lava::InputError);
 }
 
 TEST_F(SceneYaml, EnumValues) {

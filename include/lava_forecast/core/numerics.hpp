@@ -22,6 +22,9 @@ struct Numerics {
   double diffusion_number = 0.2;  ///< [-]
   double min_thickness = 1e-3;    ///< [m]
   double shifting = 0.1;          ///< [-]
+  /// Shortest relaxation time R_i^2 / D_i of a particle-scale surface wave [s]: caps the lubrication
+  /// diffusivity D_i = c h_i^3 at R_i^2 / floor (0 = off).
+  double relaxation_floor = 0.0;
   std::size_t max_particles = 2000000;
   int threads = 0;
 };

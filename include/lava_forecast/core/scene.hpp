@@ -54,6 +54,10 @@ struct SolverOptions {
   double diffusion_number = 0.2;    ///< fraction of the explicit diffusive limit used per step [-]
   double min_thickness = 1e-3;      ///< floor of h in k = sqrt(alpha)/h and in ubar = q/h [m]
   double shifting = 0.1;            ///< particle-shifting coefficient against clumping (0 = off) [-]
+  /// Shortest relaxation time given to a particle-scale surface wave [s]: deep ponds, whose explicit step
+  /// shrinks as 1/h^3, relax in this time instead of milliseconds (docs/method.md). -1 = auto
+  /// (duration x 1e-5), 0 = off.
+  double relaxation_floor = -1.0;
   std::size_t max_particles = 2000000;
   int threads = 0;                  ///< CPU threads; 0 = all cores
 };
