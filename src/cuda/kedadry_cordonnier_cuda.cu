@@ -182,22 +182,17 @@ __device__ __forceinline__ int clampIndex(double v, int n) {
   if (!(v > 0)) return 0;
   return v >= n - 1 ? n - 1 : static_cast<int>(v);
 }
-__device__ __forceinline__ int cellX(const GridParams& g, double x) {
-  const double v = floor((x - g.x0) / g.wx);
-  if (g.px) {
-    const int i = static_cast<int>(v) % g.nx;
-    return i < 0 ? i + g.nx : i;
+/// Cell of coordinate u along one axis: wrapped on a periodic axis, clamped otherwise.
+__device__ __forceinline__ int cellIndex(double u, double origin, double width, int n, bool periodic) {
+  const double v = floor((u - origin) / width);
+  if (periodic) {
+    const int i = static_cast<int>(v) % n;
+    return i < 0 ? i + n : i;
   }
-  return clampIndex(v, g.nx);
+  return clampIndex(v, n);
 }
-__device__ __forceinline__ int cellY(const GridParams& g, double y) {
-  const double v = floor((y - g.y0) / g.wy);
-  if (g.py) {
-    const int j = static_cast<int>(v) % g.ny;
-    return j < 0 ? j + g.ny : j;
-  }
-  return clampIndex(v, g.ny);
-}
+__device__ __forceinline__ int cellX(const GridParams& g, double x) { return cellIndex(x, g.x0, g.wx, g.nx, g.px); }
+__device__ __forceinline__ int cellY(const GridParams& g, double y) { return cellIndex(y, g.y0, g.wy, g.ny, g.py); }
 
 /// NeighborGrid::forEach over sorted arrays: f(j, dx, dy, r2) with j the sorted index.
 template <class F>

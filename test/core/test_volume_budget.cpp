@@ -12,25 +12,13 @@ using namespace lava::testing_worlds;
 TEST(VolumeBudget, ConservedToRoundOffWithOutflowAtEdgesAndNodata) {
   // A 20% incline running off the low (west) edge, with a nodata hole in the flow path.
   const OutflowWorld w = outflowWorld(Backend::Cpu);
-  const auto& t = w.terrain;
   const Scene& scene = w.scene;
-  const RateSchedule& sched = w.schedule;
-  ForecastDriver d(t, scene);
-  double worst = 0;
+  ForecastDriver d(w.terrain, scene);
   for (double time = 100; time <= scene.duration; time += 100) {
     d.run(time);
-    const VolumeBudget b = d.budget();
-    worst = std::max(worst, b.relativeError());
-    ASSERT_LT(b.relativeError(), 1e-9) << "t = " << time;
+    ASSERT_LT(d.budget().relativeError(), 1e-9) << "t = " << time;
   }
-  const VolumeBudget b = d.budget();
-  EXPECT_NEAR(b.erupted, sched.volume(0, 2500), 1e-9 * b.erupted);
-  EXPECT_GT(b.outflow, 0.1 * b.erupted) << "the test must actually lose lava over the edge";
-  // The splat holds exactly the resident volume.
-  const Grid<float> th = d.thicknessNow();
-  double sum = 0;
-  for (float h : th.data) if (!std::isnan(h)) sum += h;
-  EXPECT_NEAR(sum * t->geometry().cellArea(), b.resident, 1e-6 * b.resident);
+  expectOutflowWorldEnd(d, w);
 }
 
 TEST(VolumeBudget, ScheduleIntegralIsExact) {

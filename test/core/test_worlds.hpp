@@ -5,6 +5,9 @@
 #include <functional>
 #include <memory>
 
+#include <gtest/gtest.h>
+
+#include "lava_forecast/core/forecast_driver.hpp"
 #include "lava_forecast/core/kedadry_cordonnier_cpu.hpp"
 #include "lava_forecast/core/numerics.hpp"
 #include "lava_forecast/core/scene.hpp"
@@ -88,6 +91,19 @@ inline OutflowWorld outflowWorld(Backend backend) {
   w.schedule.end = 2500.0;
   w.scene.vents.push_back({"a", {250.0, 75.0}, w.schedule});
   return w;
+}
+
+/// The end state of an outflow-world run: the exact erupted volume, real outflow, and a splat that holds
+/// exactly the resident volume.
+inline void expectOutflowWorldEnd(const ForecastDriver& d, const OutflowWorld& w) {
+  const VolumeBudget b = d.budget();
+  EXPECT_NEAR(b.erupted, w.schedule.volume(0, 2500), 1e-9 * b.erupted);
+  EXPECT_GT(b.outflow, 0.1 * b.erupted) << "the test must actually lose lava over the edge";
+  const Grid<float> th = d.thicknessNow();
+  double sum = 0;
+  for (float h : th.data)
+    if (!std::isnan(h)) sum += h;
+  EXPECT_NEAR(sum * w.terrain->geometry().cellArea(), b.resident, 1e-6 * b.resident);
 }
 
 }  // namespace testing_worlds

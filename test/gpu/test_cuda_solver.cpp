@@ -225,22 +225,14 @@ TEST(CudaSolver, VolumeConservedWithOutflowAtEdgesAndNodata) {
   // test_volume_budget.cpp through the driver with the CUDA backend: erupted = resident + outflow.
   REQUIRE_GPU();
   const OutflowWorld w = outflowWorld(Backend::Cuda);
-  const auto& t = w.terrain;
   const Scene& scene = w.scene;
-  const RateSchedule& sched = w.schedule;
-  ForecastDriver d(t, scene);
+  ForecastDriver d(w.terrain, scene);
   ASSERT_STREQ(d.solver().name(), "cuda");
   for (double time = 100; time <= scene.duration; time += 100) {
     d.run(time);
     ASSERT_LT(d.budget().relativeError(), 1e-9) << "t = " << time;
   }
-  const VolumeBudget b = d.budget();
-  EXPECT_NEAR(b.erupted, sched.volume(0, 2500), 1e-9 * b.erupted);
-  EXPECT_GT(b.outflow, 0.1 * b.erupted) << "the test must actually lose lava over the edge";
-  const Grid<float> th = d.thicknessNow();
-  double sum = 0;
-  for (float h : th.data) if (!std::isnan(h)) sum += h;
-  EXPECT_NEAR(sum * t->geometry().cellArea(), b.resident, 1e-6 * b.resident);
+  expectOutflowWorldEnd(d, w);
 }
 
 TEST(CudaSolver, ClearanceMatchesTheCpu) {
