@@ -182,14 +182,19 @@ __device__ __forceinline__ int clampIndex(double v, int n) {
   if (!(v > 0)) return 0;
   return v >= n - 1 ? n - 1 : static_cast<int>(v);
 }
+/// Cell index v along an axis of n cells: wrapped when periodic, -1 when off a bounded axis.
+__device__ __forceinline__ int wrapCell(int v, int n, bool periodic) {
+  if (periodic) {
+    v %= n;
+    return v < 0 ? v + n : v;
+  }
+  return v < 0 || v >= n ? -1 : v;
+}
+
 /// Cell of coordinate u along one axis: wrapped on a periodic axis, clamped otherwise.
 __device__ __forceinline__ int cellIndex(double u, double origin, double width, int n, bool periodic) {
   const double v = floor((u - origin) / width);
-  if (periodic) {
-    const int i = static_cast<int>(v) % n;
-    return i < 0 ? i + n : i;
-  }
-  return clampIndex(v, n);
+  return periodic ? wrapCell(static_cast<int>(v), n, true) : clampIndex(v, n);
 }
 __device__ __forceinline__ int cellX(const GridParams& g, double x) { return cellIndex(x, g.x0, g.wx, g.nx, g.px); }
 __device__ __forceinline__ int cellY(const GridParams& g, double y) { return cellIndex(y, g.y0, g.wy, g.ny, g.py); }
@@ -207,22 +212,11 @@ __device__ __forceinline__ void forEachNeighbour(const GridParams& g, const unsi
   const int jlo = all_y ? 0 : cj - ry, jhi = all_y ? g.ny - 1 : cj + ry;
   const int ilo = all_x ? 0 : ci - rx, ihi = all_x ? g.nx - 1 : ci + rx;
   for (int jj = jlo; jj <= jhi; ++jj) {
-    int j = jj;
-    if (g.py) {
-      j %= g.ny;
-      if (j < 0) j += g.ny;
-    } else if (j < 0 || j >= g.ny) {
-      continue;
-    }
-    // Contiguous run of cells along x in the sorted order: one [start, end) range per row when not wrapping.
+    const int j = wrapCell(jj, g.ny, g.py);
+    if (j < 0) continue;
     for (int ii = ilo; ii <= ihi; ++ii) {
-      int i = ii;
-      if (g.px) {
-        i %= g.nx;
-        if (i < 0) i += g.nx;
-      } else if (i < 0 || i >= g.nx) {
-        continue;
-      }
+      const int i = wrapCell(ii, g.nx, g.px);
+      if (i < 0) continue;
       const std::size_t c = static_cast<std::size_t>(j) * g.nx + i;
       const unsigned s1 = cend[c];
       for (unsigned s = cstart[c]; s < s1; ++s) {
