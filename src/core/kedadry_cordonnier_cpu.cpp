@@ -96,7 +96,7 @@ double KedadryCordonnier2024Cpu::computeFields() {
       acc += fixedpoint::toFixed(V[j] * wendland::value(std::sqrt(r2), R));
       count += (r2 > distinct2 || j == static_cast<std::uint32_t>(i)) ? 1 : 0;
     });
-    const double h = fixedpoint::toDouble(acc);
+    const double h = fixedpoint::toDouble(acc) / num_.thickness_quadrature;
     H[i] = h;
     rs_[i] = R;
     area_[i] = V[i] / h;
@@ -253,12 +253,9 @@ StepStats KedadryCordonnier2024Cpu::advance(double t_target) {
     const double cs = num_.shifting;
 #pragma omp parallel for schedule(static)
     for (std::ptrdiff_t i = 0; i < static_cast<std::ptrdiff_t>(n); ++i) {
-      // Particle shifting (Skillen et al. 2013): move against the concentration gradient by a fraction of the
-      // step's own displacement, so resting lava is never shifted and moving lava cannot clump.
-      const double step = std::hypot(p_.ux[i], p_.uy[i]) * dt;
-      double sx = cs * rs_[i] * step * cgx_[i], sy = cs * rs_[i] * step * cgy_[i];
-      const double s = std::hypot(sx, sy), smax = 0.25 * step;
-      if (s > smax) { sx *= smax / s; sy *= smax / s; }
+      // Shifting scales with the step's own displacement, so resting lava is never shifted.
+      double sx, sy;
+      shiftDisplacement(cs, rs_[i], std::hypot(p_.ux[i], p_.uy[i]) * dt, cgx_[i], cgy_[i], sx, sy);
       const Vec2 w = terrain_->wrap({p_.x[i] + p_.ux[i] * dt + sx, p_.y[i] + p_.uy[i] * dt + sy});
       p_.x[i] = w.x;
       p_.y[i] = w.y;

@@ -1,4 +1,5 @@
 #include "lava_forecast/core/numerics.hpp"
+#include "lava_forecast/core/sph_kernel.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -56,6 +57,7 @@ Numerics deriveNumerics(const Scene& scene, const Terrain& terrain) {
   n.spacing = dx;
   n.particle_volume = h_ref * dx * dx;
   n.support = o.smoothing_ratio * dx;
+  n.thickness_quadrature = wendland::latticeSum(o.smoothing_ratio);
   n.min_support = 0.5 * n.support;
   n.max_support = 4.0 * n.support;
   n.kernel_extent = kernelExtentForTail(o.kernel_tail);

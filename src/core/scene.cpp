@@ -97,7 +97,7 @@ void validateScene(const Scene& s) {
           "solver.reference_thickness must be >= 0 [m]");
   require(o.smoothing_ratio >= 1 && o.smoothing_ratio <= 5, "solver.smoothing_ratio must lie in [1, 5]");
   require(o.kernel_tail > 0 && o.kernel_tail < 0.5, "solver.kernel_tail must lie in (0, 0.5)");
-  require(o.max_kernel_ratio >= 1 && o.max_kernel_ratio <= 10, "solver.max_kernel_ratio must lie in [1, 10]");
+  require(o.max_kernel_ratio >= 1 && o.max_kernel_ratio <= 100, "solver.max_kernel_ratio must lie in [1, 100]");
   require(o.cfl > 0 && o.cfl <= 1, "solver.cfl must lie in (0, 1]");
   require(o.diffusion_number > 0 && o.diffusion_number <= 1, "solver.diffusion_number must lie in (0, 1]");
   require(o.min_thickness > 0 && std::isfinite(o.min_thickness), "solver.min_thickness must be positive [m]");

@@ -234,7 +234,7 @@ __device__ __forceinline__ void forEachNeighbour(const GridParams& g, const unsi
 
 // ------------------------------------------------------------------ parameters and state --------------------
 struct NumParams {
-  double support, eta, min_support, max_support;
+  double support, eta, min_support, max_support, quadrature;
   double mobility, sqa, kernel_extent, max_green_radius, hmin;
   double cfl, diffusion_number, shifting, relaxation_floor;
   KernelKind kernel;
@@ -358,7 +358,7 @@ __global__ void thicknessDevice(std::size_t n, Arrays p, Scratch f, const GridPa
     count += (r2 > distinct2 || j == static_cast<unsigned>(i)) ? 1 : 0;
     ++visited;
   });
-  const double h = fixedpoint::toDouble(acc);
+  const double h = fixedpoint::toDouble(acc) / np.quadrature;
   p.h[i] = h;
   f.rsu[i] = R;
   const double area = V[i] / h;
@@ -535,14 +535,8 @@ __global__ void advectDevice(std::size_t n, Arrays p, Scratch f, DevTerrain terr
   if (i >= n || !st->active || !p.alive[i]) return;
   const double dt = st->dt;
   const double ux = p.ux[i], uy = p.uy[i];
-  const double step = hypot(ux, uy) * dt;
-  const double rs = f.rsu[i];
-  double sx = shifting * rs * step * f.cgx[i], sy = shifting * rs * step * f.cgy[i];
-  const double s = hypot(sx, sy), smax = 0.25 * step;
-  if (s > smax) {
-    sx *= smax / s;
-    sy *= smax / s;
-  }
+  double sx, sy;
+  shiftDisplacement(shifting, f.rsu[i], hypot(ux, uy) * dt, f.cgx[i], f.cgy[i], sx, sy);
   double x = p.x[i] + ux * dt + sx, y = p.y[i] + uy * dt + sy;
   terrain.wrap(x, y);
   if (terrain.valid(x, y)) {
@@ -697,6 +691,7 @@ struct KedadryCordonnier2024Cuda::Impl {
     num = nm;
     np.support = nm.support;
     np.eta = nm.support / nm.spacing;
+    np.quadrature = nm.thickness_quadrature;
     np.min_support = nm.min_support;
     np.max_support = nm.max_support;
     np.mobility = nm.lava.mobility();

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <random>
 
+#include "lava_forecast/core/sph_kernel.hpp"
 #include "test_worlds.hpp"
 
 using namespace lava;
@@ -91,7 +92,21 @@ TEST_P(BothModels, UniformFlowDownAnInclineMatchesNusselt) {
   }
   ASSERT_GT(n, 100);
   const double h = sh / n, expect = kRho * kG * h * h * tanb / (3 * kMu);
-  EXPECT_NEAR(h, h0, 0.03 * h0);  // a lattice sum of the Wendland kernel at eta = 2.5 is 1.4% high
+  EXPECT_NEAR(h, h0, 3e-3 * h0);  // the quadrature correction (docs/method.md) removes the lattice's +1.4%
   EXPECT_NEAR(su / n / expect, 1.0, 0.02);
   EXPECT_NEAR(sv / n, 0.0, 1e-3 * expect);
+}
+
+TEST(Thickness, LatticeReadsItsVolumePerArea) {
+  // docs/method.md "Quadrature correction": the kernel sum over a lattice over-counts by lambda(2.5) = 1.0138;
+  // dividing by it gives back the volume per area. Without it this reads 1.4% high.
+  EXPECT_NEAR(wendland::latticeSum(2.5), 1.0138, 1e-4);
+  const double h0 = 1.7, a = 1.0;
+  auto t = makeTerrain(60, 60, 1.0, 0.0, 0.0, [](double, double) { return 0.0; });
+  KedadryCordonnier2024Cpu s(makeNumerics(a, h0), t);
+  fillLattice(s, 0, 60, 0, 60, a, h0);
+  for (int i = 0; i < 3; ++i) s.computeFields();
+  const ParticleSet p = s.particles();
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p.x[i] > 15 && p.x[i] < 45 && p.y[i] > 15 && p.y[i] < 45) ASSERT_NEAR(p.h[i], h0, 2e-4 * h0) << i;
 }

@@ -14,6 +14,9 @@ struct Numerics {
   double spacing = 1.0;           ///< nominal particle spacing dx_p [m]
   double particle_volume = 1.0;   ///< volume a vent gives each new particle [m3]
   double support = 2.0;           ///< nominal thickness-kernel (Wendland C2) support radius R_s [m]
+  /// Lattice sum of the thickness kernel at the smoothing ratio R_s / dx_p [-]: thickness = sum_j V_j W_ij / this,
+  /// so well-spread particles read their volume per area instead of 1.4% more (wendland::latticeSum).
+  double thickness_quadrature = 1.0;
   double min_support = 1.0;       ///< adaptive support radius bounds [m]: R_i = eta sqrt(V_i/h_i) clamped
   double max_support = 8.0;
   double kernel_extent = 8.231;   ///< kR at which the Green tail equals the tolerance [-]
