@@ -1,0 +1,62 @@
+// The validation suite (issue 5): the analytic cases of PHYSICS.md C run through the product's solvers at a
+// ladder of resolutions, each returning its errors against the reference and its wall time.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "lava_forecast/core/types.hpp"
+
+namespace lava {
+namespace validation {
+
+/// One way of running the solver: what the sweep compares.
+struct Variant {
+  VelocityModel velocity = VelocityModel::Green;
+  KernelKind kernel = KernelKind::Exact;
+  Backend backend = Backend::Cpu;
+  /// The Green support cut only by the tail tolerance, not capped at max_kernel_ratio x the thickness support
+  /// (the product's default cap keeps neighbour counts bounded where the kernel is resolved, kR >> dx).
+  bool full_kernel = false;
+  std::string name() const;  ///< e.g. "green-exact-cpu", "green-exact-full-cpu", "local-cpu"
+};
+/// Parses "green-exact-cpu", "green-series-full-cuda", "local-cpu", ... Throws std::invalid_argument.
+Variant parseVariant(const std::string& s);
+
+/// The errors of one run. Each case fills the two error slots with the metrics named in its CaseInfo.
+struct CaseResult {
+  std::string case_id;
+  Variant variant;
+  int level = 0;
+  double spacing = 0;         ///< particle spacing [m]
+  std::size_t particles = 0;  ///< at the end
+  std::size_t steps = 0;
+  double wall_s = 0;          ///< solver time only, set-up and reference excluded [s]
+  double front_error = 0;     ///< see CaseInfo::front_metric [-]
+  double profile_error = 0;   ///< see CaseInfo::profile_metric [-]
+  std::string detail;         ///< key numbers for a person, e.g. "r_N 49.1 m (ref 49.3)"
+};
+
+struct CaseInfo {
+  std::string id;              ///< "1" ... "7"; case 6 is split by kappa h0: "6a" (0.3), "6b" (1), "6c" (2)
+  std::string title;
+  std::string front_metric;    ///< what front_error measures
+  std::string profile_metric;  ///< what profile_error measures
+};
+
+/// All cases, in issue order.
+const std::vector<CaseInfo>& cases();
+const CaseInfo& caseInfo(const std::string& id);  ///< throws std::invalid_argument
+
+/// Resolution levels 0 .. kLevels-1: each halves the area per particle (about 250 * 2^level particles for the
+/// cases with a volume; the planar cases refine their spacing by sqrt(2)). kDefaultLevel is the resolution the
+/// product picks by itself (deriveNumerics aims at about 1000 particles per flow).
+constexpr int kLevels = 5;
+constexpr int kDefaultLevel = 2;
+
+/// Runs one case. Throws std::invalid_argument for an unknown case or level, InputError when the variant's
+/// backend is not usable.
+CaseResult runCase(const std::string& id, int level, const Variant& v);
+
+}  // namespace validation
+}  // namespace lava
