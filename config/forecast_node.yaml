@@ -20,7 +20,7 @@ solver:
   kernel: exact          # exact | series (K0/K1 approximation inside the Green kernel)
   particle_spacing: 0.0  # [m]; 0 = derived from the first eruption's rate and the DEM cell
   reference_thickness: 0.0  # [m]; 0 = derived
-  cfl: 0.3
+  cfl: 0.25
   diffusion_number: 0.2
   relaxation_floor: -1.0 # shortest relaxation time of a particle-scale wave [s]; -1 = auto (horizon x 1e-5), 0 = off
   max_particles: 2000000

@@ -62,7 +62,7 @@ solver:
   smoothing_ratio: 2.5
   kernel_tail: 1e-4
   max_kernel_ratio: 4
-  cfl: 0.25
+  cfl: 0.35
   diffusion_number: 0.1
   min_thickness: 0.01
   relaxation_floor: 0.5
@@ -98,7 +98,7 @@ output: {arrival_threshold: 0.5, monitor_interval: 30}
   EXPECT_EQ(s.solver.smoothing_ratio, 2.5);
   EXPECT_EQ(s.solver.kernel_tail, 1e-4);
   EXPECT_EQ(s.solver.max_kernel_ratio, 4.0);
-  EXPECT_EQ(s.solver.cfl, 0.25);
+  EXPECT_EQ(s.solver.cfl, 0.35);
   EXPECT_EQ(s.solver.diffusion_number, 0.1);
   EXPECT_EQ(s.solver.min_thickness, 0.01);
   EXPECT_EQ(s.solver.relaxation_floor, 0.5);

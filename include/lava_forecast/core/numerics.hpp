@@ -21,7 +21,7 @@ struct Numerics {
   double max_support = 8.0;
   double kernel_extent = 8.231;   ///< kR at which the Green tail equals the tolerance [-]
   double max_green_radius = 6.0;  ///< cap of the Green support radius [m]
-  double cfl = 0.3;               ///< [-]
+  double cfl = 0.25;              ///< [-]
   double diffusion_number = 0.2;  ///< [-]
   double min_thickness = 1e-3;    ///< [m]
   double shifting = 0.1;          ///< [-]

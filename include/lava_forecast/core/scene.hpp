@@ -50,7 +50,7 @@ struct SolverOptions {
   double smoothing_ratio = 2.5;     ///< eta: thickness-kernel support radius / local spacing sqrt(V/h) [-]
   double kernel_tail = 1e-3;        ///< Green-kernel mass left out by truncation, kR K1(kR) [-]
   double max_kernel_ratio = 3.0;    ///< largest Green support radius / thickness support radius [-]
-  double cfl = 0.3;                 ///< advection: fraction of the local spacing a particle moves per step [-]
+  double cfl = 0.25;                ///< advection: fraction of the local spacing a particle moves per step [-]
   double diffusion_number = 0.2;    ///< fraction of the explicit diffusive limit used per step [-]
   double min_thickness = 1e-3;      ///< floor of h in k = sqrt(alpha)/h and in ubar = q/h [m]
   double shifting = 0.1;            ///< particle-shifting coefficient against clumping (0 = off) [-]
