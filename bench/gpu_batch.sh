@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # One complete GPU batch for the device machine (issue 4), as a plain CMake build (no catkin, no GDAL there):
-# configure, build, GPU tests, core tests, throughput benchmark, one ncu profile, default-scene benchmark, and the
+# configure, build, GPU tests (GPU_TEST_TIMEOUT, GPU_SCENE_TEST_TIMEOUT), core tests, throughput benchmark, one ncu profile, default-scene benchmark, and the
 # validation sweep on the CUDA variants (issue 5; VALIDATE_ARGS, written to OUTDIR/validation_cuda.csv).
 # Usage (from the repository root, with .gtest/ and .eigen/ carried): bench/gpu_batch.sh OUTDIR [lava_bench args]
 set -o pipefail
@@ -14,7 +14,11 @@ B=/tmp/b
   cmake --build $B -j16 --target lava_gpu_tests lava_core_tests lava_bench lava_scene_bench lava_validate || exit 1
 } > "$OUT/build.log" 2>&1 || { tail -50 "$OUT/build.log"; exit 1; }
 tail -3 "$OUT/build.log"
-(cd $B && timeout ${GPU_TEST_TIMEOUT:-240} ./lava_gpu_tests 2>&1) > "$OUT/gpu_tests.log"; grep -E "^\[  (PASSED|FAILED) |FAILED|\[ default" "$OUT/gpu_tests.log" | head -30
+# The quick GPU suite first; the default-scene comparison (an hour of the St Helens scene on both backends, over
+# a minute) after it with its own limit, so that a slow scene cannot hide the other results (it did once).
+(cd $B && timeout ${GPU_TEST_TIMEOUT:-240} ./lava_gpu_tests --gtest_filter='-CudaDefaultScene.*' 2>&1) > "$OUT/gpu_tests.log"
+(cd $B && timeout ${GPU_SCENE_TEST_TIMEOUT:-300} ./lava_gpu_tests --gtest_filter='CudaDefaultScene.*' 2>&1) >> "$OUT/gpu_tests.log"
+grep -E "^\[  (PASSED|FAILED) |FAILED|\[ default" "$OUT/gpu_tests.log" | head -30
 if [ "${CORE_TESTS:-1}" = 1 ]; then
   (cd $B && timeout ${CORE_TEST_TIMEOUT:-120} ./lava_core_tests 2>&1) > "$OUT/core_tests.log"; grep -E "^\[  (PASSED|FAILED) " "$OUT/core_tests.log"
 fi
