@@ -36,24 +36,6 @@ std::string format(const char* fmt, ...) {
   return buf;
 }
 
-/// A terrain z = f(x, y) [m] of cols x rows square cells of side `cell` [m], lower-left corner (x0, y0).
-std::shared_ptr<Terrain> terrain(int cols, int rows, double cell, double x0, double y0,
-                                 const std::function<double(double, double)>& f, bool px = false,
-                                 bool py = false) {
-  Grid<double> g;
-  g.geo.cols = cols;
-  g.geo.rows = rows;
-  g.geo.dx = g.geo.dy = cell;
-  g.geo.x_min = x0;
-  g.geo.y_max = y0 + rows * cell;
-  g.data.resize(g.geo.size());
-  for (int r = 0; r < rows; ++r)
-    for (int c = 0; c < cols; ++c) g.at(c, r) = f(g.geo.cellCentreX(c), g.geo.cellCentreY(r));
-  auto t = std::make_shared<Terrain>(std::move(g));
-  t->setPeriodic(px, py);
-  return t;
-}
-
 Scene scene(const Variant& v, double density, double viscosity, double spacing, double h_ref, double duration) {
   Scene s;
   s.lava.density = density;
@@ -84,6 +66,16 @@ double momentFront(const ParticleSet& p, double cx, double cy, double m2, bool p
     v += p.volume[i];
   }
   return std::sqrt(m / v / m2);
+}
+
+/// The run's size and cost; the case fills in its errors and detail.
+CaseResult sized(double spacing, std::size_t particles, std::size_t steps, double wall) {
+  CaseResult r;
+  r.spacing = spacing;
+  r.particles = particles;
+  r.steps = steps;
+  r.wall_s = wall;
+  return r;
 }
 
 /// A run that starts from particles (no vents): the solver built exactly as the ForecastDriver builds it.
@@ -127,7 +119,7 @@ CaseResult spreadingVolume(int level, const Variant& v) {
   const double ext = 1.5 * r1;
   const int n = static_cast<int>(std::ceil(2 * ext / 2.0));
   Run run(scene(v, rho, mu, a, ref.thickness(c, V, t0, 0.5 * r0), t1),
-          terrain(n, n, 2.0, -n, -n, [](double, double) { return 0.0; }));
+          analyticTerrain(n, n, 2.0, -n, -n, [](double, double) { return 0.0; }));
   const int m = static_cast<int>(std::ceil(r0 / a)) + 1;
   lattice(*run.solver, -m * a, -m * a, 2 * m, 2 * m, a, [&](double x, double y) {
     return ref.thickness(c, V, t0, std::hypot(x, y));
@@ -150,11 +142,7 @@ CaseResult spreadingVolume(int level, const Variant& v) {
     h.push_back(p.h[i]);
     hr.push_back(ref.thickness(c, V, t1, std::hypot(p.x[i], p.y[i])));
   }
-  CaseResult r;
-  r.spacing = a;
-  r.particles = p.size();
-  r.steps = run.steps;
-  r.wall_s = run.wall;
+  CaseResult r = sized(a, p.size(), run.steps, run.wall);
   r.front_error = nrmse(got, want, want.back());
   r.profile_error = nrmse(h, hr, ref.thickness(c, V, t1, 0));
   r.detail = format("r_N(t1) %.3f m, ref %.3f m; volume drift %.1e", got.back(), want.back(),
@@ -170,7 +158,7 @@ CaseResult spreadingFlux(int level, const Variant& v) {
   const double a = std::sqrt(Q * t1 / (h_ref * np));
   const double ext = 1.6 * ref.front(c, Q, t1);
   const int n = static_cast<int>(std::ceil(ext));
-  auto t = terrain(n, n, 2.0, -n, -n, [](double, double) { return 0.0; });
+  auto t = analyticTerrain(n, n, 2.0, -n, -n, [](double, double) { return 0.0; });
   Scene s = scene(v, rho, mu, a, h_ref, t1);
   s.vents.push_back({"v", {0.0, 0.0}, RateSchedule::constant(Q)});
   ForecastDriver d(t, s);
@@ -193,11 +181,7 @@ CaseResult spreadingFlux(int level, const Variant& v) {
     h.push_back(p.h[i]);
     hr.push_back(ref.thickness(c, Q, t1, r));
   }
-  CaseResult r;
-  r.spacing = a;
-  r.particles = p.size();
-  r.steps = d.summary().steps;
-  r.wall_s = wall;
+  CaseResult r = sized(a, p.size(), d.summary().steps, wall);
   r.front_error = nrmse(got, want, want.back());
   r.profile_error = nrmse(h, hr, ref.thickness(c, Q, t1, 0.15 * rN));
   r.detail = format("r_N(t1) %.3f m, ref %.3f m", got.back(), want.back());
@@ -213,7 +197,7 @@ CaseResult damBreak(int level, const Variant& v) {
   const double a = x0 / nx, cell = 4 * a;  // the strip is 16 a wide: four cells
   const int cols = static_cast<int>(std::ceil(2 * 22.0 / cell));
   Run run(scene(v, rho, mu, a, h0, t1),
-          terrain(cols, 4, cell, -0.5 * cols * cell, 0.0, [](double, double) { return 0.0; }, false, true));
+          analyticTerrain(cols, 4, cell, -0.5 * cols * cell, 0.0, [](double, double) { return 0.0; }, false, true));
   lattice(*run.solver, -x0, 0.0, 2 * nx, 16, a, [&](double, double) { return h0; });
   PlanarDamBreak1d fv(c, h0, x0, 22.0, 880);
   std::vector<double> got, want;
@@ -231,11 +215,7 @@ CaseResult damBreak(int level, const Variant& v) {
     hr.push_back(fv.thickness(std::abs(p.x[i])));
   }
   const SimilarityCurrent sim(Geometry::Planar, 0.0);
-  CaseResult r;
-  r.spacing = a;
-  r.particles = p.size();
-  r.steps = run.steps;
-  r.wall_s = run.wall;
+  CaseResult r = sized(a, p.size(), run.steps, run.wall);
   r.front_error = nrmse(got, want, want.back());
   r.profile_error = nrmse(h, hr, fv.thickness(0));
   r.detail = format("moment front(550 s) %.3f m, FV %.3f m; FV edge %.2f m, similarity front %.2f m", got.back(),
@@ -250,7 +230,7 @@ CaseResult nusselt(int level, const Variant& v) {
   const double a = 2.0 / levelFactor(level), cell = 4 * a, W = 16 * a;
   const int cols = static_cast<int>(std::ceil(100.0 / cell));
   const double L = cols * cell;
-  auto t = terrain(cols, 4, cell, 0.0, 0.0, [&](double x, double) { return tanb * x; }, false, true);
+  auto t = analyticTerrain(cols, 4, cell, 0.0, 0.0, [&](double x, double) { return tanb * x; }, false, true);
   Scene s = scene(v, rho, mu, a, hn, t1);
   for (int j = 0; j < 16; ++j)
     s.vents.push_back({"v" + std::to_string(j), {L - 5.0, (j + 0.5) * a}, RateSchedule::constant(q * a)});
@@ -271,11 +251,7 @@ CaseResult nusselt(int level, const Variant& v) {
   double hm = 0;
   for (double x : h) hm += x / h.size();
   const double um = su / h.size(), u_ref = c * hm * hm * tanb;  // the lubrication speed of the thickness found
-  CaseResult r;
-  r.spacing = a;
-  r.particles = p.size();
-  r.steps = d.summary().steps;
-  r.wall_s = wall;
+  CaseResult r = sized(a, p.size(), d.summary().steps, wall);
   r.front_error = std::abs(um / u_ref - 1);
   r.profile_error = nrmse(h, hr, hn);
   r.detail = format("h %.4f m (Nusselt %.4f; volume/area %.4f), ubar %.4f m/s (lubrication %.4f, q/h %.4f)", hm, hn,
@@ -290,7 +266,7 @@ CaseResult inclineSource(int level, const Variant& v) {
   const ListerCurrent ref{c, Q, tanb};
   const double h_ref = 0.35, np = 250 * std::pow(2.0, level), a = std::sqrt(Q * t1 / (h_ref * np));
   const double xv = 130;
-  auto t = terrain(80, 45, 2.0, 0.0, -45.0, [&](double x, double) { return tanb * x; });
+  auto t = analyticTerrain(80, 45, 2.0, 0.0, -45.0, [&](double x, double) { return tanb * x; });
   Scene s = scene(v, rho, mu, a, h_ref, t1);
   s.vents.push_back({"v", {xv, 0.0}, RateSchedule::constant(Q)});
   ForecastDriver d(t, s);
@@ -324,11 +300,7 @@ CaseResult inclineSource(int level, const Variant& v) {
     h.push_back(p.h[i]);
     hr.push_back(ref.smithThickness(x, p.y[i]));
   }
-  CaseResult r;
-  r.spacing = a;
-  r.particles = p.size();
-  r.steps = d.summary().steps;
-  r.wall_s = wall;
+  CaseResult r = sized(a, p.size(), d.summary().steps, wall);
   r.front_error = nrmse(got, want, want.back());
   r.profile_error = nrmse(h, hr, ref.smithThickness(0.15 * xN, 0));
   r.detail = format("x_N(t1) %.2f m (Lister %.2f +-2%%), half-width %.2f m (%.2f), %zu centre-line particles",
@@ -350,7 +322,7 @@ CaseResult relaxation(double kh, int level, const Variant& v) {
   const int nx = waves * per_wave, ny = nx;
   const double sigma = relaxationRate(c, h0, kappa, alpha), t1 = 1 / sigma;
   Run run(scene(v, rho, mu, a, h0, 10 * t1),
-          terrain(nx, ny, a, 0.0, 0.0, [](double, double) { return 0.0; }, true, true));
+          analyticTerrain(nx, ny, a, 0.0, 0.0, [](double, double) { return 0.0; }, true, true));
   lattice(*run.solver, 0, 0, nx, ny, a, [&](double x, double) { return h0 + eps * std::cos(kappa * x); });
   auto amplitude = [&] {
     const ParticleSet p = run.solver->particles();
@@ -371,11 +343,7 @@ CaseResult relaxation(double kh, int level, const Variant& v) {
   for (std::size_t i = 0; i < tt.size(); ++i) mt += tt[i] / tt.size(), ml += la[i] / tt.size();
   for (std::size_t i = 0; i < tt.size(); ++i) stt += (tt[i] - mt) * (tt[i] - mt), stl += (tt[i] - mt) * (la[i] - ml);
   const double sigma_sim = -stl / stt;
-  CaseResult r;
-  r.spacing = a;
-  r.particles = run.solver->size();
-  r.steps = run.steps;
-  r.wall_s = run.wall;
+  CaseResult r = sized(a, run.solver->size(), run.steps, run.wall);
   r.front_error = std::abs(sigma_sim / sigma - 1);
   r.profile_error = std::abs(std::exp(la.back() - la.front()) / std::exp(-1.0) - 1);
   r.detail = format("sigma %.4g 1/s, Green-model theory %.4g, local theory %.4g; k dx %.2f", sigma_sim, sigma,
@@ -391,7 +359,7 @@ CaseResult lake(int level, const Variant& v) {
   const double t1 = 3 * r0 * r0 / (c * S * S * S);  // a few relaxation times of the basin's slowest mode
   const double hc = V / (M_PI * r_col * r_col);
   auto bed = [&](double x, double y) { return (x * x + y * y) / (2 * Rc); };
-  Run run(scene(v, rho, mu, a, S, t1), terrain(50, 50, 1.0, -25.0, -25.0, bed));
+  Run run(scene(v, rho, mu, a, S, t1), analyticTerrain(50, 50, 1.0, -25.0, -25.0, bed));
   const int m = static_cast<int>(std::ceil(r_col / a)) + 1;
   lattice(*run.solver, x_col - m * a, -m * a, 2 * m, 2 * m, a,
           [&](double x, double y) { return std::hypot(x - x_col, y) < r_col ? hc : 0.0; });
@@ -411,11 +379,7 @@ CaseResult lake(int level, const Variant& v) {
     h.push_back(p.h[i]);
     hr.push_back(std::max(0.0, S - H));
   }
-  CaseResult r;
-  r.spacing = a;
-  r.particles = p.size();
-  r.steps = run.steps;
-  r.wall_s = run.wall;
+  CaseResult r = sized(a, p.size(), run.steps, run.wall);
   r.front_error = std::abs(ss / sv / S - 1);
   r.profile_error = nrmse(h, hr, S);
   r.detail = format("level %.4f m (exact %.4f), max speed %.2e m/s after %.0f s", ss / sv, S, umax, t1);
@@ -423,6 +387,22 @@ CaseResult lake(int level, const Variant& v) {
 }
 
 }  // namespace
+
+std::shared_ptr<Terrain> analyticTerrain(int cols, int rows, double cell, double x0, double y0,
+                                         const std::function<double(double, double)>& f, bool px, bool py) {
+  Grid<double> g;
+  g.geo.cols = cols;
+  g.geo.rows = rows;
+  g.geo.dx = g.geo.dy = cell;
+  g.geo.x_min = x0;
+  g.geo.y_max = y0 + rows * cell;
+  g.data.resize(g.geo.size());
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c) g.at(c, r) = f(g.geo.cellCentreX(c), g.geo.cellCentreY(r));
+  auto t = std::make_shared<Terrain>(std::move(g));
+  t->setPeriodic(px, py);
+  return t;
+}
 
 std::string Variant::name() const {
   std::string s = toString(velocity);

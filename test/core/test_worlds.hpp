@@ -12,6 +12,7 @@
 #include "lava_forecast/core/numerics.hpp"
 #include "lava_forecast/core/scene.hpp"
 #include "lava_forecast/core/terrain.hpp"
+#include "lava_forecast/validation/cases.hpp"
 
 namespace lava {
 namespace testing_worlds {
@@ -19,16 +20,7 @@ namespace testing_worlds {
 /// A terrain z = f(x, y) [m] on cols x rows cells of size dx [m], lower-left corner at (x0, y0).
 inline std::shared_ptr<Terrain> makeTerrain(int cols, int rows, double dx, double x0, double y0,
                                             const std::function<double(double, double)>& f) {
-  Grid<double> g;
-  g.geo.cols = cols;
-  g.geo.rows = rows;
-  g.geo.dx = g.geo.dy = dx;
-  g.geo.x_min = x0;
-  g.geo.y_max = y0 + rows * dx;
-  g.data.resize(g.geo.size());
-  for (int r = 0; r < rows; ++r)
-    for (int c = 0; c < cols; ++c) g.at(c, r) = f(g.geo.cellCentreX(c), g.geo.cellCentreY(r));
-  return std::make_shared<Terrain>(std::move(g));
+  return validation::analyticTerrain(cols, rows, dx, x0, y0, f);
 }
 
 /// Numerics for a test: explicit spacing and particle volume, everything else at the defaults.

@@ -2,13 +2,22 @@
 // ladder of resolutions, each returning its errors against the reference and its wall time.
 #pragma once
 
+#include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "lava_forecast/core/types.hpp"
 
 namespace lava {
+class Terrain;
 namespace validation {
+
+/// An analytic terrain z = f(x, y) [m] sampled at the centres of cols x rows square cells of side `cell` [m],
+/// lower-left corner (x0, y0) [m], wrapping along x and/or y when px / py (shared with the core tests).
+std::shared_ptr<Terrain> analyticTerrain(int cols, int rows, double cell, double x0, double y0,
+                                         const std::function<double(double, double)>& f, bool px = false,
+                                         bool py = false);
 
 /// One way of running the solver: what the sweep compares.
 struct Variant {
