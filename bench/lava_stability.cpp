@@ -2,7 +2,7 @@
 // default controller takes, of the CFL step dx/ubar and of the 5-point diffusive step 3 mu dx^2 / (4 rho g h^3)
 // (PHYSICS.md D), for both velocity models over thickness, viscosity, particle spacing and slope.
 // A benchmark: it measures and prints CSV, it asserts nothing.
-//   lava_stability [--quick] [--csv FILE]
+//   lava_stability [--quick] [--cfl C] [--csv FILE]   (--cfl: the controller's advective factor, default 0.25)
 //
 // Probe: fixed steps, f times the controller's first one, on a jittered lattice of thickness h (volumes +-1%, positions +-5% of dx) on a plane of slope theta, 200 x 16
 // spacings, periodic across the slope (and along it when flat). A run of 40 steps is unstable when anything turns non-finite, when the
@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <memory>
@@ -74,6 +75,8 @@ double maxSpeed(const ParticleSet& p) {
   return std::isfinite(m) ? m : INFINITY;
 }
 
+double g_cfl = SolverOptions{}.cfl;
+
 Probe probe(const Config& c, double f, unsigned seed) {
   const double tanb = std::tan(c.slope_deg * M_PI / 180);
   Grid<double> g;
@@ -95,6 +98,7 @@ Probe probe(const Config& c, double f, unsigned seed) {
   s.solver.particle_spacing = c.dx;
   s.solver.reference_thickness = c.h;
   s.solver.relaxation_floor = 0;  // the raw explicit scheme
+  s.solver.cfl = g_cfl;
   Numerics num = deriveNumerics(s, *terrain);
   // The controller's step for the initial sheet, from the default numerics; then fixed steps of f times it, with
   // the controller itself switched off (its factors x 1e6) so that advance() takes exactly one step each time.
@@ -167,8 +171,9 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--quick")) quick = true;
     else if (!std::strcmp(argv[i], "--csv") && i + 1 < argc) csv_path = argv[++i];
+    else if (!std::strcmp(argv[i], "--cfl") && i + 1 < argc) g_cfl = std::atof(argv[++i]);
     else {
-      std::fprintf(stderr, "usage: %s [--quick] [--csv FILE]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--quick] [--cfl C] [--csv FILE]\n", argv[0]);
       return 2;
     }
   }

@@ -22,7 +22,7 @@ LAVA_HD T value(T r, T R) {
 /// sum_j W(|x_j|) a^2 over a square lattice of spacing a, the particle at the origin included, for support
 /// R = eta a [-]. The continuum integral is 1; a lattice reads about 1 + 0.09/eta^2 (1.0138 at eta = 2.5, a
 /// hexagonal lattice within 0.3% of it): the self term's peak over-counts. The solver divides its thickness sums
-/// by it (docs/method.md, "Thickness").
+/// by it (docs/method.md, "Quadrature correction").
 inline double latticeSum(double eta) {
   const int m = static_cast<int>(std::ceil(eta));
   double s = 0;
