@@ -1,0 +1,120 @@
+// Extreme cases (issue 6, part 3, first cases): hostile terrain and rates through the ForecastDriver, with the
+// invariants checked at 30 checkpoints of every run: every value finite, thickness never negative, volume closed
+// to 1e-9, no particle off the map or on nodata.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "test_worlds.hpp"
+
+using namespace lava;
+using namespace lava::testing_worlds;
+
+namespace {
+
+/// Runs `scene` on `terrain` to its end, checking the invariants at 30 checkpoints.
+std::unique_ptr<ForecastDriver> runChecked(std::shared_ptr<Terrain> terrain, const Scene& scene) {
+  auto d = std::make_unique<ForecastDriver>(terrain, scene);
+  for (int k = 1; k <= 30; ++k) {
+    const double t = scene.duration * k / 30;
+    d->run(t);
+    const ParticleSet p = d->particles();
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const bool finite = std::isfinite(p.x[i]) && std::isfinite(p.y[i]) && std::isfinite(p.h[i]) &&
+                          std::isfinite(p.ux[i]) && std::isfinite(p.uy[i]) && std::isfinite(p.volume[i]);
+      if (!finite) ADD_FAILURE() << "t = " << t << " s: particle " << i << " not finite";
+      if (p.h[i] < 0) ADD_FAILURE() << "t = " << t << " s: particle " << i << " has h = " << p.h[i];
+      if (!terrain->valid(p.x[i], p.y[i]))
+        ADD_FAILURE() << "t = " << t << " s: particle " << i << " at (" << p.x[i] << ", " << p.y[i]
+                      << ") is off the map or on nodata";
+      if (::testing::Test::HasFailure()) return d;
+    }
+    const VolumeBudget b = d->budget();
+    if (b.relativeError() > 1e-9) {
+      ADD_FAILURE() << "t = " << t << " s: volume not closed, relative error " << b.relativeError();
+      return d;
+    }
+  }
+  return d;
+}
+
+Scene sceneWith(double rate, double duration, Vec2 vent, double viscosity = 1000.0) {
+  Scene s;
+  s.duration = duration;
+  s.lava.viscosity = viscosity;
+  s.solver.backend = Backend::Cpu;
+  s.vents.push_back({"v", vent, RateSchedule::constant(rate)});
+  return s;
+}
+
+}  // namespace
+
+TEST(ExtremeCases, HundredMetreCliff) {
+  // A plateau 100 m above the plain, its edge a vertical step at x = 150 m: lava must pour over it.
+  auto t = makeTerrain(60, 40, 5.0, 0.0, 0.0, [](double x, double) { return x > 150 ? 100.0 : 0.0; });
+  auto d = runChecked(t, sceneWith(5.0, 1200.0, {175.0, 100.0}));
+  double below = 0;
+  const ParticleSet p = d->particles();
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p.x[i] < 150) below += p.volume[i];
+  EXPECT_GT(below, 0.05 * d->budget().erupted) << "no lava went over the cliff";
+}
+
+TEST(ExtremeCases, VentOnASharpSummit) {
+  // A 35-degree cone with its apex on the vent: the flow must leave the summit in every direction.
+  auto t = makeTerrain(60, 60, 5.0, -150.0, -150.0, [](double x, double y) { return 300 - 0.7 * std::hypot(x, y); });
+  auto d = runChecked(t, sceneWith(2.0, 900.0, {0.0, 0.0}));
+  const ParticleSet p = d->particles();
+  int quadrant[4] = {0, 0, 0, 0};
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (std::hypot(p.x[i], p.y[i]) > 10) ++quadrant[(p.x[i] > 0) + 2 * (p.y[i] > 0)];
+  for (int q = 0; q < 4; ++q) EXPECT_GT(quadrant[q], 0) << "no lava went down quadrant " << q;
+}
+
+TEST(ExtremeCases, PitFillsAndLevels) {
+  // A closed conical pit: after the vent stops, the lava settles to a level surface.
+  auto t = makeTerrain(40, 40, 2.5, -50.0, -50.0, [](double x, double y) { return 0.6 * std::hypot(x, y); });
+  Scene s = sceneWith(2.0, 1200.0, {5.0, 0.0}, 1e5);
+  s.vents[0].rate.end = 300.0;
+  auto d = runChecked(t, s);
+  const ParticleSet p = d->particles();
+  double sv = 0, ss = 0, ss2 = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double S = t->height(p.x[i], p.y[i]) + p.h[i];
+    sv += p.volume[i];
+    ss += p.volume[i] * S;
+    ss2 += p.volume[i] * S * S;
+  }
+  const double mean = ss / sv, sd = std::sqrt(std::max(0.0, ss2 / sv - mean * mean));
+  // Exact lake: V = pi S^3 / (3 * 0.6^2) for the cone H = 0.6 r (PHYSICS.md C5).
+  const double S_exact = std::cbrt(3 * 0.36 * 600.0 / M_PI);
+  EXPECT_NEAR(mean, S_exact, 0.05 * S_exact);
+  EXPECT_LT(sd, 0.05 * S_exact) << "the surface is not level";
+  EXPECT_NEAR(d->budget().outflow, 0.0, 1e-12);
+}
+
+TEST(ExtremeCases, NanSpecklesInTheDem) {
+  // 3% of the cells are NaN at random: particles never rest on them, and what lands there is counted as outflow.
+  std::mt19937 rng(2024);
+  std::uniform_real_distribution<double> u(0, 1);
+  auto t = makeTerrain(60, 40, 5.0, 0.0, 0.0, [&](double x, double y) {
+    const bool near_vent = std::hypot(x - 250, y - 100) < 15;  // the vent itself must stand on data
+    return u(rng) < 0.03 && !near_vent ? NAN : 0.15 * x;
+  });
+  auto d = runChecked(t, sceneWith(4.0, 900.0, {250.0, 100.0}));
+  EXPECT_GT(d->particles().size(), 10u) << "seed 2024";
+}
+
+class EffusionRange : public ::testing::TestWithParam<double> {};
+INSTANTIATE_TEST_SUITE_P(Rates, EffusionRange, ::testing::Values(0.01, 5000.0),
+                         [](const auto& info) { return info.param < 1 ? "trickle_0_01" : "flood_5000"; });
+
+TEST_P(EffusionRange, InvariantsHoldFromATrickleToAFlood) {
+  // 0.01 and 5000 m3/s on the same 1:10 slope: the automatic numerics must cope with 5.7 decades of rate.
+  auto t = makeTerrain(80, 60, 10.0, 0.0, 0.0, [](double x, double) { return 0.1 * x; });
+  const double duration = GetParam() < 1 ? 600.0 : 120.0;  // the flood's thick, fast lava takes short steps
+  auto d = runChecked(t, sceneWith(GetParam(), duration, {700.0, 300.0}));
+  EXPECT_NEAR(d->budget().erupted, GetParam() * duration, 1e-9 * GetParam() * duration);
+  EXPECT_GT(d->particles().size(), 0u);
+}
