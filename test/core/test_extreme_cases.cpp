@@ -118,3 +118,46 @@ TEST_P(EffusionRange, InvariantsHoldFromATrickleToAFlood) {
   EXPECT_NEAR(d->budget().erupted, GetParam() * duration, 1e-9 * GetParam() * duration);
   EXPECT_GT(d->particles().size(), 0u);
 }
+
+TEST(ExtremeCases, NarrowCanyon) {
+  // A V-shaped canyon 10 m wide at the top, 20 m deep, falling 1:20 along x: the lava stays in it and runs down.
+  auto t = makeTerrain(80, 20, 2.5, 0.0, -25.0, [](double x, double y) {
+    return 0.05 * x + std::min(20.0, 4.0 * std::abs(y));
+  });
+  auto d = runChecked(t, sceneWith(1.0, 900.0, {180.0, 0.0}));
+  const ParticleSet p = d->particles();
+  double x_min = 1e9;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    EXPECT_LT(std::abs(p.y[i]), 5.0) << "particle " << i << " climbed out of the canyon";
+    x_min = std::min(x_min, p.x[i]);
+  }
+  EXPECT_LT(x_min, 120.0) << "the lava did not run down the canyon";
+}
+
+TEST(ExtremeCases, ParticleBudgetReachedHoldsLavaAtTheVentAndSaysSo) {
+  auto t = makeTerrain(40, 40, 5.0, 0.0, 0.0, [](double x, double) { return 0.1 * x; });
+  Scene s = sceneWith(2.0, 600.0, {150.0, 100.0});
+  s.solver.max_particles = 40;
+  ::testing::internal::CaptureStderr();
+  auto d = runChecked(t, s);
+  const std::string err = ::testing::internal::GetCapturedStderr();
+  EXPECT_NE(err.find("particle budget of 40 reached"), std::string::npos) << err;
+  EXPECT_LE(d->particles().size(), 40u);
+  const VolumeBudget b = d->budget();
+  EXPECT_NEAR(b.erupted, 1200.0, 1e-9);
+  EXPECT_GT(b.resident - d->solver().residentVolume(), 0.0) << "the held lava must be counted at the vent";
+}
+
+TEST(ExtremeCases, TinyAndHugeMaps) {
+  // 3 x 3 cells: within 20 min Huppert's front (33 m) is past every edge, and what leaves is counted.
+  auto tiny = makeTerrain(3, 3, 10.0, 0.0, 0.0, [](double, double) { return 0.0; });
+  auto d = runChecked(tiny, sceneWith(1.0, 1200.0, {15.0, 15.0}));
+  EXPECT_NEAR(d->budget().erupted, 1200.0, 1e-9);
+  EXPECT_GT(d->budget().outflow, 0.0) << "a 30 m map must lose lava over its edges";
+  // 2000 x 2000 cells (4e6, 32 MB of elevations; the St Helens crop has 1.5e5): the run and its output
+  // rasters must cope.
+  auto huge = makeTerrain(2000, 2000, 1.0, 0.0, 0.0, [](double x, double) { return 0.05 * x; });
+  auto h = runChecked(huge, sceneWith(1.0, 60.0, {1000.0, 1000.0}));
+  const Grid<float> th = h->thicknessNow();
+  EXPECT_EQ(th.data.size(), 4000000u);
+}
