@@ -22,6 +22,7 @@
 #include "lava_forecast/core/numerics.hpp"
 #include "lava_forecast/core/kedadry_cordonnier_cpu.hpp"
 #include "lava_forecast/core/terrain.hpp"
+#include "lava_forecast/validation/cases.hpp"
 
 using namespace lava;
 
@@ -79,17 +80,9 @@ double g_cfl = SolverOptions{}.cfl;
 
 Probe probe(const Config& c, double f, unsigned seed) {
   const double tanb = std::tan(c.slope_deg * M_PI / 180);
-  Grid<double> g;
-  g.geo.cols = kNx / 2;
-  g.geo.rows = kNy / 2;
-  g.geo.dx = g.geo.dy = 2 * c.dx;
-  g.geo.x_min = 0;
-  g.geo.y_max = kNy * c.dx;
-  g.data.resize(g.geo.size());
-  for (int r = 0; r < g.geo.rows; ++r)
-    for (int col = 0; col < g.geo.cols; ++col) g.at(col, r) = tanb * g.geo.cellCentreX(col);
-  auto terrain = std::make_shared<Terrain>(std::move(g));
-  terrain->setPeriodic(c.slope_deg == 0, true);  // a flat sheet has no edges at all
+  // Periodic across the slope, and along it too when flat, so that a flat sheet has no edges at all.
+  auto terrain = validation::analyticTerrain(kNx / 2, kNy / 2, 2 * c.dx, 0.0, 0.0,
+                                             [&](double x, double) { return tanb * x; }, c.slope_deg == 0, true);
   Scene s;
   s.lava.viscosity = c.mu;
   s.duration = 1.0;

@@ -162,7 +162,7 @@ double KedadryCordonnier2024Cpu::computeFields() {
     const double h = H[i];
     // 0-th order lubrication flux q0 = -D grad S and speed |ubar0| = D/h |grad S| (PHYSICS.md A), D = c h^3
     // capped by the relaxation floor (docs/method.md, "Time step").
-    const double D = cappedDiffusivity(c * h * h * h, R);
+    const double D = cappedDiffusivity(c * h * h * h, R, num_.relaxation_floor);
     q0x_[i] = -D * sx;
     q0y_[i] = -D * sy;
     u0_[i] = h > 0 ? D / h * std::hypot(sx, sy) : 0.0;
@@ -217,7 +217,7 @@ double KedadryCordonnier2024Cpu::computeFields() {
     // lubrication operator, widened where the Green kernel smooths short waves (docs/method.md, "Time step").
     const double u = std::hypot(ux, uy);
     const double dt_adv = u > 0 ? num_.cfl * std::sqrt(area_[i]) / u : kInf;
-    const double D = cappedDiffusivity(c * h * h * h, rs_[i]);
+    const double D = cappedDiffusivity(c * h * h * h, rs_[i], num_.relaxation_floor);
     const double dt_diff = num_.diffusion_number * (rs_[i] * rs_[i] + 6.25 * l_eff * l_eff) / D;
     dt_min = std::min(dt_min, std::min(dt_adv, dt_diff));
   }

@@ -150,11 +150,6 @@ struct DevTerrain {
   }
 };
 
-/// KedadryCordonnier2024Cpu::cappedDiffusivity.
-__device__ __forceinline__ double cappedDiffusivity(double D, double R, double floor) {
-  return floor > 0 && D * floor > R * R ? R * R / floor : D;
-}
-
 /// The CPU's smoothedBedGradient.
 __device__ void smoothedBedGradient(const DevTerrain& t, double x, double y, double d, double& ox, double& oy) {
   const double h0 = t.height(x, y);

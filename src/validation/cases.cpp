@@ -57,7 +57,8 @@ double nrmse(const std::vector<double>& got, const std::vector<double>& want, do
   return got.empty() ? NAN : std::sqrt(s / got.size()) / scale;
 }
 
-/// sqrt(<r^2> / m2) about (cx, cy), with r measured along x only when `planar`.
+}  // namespace
+
 double momentFront(const ParticleSet& p, double cx, double cy, double m2, bool planar) {
   double m = 0, v = 0;
   for (std::size_t i = 0; i < p.size(); ++i) {
@@ -67,6 +68,8 @@ double momentFront(const ParticleSet& p, double cx, double cy, double m2, bool p
   }
   return std::sqrt(m / v / m2);
 }
+
+namespace {
 
 /// The run's size and cost; the case fills in its errors and detail.
 CaseResult sized(double spacing, std::size_t particles, std::size_t steps, double wall) {

@@ -55,13 +55,7 @@ inline void fillLattice(Solver& s, double x0, double x1, double y0, double y1, d
 /// Front radius [m] from the volume-weighted second moment about (cx, cy): for Huppert's profile
 /// <r^2> = (3/7) r_N^2.
 inline double frontRadius(const ParticleSet& p, double cx, double cy) {
-  double m = 0, v = 0;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    const double r2 = (p.x[i] - cx) * (p.x[i] - cx) + (p.y[i] - cy) * (p.y[i] - cy);
-    m += p.volume[i] * r2;
-    v += p.volume[i];
-  }
-  return std::sqrt(7.0 / 3.0 * m / v);
+  return validation::momentFront(p, cx, cy, 3.0 / 7.0, false);
 }
 
 /// The outflow world: a 20% incline (300 x 150 m, 5 m cells) running off its low (west) edge, with a nodata

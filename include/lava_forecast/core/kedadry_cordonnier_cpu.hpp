@@ -29,10 +29,6 @@ class KedadryCordonnier2024Cpu final : public Solver {
   double outflowVolume() const override { return outflow_; }
   void setOutflowVolume(double v) override { outflow_ = v; }
   std::vector<double> clearance(const std::vector<Vec2>& points, double radius) const override;
-  /// c h^3 [m2/s] capped so that a wave of the support radius R [m] relaxes no faster than the floor.
-  double cappedDiffusivity(double D, double R) const {
-    return num_.relaxation_floor > 0 && D * num_.relaxation_floor > R * R ? R * R / num_.relaxation_floor : D;
-  }
   void depositVolume(const RasterGeometry& geo, std::vector<double>& cell_volume) const override;
 
   /// One evaluation of thickness, surface gradient and velocity at the current positions; returns the

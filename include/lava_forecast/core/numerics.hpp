@@ -32,6 +32,12 @@ struct Numerics {
   int threads = 0;
 };
 
+/// The lubrication diffusivity c h^3 = D [m2/s], capped so that a wave of the support radius R [m] relaxes no
+/// faster than `floor_s` [s] (Numerics::relaxation_floor; 0 = no cap). Shared by the CPU and CUDA backends.
+LAVA_HD double cappedDiffusivity(double D, double R, double floor_s) {
+  return floor_s > 0 && D * floor_s > R * R ? R * R / floor_s : D;
+}
+
 class Terrain;
 /// Derives the numerics of a scene on a terrain: the particle spacing follows the DEM cell and a lubrication
 /// estimate of the flow thickness, unless the scene sets them.

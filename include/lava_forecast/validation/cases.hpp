@@ -11,7 +11,12 @@
 
 namespace lava {
 class Terrain;
+struct ParticleSet;
 namespace validation {
+
+/// sqrt(<r^2> / m2) [m]: the front of a similarity current whose profile has second-moment ratio m2 (3/7 for
+/// Huppert's), from the particles' volume-weighted second moment about (cx, cy); r along x only when `planar`.
+double momentFront(const ParticleSet& p, double cx, double cy, double m2, bool planar);
 
 /// An analytic terrain z = f(x, y) [m] sampled at the centres of cols x rows square cells of side `cell` [m],
 /// lower-left corner (x0, y0) [m], wrapping along x and/or y when px / py (shared with the core tests).
