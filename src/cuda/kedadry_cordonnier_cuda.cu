@@ -253,6 +253,7 @@ struct Arrays {  // the persistent particle state, one buffer set
 
 struct Scratch {  // per-step fields
   double *rsu, *area, *s, *cgx, *cgy, *gsx, *gsy, *q0x, *q0y, *u0, *dtp;
+  float4* conv;  // what the Green convolution reads of each neighbour, in one 16-byte load: area, q0x, q0y, u0
 };
 
 __device__ __forceinline__ bool finished(const StepState* st) { return st && (st->error || !(st->t < st->t_target)); }
@@ -426,14 +427,28 @@ __global__ void gradientDevice(std::size_t n, Arrays p, Scratch f, const GridPar
   f.gsy[i] = sy;
   const double h = p.h[i];
   const double D = cappedDiffusivity(np.mobility * h * h * h, R, np.relaxation_floor);
+  const double u0 = h > 0 ? D / h * hypot(sx, sy) : 0.0;
   f.q0x[i] = -D * sx;
   f.q0y[i] = -D * sy;
-  f.u0[i] = h > 0 ? D / h * hypot(sx, sy) : 0.0;
+  f.u0[i] = u0;
+  f.conv[i] = make_float4(static_cast<float>(A[i]), static_cast<float>(-D * sx), static_cast<float>(-D * sy),
+                          static_cast<float>(u0));
   addPairs(pairs, visited);
 }
 
+// Minimum resident blocks per SM asked of the compiler for the Green convolution (0: no bound). The register
+// count, not memory, limits this kernel's occupancy (docs/benchmarks/gpu.md); the benchmark builds both.
+#ifndef LAVA_VELOCITY_MIN_BLOCKS
+#define LAVA_VELOCITY_MIN_BLOCKS 0
+#endif
+#if LAVA_VELOCITY_MIN_BLOCKS > 0
+#define LAVA_VELOCITY_BOUNDS __launch_bounds__(kBlock, LAVA_VELOCITY_MIN_BLOCKS)
+#else
+#define LAVA_VELOCITY_BOUNDS
+#endif
+
 /// 3. Green-kernel Shepard velocity (or the local closed form), the cap, and the particle's stable step.
-__global__ void velocityDevice(std::size_t n, Arrays p, Scratch f, const GridParams* gp,
+__global__ void LAVA_VELOCITY_BOUNDS velocityDevice(std::size_t n, Arrays p, Scratch f, const GridParams* gp,
                                const unsigned* __restrict__ cstart, const unsigned* __restrict__ cend, NumParams np,
                                const StepState* st, unsigned long long* pairs) {
   const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
@@ -448,7 +463,7 @@ __global__ void velocityDevice(std::size_t n, Arrays p, Scratch f, const GridPar
   const double* __restrict__ A = f.area;
   const double* __restrict__ QX = f.q0x;
   const double* __restrict__ QY = f.q0y;
-  const double* __restrict__ U0 = f.u0;
+  const float4* __restrict__ C = f.conv;
   const double h = dmax(p.h[i], np.hmin);
   double ux, uy, l_eff = 0.0;
   unsigned long long visited = 0;
@@ -462,16 +477,17 @@ __global__ void velocityDevice(std::size_t n, Arrays p, Scratch f, const GridPar
     const green::TruncatedWeights<float> w(static_cast<float>(k), static_cast<float>(Rg), np.kernel);
     float sum = w.self(static_cast<float>(A[i]));
     float qx = sum * static_cast<float>(QX[i]), qy = sum * static_cast<float>(QY[i]);
-    double umax = U0[i];
+    float umax = C[i].w;
     forEachNeighbour(g, cstart, cend, p.x, p.y, p.x[i], p.y[i], Rg, [&](unsigned j, double, double, double r2) {
       ++visited;
       if (j == ui) return;
-      const float wij = w.neighbour(sqrtf(static_cast<float>(r2)), static_cast<float>(A[j]));
+      const float4 cj = C[j];
+      const float wij = w.neighbour(sqrtf(static_cast<float>(r2)), cj.x);
       if (wij <= 0.0f) return;
       sum += wij;
-      qx += wij * static_cast<float>(QX[j]);
-      qy += wij * static_cast<float>(QY[j]);
-      umax = dmax(umax, U0[j]);
+      qx += wij * cj.y;
+      qy += wij * cj.z;
+      umax = fmaxf(umax, cj.w);
     });
     if (!(sum > 0.0f)) {
       sum = 1.0f;
@@ -633,6 +649,7 @@ struct KedadryCordonnier2024Cuda::Impl {
 
   ParticleBuffers d_p, d_alt;  // current state and the gather / compaction target
   DBuf<double> d_rsu, d_area, d_s, d_cgx, d_cgy, d_gsx, d_gsy, d_q0x, d_q0y, d_u0, d_dtp;
+  DBuf<float4> d_conv;
   DBuf<unsigned> d_key, d_key_sorted, d_iota, d_order, d_cstart, d_cend;
   DBuf<unsigned char> d_temp;
   DBuf<double> d_bbox;        // xmin xmax ymin ymax
@@ -732,6 +749,7 @@ struct KedadryCordonnier2024Cuda::Impl {
   void reserveScratch(std::size_t m) {
     for (DBuf<double>* b : {&d_rsu, &d_area, &d_s, &d_cgx, &d_cgy, &d_gsx, &d_gsy, &d_q0x, &d_q0y, &d_u0, &d_dtp})
       b->reserve(m);
+    d_conv.reserve(m);
     d_key.reserve(m);
     d_key_sorted.reserve(m);
     d_order.reserve(m);
@@ -810,7 +828,7 @@ struct KedadryCordonnier2024Cuda::Impl {
   }
 
   Scratch scratch() {
-    return {d_rsu.p, d_area.p, d_s.p, d_cgx.p, d_cgy.p, d_gsx.p, d_gsy.p, d_q0x.p, d_q0y.p, d_u0.p, d_dtp.p};
+    return {d_rsu.p, d_area.p, d_s.p, d_cgx.p, d_cgy.p, d_gsx.p, d_gsy.p, d_q0x.p, d_q0y.p, d_u0.p, d_dtp.p, d_conv.p};
   }
 
   /// Sort + thickness + gradient + convolution + min-reduction of the stable step into d_dtmin.
@@ -852,7 +870,7 @@ struct KedadryCordonnier2024Cuda::Impl {
   /// a few hundred particles).
   void ensureGraph() {
     const std::vector<const void*> key = {reinterpret_cast<const void*>(n), d_p.x.p, d_alt.x.p, d_temp.p,
-                                          d_cstart.p, d_rsu.p, d_key.p, d_z.p,
+                                          d_cstart.p, d_rsu.p, d_conv.p, d_key.p, d_z.p,
                                           reinterpret_cast<const void*>(static_cast<std::size_t>(terrain_generation))};
     if (graph && key == graph_key) return;
     if (graph) LAVA_CUDA_CHECK(cudaGraphExecDestroy(graph));

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 #include "lava_forecast/core/green_kernel.hpp"
 #include "lava_forecast/core/numerics.hpp"
@@ -83,4 +84,28 @@ TEST(GreenKernel, TruncatedWeightsVanishAtTheEdgeAndAreCapped) {
   EXPECT_GT(w.neighbour(1.0, 0.5), 0.0);
   EXPECT_LE(w.neighbour(1e-6, 0.5), w.self(0.5));  // a coincident neighbour weighs as a disc, not a singularity
   EXPECT_EQ(w.neighbour(0.0, 0.5), w.self(0.5));
+}
+
+// neighbour() skips the cap once r >= sqrt(A/pi) (exact kernel); this pins that the skipped cap never binds there,
+// so the shortcut changes no weight. A sweep over kr, ka and kR, with the cap evaluated every time.
+template <class T>
+void expectCapNeverBindsBeyondTheDisc() {
+  const T k = T(1);
+  for (T kR : {T(2), T(8), T(16.4)})
+    for (T ka = T(0.01); ka < T(6); ka *= T(1.3)) {
+      const green::TruncatedWeights<T> w(k, kR / k, KernelKind::Exact);
+      const T a = ka / k, area = T(M_PI) * a * a, cap = w.self(area);
+      for (T r = a; r < w.radius; r *= T(1.05)) {
+        const T full = area * w.k2over2pi * (green::profile(k * r, KernelKind::Exact) - w.edge);
+        const T expect = full <= T(0) ? T(0) : (full < cap ? full : cap);
+        ASSERT_LE(full, cap * (T(1) + T(8) * std::numeric_limits<T>::epsilon())) << "kR " << kR << " ka " << ka << " kr " << k * r;
+        ASSERT_NEAR(w.neighbour(r, area), expect, T(4) * std::numeric_limits<T>::epsilon() * cap)
+            << "kR " << kR << " ka " << ka << " kr " << k * r;
+      }
+    }
+}
+
+TEST(GreenKernel, CapNeverBindsBeyondTheNeighboursDisc) {
+  expectCapNeverBindsBeyondTheDisc<double>();
+  expectCapNeverBindsBeyondTheDisc<float>();
 }

@@ -69,11 +69,16 @@ struct TruncatedWeights {
     return w > T(0) ? w : T(0);
   }
   /// Weight of a neighbour of area A [m2] at distance r [m] (r < R).
+  /// The cap (a second Bessel evaluation) is needed only while r < a = sqrt(A/pi) for the exact kernel: K0 is
+  /// subharmonic off the origin (Laplacian K0 = k^2 K0 > 0), so a disc at distance r >= a holds at least A K0(kr),
+  /// and a radially decreasing K0 puts the most mass in the disc centred on the origin, the cap. docs/method.md.
   LAVA_HD T neighbour(T r, T area) const {
-    const T cap = self(area);
-    if (r <= T(0)) return cap;
+    if (r <= T(0)) return self(area);
     const T w = area * k2over2pi * (profile(k * r, kind) - edge);
-    return w < T(0) ? T(0) : (w < cap ? w : cap);
+    if (w <= T(0)) return T(0);
+    if (kind == KernelKind::Exact && T(3.14159265358979) * r * r >= area) return w;
+    const T cap = self(area);
+    return w < cap ? w : cap;
   }
 };
 
