@@ -121,6 +121,15 @@ void ForecastDriver::setVents(const std::vector<Vent>& vents) {
   scene_.vents = vents;
 }
 
+void ForecastDriver::setLava(const LavaProperties& lava) {
+  Scene next = scene_;
+  next.lava = lava;
+  validateScene(next);
+  scene_.lava = lava;
+  num_.lava = lava;
+  solver_->setLava(lava);
+}
+
 void ForecastDriver::setTerrain(std::shared_ptr<const Terrain> terrain) {
   terrain_ = std::move(terrain);
   solver_->setTerrain(terrain_);

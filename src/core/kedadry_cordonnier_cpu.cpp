@@ -251,6 +251,8 @@ StepStats KedadryCordonnier2024Cpu::advance(double t_target) {
     const double dt = remaining <= 1.01 * dt_stable ? remaining : dt_stable;
     const std::size_t n = p_.size();
     const double cs = num_.shifting;
+    const double u0_max = observer_ && n > 0 ? *std::max_element(u0_.begin(), u0_.begin() + n) : 0.0;
+    const double total_before = observer_ ? p_.totalVolume() + outflow_ : 0.0;
 #pragma omp parallel for schedule(static)
     for (std::ptrdiff_t i = 0; i < static_cast<std::ptrdiff_t>(n); ++i) {
       // Shifting scales with the step's own displacement, so resting lava is never shifted.
@@ -267,6 +269,7 @@ StepStats KedadryCordonnier2024Cpu::advance(double t_target) {
       st.dt_min = std::min(st.dt_min, dt);
       st.dt_max = std::max(st.dt_max, dt);
     }
+    if (observer_) observer_({t_, dt, dt_stable, &p_, u0_max, p_.totalVolume(), outflow_, total_before});
   }
   if (st.dt_min == kInf) st.dt_min = 0.0;
   return st;

@@ -1,5 +1,6 @@
 // The one place a backend is chosen.
 #include <memory>
+#include <stdexcept>
 
 #include "lava_forecast/core/kedadry_cordonnier_cpu.hpp"
 #include "lava_forecast/core/solver.hpp"
@@ -9,6 +10,10 @@
 #endif
 
 namespace lava {
+
+void Solver::setStepObserver(StepObserver observer) {
+  if (observer) throw std::logic_error(std::string(name()) + " backend: no step observer (its state stays on the device)");
+}
 
 bool cudaAvailable(std::string* why) {
 #ifdef LAVA_HAVE_CUDA

@@ -674,6 +674,7 @@ struct KedadryCordonnier2024Cuda::Impl {
   cudaGraphExec_t graph = nullptr;
   std::vector<const void*> graph_key;  // what the captured launches baked in: sizes and buffer addresses
   unsigned terrain_generation = 0;
+  unsigned numerics_generation = 0;  // NumParams are baked into the graph's launches too
 
   bool profiling = false;
   std::array<double, kPhaseCount> ms{};
@@ -701,6 +702,7 @@ struct KedadryCordonnier2024Cuda::Impl {
 
   void setNumerics(const Numerics& nm) {
     num = nm;
+    ++numerics_generation;
     np.support = nm.support;
     np.eta = nm.support / nm.spacing;
     np.quadrature = nm.thickness_quadrature;
@@ -871,7 +873,8 @@ struct KedadryCordonnier2024Cuda::Impl {
   void ensureGraph() {
     const std::vector<const void*> key = {reinterpret_cast<const void*>(n), d_p.x.p, d_alt.x.p, d_temp.p,
                                           d_cstart.p, d_rsu.p, d_conv.p, d_key.p, d_z.p,
-                                          reinterpret_cast<const void*>(static_cast<std::size_t>(terrain_generation))};
+                                          reinterpret_cast<const void*>(static_cast<std::size_t>(terrain_generation)),
+                                          reinterpret_cast<const void*>(static_cast<std::size_t>(numerics_generation))};
     if (graph && key == graph_key) return;
     if (graph) LAVA_CUDA_CHECK(cudaGraphExecDestroy(graph));
     graph = nullptr;
@@ -1194,6 +1197,7 @@ const char* KedadryCordonnier2024Cuda::phaseName(int phase) {
 }
 
 void KedadryCordonnier2024Cuda::setProfiling(bool on) { d_->profiling = on; }
+void KedadryCordonnier2024Cuda::numericsChanged() { d_->setNumerics(num_); }
 void KedadryCordonnier2024Cuda::setGraphs(bool on) { d_->use_graphs = on; }
 
 std::array<double, KedadryCordonnier2024Cuda::kPhaseCount> KedadryCordonnier2024Cuda::phaseMilliseconds() const {

@@ -47,6 +47,8 @@ Scene scene(const Variant& v, double density, double viscosity, double spacing, 
   s.solver.particle_spacing = spacing;
   s.solver.reference_thickness = h_ref;
   if (v.full_kernel) s.solver.max_kernel_ratio = 100;  // the largest allowed: in these cases only the tail cuts
+  s.solver.cfl *= v.step_scale;
+  s.solver.diffusion_number *= v.step_scale;
   return s;
 }
 
@@ -410,6 +412,11 @@ std::shared_ptr<Terrain> analyticTerrain(int cols, int rows, double cell, double
 std::string Variant::name() const {
   std::string s = toString(velocity);
   if (velocity == VelocityModel::Green) s += std::string("-") + toString(kernel) + (full_kernel ? "-full" : "");
+  if (step_scale != 1.0) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "-dt%g", step_scale);
+    s += buf;
+  }
   return s + "-" + toString(backend);
 }
 
@@ -421,6 +428,13 @@ Variant parseVariant(const std::string& s) {
   v.kernel = has("series") ? KernelKind::Series : KernelKind::Exact;
   v.full_kernel = has("full");
   v.backend = has("cuda") ? Backend::Cuda : Backend::Cpu;
+  const std::size_t dt = s.find("-dt");
+  if (dt != std::string::npos) {
+    char* end = nullptr;
+    v.step_scale = std::strtod(s.c_str() + dt + 3, &end);
+    if (end == s.c_str() + dt + 3 || !(v.step_scale > 0 && v.step_scale <= 1))
+      throw std::invalid_argument("variant '" + s + "': -dtX needs 0 < X <= 1 (a fraction of the controller's step)");
+  }
   if (v.velocity == VelocityModel::Local && (has("series") || has("full")))
     throw std::invalid_argument("variant '" + s + "': the local model has no kernel to choose");
   return v;

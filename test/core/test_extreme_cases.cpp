@@ -1,10 +1,16 @@
-// Extreme cases (issue 6, part 3, first cases): hostile terrain and rates through the ForecastDriver, with the
-// invariants checked at 30 checkpoints of every run: every value finite, thickness never negative, volume closed
-// to 1e-9, no particle off the map or on nodata.
+// Extreme cases (issue 6, parts 3 and 4): hostile terrain, rates and lava through the ForecastDriver, with the
+// invariants checked after every solver step (the CPU backend's step observer):
+//   every value finite, thickness never negative, no particle off the map or on nodata;
+//   a step creates and loses no volume: resident + outflow after it equals resident + outflow before it to 1e-12
+//   relative (the driver's whole budget, vents included, is closed to 1e-9 at 30 checkpoints);
+//   no speed above the fastest local lubrication speed c h^2 |grad S| of the step times kSpeedSafety;
+//   no stable step shorter than kStallFraction of the forecast (a stalling controller would fail it).
+#include <gtest/gtest-spi.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <random>
+#include <sstream>
 
 #include "test_worlds.hpp"
 
@@ -13,29 +19,69 @@ using namespace lava::testing_worlds;
 
 namespace {
 
-/// Runs `scene` on `terrain` to its end, checking the invariants at 30 checkpoints.
-std::unique_ptr<ForecastDriver> runChecked(std::shared_ptr<Terrain> terrain, const Scene& scene) {
-  auto d = std::make_unique<ForecastDriver>(terrain, scene);
-  for (int k = 1; k <= 30; ++k) {
-    const double t = scene.duration * k / 30;
-    d->run(t);
-    const ParticleSet p = d->particles();
-    for (std::size_t i = 0; i < p.size(); ++i) {
-      const bool finite = std::isfinite(p.x[i]) && std::isfinite(p.y[i]) && std::isfinite(p.h[i]) &&
-                          std::isfinite(p.ux[i]) && std::isfinite(p.uy[i]) && std::isfinite(p.volume[i]);
-      if (!finite) ADD_FAILURE() << "t = " << t << " s: particle " << i << " not finite";
-      if (p.h[i] < 0) ADD_FAILURE() << "t = " << t << " s: particle " << i << " has h = " << p.h[i];
-      if (!terrain->valid(p.x[i], p.y[i]))
-        ADD_FAILURE() << "t = " << t << " s: particle " << i << " at (" << p.x[i] << ", " << p.y[i]
-                      << ") is off the map or on nodata";
-      if (::testing::Test::HasFailure()) return d;
+constexpr double kSpeedSafety = 1.0 + 1e-9;  // the Green velocity is capped by it, so only rounding may exceed it
+constexpr double kStallFraction = 1e-7;
+
+/// The per-step invariants of one run; reports the first violation only (one failure, not thousands).
+class StepChecker {
+ public:
+  StepChecker(const Terrain& terrain, double duration) : terrain_(terrain), duration_(duration) {}
+
+  void operator()(const StepView& v) {
+    ++steps_;
+    if (failed_) return;
+    const ParticleSet& p = *v.particles;
+    std::ostringstream why;
+    for (std::size_t i = 0; i < p.size() && why.tellp() == 0; ++i) {
+      const double u = std::hypot(p.ux[i], p.uy[i]);
+      if (!(std::isfinite(p.x[i]) && std::isfinite(p.y[i]) && std::isfinite(p.h[i]) && std::isfinite(u) &&
+            std::isfinite(p.volume[i])))
+        why << "particle " << i << " not finite";
+      else if (p.h[i] < 0)
+        why << "particle " << i << " has h = " << p.h[i];
+      else if (!terrain_.valid(p.x[i], p.y[i]))
+        why << "particle " << i << " at (" << p.x[i] << ", " << p.y[i] << ") is off the map or on nodata";
+      else if (u > kSpeedSafety * v.max_lubrication_speed)
+        why << "particle " << i << " moves at " << u << " m/s, above the lubrication bound " << v.max_lubrication_speed;
     }
-    const VolumeBudget b = d->budget();
-    if (b.relativeError() > 1e-9) {
-      ADD_FAILURE() << "t = " << t << " s: volume not closed, relative error " << b.relativeError();
-      return d;
+    const double total = v.resident + v.outflow;
+    if (why.tellp() == 0 && std::abs(total - v.total_before) > 1e-12 * std::max(1.0, v.total_before))
+      why << "the step changed resident + outflow from " << v.total_before << " to " << total << " m3";
+    if (why.tellp() == 0 && p.size() > 0 && v.dt_stable < kStallFraction * duration_)
+      why << "stable step of " << v.dt_stable << " s: the controller stalls";
+    if (why.tellp() != 0) {
+      failed_ = true;
+      ADD_FAILURE() << "step " << steps_ << ", t = " << v.t << " s: " << why.str();
     }
   }
+  std::size_t steps() const { return steps_; }
+
+ private:
+  const Terrain& terrain_;
+  double duration_;
+  std::size_t steps_ = 0;
+  bool failed_ = false;
+};
+
+/// Runs `scene` on `terrain` to its end with the step checks, and the driver's budget at 30 checkpoints.
+/// `midway`, when set, is called at half time (a change of lava, terrain or vents).
+std::unique_ptr<ForecastDriver> runChecked(std::shared_ptr<Terrain> terrain, const Scene& scene,
+                                           const std::function<void(ForecastDriver&)>& midway = {}) {
+  auto d = std::make_unique<ForecastDriver>(terrain, scene);
+  StepChecker check(*terrain, scene.duration);
+  d->setStepObserver([&check](const StepView& v) { check(v); });
+  for (int k = 1; k <= 30; ++k) {
+    if (k == 16 && midway) midway(*d);
+    d->run(scene.duration * k / 30);
+    if (::testing::Test::HasFailure()) break;
+    const VolumeBudget b = d->budget();
+    if (b.relativeError() > 1e-9) {
+      ADD_FAILURE() << "t = " << d->time() << " s: volume not closed, relative error " << b.relativeError();
+      break;
+    }
+  }
+  d->setStepObserver({});
+  EXPECT_GT(check.steps(), 0u);
   return d;
 }
 
@@ -160,4 +206,77 @@ TEST(ExtremeCases, TinyAndHugeMaps) {
   auto h = runChecked(huge, sceneWith(1.0, 60.0, {1000.0, 1000.0}));
   const Grid<float> th = h->thicknessNow();
   EXPECT_EQ(th.data.size(), 4000000u);
+}
+
+class ViscosityJump : public ::testing::TestWithParam<std::pair<double, double>> {};
+INSTANTIATE_TEST_SUITE_P(Jumps, ViscosityJump,
+                         ::testing::Values(std::make_pair(1e2, 1e8), std::make_pair(1e8, 1e2)),
+                         [](const auto& info) { return info.param.first < info.param.second ? "stiffens" : "thins"; });
+
+TEST_P(ViscosityJump, MidRunSixDecadesAndTheFrontAnswers) {
+  // 1e2 <-> 1e8 Pa s at half time on a 1:10 slope. Stiffening must all but stop the front (its speed falls
+  // by 1e6); thinning must set the pile near the vent running. Either way every step keeps the invariants.
+  const auto [before, after] = GetParam();
+  auto t = makeTerrain(100, 40, 5.0, 0.0, 0.0, [](double x, double) { return 0.1 * x; });
+  Scene s = sceneWith(1.0, 600.0, {450.0, 100.0}, before);
+  double front_at_jump = 0;
+  const auto frontOf = [](const ForecastDriver& d) {
+    double r = 0;
+    const ParticleSet p = d.particles();
+    for (std::size_t i = 0; i < p.size(); ++i) r = std::max(r, 450.0 - p.x[i]);
+    return r;
+  };
+  auto d = runChecked(t, s, [&](ForecastDriver& drv) {
+    front_at_jump = frontOf(drv);
+    LavaProperties lava = drv.scene().lava;
+    lava.viscosity = after;
+    drv.setLava(lava);
+  });
+  const double front_end = frontOf(*d);
+  std::printf("[ jump ] %g -> %g Pa s: front %.1f m at the jump, %.1f m at the end, %zu particles\n", before, after, front_at_jump, front_end, d->particles().size());
+  EXPECT_DOUBLE_EQ(d->scene().lava.viscosity, after);
+  if (after > before) {
+    // The front's own run-out in the second half is below a particle spacing; only new lava piles at the vent.
+    EXPECT_LT(front_end - front_at_jump, 2 * d->solver().numerics().spacing)
+        << "front at the jump " << front_at_jump << " m, at the end " << front_end << " m";
+  } else {
+    EXPECT_GT(front_end, front_at_jump + 20.0) << "front at the jump " << front_at_jump << " m, at the end " << front_end << " m";
+  }
+}
+
+TEST(ExtremeCases, SetLavaRejectsBadValuesAndKeepsTheOld) {
+  auto t = makeTerrain(20, 20, 5.0, 0.0, 0.0, [](double x, double) { return 0.1 * x; });
+  ForecastDriver d(t, sceneWith(1.0, 60.0, {50.0, 50.0}));
+  LavaProperties bad = d.scene().lava;
+  bad.viscosity = -1.0;
+  try {
+    d.setLava(bad);
+    FAIL() << "a negative viscosity was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("viscosity"), std::string::npos) << e.what();
+  }
+  EXPECT_DOUBLE_EQ(d.scene().lava.viscosity, 1000.0);
+  EXPECT_DOUBLE_EQ(d.solver().numerics().lava.viscosity, 1000.0);
+}
+
+TEST(ExtremeCases, TheStepCheckerCatchesALosingStep) {
+  // The checker itself must be able to fail: a step view that lost volume and one faster than the bound.
+  auto t = makeTerrain(10, 10, 1.0, 0.0, 0.0, [](double, double) { return 0.0; });
+  ParticleSet p;
+  p.resize(1);
+  p.x[0] = p.y[0] = 5.0;
+  p.h[0] = 1.0;
+  p.volume[0] = 1.0;
+  p.ux[0] = 2.0;
+  const StepView fast{1.0, 0.1, 0.1, &p, 1.0, 1.0, 0.0, 1.0};
+  const StepView lossy{1.0, 0.1, 0.1, &p, 3.0, 1.0, 0.0, 1.5};
+  for (const StepView& v : {fast, lossy}) {
+    StepChecker check(*t, 60.0);
+    ::testing::TestPartResultArray failures;
+    {
+      ::testing::ScopedFakeTestPartResultReporter reporter(&failures);
+      check(v);
+    }
+    EXPECT_EQ(failures.size(), 1);
+  }
 }

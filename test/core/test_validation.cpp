@@ -48,8 +48,11 @@ TEST(ValidationSubset, RelaxationSeparatesGreenFromLocal) {
 }
 
 TEST(ValidationSubset, VariantNamesRoundTrip) {
-  for (const char* s : {"green-exact-cpu", "green-series-cpu", "green-exact-full-cuda", "local-cpu"})
+  for (const char* s : {"green-exact-cpu", "green-series-cpu", "green-exact-full-cuda", "local-cpu",
+                        "green-exact-full-dt0.25-cpu", "local-dt0.5-cuda"})
     EXPECT_EQ(parseVariant(s).name(), s);
+  EXPECT_DOUBLE_EQ(parseVariant("local-dt0.5-cpu").step_scale, 0.5);
+  EXPECT_THROW(parseVariant("local-dt2-cpu"), std::invalid_argument);
   EXPECT_THROW(parseVariant("local-series-cpu"), std::invalid_argument);
   EXPECT_THROW(parseVariant("fast"), std::invalid_argument);
   EXPECT_THROW(runCase("8", 0, Variant{}), std::invalid_argument);

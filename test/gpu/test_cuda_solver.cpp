@@ -246,3 +246,33 @@ TEST(CudaSolver, ClearanceMatchesTheCpu) {
   const std::vector<Vec2> q = {{0, 0}, {15, 15}, {22.3, 14.1}, {30, 30}};
   EXPECT_EQ(cpu.clearance(q, 5.0), gpu.clearance(q, 5.0));
 }
+
+TEST(CudaSolver, ViscosityChangedMidRunAgreesWithTheCpu) {
+  // setLava reaches the device (and the captured graph): the incline sheet at 1e3 Pa s, then at 1e5 Pa s, on
+  // both backends; the second half moves the sheet 100 times less far.
+  REQUIRE_GPU();
+  const double tanb = 0.1, h0 = 1.0, a = 1.0;
+  auto t = makeTerrain(120, 40, 1.0, 0.0, 0.0, [&](double x, double) { return -tanb * x; });
+  t->setPeriodic(false, true);
+  const Numerics num = makeNumerics(a, h0, VelocityModel::Green, 1000.0);
+  KedadryCordonnier2024Cpu cpu(num, t);
+  KedadryCordonnier2024Cuda gpu(num, t);
+  fillLattice(cpu, 10, 40, 0, 40, a, h0);
+  fillLattice(gpu, 10, 40, 0, 40, a, h0);
+  const double t_half = 20.0 / (2600.0 * 9.81 * h0 * h0 * tanb / 3000.0);  // ~20 m at 1e3 Pa s
+  cpu.advance(t_half);
+  gpu.advance(t_half);
+  const double x_half = centroid(cpu.particles()).x;
+  LavaProperties stiff = num.lava;
+  stiff.viscosity = 1e5;
+  cpu.setLava(stiff);
+  gpu.setLava(stiff);
+  EXPECT_DOUBLE_EQ(gpu.numerics().lava.viscosity, 1e5);
+  cpu.advance(2 * t_half);
+  gpu.advance(2 * t_half);
+  const double dc = centroid(cpu.particles()).x - x_half, dg = centroid(gpu.particles()).x - x_half;
+  EXPECT_GT(dc, 0.0);
+  EXPECT_LT(dc, 0.05 * (x_half - 25.0)) << "the stiffer lava must move about 100 times less far";
+  EXPECT_NEAR(dg, dc, 0.02 * (x_half - 25.0)) << "cpu moved " << dc << " m, gpu " << dg << " m";
+  EXPECT_THROW(gpu.setStepObserver([](const StepView&) {}), std::logic_error);
+}

@@ -74,6 +74,11 @@ class ForecastDriver {
   void setVents(const std::vector<Vent>& vents);
   /// Replaces the terrain (same or other grid). Particles left on nodata or off the map become outflow.
   void setTerrain(std::shared_ptr<const Terrain> terrain);
+  /// Changes the lava from now on (e.g. a viscosity jump as the flow degasses or cools). Throws InputError (and
+  /// changes nothing) for a non-positive or non-finite density or viscosity.
+  void setLava(const LavaProperties& lava);
+  /// Calls `observer` after every solver step (CPU backend only: see Solver::setStepObserver).
+  void setStepObserver(StepObserver observer) { solver_->setStepObserver(std::move(observer)); }
   /// Restarts the output layers (max thickness, arrival time) from the current time.
   void resetOutputs();
 

@@ -30,6 +30,7 @@ class KedadryCordonnier2024Cpu final : public Solver {
   void setOutflowVolume(double v) override { outflow_ = v; }
   std::vector<double> clearance(const std::vector<Vec2>& points, double radius) const override;
   void depositVolume(const RasterGeometry& geo, std::vector<double>& cell_volume) const override;
+  void setStepObserver(StepObserver observer) override { observer_ = std::move(observer); }
 
   /// One evaluation of thickness, surface gradient and velocity at the current positions; returns the
   /// stable step [s]. Public so tests can check fields without moving particles.
@@ -48,6 +49,7 @@ class KedadryCordonnier2024Cpu final : public Solver {
   double outflow_ = 0.0;
   NeighborGrid grid_;
   std::vector<double> area_, rs_, s_, cgx_, cgy_, gsx_, gsy_, q0x_, q0y_, u0_;
+  StepObserver observer_;
 };
 
 }  // namespace lava

@@ -1,6 +1,7 @@
 // The one interface every backend implements, and the one place a backend is chosen.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -18,6 +19,20 @@ struct StepStats {
   double dt_min = 0.0;  ///< smallest step taken [s]
   double dt_max = 0.0;  ///< largest step taken [s]
 };
+
+/// What a step observer sees after every step, on the host (tests and debugging: Solver::setStepObserver).
+struct StepView {
+  double t = 0.0;   ///< time after the step [s]
+  double dt = 0.0;  ///< the step's length [s]
+  double dt_stable = 0.0;  ///< the controller's stable step, before the last step of advance() is fitted [s]
+  const ParticleSet* particles = nullptr;  ///< after the move and the outflow; h, u are the step's fields
+  /// Fastest 0-th order lubrication speed D_i/h_i |grad S_i| of the step's fields [m/s]: no velocity may exceed it.
+  double max_lubrication_speed = 0.0;
+  double resident = 0.0;  ///< [m3]
+  double outflow = 0.0;   ///< [m3]
+  double total_before = 0.0;  ///< resident + outflow before the step [m3]: a step creates and loses nothing
+};
+using StepObserver = std::function<void(const StepView&)>;
 
 /// A particle solver of the Kedadry & Cordonnier (2024) model. It owns the particles and the outflow count;
 /// vents, schedules and output layers belong to the ForecastDriver.
@@ -50,9 +65,20 @@ class Solver {
   virtual void depositVolume(const RasterGeometry& geo, std::vector<double>& cell_volume) const = 0;
 
   const Numerics& numerics() const { return num_; }
+  /// Changes the lava from the next step on (a viscosity that rises as the flow cools or degasses, or a
+  /// revised observation); particles keep their positions and volumes.
+  void setLava(const LavaProperties& lava) {
+    num_.lava = lava;
+    numericsChanged();
+  }
+  /// Calls `observer` after every step (an empty one stops). Backends that keep the state on a device throw
+  /// std::logic_error: a per-step copy is what they exist to avoid.
+  virtual void setStepObserver(StepObserver observer);
 
  protected:
   explicit Solver(const Numerics& num) : num_(num) {}
+  /// num_ changed: backends that copied it (to a device) copy it again.
+  virtual void numericsChanged() {}
   Numerics num_;
 };
 

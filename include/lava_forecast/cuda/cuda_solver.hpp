@@ -63,6 +63,9 @@ class KedadryCordonnier2024Cuda final : public Solver {
   /// Device name, for reports.
   std::string deviceName() const;
 
+ protected:
+  void numericsChanged() override;
+
  private:
   struct Impl;
   std::unique_ptr<Impl> d_;

@@ -32,7 +32,9 @@ struct Variant {
   /// The Green support cut only by the tail tolerance, not capped at max_kernel_ratio x the thickness support
   /// (the product's default cap keeps neighbour counts bounded where the kernel is resolved, kR >> dx).
   bool full_kernel = false;
-  std::string name() const;  ///< e.g. "green-exact-cpu", "green-exact-full-cpu", "local-cpu"
+  /// Multiplies the step controller's cfl and diffusion number [-], to measure the time-stepping error.
+  double step_scale = 1.0;
+  std::string name() const;  ///< e.g. "green-exact-cpu", "green-exact-full-cpu", "local-cpu", "local-dt0.25-cpu"
 };
 /// Parses "green-exact-cpu", "green-series-full-cuda", "local-cpu", ... Throws std::invalid_argument.
 Variant parseVariant(const std::string& s);
