@@ -47,7 +47,8 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  if (ids.empty() || (ids.size() == 1 && ids[0] == "all"))
+  if (ids.size() == 1 && ids[0] == "all") ids.clear();
+  if (ids.empty())
     for (const CaseInfo& c : cases()) ids.push_back(c.id);
   for (const std::string& id : ids) {
     try {
