@@ -1,15 +1,21 @@
 #!/usr/bin/env bash
 # One complete GPU batch for the device machine (issues 4 and 5), as a plain CMake build (no catkin, no GDAL there).
 # Usage (from the repository root, with .gtest/ and .eigen/ carried): bench/gpu_batch.sh OUTDIR [lava_bench args]
-# STAGES picks what runs, in this order (default all): tests (GPU suite, then the default-scene comparison with its
-# own limit, then the core suite), bench (lava_bench), variant (lava_bench at 1e6 rebuilt with VARIANT_FLAGS as
-# extra CUDA flags), ncu (one profile of the neighbour kernels), scene (the default scene on both backends),
-# validate (the CUDA validation sweep, VALIDATE_ARGS, to OUTDIR/validation_cuda.csv). The build lives under the
-# ignored build/device, so a later call on the same warm machine rebuilds only what changed.
+# STAGES lists what runs, in that order (default: all, as below). Logs go straight to OUTDIR, so a run cut short
+# by its time limit still returns what it finished; put the stages that matter most first.
+#   tests      the GPU suite without the default scene (GPU_TEST_TIMEOUT)
+#   scenetest  the default-scene CPU/GPU comparison, an hour of St Helens on both backends (GPU_SCENE_TEST_TIMEOUT)
+#   core       the core suite on the device host (CORE_TEST_TIMEOUT)
+#   bench      lava_bench with the given arguments (BENCH_TIMEOUT)
+#   scene      lava_scene_bench, the default scene on both backends (SCENE_ARGS, SCENE_TIMEOUT)
+#   variant    lava_bench at 1e6 rebuilt with VARIANT_FLAGS as extra CUDA flags
+#   ncu        one profile of the three neighbour kernels (NCU_TIMEOUT)
+#   validate   the CUDA validation sweep, VALIDATE_ARGS, to OUTDIR/validation_cuda.csv (VALIDATE_TIMEOUT)
+# The build lives under the ignored build/device, so a later call on the same warm machine rebuilds only what changed.
 set -o pipefail
 OUT=${1:-/tmp/lava_out}; shift || true
-STAGES=",${STAGES:-tests,bench,variant,ncu,scene,validate},"
-has() { [[ "$STAGES" == *",$1,"* ]]; }
+BENCH_ARGS=("$@")
+STAGES=${STAGES:-tests,scenetest,core,bench,scene,variant,ncu,validate}
 mkdir -p "$OUT"
 B=$PWD/build/device
 configure() {  # build dir, extra CUDA flags
@@ -22,35 +28,41 @@ configure() {  # build dir, extra CUDA flags
   cmake --build $B -j16 --target lava_gpu_tests lava_core_tests lava_bench lava_scene_bench lava_validate || exit 1
 } > "$OUT/build.log" 2>&1 || { tail -50 "$OUT/build.log"; exit 1; }
 tail -2 "$OUT/build.log"
-if has tests; then
-  # The quick GPU suite first; the default-scene comparison after it with its own limit, so that a slow scene
-  # cannot hide the other results (it did once).
-  (cd $B && timeout ${GPU_TEST_TIMEOUT:-240} ./lava_gpu_tests --gtest_filter='-CudaDefaultScene.*' 2>&1) > "$OUT/gpu_tests.log"
-  (cd $B && timeout ${GPU_SCENE_TEST_TIMEOUT:-300} ./lava_gpu_tests --gtest_filter='CudaDefaultScene.*' 2>&1) >> "$OUT/gpu_tests.log"
-  grep -E "^\[  (PASSED|FAILED) |FAILED|\[ default|^\[       OK \] CudaDefault" "$OUT/gpu_tests.log" | head -30
-  (cd $B && timeout ${CORE_TEST_TIMEOUT:-120} ./lava_core_tests 2>&1) > "$OUT/core_tests.log"
-  grep -E "^\[  (PASSED|FAILED) " "$OUT/core_tests.log"
-fi
-if has bench; then
-  (cd $B && timeout ${BENCH_TIMEOUT:-200} ./lava_bench "$@" 2>&1) > "$OUT/bench.log"; tail -25 "$OUT/bench.log"
-fi
-if has variant && [ -n "${VARIANT_FLAGS:-}" ]; then
+inb() { (cd "$B" && timeout "$@" 2>&1); }
+stage_tests() {
+  inb ${GPU_TEST_TIMEOUT:-240} ./lava_gpu_tests --gtest_filter='-CudaDefaultScene.*' > "$OUT/gpu_tests.log"
+  grep -E "^\[  (PASSED|FAILED) |FAILED" "$OUT/gpu_tests.log" | head -20
+}
+stage_scenetest() {
+  inb ${GPU_SCENE_TEST_TIMEOUT:-300} ./lava_gpu_tests --gtest_filter='CudaDefaultScene.*' > "$OUT/gpu_scene_test.log"
+  grep -E "^\[  (PASSED|FAILED) |FAILED|\[ default|^\[       OK \]" "$OUT/gpu_scene_test.log" | head -10
+}
+stage_core() {
+  inb ${CORE_TEST_TIMEOUT:-120} ./lava_core_tests > "$OUT/core_tests.log"; grep -E "^\[  (PASSED|FAILED) " "$OUT/core_tests.log"
+}
+stage_bench() { inb ${BENCH_TIMEOUT:-200} ./lava_bench "${BENCH_ARGS[@]}" > "$OUT/bench.log"; tail -25 "$OUT/bench.log"; }
+stage_scene() { inb ${SCENE_TIMEOUT:-150} ./lava_scene_bench ${SCENE_ARGS:-} > "$OUT/scene.log"; tail -8 "$OUT/scene.log"; }
+stage_variant() {
+  [ -n "${VARIANT_FLAGS:-}" ] || return 0
   echo "== variant: $VARIANT_FLAGS"
   { configure $B-variant "$VARIANT_FLAGS" && cmake --build $B-variant -j16 --target lava_bench; } > "$OUT/variant_build.log" 2>&1 \
-    || tail -20 "$OUT/variant_build.log"
+    || { tail -20 "$OUT/variant_build.log"; return 0; }
   (cd $B-variant && timeout ${BENCH_TIMEOUT:-200} ./lava_bench --sizes 1e6 --cpu-max 0 2>&1) > "$OUT/variant_bench.log"
   tail -8 "$OUT/variant_bench.log"
-fi
-if has ncu && command -v ncu >/dev/null; then
-  (cd $B && timeout ${NCU_TIMEOUT:-120} ncu --clock-control none -k regex:"velocityDevice|gradientDevice|thicknessDevice" -c 3 \
+}
+stage_ncu() {
+  command -v ncu >/dev/null || { echo "no ncu"; return 0; }
+  inb ${NCU_TIMEOUT:-120} ncu --clock-control none -k regex:"velocityDevice|gradientDevice|thicknessDevice" -c 3 \
      --section SpeedOfLight --section Occupancy --section LaunchStats --section MemoryWorkloadAnalysis \
-     ./lava_bench --sizes 1e6 --gpu-steps 2 --cpu-max 0 2>&1) > "$OUT/ncu.log"
+     ./lava_bench --sizes 1e6 --gpu-steps 2 --cpu-max 0 > "$OUT/ncu.log"
   grep -E "velocityDevice|gradientDevice|thicknessDevice|Throughput|Duration|Registers|Achieved Occupancy|Theoretical Occupancy|L1/TEX Hit|L2 Hit" "$OUT/ncu.log" | head -60
-fi
-if has scene; then
-  (cd $B && timeout ${SCENE_TIMEOUT:-150} ./lava_scene_bench ${SCENE_ARGS:-} 2>&1) > "$OUT/scene.log"; tail -8 "$OUT/scene.log"
-fi
-if has validate && [ -n "${VALIDATE_ARGS:-}" ]; then
-  (cd $B && timeout ${VALIDATE_TIMEOUT:-120} ./lava_validate $VALIDATE_ARGS --csv "$OUT/validation_cuda.csv" 2>&1) > "$OUT/validate.log"
+}
+stage_validate() {
+  [ -n "${VALIDATE_ARGS:-}" ] || return 0
+  inb ${VALIDATE_TIMEOUT:-120} ./lava_validate $VALIDATE_ARGS --csv "$OUT/validation_cuda.csv" > "$OUT/validate.log"
   tail -4 "$OUT/validate.log"
-fi
+}
+for s in ${STAGES//,/ }; do
+  echo "== $s ($(date -u +%T))"
+  "stage_$s"
+done
