@@ -42,6 +42,7 @@
 #include "lava_forecast/core/summary_json.hpp"
 #include "lava_forecast/io/gdal_raster.hpp"
 #include "lava_forecast/ros/topics.hpp"
+#include "forecast_markers.hpp"
 #include "ros_conversions.hpp"
 
 namespace {
@@ -113,6 +114,9 @@ class ForecastNode {
     terrain_pub_ = nh_.advertise<lava_forecast::TerrainMap>(lava::topics::kTerrainMap, 1, true);
     markers_pub_ = nh_.advertise<visualization_msgs::MarkerArray>(
         lava::topics::kMarkers, 1, [this](const ros::SingleSubscriberPublisher&) { publishMarkers(); },
+        ros::SubscriberStatusCallback(), ros::VoidConstPtr(), true);
+    terrain_markers_pub_ = nh_.advertise<visualization_msgs::MarkerArray>(
+        lava::topics::kTerrainMarkers, 1, [this](const ros::SingleSubscriberPublisher&) { publishTerrainMarkers(); },
         ros::SubscriberStatusCallback(), ros::VoidConstPtr(), true);
     particles_pub_ = nh_.advertise<sensor_msgs::PointCloud2>(lava::topics::kParticles, 1);
     terrain_sub_ = nh_.subscribe(lava::topics::kTerrain, 2, &ForecastNode::onTerrain, this);
@@ -295,6 +299,7 @@ class ForecastNode {
       terrain_ = next;
       ROS_INFO("forecast_node: terrain %s", what.c_str());
       terrain_pub_.publish(lava::rosconv::terrainToMsg(*terrain_, map_frame_, ros::Time::now()));
+      publishTerrainMarkers();
       {
         std::lock_guard<std::mutex> lk(stats_mutex_);
         ++accepted_terrain_;
@@ -352,7 +357,7 @@ class ForecastNode {
       e.kind = Event::Vents;
       e.t = t;
       for (const auto& kv : vents_) e.vents.push_back(kv.second);
-      publishMarkers();
+      setVizVents();
       push(std::move(e), "vent observation");
     } catch (const lava::InputError& e) {
       reject("vent", "vent observation '" + msg->vent_id + "': " + e.what());
@@ -372,7 +377,7 @@ class ForecastNode {
     e.kind = Event::Reset;
     e.t = ros::Time::now().toSec();
     push(std::move(e), "reset");
-    publishMarkers();
+    setVizVents();
     res.success = true;
     res.message = "vents and lava dropped; the terrain is kept";
     return true;
@@ -551,6 +556,13 @@ class ForecastNode {
     inundation_pub_.publish(lava::rosconv::occupancyFromThickness(fields.max_thickness,
                                                                   scene_.output.arrival_threshold, map_frame_, stamp));
     if (particles_pub_.getNumSubscribers() > 0) publishParticles(*fc, stamp + ros::Duration(horizon_));
+    {
+      std::lock_guard<std::mutex> lk(viz_mutex_);
+      viz_fields_ = std::make_shared<const lava::ForecastFields>(fields);
+      viz_terrain_ = worker_terrain_;
+      viz_stamp_ = stamp;
+    }
+    publishMarkers();
     const double latency = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
     ROS_INFO("forecast_node: forecast (%s) from t = %.3f over %g s: %zu particles, erupted %.6g m3 = resident "
              "%.6g + outflow %.6g, %.3g s wall (x%.0f real time), catch-up %.3g s, latency %.3g s",
@@ -598,44 +610,41 @@ class ForecastNode {
     }
   }
 
+  /// The vents' labels for the markers, from the spinner thread's vents_.
+  void setVizVents() {
+    {
+      std::lock_guard<std::mutex> lk(viz_mutex_);
+      viz_vents_.clear();
+      for (const auto& kv : vents_) viz_vents_.push_back({kv.second.id, {kv.second.x, kv.second.y}, kv.second.rate});
+    }
+    publishMarkers();
+  }
+
+  /// The last forecast's markers (or the vents alone before the first), built only while someone listens.
+  /// Called from the spinner (vents, new subscribers) and from the worker (each forecast).
   void publishMarkers() {
     if (markers_pub_.getNumSubscribers() == 0) return;
-    visualization_msgs::MarkerArray arr;
-    visualization_msgs::Marker clear;
-    clear.action = visualization_msgs::Marker::DELETEALL;
-    arr.markers.push_back(clear);
-    int id = 0;
-    for (const auto& kv : vents_) {
-      const VentObs& v = kv.second;
-      const double z = terrain_->valid(v.x, v.y) ? terrain_->height(v.x, v.y) : 0.0;
-      visualization_msgs::Marker m;
-      m.header.frame_id = map_frame_;
-      m.header.stamp = ros::Time::now();
-      m.ns = "vents";
-      m.id = id++;
-      m.type = visualization_msgs::Marker::SPHERE;
-      m.action = visualization_msgs::Marker::ADD;
-      m.pose.position.x = v.x;
-      m.pose.position.y = v.y;
-      m.pose.position.z = z;
-      m.pose.orientation.w = 1.0;
-      m.scale.x = m.scale.y = m.scale.z = 3.0 * terrain_->geometry().dx;
-      m.color.r = 1.0f;
-      m.color.g = 0.3f;
-      m.color.b = 0.0f;
-      m.color.a = 1.0f;
-      arr.markers.push_back(m);
-      visualization_msgs::Marker t = m;
-      t.ns = "vent_labels";
-      t.type = visualization_msgs::Marker::TEXT_VIEW_FACING;
-      t.pose.position.z = z + 4.0 * terrain_->geometry().dx;
-      t.scale.x = t.scale.y = 0.0;
-      t.scale.z = 2.0 * terrain_->geometry().dx;
-      t.color.r = t.color.g = t.color.b = 1.0f;
-      t.text = v.id + ": " + num(v.rate) + " m3/s";
-      arr.markers.push_back(t);
+    std::lock_guard<std::mutex> lk(viz_mutex_);
+    lava::rosviz::ForecastView v;
+    const std::shared_ptr<const lava::Terrain> terrain = viz_terrain_ ? viz_terrain_ : terrain_;
+    lava::ForecastFields empty;
+    if (!viz_fields_ || !viz_fields_->thickness.geo.sameGrid(terrain->geometry())) {
+      empty.thickness = empty.max_thickness = lava::Grid<float>(terrain->geometry(), 0.0f);
+      empty.arrival_time = lava::Grid<float>::filledNaN(terrain->geometry());
     }
-    markers_pub_.publish(arr);
+    v.terrain = terrain.get();
+    v.fields = empty.thickness.data.empty() ? viz_fields_.get() : &empty;
+    v.threshold = scene_.output.arrival_threshold;
+    v.horizon = horizon_;
+    v.vents = viz_vents_;
+    v.frame = map_frame_;
+    v.stamp = viz_fields_ ? viz_stamp_ : ros::Time::now();
+    markers_pub_.publish(lava::rosviz::forecastMarkers(v));
+  }
+
+  void publishTerrainMarkers() {
+    if (terrain_markers_pub_.getNumSubscribers() == 0) return;
+    terrain_markers_pub_.publish(lava::rosviz::terrainMarkers(*terrain_, map_frame_, ros::Time::now()));
   }
 
   void publishParticles(const lava::ForecastDriver& d, const ros::Time& stamp) {
@@ -699,7 +708,7 @@ class ForecastNode {
   tf2_ros::Buffer tf_buffer_;
   tf2_ros::TransformListener tf_listener_;
   diagnostic_updater::Updater updater_;
-  ros::Publisher forecast_pub_, inundation_pub_, terrain_pub_, markers_pub_, particles_pub_;
+  ros::Publisher forecast_pub_, inundation_pub_, terrain_pub_, markers_pub_, terrain_markers_pub_, particles_pub_;
   ros::Subscriber terrain_sub_, vents_sub_;
   ros::ServiceServer run_srv_, reset_srv_;
   ros::WallTimer diag_timer_;
@@ -730,6 +739,13 @@ class ForecastNode {
   std::vector<VentObs> worker_vents_;
   double epoch_ = 0.0;  ///< ROS time of the nowcast's time 0 [s]
   std::string last_build_log_;
+
+  // What the markers show (viz_mutex_): set by the spinner (vents) and the worker (each forecast).
+  std::mutex viz_mutex_;
+  std::vector<lava::rosviz::VentLabel> viz_vents_;
+  std::shared_ptr<const lava::ForecastFields> viz_fields_;
+  std::shared_ptr<const lava::Terrain> viz_terrain_;
+  ros::Time viz_stamp_;
 
   // Statistics (stats_mutex_).
   std::mutex stats_mutex_;

@@ -11,7 +11,9 @@ constexpr const char* kVents = "vents";              ///< lava_forecast/VentObse
 constexpr const char* kForecast = "forecast";        ///< lava_forecast/FlowForecast
 constexpr const char* kInundation = "inundation";    ///< nav_msgs/OccupancyGrid, latched
 constexpr const char* kTerrainMap = "terrain_map";   ///< lava_forecast/TerrainMap, latched: the terrain in use
-constexpr const char* kMarkers = "markers";          ///< visualization_msgs/MarkerArray: vents
+constexpr const char* kMarkers = "markers";          ///< visualization_msgs/MarkerArray, latched: the last forecast
+                                                     ///< (lava surface, legend, vents, isochrones, front)
+constexpr const char* kTerrainMarkers = "terrain_markers";  ///< visualization_msgs/MarkerArray, latched: terrain mesh
 constexpr const char* kParticles = "particles";      ///< sensor_msgs/PointCloud2: x y z thickness speed
 // Diagnostics go to /diagnostics through diagnostic_updater.
 
