@@ -1,0 +1,38 @@
+// The forecast as a PNG map (issue 7), drawn with cairo: hillshaded terrain, lava thickness in the shared
+// palette (core/colour_map.hpp), arrival-time isochrones at round intervals, the vents, a colour bar, a scale
+// bar and a north arrow. Written beside the GeoTIFFs by lava_sim and by the node's ~output_dir.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "lava_forecast/core/forecast_driver.hpp"
+#include "lava_forecast/core/scene.hpp"
+#include "lava_forecast/core/terrain.hpp"
+
+namespace lava {
+
+struct MapImageOptions {
+  int max_map_pixels = 1400;  ///< longer side of the map area [px]; cells are scaled by a whole factor or shrunk
+  std::string title;          ///< top line, e.g. the scene and the horizon
+  double threshold = 0.1;     ///< lava thinner than this [m] is not drawn
+  double horizon = 0.0;       ///< [s]: isochrones run up to it
+};
+
+/// Where the map area lies in the picture, so callers and tests can place world points on it.
+struct MapLayout {
+  int width = 0, height = 0;  ///< whole picture [px]
+  double x0 = 0, y0 = 0;      ///< pixel of the terrain's north-west corner
+  double scale = 1;           ///< [px/m]
+  double px(double x) const;  ///< picture column of map x [m]
+  double py(double y) const;  ///< picture row of map y [m], given the terrain's y_max
+  double y_max = 0;           ///< [m]
+  double x_min = 0;           ///< [m]
+};
+
+/// Draws the fields (on the terrain's grid) and writes a PNG to `path`. Throws InputError when the file cannot
+/// be written or the fields are not on the terrain's grid.
+MapLayout writeMapPng(const std::string& path, const Terrain& terrain, const ForecastFields& fields,
+                      const std::vector<Vent>& vents, const MapImageOptions& options);
+
+}  // namespace lava

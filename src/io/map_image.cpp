@@ -1,0 +1,233 @@
+#include "lava_forecast/io/map_image.hpp"
+
+#include <cairo.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+
+#include "lava_forecast/core/colour_map.hpp"
+#include "lava_forecast/core/contours.hpp"
+
+namespace lava {
+
+double MapLayout::px(double x) const { return x0 + (x - x_min) * scale; }
+double MapLayout::py(double y) const { return y0 + (y_max - y) * scale; }
+
+namespace {
+
+constexpr int kMargin = 50, kPanel = 150, kTitle = 40;  // [px]
+
+struct CairoSurface {
+  cairo_surface_t* s;
+  explicit CairoSurface(cairo_surface_t* p) : s(p) {}
+  CairoSurface(CairoSurface&& o) noexcept : s(o.s) { o.s = nullptr; }
+  CairoSurface(const CairoSurface&) = delete;
+  ~CairoSurface() {
+    if (s) cairo_surface_destroy(s);
+  }
+};
+struct CairoContext {
+  cairo_t* c;
+  explicit CairoContext(cairo_t* p) : c(p) {}
+  CairoContext(const CairoContext&) = delete;
+  ~CairoContext() { cairo_destroy(c); }
+};
+
+void setRgb(cairo_t* c, const Rgb& rgb) { cairo_set_source_rgb(c, rgb.r / 255.0, rgb.g / 255.0, rgb.b / 255.0); }
+
+void label(cairo_t* c, double x, double y, const std::string& s, double size, bool halo = true) {
+  cairo_select_font_face(c, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+  cairo_set_font_size(c, size);
+  cairo_move_to(c, x, y);
+  cairo_text_path(c, s.c_str());
+  if (halo) {  // legible on dark and light ground alike
+    cairo_set_source_rgba(c, 1, 1, 1, 0.85);
+    cairo_set_line_width(c, 3);
+    cairo_stroke_preserve(c);
+  }
+  cairo_set_source_rgb(c, 0.05, 0.05, 0.05);
+  cairo_fill(c);
+}
+
+std::string clockLabel(double t) {
+  char buf[32];
+  if (t >= 3600 && std::fmod(t, 3600) == 0) std::snprintf(buf, sizeof buf, "%g h", t / 3600);
+  else if (t >= 60) std::snprintf(buf, sizeof buf, "%g min", t / 60);
+  else std::snprintf(buf, sizeof buf, "%g s", t);
+  return buf;
+}
+
+/// Terrain and lava, one pixel per cell, into an image the map then scales (cairo does the resampling).
+CairoSurface cellImage(const Terrain& t, const Grid<float>& h, double threshold, double h_top) {
+  const RasterGeometry& g = t.geometry();
+  CairoSurface img{cairo_image_surface_create(CAIRO_FORMAT_RGB24, g.cols, g.rows)};
+  cairo_surface_flush(img.s);
+  unsigned char* data = cairo_image_surface_get_data(img.s);
+  const int stride = cairo_image_surface_get_stride(img.s);
+  for (int r = 0; r < g.rows; ++r) {
+    auto* row = reinterpret_cast<std::uint32_t*>(data + static_cast<std::ptrdiff_t>(r) * stride);
+    for (int c = 0; c < g.cols; ++c) {
+      const double shade = hillshade(t.elevation(), c, r);
+      double R, G, B;
+      if (std::isnan(shade)) {
+        R = G = B = 235;  // no data: pale, unshaded
+      } else {
+        R = G = 40 + 190 * shade;
+        B = 0.97 * R;
+      }
+      const double hv = h.at(c, r);
+      if (std::isfinite(hv) && hv >= threshold) {  // lava over a trace of the relief
+        const Rgb lc = thicknessColour(hv, h_top);
+        const double k = 0.85 + 0.3 * (std::isnan(shade) ? 0.5 : shade - 0.5);
+        R = std::min(255.0, lc.r * k);
+        G = std::min(255.0, lc.g * k);
+        B = std::min(255.0, lc.b * k);
+      }
+      row[c] = (static_cast<std::uint32_t>(R) << 16) | (static_cast<std::uint32_t>(G) << 8) | static_cast<std::uint32_t>(B);
+    }
+  }
+  cairo_surface_mark_dirty(img.s);
+  return img;
+}
+
+void colourBar(cairo_t* c, double x, double y, double w, double hgt, double h_top) {
+  cairo_pattern_t* p = cairo_pattern_create_linear(0, y + hgt, 0, y);
+  for (int k = 0; k <= 10; ++k) {
+    const Rgb rgb = thicknessColour(h_top * k / 10, h_top);
+    cairo_pattern_add_color_stop_rgb(p, k / 10.0, rgb.r / 255.0, rgb.g / 255.0, rgb.b / 255.0);
+  }
+  cairo_rectangle(c, x, y, w, hgt);
+  cairo_set_source(c, p);
+  cairo_fill_preserve(c);
+  cairo_pattern_destroy(p);
+  cairo_set_source_rgb(c, 0.1, 0.1, 0.1);
+  cairo_set_line_width(c, 1);
+  cairo_stroke(c);
+  char buf[32];
+  for (int k = 0; k <= 4; ++k) {
+    std::snprintf(buf, sizeof buf, "%g m", h_top * k / 4);
+    label(c, x + w + 6, y + hgt - hgt * k / 4 + 4, buf, 12, false);
+  }
+  label(c, x - 4, y - 12, "lava thickness", 13, false);
+}
+
+void scaleBar(cairo_t* c, const MapLayout& L, double map_width_m, double y) {
+  const double target = 0.25 * map_width_m;
+  double len = std::pow(10.0, std::floor(std::log10(target)));
+  for (double m : {5.0, 2.0})
+    if (len * m <= target) {
+      len *= m;
+      break;
+    }
+  const double x = L.x0 + 10, w = len * L.scale;
+  cairo_set_source_rgb(c, 0.05, 0.05, 0.05);
+  cairo_rectangle(c, x, y, w, 6);
+  cairo_fill(c);
+  char buf[32];
+  if (len >= 1000) std::snprintf(buf, sizeof buf, "%g km", len / 1000);
+  else std::snprintf(buf, sizeof buf, "%g m", len);
+  label(c, x, y + 22, buf, 13, false);
+}
+
+void northArrow(cairo_t* c, double x, double y) {
+  cairo_move_to(c, x, y);
+  cairo_line_to(c, x + 10, y + 30);
+  cairo_line_to(c, x, y + 22);
+  cairo_line_to(c, x - 10, y + 30);
+  cairo_close_path(c);
+  cairo_set_source_rgb(c, 0.05, 0.05, 0.05);
+  cairo_fill(c);
+  label(c, x - 6, y + 48, "N", 16, false);
+}
+
+}  // namespace
+
+MapLayout writeMapPng(const std::string& path, const Terrain& t, const ForecastFields& f, const std::vector<Vent>& vents,
+                      const MapImageOptions& o) {
+  const RasterGeometry& g = t.geometry();
+  if (!f.thickness.geo.sameGrid(g) || !f.arrival_time.geo.sameGrid(g))
+    throw InputError("map image: the forecast's rasters are not on the terrain's grid");
+  float h_max = 0;
+  for (float v : f.thickness.data)
+    if (std::isfinite(v)) h_max = std::max(h_max, v);
+  const double h_top = niceScaleTop(h_max);
+
+  MapLayout L;
+  const double wm = g.xMax() - g.x_min, hm = g.y_max - g.yMin();
+  L.scale = o.max_map_pixels / std::max(wm, hm);
+  L.x_min = g.x_min;
+  L.y_max = g.y_max;
+  L.x0 = kMargin;
+  L.y0 = kMargin + kTitle;
+  const int map_w = static_cast<int>(std::ceil(wm * L.scale)), map_h = static_cast<int>(std::ceil(hm * L.scale));
+  L.width = kMargin + map_w + kPanel + kMargin;
+  L.height = kMargin + kTitle + map_h + 2 * kMargin;
+
+  CairoSurface out{cairo_image_surface_create(CAIRO_FORMAT_RGB24, L.width, L.height)};
+  CairoContext cc{cairo_create(out.s)};
+  cairo_t* c = cc.c;
+  cairo_set_source_rgb(c, 1, 1, 1);
+  cairo_paint(c);
+
+  // Cells, scaled onto the map area.
+  CairoSurface cells = cellImage(t, f.thickness, o.threshold, h_top);
+  cairo_save(c);
+  cairo_rectangle(c, L.x0, L.y0, map_w, map_h);
+  cairo_clip(c);
+  cairo_translate(c, L.x0, L.y0);
+  cairo_scale(c, g.dx * L.scale, g.dy * L.scale);
+  cairo_set_source_surface(c, cells.s, 0, 0);
+  cairo_pattern_set_filter(cairo_get_source(c), L.scale * g.dx >= 2 ? CAIRO_FILTER_NEAREST : CAIRO_FILTER_GOOD);
+  cairo_paint(c);
+  cairo_restore(c);
+
+  // Isochrones, labelled on their longest line.
+  cairo_set_line_join(c, CAIRO_LINE_JOIN_ROUND);
+  for (double level : roundLevels(o.horizon, 8)) {
+    const std::vector<Polyline> lines = isolines(f.arrival_time, level);
+    if (lines.empty()) continue;
+    const Polyline* longest = &lines[0];
+    for (const Polyline& l : lines) {
+      if (l.length() > longest->length()) longest = &l;
+      for (std::size_t k = 0; k < l.points.size(); ++k)
+        (k ? cairo_line_to : cairo_move_to)(c, L.px(l.points[k].x), L.py(l.points[k].y));
+    }
+    cairo_set_source_rgb(c, 0.1, 0.25, 0.6);
+    cairo_set_line_width(c, 1.6);
+    cairo_stroke(c);
+    const Vec2 p = longest->points[longest->points.size() / 2];
+    label(c, L.px(p.x) + 3, L.py(p.y) - 3, clockLabel(level), 12);
+  }
+
+  // Vents.
+  for (const Vent& v : vents) {
+    const double x = L.px(v.position.x), y = L.py(v.position.y);
+    cairo_arc(c, x, y, 6, 0, 2 * M_PI);
+    cairo_set_source_rgb(c, 1, 0.25, 0);
+    cairo_fill_preserve(c);
+    cairo_set_source_rgb(c, 0, 0, 0);
+    cairo_set_line_width(c, 1.5);
+    cairo_stroke(c);
+    label(c, x + 9, y - 8, v.id, 13);
+  }
+
+  // Frame, title, colour bar, scale bar, north arrow.
+  cairo_rectangle(c, L.x0, L.y0, map_w, map_h);
+  cairo_set_source_rgb(c, 0.1, 0.1, 0.1);
+  cairo_set_line_width(c, 1);
+  cairo_stroke(c);
+  if (!o.title.empty()) label(c, L.x0, kMargin + 10, o.title, 18, false);
+  const double panel_x = L.x0 + map_w + 30;
+  colourBar(c, panel_x, L.y0 + 40, 22, std::min(300.0, 0.6 * map_h), h_top);
+  northArrow(c, panel_x + 11, L.y0 + std::min(300.0, 0.6 * map_h) + 90);
+  scaleBar(c, L, wm, L.y0 + map_h + 18);
+
+  cairo_surface_flush(out.s);
+  if (cairo_surface_write_to_png(out.s, path.c_str()) != CAIRO_STATUS_SUCCESS)
+    throw InputError("cannot write the map image '" + path + "'");
+  return L;
+}
+
+}  // namespace lava

@@ -1,0 +1,106 @@
+// The PNG map (issue 7): written, readable, and showing lava pixels where the flow is and nowhere else.
+#include <gtest/gtest.h>
+
+#include <cairo.h>
+
+#include <cmath>
+#include <memory>
+
+#include "lava_forecast/io/map_image.hpp"
+#include "test_support.hpp"
+
+namespace {
+
+/// A 10 m grid rising 1:10 to the east; lava 0-3 m thick within 150 m of (600, 500).
+struct Blob {
+  std::shared_ptr<lava::Terrain> terrain;
+  lava::ForecastFields fields;
+};
+
+Blob blob(bool with_lava) {
+  lava::RasterGeometry g;
+  g.cols = 100;
+  g.rows = 80;
+  g.x_min = 0;
+  g.y_max = 800;
+  g.dx = g.dy = 10;
+  lava::Grid<double> z(g);
+  Blob b;
+  b.fields.thickness = b.fields.max_thickness = lava::Grid<float>(g, 0.0f);
+  b.fields.arrival_time = lava::Grid<float>::filledNaN(g);
+  for (int r = 0; r < g.rows; ++r)
+    for (int c = 0; c < g.cols; ++c) {
+      const double x = g.cellCentreX(c), y = g.cellCentreY(r), d = std::hypot(x - 600, y - 500);
+      z.at(c, r) = 500 + 0.1 * x + 20 * std::sin(y / 80);
+      if (with_lava && d < 150) {
+        b.fields.thickness.at(c, r) = static_cast<float>(3 * (1 - d / 150));
+        b.fields.arrival_time.at(c, r) = static_cast<float>(10 * d);
+      }
+    }
+  b.terrain = std::make_shared<lava::Terrain>(std::move(z));
+  return b;
+}
+
+bool lavaPixel(std::uint32_t argb) {
+  const int r = (argb >> 16) & 255, g = (argb >> 8) & 255, b = argb & 255;
+  return r >= 120 && r > g + 40 && b < 130;  // the palette's red dominance; hillshade grey has r ~ g
+}
+
+/// Lava pixels inside and outside a circle of `radius_px` around (cx, cy).
+std::pair<int, int> countLava(const std::string& png, double cx, double cy, double radius_px, const lava::MapLayout& L) {
+  cairo_surface_t* s = cairo_image_surface_create_from_png(png.c_str());
+  EXPECT_EQ(cairo_surface_status(s), CAIRO_STATUS_SUCCESS) << png;
+  EXPECT_EQ(cairo_image_surface_get_width(s), L.width);
+  EXPECT_EQ(cairo_image_surface_get_height(s), L.height);
+  const unsigned char* data = cairo_image_surface_get_data(s);
+  const int stride = cairo_image_surface_get_stride(s);
+  int in = 0, out = 0;
+  for (int y = 0; y < cairo_image_surface_get_height(s); ++y)
+    for (int x = 0; x < cairo_image_surface_get_width(s); ++x) {
+      const auto v = reinterpret_cast<const std::uint32_t*>(data + static_cast<std::ptrdiff_t>(y) * stride)[x];
+      if (!lavaPixel(v)) continue;
+      // The colour bar and the vent marker are lava-coloured too: count only the map area's pixels.
+      const bool on_map = x >= L.x0 && x < L.px(1000) && y >= L.y0 && y < L.py(0);
+      if (!on_map) continue;
+      (std::hypot(x - cx, y - cy) <= radius_px ? in : out)++;
+    }
+  cairo_surface_destroy(s);
+  return {in, out};
+}
+
+}  // namespace
+
+TEST(MapImage, ShowsLavaWhereTheFlowIsAndNowhereElse) {
+  lava_test::ScratchDir dir;
+  const Blob b = blob(true);
+  lava::MapImageOptions o;
+  o.title = "test blob, 1 h";
+  o.horizon = 3600;
+  o.max_map_pixels = 500;
+  const std::string png = dir / "forecast.png";
+  const lava::MapLayout L = lava::writeMapPng(png, *b.terrain, b.fields, {{"v1", {600, 500}, {}}}, o);
+  const double r_px = 150 * L.scale;
+  const auto [in, out] = countLava(png, L.px(600), L.py(500), r_px + 2, L);
+  // Lava down to the 0.1 m threshold covers a disc of 145 m: pi (145 m * scale)^2 pixels, less the isochrones,
+  // labels and the vent drawn over it.
+  const double disc = M_PI * std::pow(145 * L.scale, 2);
+  EXPECT_GT(in, 0.7 * disc) << "lava pixels inside the flow: " << in << " of about " << disc;
+  EXPECT_EQ(out, 0) << "lava pixels outside the flow";
+}
+
+TEST(MapImage, NoLavaNoLavaPixelsAndBadPathsFailClearly) {
+  lava_test::ScratchDir dir;
+  const Blob b = blob(false);
+  lava::MapImageOptions o;
+  o.max_map_pixels = 400;
+  const std::string png = dir / "empty.png";
+  const lava::MapLayout L = lava::writeMapPng(png, *b.terrain, b.fields, {}, o);
+  const auto [in, out] = countLava(png, 0, 0, 0, L);
+  EXPECT_EQ(in + out, 0);
+  try {
+    lava::writeMapPng("/nonexistent/dir/x.png", *b.terrain, b.fields, {}, o);
+    FAIL() << "an unwritable path was accepted";
+  } catch (const lava::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/dir/x.png"), std::string::npos) << e.what();
+  }
+}
