@@ -6,6 +6,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -22,6 +23,7 @@
 #include "lava_forecast/core/summary_json.hpp"
 #include "lava_forecast/core/types.hpp"
 #include "lava_forecast/io/gdal_raster.hpp"
+#include "lava_forecast/io/map_image.hpp"
 #include "lava_forecast/io/scene_yaml.hpp"
 
 namespace fs = std::filesystem;
@@ -31,7 +33,8 @@ namespace {
 constexpr const char* kUsage =
     "usage: lava_sim --scene FILE.yaml --out DIR [--backend auto|cpu|cuda] [--quiet]\n"
     "  --scene FILE   scene to simulate (terrain, vents, lava, duration, solver, output)\n"
-    "  --out DIR      folder for thickness.tif, max_thickness.tif, arrival_time.tif, summary.json (created)\n"
+    "  --out DIR      folder for thickness.tif, max_thickness.tif, arrival_time.tif, forecast.png, summary.json\n"
+    "                 (created)\n"
     "  --backend B    overrides the scene's solver.backend\n"
     "  --quiet        print errors only\n";
 
@@ -105,10 +108,13 @@ std::string progressLine(const lava::Progress& p) {
     std::snprintf(speed_txt, sizeof speed_txt, "%.0f", speed);
   else
     std::snprintf(speed_txt, sizeof speed_txt, "%.2g", speed);
+  constexpr int kBar = 20;
+  const int filled = static_cast<int>(std::lround(kBar * std::clamp(frac, 0.0, 1.0)));
+  const std::string bar = std::string(filled, '#') + std::string(kBar - filled, '.');
   char buf[256];
-  std::snprintf(buf, sizeof buf, "[lava_sim]  sim %s / %s  %3.0f%%  particles %zu  speed %sx real time  ETA %s",
-                clock(p.sim_time - p.start_time).c_str(), clock(span).c_str(), 100.0 * frac, p.particles, speed_txt,
-                clock(eta).c_str());
+  std::snprintf(buf, sizeof buf, "[lava_sim] [%s] sim %s / %s  %3.0f%%  particles %zu  speed %sx real time  ETA %s",
+                bar.c_str(), clock(p.sim_time - p.start_time).c_str(), clock(span).c_str(), 100.0 * frac, p.particles,
+                speed_txt, clock(eta).c_str());
   return buf;
 }
 
@@ -165,12 +171,18 @@ int run(const Args& a) {
   lava::writeGeoTiff((out / "thickness.tif").string(), fields.thickness);
   lava::writeGeoTiff((out / "max_thickness.tif").string(), fields.max_thickness);
   lava::writeGeoTiff((out / "arrival_time.tif").string(), fields.arrival_time);
+  lava::MapImageOptions map;
+  map.threshold = scene.output.arrival_threshold;
+  map.horizon = scene.duration;
+  map.title = fs::path(a.scene).stem().string() + ": lava thickness after " + clock(scene.duration) +
+              ", isochrones of arrival";
+  lava::writeMapPng((out / "forecast.png").string(), *terrain, fields, scene.vents, map);
   const lava::ForecastSummary summary = driver.summary();
   writeText(out / "summary.json", lava::summaryJson(summary));
 
   if (!a.quiet) {
     const lava::VolumeBudget& b = summary.budget;
-    std::cout << "[lava_sim] wrote thickness.tif, max_thickness.tif, arrival_time.tif, summary.json to "
+    std::cout << "[lava_sim] wrote thickness.tif, max_thickness.tif, arrival_time.tif, forecast.png, summary.json to "
               << out.string() << "\n";
     char buf[256];
     std::snprintf(buf, sizeof buf,

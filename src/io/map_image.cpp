@@ -59,16 +59,16 @@ std::string clockLabel(double t) {
   return buf;
 }
 
-/// Terrain and lava, one pixel per cell, into an image the map then scales (cairo does the resampling).
-CairoSurface cellImage(const Terrain& t, const Grid<float>& h, double threshold, double h_top) {
-  const RasterGeometry& g = t.geometry();
-  CairoSurface img{cairo_image_surface_create(CAIRO_FORMAT_RGB24, g.cols, g.rows)};
+/// Terrain and lava of the cells shown, one pixel per cell, into an image the map then scales (cairo does the
+/// resampling).
+CairoSurface cellImage(const Terrain& t, const Grid<float>& h, double threshold, double h_top, const MapLayout& L) {
+  CairoSurface img{cairo_image_surface_create(CAIRO_FORMAT_RGB24, L.cols, L.rows)};
   cairo_surface_flush(img.s);
   unsigned char* data = cairo_image_surface_get_data(img.s);
   const int stride = cairo_image_surface_get_stride(img.s);
-  for (int r = 0; r < g.rows; ++r) {
-    auto* row = reinterpret_cast<std::uint32_t*>(data + static_cast<std::ptrdiff_t>(r) * stride);
-    for (int c = 0; c < g.cols; ++c) {
+  for (int r = L.r0; r < L.r0 + L.rows; ++r) {
+    auto* row = reinterpret_cast<std::uint32_t*>(data + static_cast<std::ptrdiff_t>(r - L.r0) * stride) - L.c0;
+    for (int c = L.c0; c < L.c0 + L.cols; ++c) {
       const double shade = hillshade(t.elevation(), c, r);
       double R, G, B;
       if (std::isnan(shade)) {
@@ -142,6 +142,30 @@ void northArrow(cairo_t* c, double x, double y) {
   label(c, x - 6, y + 48, "N", 16, false);
 }
 
+/// The cells to show: the lava and the vents with `margin` of their extent around them, at least `min_extent`
+/// across, clipped to the grid; the whole grid for a negative margin or nothing to frame.
+void frame(const RasterGeometry& g, const Grid<float>& h, double threshold, const std::vector<Vent>& vents,
+           double margin, double min_extent, MapLayout& L) {
+  L.c0 = 0, L.r0 = 0, L.cols = g.cols, L.rows = g.rows;
+  if (margin < 0) return;
+  int c0 = g.cols, c1 = -1, r0 = g.rows, r1 = -1;
+  auto add = [&](int c, int r) { c0 = std::min(c0, c); c1 = std::max(c1, c); r0 = std::min(r0, r); r1 = std::max(r1, r); };
+  for (int r = 0; r < g.rows; ++r)
+    for (int c = 0; c < g.cols; ++c)
+      if (h.at(c, r) >= threshold) add(c, r);
+  for (const Vent& v : vents)
+    if (g.contains(v.position.x, v.position.y)) add(g.colOf(v.position.x), g.rowOf(v.position.y));
+  if (c1 < 0) return;
+  auto widen = [&](int& lo, int& hi, int n, double cell) {
+    const int pad = static_cast<int>(std::ceil(std::max(margin * (hi - lo + 1), 0.5 * (min_extent / cell - (hi - lo + 1)))));
+    lo = std::max(0, lo - pad);
+    hi = std::min(n - 1, hi + pad);
+  };
+  widen(c0, c1, g.cols, g.dx);
+  widen(r0, r1, g.rows, g.dy);
+  L.c0 = c0, L.r0 = r0, L.cols = c1 - c0 + 1, L.rows = r1 - r0 + 1;
+}
+
 }  // namespace
 
 MapLayout writeMapPng(const std::string& path, const Terrain& t, const ForecastFields& f, const std::vector<Vent>& vents,
@@ -155,10 +179,11 @@ MapLayout writeMapPng(const std::string& path, const Terrain& t, const ForecastF
   const double h_top = niceScaleTop(h_max);
 
   MapLayout L;
-  const double wm = g.xMax() - g.x_min, hm = g.y_max - g.yMin();
+  frame(g, f.thickness, o.threshold, vents, o.crop_margin, o.min_extent, L);
+  const double wm = L.cols * g.dx, hm = L.rows * g.dy;
   L.scale = o.max_map_pixels / std::max(wm, hm);
-  L.x_min = g.x_min;
-  L.y_max = g.y_max;
+  L.x_min = g.x_min + L.c0 * g.dx;
+  L.y_max = g.y_max - L.r0 * g.dy;
   L.x0 = kMargin;
   L.y0 = kMargin + kTitle;
   const int map_w = static_cast<int>(std::ceil(wm * L.scale)), map_h = static_cast<int>(std::ceil(hm * L.scale));
@@ -172,19 +197,21 @@ MapLayout writeMapPng(const std::string& path, const Terrain& t, const ForecastF
   cairo_paint(c);
 
   // Cells, scaled onto the map area.
-  CairoSurface cells = cellImage(t, f.thickness, o.threshold, h_top);
-  cairo_save(c);
+  CairoSurface cells = cellImage(t, f.thickness, o.threshold, h_top, L);
+  cairo_save(c);  // everything on the map stays inside its frame
   cairo_rectangle(c, L.x0, L.y0, map_w, map_h);
   cairo_clip(c);
+  cairo_save(c);
   cairo_translate(c, L.x0, L.y0);
   cairo_scale(c, g.dx * L.scale, g.dy * L.scale);
   cairo_set_source_surface(c, cells.s, 0, 0);
-  cairo_pattern_set_filter(cairo_get_source(c), L.scale * g.dx >= 2 ? CAIRO_FILTER_NEAREST : CAIRO_FILTER_GOOD);
+  cairo_pattern_set_filter(cairo_get_source(c), CAIRO_FILTER_GOOD);
   cairo_paint(c);
   cairo_restore(c);
 
   // Isochrones, labelled on their longest line.
   cairo_set_line_join(c, CAIRO_LINE_JOIN_ROUND);
+  std::vector<std::pair<double, double>> placed;  // labels closer than 40 px to an earlier one are left out
   for (double level : roundLevels(o.horizon, 8)) {
     const std::vector<Polyline> lines = isolines(f.arrival_time, level);
     if (lines.empty()) continue;
@@ -198,7 +225,11 @@ MapLayout writeMapPng(const std::string& path, const Terrain& t, const ForecastF
     cairo_set_line_width(c, 1.6);
     cairo_stroke(c);
     const Vec2 p = longest->points[longest->points.size() / 2];
-    label(c, L.px(p.x) + 3, L.py(p.y) - 3, clockLabel(level), 12);
+    const double lx = L.px(p.x) + 3, ly = L.py(p.y) - 3;
+    if (std::none_of(placed.begin(), placed.end(), [&](const auto& q) { return std::hypot(q.first - lx, q.second - ly) < 40; })) {
+      label(c, lx, ly, clockLabel(level), 12);
+      placed.emplace_back(lx, ly);
+    }
   }
 
   // Vents.
@@ -212,6 +243,7 @@ MapLayout writeMapPng(const std::string& path, const Terrain& t, const ForecastF
     cairo_stroke(c);
     label(c, x + 9, y - 8, v.id, 13);
   }
+  cairo_restore(c);
 
   // Frame, title, colour bar, scale bar, north arrow.
   cairo_rectangle(c, L.x0, L.y0, map_w, map_h);

@@ -60,7 +60,7 @@ std::pair<int, int> countLava(const std::string& png, double cx, double cy, doub
       const auto v = reinterpret_cast<const std::uint32_t*>(data + static_cast<std::ptrdiff_t>(y) * stride)[x];
       if (!lavaPixel(v)) continue;
       // The colour bar and the vent marker are lava-coloured too: count only the map area's pixels.
-      const bool on_map = x >= L.x0 && x < L.px(1000) && y >= L.y0 && y < L.py(0);
+      const bool on_map = x >= L.x0 && x < L.px(L.x_min + L.cols * 10.0) && y >= L.y0 && y < L.py(L.y_max - L.rows * 10.0);
       if (!on_map) continue;
       (std::hypot(x - cx, y - cy) <= radius_px ? in : out)++;
     }
@@ -103,4 +103,21 @@ TEST(MapImage, NoLavaNoLavaPixelsAndBadPathsFailClearly) {
   } catch (const lava::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent/dir/x.png"), std::string::npos) << e.what();
   }
+}
+
+TEST(MapImage, FramesTheFlowOnALargeMap) {
+  // The same blob on a 1 km map: a 2 km frame at least, so the whole map shows; with a 300 m minimum, the frame
+  // closes in on the flow (300 m across plus half of that on each side).
+  lava_test::ScratchDir dir;
+  const Blob b = blob(true);
+  lava::MapImageOptions o;
+  o.max_map_pixels = 300;
+  EXPECT_EQ(lava::writeMapPng(dir / "a.png", *b.terrain, b.fields, {}, o).cols, 100);
+  o.min_extent = 300;
+  const lava::MapLayout L = lava::writeMapPng(dir / "b.png", *b.terrain, b.fields, {}, o);
+  EXPECT_EQ(L.cols, 28 + 2 * 14);  // lava >= 0.1 m on columns 46-73 (centres within 145 m of x = 600)
+  EXPECT_DOUBLE_EQ(L.x_min, 10.0 * (46 - 14));
+  const auto [in, out] = countLava(dir / "b.png", L.px(600), L.py(500), 150 * L.scale + 2, L);
+  EXPECT_GT(in, 0);
+  EXPECT_EQ(out, 0);
 }

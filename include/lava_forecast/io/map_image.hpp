@@ -17,6 +17,10 @@ struct MapImageOptions {
   std::string title;          ///< top line, e.g. the scene and the horizon
   double threshold = 0.1;     ///< lava thinner than this [m] is not drawn
   double horizon = 0.0;       ///< [s]: isochrones run up to it
+  /// Frame the lava (and vents) with this much of their extent around them on each side [-], at least
+  /// `min_extent` [m]; a negative value shows the whole terrain.
+  double crop_margin = 0.5;
+  double min_extent = 2000.0;
 };
 
 /// Where the map area lies in the picture, so callers and tests can place world points on it.
@@ -26,8 +30,9 @@ struct MapLayout {
   double scale = 1;           ///< [px/m]
   double px(double x) const;  ///< picture column of map x [m]
   double py(double y) const;  ///< picture row of map y [m], given the terrain's y_max
-  double y_max = 0;           ///< [m]
-  double x_min = 0;           ///< [m]
+  double y_max = 0;           ///< north edge of the map area [m]
+  double x_min = 0;           ///< west edge of the map area [m]
+  int c0 = 0, r0 = 0, cols = 0, rows = 0;  ///< the terrain cells shown
 };
 
 /// Draws the fields (on the terrain's grid) and writes a PNG to `path`. Throws InputError when the file cannot
