@@ -41,6 +41,7 @@
 #include "lava_forecast/core/scene.hpp"
 #include "lava_forecast/core/summary_json.hpp"
 #include "lava_forecast/io/gdal_raster.hpp"
+#include "lava_forecast/io/map_image.hpp"
 #include "lava_forecast/ros/topics.hpp"
 #include "forecast_markers.hpp"
 #include "ros_conversions.hpp"
@@ -592,6 +593,23 @@ class ForecastNode {
       tif("thickness", f.thickness);
       tif("max_thickness", f.max_thickness);
       tif("arrival_time", f.arrival_time);
+      {
+        lava::MapImageOptions map;
+        map.threshold = scene_.output.arrival_threshold;
+        map.horizon = horizon_;
+        char title[128];
+        std::snprintf(title, sizeof title, "lava forecast from t = %.0f s (ROS time), %g min ahead", stamp.toSec(),
+                      horizon_ / 60);
+        map.title = title;
+        std::vector<lava::Vent> vents;
+        {
+          std::lock_guard<std::mutex> lk(viz_mutex_);
+          for (const auto& v : viz_vents_) vents.push_back({v.id, v.position, lava::RateSchedule::constant(v.rate)});
+        }
+        const fs::path tmp = dir / ".forecast.tmp.png";
+        lava::writeMapPng(tmp.string(), *worker_terrain_, f, vents, map);
+        fs::rename(tmp, dir / "forecast.png");
+      }
       std::string json = lava::summaryJson(summary);
       // The ROS side of the forecast: its start (ROS time) and horizon, ahead of the solver's summary.
       std::ostringstream head;

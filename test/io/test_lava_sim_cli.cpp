@@ -144,10 +144,12 @@ TEST_F(LavaSimCli, EndToEndInclinedPlane) {
   ASSERT_EQ(r.status, 0) << "stdout: " << r.out << "\nstderr: " << r.err;
   EXPECT_NE(r.out.find(out), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("erupted"), std::string::npos) << r.out;
-  EXPECT_NE(r.err.find("[lava_sim]  sim "), std::string::npos) << r.err;  // progress, one line per call
+  EXPECT_NE(r.err.find("[lava_sim] [####################] sim 00:10:00 / 00:10:00  100%"), std::string::npos)
+      << r.err;  // progress, one line per call (no terminal), the last one full
 
-  for (const char* f : {"thickness.tif", "max_thickness.tif", "arrival_time.tif", "summary.json"})
+  for (const char* f : {"thickness.tif", "max_thickness.tif", "arrival_time.tif", "forecast.png", "summary.json"})
     EXPECT_TRUE(fs::exists(fs::path(out) / f)) << f;
+  EXPECT_EQ(lava_test::readText(out + "/forecast.png").substr(1, 3), "PNG");
 
   const std::string json = lava_test::readText(out + "/summary.json");
   EXPECT_TRUE(lava_test::JsonChecker::valid(json)) << json;
