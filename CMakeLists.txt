@@ -14,6 +14,17 @@ option(LAVA_WITH_ROS "build the ROS node when catkin is found" ON)
 option(LAVA_WITH_GDAL "build GDAL/YAML I/O and the CLI when found" ON)
 option(LAVA_BUILD_TESTS "build the gtest suites" ON)
 set(LAVA_GTEST_SOURCE_DIR "" CACHE PATH "GoogleTest sources to build when no installed GTest is found")
+option(LAVA_SANITIZE "AddressSanitizer + UndefinedBehaviorSanitizer on every host target (scripts/test-sanitizers)" OFF)
+option(LAVA_FUZZ "clang only: libFuzzer binaries fuzz_<target> (scripts/fuzz); implies LAVA_SANITIZE" OFF)
+if(LAVA_FUZZ)
+  set(LAVA_SANITIZE ON)
+  add_compile_options(-fsanitize=fuzzer-no-link)  # coverage for every library the targets call
+endif()
+if(LAVA_SANITIZE)
+  # Any abort is a failure: UBSan reports become errors instead of warnings.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 find_package(Eigen3 3.3 QUIET NO_MODULE)
 if(NOT TARGET Eigen3::Eigen)
@@ -119,6 +130,23 @@ if(LAVA_HAVE_IO)
 
   add_executable(lava_sim src/cli/lava_sim.cpp)
   target_link_libraries(lava_sim PRIVATE lava_io)
+
+  # Fuzz targets of every decoder of outside data (test/fuzz, issue 10). The ordinary build replays their seed
+  # corpus through the same entry points (ctest label "fuzz"); LAVA_FUZZ builds the libFuzzer binaries.
+  foreach(t scene_yaml ascii_grid raster)
+    add_executable(fuzz_${t}_replay test/fuzz/fuzz_${t}.cpp test/fuzz/replay_main.cpp)
+    target_link_libraries(fuzz_${t}_replay PRIVATE lava_io)
+    if(LAVA_BUILD_TESTS)
+      enable_testing()
+      add_test(NAME fuzz_corpus_${t} COMMAND fuzz_${t}_replay ${CMAKE_CURRENT_SOURCE_DIR}/test/fuzz/corpus/${t})
+      set_tests_properties(fuzz_corpus_${t} PROPERTIES LABELS fuzz TIMEOUT 300)
+    endif()
+    if(LAVA_FUZZ)
+      add_executable(fuzz_${t} test/fuzz/fuzz_${t}.cpp)
+      target_link_libraries(fuzz_${t} PRIVATE lava_io)
+      target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)
+    endif()
+  endforeach()
 endif()
 
 # ---------------------------------------------------------------- benchmark ----------------------------------

@@ -119,11 +119,19 @@ void addIsoline(MarkerArray& out, const ForecastView& v, const Grid<float>& grid
                              surfaceAt(*v.terrain, h, p.x, p.y) + 3 * kLift, 4 * width, label));
 }
 
-/// A vertical colour bar inside the map's north-east corner, with its scale in metres.
-void addLegend(MarkerArray& out, const ForecastView& v, double h_top) {
-  const RasterGeometry& g = v.terrain->geometry();
-  const double w = 0.03 * (g.xMax() - g.x_min), hgt = 0.3 * (g.y_max - g.yMin());
-  const double x0 = g.xMax() - 3 * w, y0 = g.y_max - 0.05 * (g.y_max - g.yMin()) - hgt;
+/// A vertical colour bar east of the lava (where a view of the flow shows it), with its scale in metres; sized
+/// by the flow's extent, at least 1 km.
+void addLegend(MarkerArray& out, const ForecastView& v, const TriangleMesh& lava, double h_top) {
+  double x_max = -1e300, y_min = 1e300, y_max = -1e300, x_min = 1e300;
+  for (const TriangleMesh::Vertex& p : lava.vertices)
+    if (p.value >= v.threshold) {
+      x_min = std::min(x_min, p.x), x_max = std::max(x_max, p.x);
+      y_min = std::min(y_min, p.y), y_max = std::max(y_max, p.y);
+    }
+  if (x_max < x_min) return;
+  const double extent = std::max({x_max - x_min, y_max - y_min, 1000.0});
+  const double w = 0.04 * extent, hgt = 0.5 * extent;
+  const double x0 = x_max + 0.15 * extent, y0 = 0.5 * (y_min + y_max) - 0.5 * hgt;
   const double z = v.terrain->maxElevation() + 10.0;
   Marker bar = base(v.frame, v.stamp, "legend", 0, Marker::TRIANGLE_LIST);
   constexpr int kSteps = 24;
@@ -137,11 +145,11 @@ void addLegend(MarkerArray& out, const ForecastView& v, double h_top) {
     }
   }
   out.markers.push_back(bar);
-  const double th = 0.35 * w;
+  const double th = w;  // text height [m]: about 9 px in the shipped view of a 1 km flow
   char buf[48];
   for (int k = 0; k <= 2; ++k) {
     std::snprintf(buf, sizeof buf, "%g m", h_top * k / 2);
-    out.markers.push_back(text(v.frame, v.stamp, "legend", 1 + k, x0 - 0.9 * w, y0 + hgt * k / 2, z, th, buf));
+    out.markers.push_back(text(v.frame, v.stamp, "legend", 1 + k, x0 - 1.5 * w, y0 + hgt * k / 2, z, th, buf));
   }
   out.markers.push_back(text(v.frame, v.stamp, "legend", 4, x0 + 0.5 * w, y0 + hgt + 0.6 * w, z, th, "lava thickness"));
 }
@@ -175,7 +183,7 @@ MarkerArray forecastMarkers(const ForecastView& v) {
   if (lava.triangleCount() > 0)
     out.markers.push_back(meshMarker(lava, base(v.frame, v.stamp, "lava_surface", 0, Marker::TRIANGLE_LIST),
                                      [h_top](double h) { return rgba(thicknessColour(h, h_top)); }));
-  addLegend(out, v, h_top);
+  addLegend(out, v, lava, h_top);
 
   int id = 0;
   for (const VentLabel& vent : v.vents) {

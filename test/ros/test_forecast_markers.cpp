@@ -82,6 +82,10 @@ TEST(ForecastMarkers, OneForecastDrawsEveryLayerAfterADeleteAll) {
 
   EXPECT_EQ(ns["legend"].size(), 5u) << "colour bar, three scale labels and a title";
   EXPECT_EQ(ns["legend"][3]->text, "5 m") << "the scale tops at the round value above the peak (3.86 m)";
+  const auto& bar = ns["legend"][0]->points;
+  ASSERT_FALSE(bar.empty());
+  EXPECT_GT(bar[0].x, 700 + 200) << "the colour bar stands east of the lava, in a view of the flow";
+  EXPECT_LT(bar[0].x, 700 + 200 + 400);
 
   ASSERT_EQ(ns["vents"].size(), 1u);
   ASSERT_EQ(ns["vent_labels"].size(), 1u);
@@ -114,6 +118,7 @@ TEST(ForecastMarkers, NoLavaStillShowsTheVentsAndAnEmptyForecastNoSurface) {
   EXPECT_EQ(ns.count("lava_surface"), 0u);
   EXPECT_EQ(ns.count("isochrones"), 0u);
   EXPECT_EQ(ns.count("front"), 0u);
+  EXPECT_EQ(ns.count("legend"), 0u) << "no lava, no scale";
   EXPECT_EQ(ns["vents"].size(), 2u);
 }
 

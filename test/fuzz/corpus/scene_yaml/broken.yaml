@@ -1,0 +1,2 @@
+terrain: [unclosed
+  vents: {
