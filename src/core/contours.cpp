@@ -3,6 +3,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <unordered_map>
 #include <utility>
 
@@ -102,6 +103,14 @@ std::vector<Polyline> isolines(const Grid<float>& g, double level) {
     lines.push_back(std::move(p));
   }
   return lines;
+}
+
+std::string isochroneLabel(double t) {
+  char buf[32];
+  if (t >= 3600 && std::fmod(t, 3600) == 0) std::snprintf(buf, sizeof buf, "%g h", t / 3600);
+  else if (t >= 60) std::snprintf(buf, sizeof buf, "%g min", t / 60);
+  else std::snprintf(buf, sizeof buf, "%g s", t);
+  return buf;
 }
 
 std::vector<double> roundLevels(double t_max, int max_levels) {

@@ -51,14 +51,6 @@ void label(cairo_t* c, double x, double y, const std::string& s, double size, bo
   cairo_fill(c);
 }
 
-std::string clockLabel(double t) {
-  char buf[32];
-  if (t >= 3600 && std::fmod(t, 3600) == 0) std::snprintf(buf, sizeof buf, "%g h", t / 3600);
-  else if (t >= 60) std::snprintf(buf, sizeof buf, "%g min", t / 60);
-  else std::snprintf(buf, sizeof buf, "%g s", t);
-  return buf;
-}
-
 /// Terrain and lava of the cells shown, one pixel per cell, into an image the map then scales (cairo does the
 /// resampling).
 CairoSurface cellImage(const Terrain& t, const Grid<float>& h, double threshold, double h_top, const MapLayout& L) {
@@ -227,7 +219,7 @@ MapLayout writeMapPng(const std::string& path, const Terrain& t, const ForecastF
     const Vec2 p = longest->points[longest->points.size() / 2];
     const double lx = L.px(p.x) + 3, ly = L.py(p.y) - 3;
     if (std::none_of(placed.begin(), placed.end(), [&](const auto& q) { return std::hypot(q.first - lx, q.second - ly) < 40; })) {
-      label(c, lx, ly, clockLabel(level), 12);
+      label(c, lx, ly, isochroneLabel(level), 12);
       placed.emplace_back(lx, ly);
     }
   }

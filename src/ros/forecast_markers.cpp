@@ -88,14 +88,6 @@ double surfaceAt(const Terrain& t, const Grid<float>& h, double x, double y) {
   return t.height(x, y) + (std::isfinite(hv) ? hv : 0.0);
 }
 
-std::string minutes(double t) {
-  char buf[32];
-  if (t >= 3600 && std::fmod(t, 3600) == 0) std::snprintf(buf, sizeof buf, "%g h", t / 3600);
-  else if (t >= 60) std::snprintf(buf, sizeof buf, "%g min", t / 60);
-  else std::snprintf(buf, sizeof buf, "%g s", t);
-  return buf;
-}
-
 /// Isolines of `grid` at `level` as one LINE_LIST (segment pairs) draped over the lava surface; the label goes at
 /// the middle of the longest line.
 void addIsoline(MarkerArray& out, const ForecastView& v, const Grid<float>& grid, double level, const Grid<float>& h,
@@ -204,7 +196,7 @@ MarkerArray forecastMarkers(const ForecastView& v) {
   id = 0;
   for (double level : roundLevels(v.horizon, kMaxIsochrones))
     addIsoline(out, v, f.arrival_time, level, f.thickness, "isochrones", id++, 0.4 * dx, rgba(0.55, 0.85, 1.0, 0.9),
-               minutes(level));
+               isochroneLabel(level));
   // The front at the horizon: where the thickness crosses the inundation threshold.
   addIsoline(out, v, f.thickness, v.threshold, f.thickness, "front", 0, 0.8 * dx, rgba(1.0, 1.0, 0.3), "");
   return out;

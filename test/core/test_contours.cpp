@@ -81,4 +81,7 @@ TEST(Contours, RoundIsochroneLevels) {
   EXPECT_EQ(roundLevels(30.0, 4), (std::vector<double>{10, 20, 30}));
   EXPECT_EQ(roundLevels(10 * 86400.0, 4), (std::vector<double>{4 * 86400.0, 8 * 86400.0}));
   EXPECT_TRUE(roundLevels(0.0, 5).empty());
+  EXPECT_EQ(isochroneLabel(7200), "2 h");
+  EXPECT_EQ(isochroneLabel(5400), "90 min");
+  EXPECT_EQ(isochroneLabel(45), "45 s");
 }

@@ -2,6 +2,7 @@
 // markers and the PNG map alike.
 #pragma once
 
+#include <string>
 #include <vector>
 
 #include "lava_forecast/core/raster.hpp"
@@ -24,5 +25,8 @@ std::vector<Polyline> isolines(const Grid<float>& grid, double level);
 /// Round levels for isochrones up to `t_max` [s]: the smallest clock-friendly step (1, 2, 5, 10, 15, 30 s or
 /// min, 1, 2, 3, 6, 12 h, whole days) that gives at most `max_levels` levels. Empty for t_max <= 0.
 std::vector<double> roundLevels(double t_max, int max_levels);
+
+/// Label of an isochrone at t [s]: "2 h" on whole hours, else "90 min", "45 s".
+std::string isochroneLabel(double t);
 
 }  // namespace lava
