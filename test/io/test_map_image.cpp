@@ -7,38 +7,15 @@
 #include <memory>
 
 #include "lava_forecast/io/map_image.hpp"
+#include "../common/blob_world.hpp"
 #include "test_support.hpp"
 
 namespace {
 
-/// A 10 m grid rising 1:10 to the east; lava 0-3 m thick within 150 m of (600, 500).
-struct Blob {
-  std::shared_ptr<lava::Terrain> terrain;
-  lava::ForecastFields fields;
-};
-
-Blob blob(bool with_lava) {
-  lava::RasterGeometry g;
-  g.cols = 100;
-  g.rows = 80;
-  g.x_min = 0;
-  g.y_max = 800;
-  g.dx = g.dy = 10;
-  lava::Grid<double> z(g);
-  Blob b;
-  b.fields.thickness = b.fields.max_thickness = lava::Grid<float>(g, 0.0f);
-  b.fields.arrival_time = lava::Grid<float>::filledNaN(g);
-  for (int r = 0; r < g.rows; ++r)
-    for (int c = 0; c < g.cols; ++c) {
-      const double x = g.cellCentreX(c), y = g.cellCentreY(r), d = std::hypot(x - 600, y - 500);
-      z.at(c, r) = 500 + 0.1 * x + 20 * std::sin(y / 80);
-      if (with_lava && d < 150) {
-        b.fields.thickness.at(c, r) = static_cast<float>(3 * (1 - d / 150));
-        b.fields.arrival_time.at(c, r) = static_cast<float>(10 * d);
-      }
-    }
-  b.terrain = std::make_shared<lava::Terrain>(std::move(z));
-  return b;
+/// A 1 km x 800 m map rising 1:10 to the east with ridges; lava 0-3 m thick within 150 m of (600, 500).
+lava_test::BlobWorld blob(bool with_lava) {
+  return lava_test::blobWorld(100, 80, {600, 500}, 150, with_lava ? 3.0 : 0.0, 10.0,
+                              [](double x, double y) { return 500 + 0.1 * x + 20 * std::sin(y / 80); });
 }
 
 bool lavaPixel(std::uint32_t argb) {
@@ -72,7 +49,7 @@ std::pair<int, int> countLava(const std::string& png, double cx, double cy, doub
 
 TEST(MapImage, ShowsLavaWhereTheFlowIsAndNowhereElse) {
   lava_test::ScratchDir dir;
-  const Blob b = blob(true);
+  const lava_test::BlobWorld b = blob(true);
   lava::MapImageOptions o;
   o.title = "test blob, 1 h";
   o.horizon = 3600;
@@ -90,7 +67,7 @@ TEST(MapImage, ShowsLavaWhereTheFlowIsAndNowhereElse) {
 
 TEST(MapImage, NoLavaNoLavaPixelsAndBadPathsFailClearly) {
   lava_test::ScratchDir dir;
-  const Blob b = blob(false);
+  const lava_test::BlobWorld b = blob(false);
   lava::MapImageOptions o;
   o.max_map_pixels = 400;
   const std::string png = dir / "empty.png";
@@ -109,7 +86,7 @@ TEST(MapImage, FramesTheFlowOnALargeMap) {
   // The same blob on a 1 km map: a 2 km frame at least, so the whole map shows; with a 300 m minimum, the frame
   // closes in on the flow (300 m across plus half of that on each side).
   lava_test::ScratchDir dir;
-  const Blob b = blob(true);
+  const lava_test::BlobWorld b = blob(true);
   lava::MapImageOptions o;
   o.max_map_pixels = 300;
   EXPECT_EQ(lava::writeMapPng(dir / "a.png", *b.terrain, b.fields, {}, o).cols, 100);

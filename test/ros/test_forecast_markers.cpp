@@ -5,6 +5,7 @@
 #include <map>
 #include <memory>
 
+#include "../common/blob_world.hpp"
 #include "forecast_markers.hpp"
 
 namespace {
@@ -12,35 +13,12 @@ namespace {
 using visualization_msgs::Marker;
 namespace rv = lava::rosviz;
 
-struct World {
-  std::shared_ptr<lava::Terrain> terrain;
-  lava::ForecastFields fields;
-};
+using World = lava_test::BlobWorld;
 
-/// A 10 m grid falling 1:10 to the west; lava 0-4 m thick within 200 m of (700, 500), which arrived at 60 s per
-/// 1 m from the vent (6 s/m: 1200 s at the edge).
+/// A 1.2 km x 1 km map falling 1:10 to the west; lava 0-4 m thick within 200 m of (700, 500), which arrived 6 s per
+/// metre from the vent (1200 s at the edge).
 World blobWorld() {
-  lava::RasterGeometry g;
-  g.cols = 120;
-  g.rows = 100;
-  g.x_min = 0;
-  g.y_max = 1000;
-  g.dx = g.dy = 10;
-  lava::Grid<double> z(g);
-  World w;
-  w.fields.thickness = w.fields.max_thickness = lava::Grid<float>(g, 0.0f);
-  w.fields.arrival_time = lava::Grid<float>::filledNaN(g);
-  for (int r = 0; r < g.rows; ++r)
-    for (int c = 0; c < g.cols; ++c) {
-      const double x = g.cellCentreX(c), y = g.cellCentreY(r), d = std::hypot(x - 700, y - 500);
-      z.at(c, r) = 1000 + 0.1 * x;
-      if (d < 200) {
-        w.fields.thickness.at(c, r) = w.fields.max_thickness.at(c, r) = static_cast<float>(4 * (1 - d / 200));
-        w.fields.arrival_time.at(c, r) = static_cast<float>(6 * d);
-      }
-    }
-  w.terrain = std::make_shared<lava::Terrain>(std::move(z));
-  return w;
+  return lava_test::blobWorld(120, 100, {700, 500}, 200, 4.0, 6.0, [](double x, double) { return 1000 + 0.1 * x; });
 }
 
 std::map<std::string, std::vector<const Marker*>> byNamespace(const visualization_msgs::MarkerArray& a) {
