@@ -694,9 +694,14 @@ class ForecastNode {
     std::size_t rejected = 0;
     for (const auto& kv : rejected_) rejected += kv.second;
     const bool recent_reject = rejected > 0 && (ros::WallTime::now() - last_rejection_wall_).toSec() < 10.0;
+    // How far the newest forecast still reaches beyond now [s]; negative once reality has overtaken it.
+    const double lead = last_stamp_ + horizon_ - ros::Time::now().toSec();
     if (last_failed_) st.summary(diagnostic_msgs::DiagnosticStatus::ERROR, "forecast failed: " + last_failure_);
     else if (recent_reject) st.summary(diagnostic_msgs::DiagnosticStatus::ERROR, "input rejected: " + last_rejection_);
     else if (forecasts_ == 0) st.summary(diagnostic_msgs::DiagnosticStatus::OK, "waiting for the first forecast");
+    else if (lead < 0)  // the newest forecast no longer looks ahead of the flow: the node cannot keep up
+      st.summary(diagnostic_msgs::DiagnosticStatus::WARN, "falling behind: the last forecast ended " + num(-lead) +
+                                                              " s ago (ROS time)");
     else st.summary(diagnostic_msgs::DiagnosticStatus::OK, "forecasting");
     st.add("forecasts", forecasts_);
     st.add("failed forecasts", failed_);
@@ -717,6 +722,7 @@ class ForecastNode {
       st.add("forecast wall time [s]", last_summary_.wall_time);
       st.add("speedup [x real time]", last_summary_.wall_time > 0 ? last_summary_.sim_time / last_summary_.wall_time : 0.0);
       st.add("latency [s]", last_latency_);
+      st.add("forecast lead [s]", lead);
       st.add("erupted volume [m3]", last_summary_.budget.erupted);
       st.add("volume budget relative error", last_summary_.budget.relativeError());
     }

@@ -11,7 +11,8 @@ What is checked: every forecast's volume balance (erupted = resident + outflow t
 coming, that every malformed message is rejected, and that the node's resident memory does not grow. Memory in
 the last quarter of the run must stay within 10% + 15 MB of the second quarter's (the first is warm-up).
 It writes one CSV row per simulated 10 min to $ROS_HOME/test_artefacts/soak/soak.csv: sim time, wall time,
-node RSS, forecasts, their latency and the worst budget error so far.
+node RSS, forecasts, their latency and lead (how far the newest forecast still reaches beyond now), the
+node's status line and the worst budget error so far.
 """
 import copy
 import csv
@@ -103,7 +104,8 @@ class Soak(NodeTest):
                 next_row += 600.0
                 rows.append({'sim_h': round((h.sim_t - SIM_T) / 3600.0, 3), 'wall_s': round(time.time() - wall0, 1),
                              'rss_mb': round(node_rss_mb(), 1), 'forecasts': served,
-                             'latency_s': h.diag.get('latency [s]', ''), 'worst_budget_error': worst})
+                             'latency_s': h.diag.get('latency [s]', ''), 'lead_s': h.diag.get('forecast lead [s]', ''),
+                             'status': h.diag.get('_message', ''), 'worst_budget_error': worst})
         with open(os.path.join(out, 'soak.csv'), 'w') as f:
             wr = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
             wr.writeheader()
@@ -111,7 +113,8 @@ class Soak(NodeTest):
         for r in rows:
             rospy.loginfo('soak: %s', r)
 
-        self.assertGreaterEqual(served, 6 * hours, '%d forecasts in %g simulated hours' % (served, hours))
+        self.assertGreaterEqual(served, 6 * hours, '%d forecasts in %g simulated hours (diagnostics: %s)'
+                                % (served, hours, h.diag.get('_message', '')))
         time.sleep(2)  # the last diagnostics
         rejected = h.diag_int('rejected inputs') - rejected0
         accepted = h.diag_int('accepted vent observations') + h.diag_int('accepted terrain maps') - accepted0
