@@ -28,6 +28,13 @@ double niceScaleTop(double h) {
   return 10 * decade;
 }
 
+double thicknessScaleTop(const Grid<float>& thickness) {
+  float h_max = 0;
+  for (float h : thickness.data)
+    if (std::isfinite(h)) h_max = std::max(h_max, h);
+  return niceScaleTop(h_max);
+}
+
 double hillshade(const Grid<double>& z, int c, int r) {
   const double z0 = z.at(c, r);
   if (std::isnan(z0)) return NAN;

@@ -105,6 +105,17 @@ std::vector<Polyline> isolines(const Grid<float>& g, double level) {
   return lines;
 }
 
+Vec2 labelPoint(const std::vector<Polyline>& lines) {
+  std::size_t best = 0;
+  double best_len = -1;
+  for (std::size_t k = 0; k < lines.size(); ++k) {
+    const double len = lines[k].length();
+    if (len > best_len) best = k, best_len = len;
+  }
+  const std::vector<Vec2>& p = lines[best].points;
+  return p[p.size() / 2];
+}
+
 std::string isochroneLabel(double t) {
   char buf[32];
   if (t >= 3600 && std::fmod(t, 3600) == 0) std::snprintf(buf, sizeof buf, "%g h", t / 3600);

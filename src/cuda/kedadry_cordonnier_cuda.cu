@@ -252,7 +252,7 @@ struct Arrays {  // the persistent particle state, one buffer set
 };
 
 struct Scratch {  // per-step fields
-  double *rsu, *area, *s, *cgx, *cgy, *gsx, *gsy, *q0x, *q0y, *u0, *dtp;
+  double *rsu, *area, *s, *cgx, *cgy, *gsx, *gsy, *q0x, *q0y, *dtp;
   float4* conv;  // what the Green convolution reads of each neighbour, in one 16-byte load: area, q0x, q0y, u0
 };
 
@@ -430,7 +430,6 @@ __global__ void gradientDevice(std::size_t n, Arrays p, Scratch f, const GridPar
   const double u0 = h > 0 ? D / h * hypot(sx, sy) : 0.0;
   f.q0x[i] = -D * sx;
   f.q0y[i] = -D * sy;
-  f.u0[i] = u0;
   f.conv[i] = make_float4(static_cast<float>(A[i]), static_cast<float>(-D * sx), static_cast<float>(-D * sy),
                           static_cast<float>(u0));
   addPairs(pairs, visited);
@@ -475,9 +474,10 @@ __global__ void LAVA_VELOCITY_BOUNDS velocityDevice(std::size_t n, Arrays p, Scr
     // most of this kernel's arithmetic, and a Shepard ratio needs no more than float's 1e-7. Distances come
     // from double positions (map coordinates of 5e6 m have a float spacing of 0.5 m).
     const green::TruncatedWeights<float> w(static_cast<float>(k), static_cast<float>(Rg), np.kernel);
-    float sum = w.self(static_cast<float>(A[i]));
-    float qx = sum * static_cast<float>(QX[i]), qy = sum * static_cast<float>(QY[i]);
-    float umax = C[i].w;
+    const float4 ci = C[i];
+    float sum = w.self(ci.x);
+    float qx = sum * ci.y, qy = sum * ci.z;
+    float umax = ci.w;
     forEachNeighbour(g, cstart, cend, p.x, p.y, p.x[i], p.y[i], Rg, [&](unsigned j, double, double, double r2) {
       ++visited;
       if (j == ui) return;
@@ -491,8 +491,8 @@ __global__ void LAVA_VELOCITY_BOUNDS velocityDevice(std::size_t n, Arrays p, Scr
     });
     if (!(sum > 0.0f)) {
       sum = 1.0f;
-      qx = static_cast<float>(QX[i]);
-      qy = static_cast<float>(QY[i]);
+      qx = ci.y;
+      qy = ci.z;
     }
     ux = static_cast<double>(qx) / (static_cast<double>(sum) * h);
     uy = static_cast<double>(qy) / (static_cast<double>(sum) * h);
@@ -648,7 +648,7 @@ struct KedadryCordonnier2024Cuda::Impl {
   Periodicity per;
 
   ParticleBuffers d_p, d_alt;  // current state and the gather / compaction target
-  DBuf<double> d_rsu, d_area, d_s, d_cgx, d_cgy, d_gsx, d_gsy, d_q0x, d_q0y, d_u0, d_dtp;
+  DBuf<double> d_rsu, d_area, d_s, d_cgx, d_cgy, d_gsx, d_gsy, d_q0x, d_q0y, d_dtp;
   DBuf<float4> d_conv;
   DBuf<unsigned> d_key, d_key_sorted, d_iota, d_order, d_cstart, d_cend;
   DBuf<unsigned char> d_temp;
@@ -749,7 +749,7 @@ struct KedadryCordonnier2024Cuda::Impl {
   }
 
   void reserveScratch(std::size_t m) {
-    for (DBuf<double>* b : {&d_rsu, &d_area, &d_s, &d_cgx, &d_cgy, &d_gsx, &d_gsy, &d_q0x, &d_q0y, &d_u0, &d_dtp})
+    for (DBuf<double>* b : {&d_rsu, &d_area, &d_s, &d_cgx, &d_cgy, &d_gsx, &d_gsy, &d_q0x, &d_q0y, &d_dtp})
       b->reserve(m);
     d_conv.reserve(m);
     d_key.reserve(m);
@@ -830,7 +830,7 @@ struct KedadryCordonnier2024Cuda::Impl {
   }
 
   Scratch scratch() {
-    return {d_rsu.p, d_area.p, d_s.p, d_cgx.p, d_cgy.p, d_gsx.p, d_gsy.p, d_q0x.p, d_q0y.p, d_u0.p, d_dtp.p, d_conv.p};
+    return {d_rsu.p, d_area.p, d_s.p, d_cgx.p, d_cgy.p, d_gsx.p, d_gsy.p, d_q0x.p, d_q0y.p, d_dtp.p, d_conv.p};
   }
 
   /// Sort + thickness + gradient + convolution + min-reduction of the stable step into d_dtmin.

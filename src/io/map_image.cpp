@@ -35,8 +35,6 @@ struct CairoContext {
   ~CairoContext() { cairo_destroy(c); }
 };
 
-void setRgb(cairo_t* c, const Rgb& rgb) { cairo_set_source_rgb(c, rgb.r / 255.0, rgb.g / 255.0, rgb.b / 255.0); }
-
 void label(cairo_t* c, double x, double y, const std::string& s, double size, bool halo = true) {
   cairo_select_font_face(c, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
   cairo_set_font_size(c, size);
@@ -165,10 +163,7 @@ MapLayout writeMapPng(const std::string& path, const Terrain& t, const ForecastF
   const RasterGeometry& g = t.geometry();
   if (!f.thickness.geo.sameGrid(g) || !f.arrival_time.geo.sameGrid(g))
     throw InputError("map image: the forecast's rasters are not on the terrain's grid");
-  float h_max = 0;
-  for (float v : f.thickness.data)
-    if (std::isfinite(v)) h_max = std::max(h_max, v);
-  const double h_top = niceScaleTop(h_max);
+  const double h_top = thicknessScaleTop(f.thickness);
 
   MapLayout L;
   frame(g, f.thickness, o.threshold, vents, o.crop_margin, o.min_extent, L);
@@ -204,19 +199,17 @@ MapLayout writeMapPng(const std::string& path, const Terrain& t, const ForecastF
   // Isochrones, labelled on their longest line.
   cairo_set_line_join(c, CAIRO_LINE_JOIN_ROUND);
   std::vector<std::pair<double, double>> placed;  // labels closer than 40 px to an earlier one are left out
-  for (double level : roundLevels(o.horizon, 8)) {
+  for (double level : roundLevels(o.horizon, kMaxIsochrones)) {
     const std::vector<Polyline> lines = isolines(f.arrival_time, level);
     if (lines.empty()) continue;
-    const Polyline* longest = &lines[0];
     for (const Polyline& l : lines) {
-      if (l.length() > longest->length()) longest = &l;
       for (std::size_t k = 0; k < l.points.size(); ++k)
         (k ? cairo_line_to : cairo_move_to)(c, L.px(l.points[k].x), L.py(l.points[k].y));
     }
     cairo_set_source_rgb(c, 0.1, 0.25, 0.6);
     cairo_set_line_width(c, 1.6);
     cairo_stroke(c);
-    const Vec2 p = longest->points[longest->points.size() / 2];
+    const Vec2 p = labelPoint(lines);
     const double lx = L.px(p.x) + 3, ly = L.py(p.y) - 3;
     if (std::none_of(placed.begin(), placed.end(), [&](const auto& q) { return std::hypot(q.first - lx, q.second - ly) < 40; })) {
       label(c, lx, ly, isochroneLabel(level), 12);

@@ -97,16 +97,14 @@ void addIsoline(MarkerArray& out, const ForecastView& v, const Grid<float>& grid
   Marker m = base(v.frame, v.stamp, ns, id, Marker::LINE_LIST);
   m.scale.x = width;
   m.color = colour;
-  const Polyline* longest = &lines[0];
   for (const Polyline& l : lines) {
-    if (l.length() > longest->length()) longest = &l;
     for (std::size_t k = 1; k < l.points.size(); ++k)
       for (const Vec2& p : {l.points[k - 1], l.points[k]})
         m.points.push_back(point(p.x, p.y, surfaceAt(*v.terrain, h, p.x, p.y) + kLift));
   }
   out.markers.push_back(m);
   if (label.empty()) return;
-  const Vec2 p = longest->points[longest->points.size() / 2];
+  const Vec2 p = labelPoint(lines);
   out.markers.push_back(text(v.frame, v.stamp, ns + "_labels", id, p.x, p.y,
                              surfaceAt(*v.terrain, h, p.x, p.y) + 3 * kLift, 4 * width, label));
 }
@@ -167,10 +165,7 @@ MarkerArray forecastMarkers(const ForecastView& v) {
   const ForecastFields& f = *v.fields;
   const double dx = t.geometry().dx;
 
-  float h_max = 0;
-  for (float h : f.thickness.data)
-    if (std::isfinite(h)) h_max = std::max(h_max, h);
-  const double h_top = niceScaleTop(h_max);
+  const double h_top = thicknessScaleTop(f.thickness);
   const TriangleMesh lava = lavaSurfaceMesh(t, f.thickness, v.threshold, kLavaVertices);
   if (lava.triangleCount() > 0)
     out.markers.push_back(meshMarker(lava, base(v.frame, v.stamp, "lava_surface", 0, Marker::TRIANGLE_LIST),

@@ -18,7 +18,6 @@ namespace rosviz {
 /// Vertex budgets: rviz draws a few 1e5 triangles smoothly; the St Helens crop has 1.5e5 cells.
 constexpr std::size_t kTerrainVertices = 60000;
 constexpr std::size_t kLavaVertices = 60000;
-constexpr int kMaxIsochrones = 8;
 
 struct VentLabel {
   std::string id;

@@ -601,13 +601,8 @@ class ForecastNode {
         std::snprintf(title, sizeof title, "lava forecast from t = %.0f s (ROS time), %g min ahead", stamp.toSec(),
                       horizon_ / 60);
         map.title = title;
-        std::vector<lava::Vent> vents;
-        {
-          std::lock_guard<std::mutex> lk(viz_mutex_);
-          for (const auto& v : viz_vents_) vents.push_back({v.id, v.position, lava::RateSchedule::constant(v.rate)});
-        }
-        const fs::path tmp = dir / ".forecast.tmp.png";
-        lava::writeMapPng(tmp.string(), *worker_terrain_, f, vents, map);
+        const fs::path tmp = dir / ".forecast.tmp.png";  // the vents this forecast ran with, not the newest ones
+        lava::writeMapPng(tmp.string(), *worker_terrain_, f, driverVents(worker_vents_), map);
         fs::rename(tmp, dir / "forecast.png");
       }
       std::string json = lava::summaryJson(summary);
@@ -645,13 +640,13 @@ class ForecastNode {
     std::lock_guard<std::mutex> lk(viz_mutex_);
     lava::rosviz::ForecastView v;
     const std::shared_ptr<const lava::Terrain> terrain = viz_terrain_ ? viz_terrain_ : terrain_;
-    lava::ForecastFields empty;
-    if (!viz_fields_ || !viz_fields_->thickness.geo.sameGrid(terrain->geometry())) {
+    lava::ForecastFields empty;  // before the first forecast: no lava, the vents alone
+    if (!viz_fields_) {
       empty.thickness = empty.max_thickness = lava::Grid<float>(terrain->geometry(), 0.0f);
       empty.arrival_time = lava::Grid<float>::filledNaN(terrain->geometry());
     }
     v.terrain = terrain.get();
-    v.fields = empty.thickness.data.empty() ? viz_fields_.get() : &empty;
+    v.fields = viz_fields_ ? viz_fields_.get() : &empty;
     v.threshold = scene_.output.arrival_threshold;
     v.horizon = horizon_;
     v.vents = viz_vents_;

@@ -30,6 +30,8 @@ TEST(Contours, ConeGivesOneClosedCircle) {
   EXPECT_TRUE(lines[0].closed());
   for (const Vec2& p : lines[0].points) EXPECT_NEAR(std::hypot(p.x, p.y), 20.0, 0.05);  // chord error < 1/(8 r)
   EXPECT_NEAR(lines[0].length(), 2 * M_PI * 20.0, 0.01 * 2 * M_PI * 20.0);
+  const Vec2 at = labelPoint(isolines(g, 20.0));
+  EXPECT_NEAR(std::hypot(at.x, at.y), 20.0, 0.05) << "the label sits on the line";
 }
 
 TEST(Contours, PlaneGivesOneOpenStraightLine) {

@@ -27,6 +27,13 @@ TEST(ColourMap, LavaPaletteIsRedDominantAndBrightensWithThickness) {
   EXPECT_DOUBLE_EQ(niceScaleTop(3.7), 5.0);
   EXPECT_DOUBLE_EQ(niceScaleTop(0.012), 0.02);
   EXPECT_DOUBLE_EQ(niceScaleTop(20.0), 20.0);
+  RasterGeometry g;
+  g.cols = 2;
+  g.rows = 1;
+  Grid<float> h(g);
+  h.at(0, 0) = 3.2f;
+  h.at(1, 0) = NAN;
+  EXPECT_DOUBLE_EQ(thicknessScaleTop(h), 5.0) << "NaN cells are no data, not the peak";
 }
 
 TEST(ColourMap, HillshadeLightsSlopesFacingTheNorthWest) {

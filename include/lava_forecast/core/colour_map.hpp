@@ -18,6 +18,8 @@ Rgb thicknessColour(double h, double h_max);
 
 /// Round top of a colour scale for thicknesses up to h [m]: 1, 2 or 5 x 10^n, at least h.
 double niceScaleTop(double h);
+/// niceScaleTop of a thickness raster's largest finite value [m]: the scale every picture of it uses.
+double thicknessScaleTop(const Grid<float>& thickness);
 
 /// Hillshade [0, 1] of cell (c, r): light from the north-west (azimuth 315 deg), 45 deg above the horizon,
 /// with Horn's 3 x 3 gradient. Neighbours with no data (or off the grid) count as the cell itself; a cell with

@@ -22,6 +22,12 @@ struct Polyline {
 /// time, lava never came), so lines stop at nodata. Saddles are resolved by the square's mean value.
 std::vector<Polyline> isolines(const Grid<float>& grid, double level);
 
+/// Where a set of isolines is labelled: the middle point of its longest line. `lines` must not be empty.
+Vec2 labelPoint(const std::vector<Polyline>& lines);
+
+/// Isochrones a picture draws at most (rviz markers and PNG maps alike).
+constexpr int kMaxIsochrones = 8;
+
 /// Round levels for isochrones up to `t_max` [s]: the smallest clock-friendly step (1, 2, 5, 10, 15, 30 s or
 /// min, 1, 2, 3, 6, 12 h, whole days) that gives at most `max_levels` levels. Empty for t_max <= 0.
 std::vector<double> roundLevels(double t_max, int max_levels);
