@@ -101,6 +101,25 @@ target_link_libraries(lava_validation PUBLIC lava_core)
 target_compile_options(lava_validation PRIVATE -Wall -Wextra)
 
 # ---------------------------------------------------------------- I/O and CLI --------------------------------
+# A fuzz target of a decoder of outside data (test/fuzz/fuzz_NAME.cpp, issue 10), linked to the given libraries.
+# The ordinary build replays its seed corpus through the same entry point (ctest label "fuzz"); LAVA_FUZZ also
+# builds the libFuzzer binary fuzz_NAME.
+function(lava_add_fuzz_target name)
+  set(src ${CMAKE_CURRENT_SOURCE_DIR}/test/fuzz/fuzz_${name}.cpp)
+  add_executable(fuzz_${name}_replay ${src} ${CMAKE_CURRENT_SOURCE_DIR}/test/fuzz/replay_main.cpp)
+  target_link_libraries(fuzz_${name}_replay PRIVATE ${ARGN})
+  if(LAVA_BUILD_TESTS)
+    enable_testing()
+    add_test(NAME fuzz_corpus_${name} COMMAND fuzz_${name}_replay ${CMAKE_CURRENT_SOURCE_DIR}/test/fuzz/corpus/${name})
+    set_tests_properties(fuzz_corpus_${name} PROPERTIES LABELS fuzz TIMEOUT 300)
+  endif()
+  if(LAVA_FUZZ)
+    add_executable(fuzz_${name} ${src})
+    target_link_libraries(fuzz_${name} PRIVATE ${ARGN})
+    target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)
+  endif()
+endfunction()
+
 set(LAVA_HAVE_IO OFF)
 if(LAVA_WITH_GDAL)
   find_package(GDAL QUIET)
@@ -131,21 +150,8 @@ if(LAVA_HAVE_IO)
   add_executable(lava_sim src/cli/lava_sim.cpp)
   target_link_libraries(lava_sim PRIVATE lava_io)
 
-  # Fuzz targets of every decoder of outside data (test/fuzz, issue 10). The ordinary build replays their seed
-  # corpus through the same entry points (ctest label "fuzz"); LAVA_FUZZ builds the libFuzzer binaries.
   foreach(t scene_yaml ascii_grid raster)
-    add_executable(fuzz_${t}_replay test/fuzz/fuzz_${t}.cpp test/fuzz/replay_main.cpp)
-    target_link_libraries(fuzz_${t}_replay PRIVATE lava_io)
-    if(LAVA_BUILD_TESTS)
-      enable_testing()
-      add_test(NAME fuzz_corpus_${t} COMMAND fuzz_${t}_replay ${CMAKE_CURRENT_SOURCE_DIR}/test/fuzz/corpus/${t})
-      set_tests_properties(fuzz_corpus_${t} PROPERTIES LABELS fuzz TIMEOUT 300)
-    endif()
-    if(LAVA_FUZZ)
-      add_executable(fuzz_${t} test/fuzz/fuzz_${t}.cpp)
-      target_link_libraries(fuzz_${t} PRIVATE lava_io)
-      target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)
-    endif()
+    lava_add_fuzz_target(${t} lava_io)
   endforeach()
 endif()
 

@@ -3,7 +3,7 @@
 // lie from the CPU's. Reads the bundled ESRI ASCII copy of the DEM, so it needs neither GDAL nor ROS (the GPU
 // machine has neither). A benchmark: it prints what it measured and asserts nothing.
 //
-//   lava_scene_bench [--duration S] [--spacing M] [--backends cuda,cpu] [--dem FILE.asc]
+//   lava_scene_bench [--duration S] [--spacing M] [--max-kernel-ratio R] [--backends cuda,cpu] [--dem FILE.asc]
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -31,7 +31,7 @@ struct Result {
 
 /// The default scene's vent and lava (config/scenes/st_helens.yaml), built in code: the YAML reader is in the
 /// GDAL-side I/O library.
-Scene defaultScene(double duration, double spacing, Backend backend) {
+Scene defaultScene(double duration, double spacing, double kernel_ratio, Backend backend) {
   Scene s;
   s.lava.density = 2600.0;
   s.lava.viscosity = 1000.0;
@@ -39,6 +39,7 @@ Scene defaultScene(double duration, double spacing, Backend backend) {
   s.vents.push_back({"crater_floor", {562650.0, 5116370.0}, RateSchedule::constant(50.0, 0.0, 21600.0)});
   s.solver.backend = backend;
   s.solver.particle_spacing = spacing;
+  if (kernel_ratio > 0) s.solver.max_kernel_ratio = kernel_ratio;
   s.output.arrival_threshold = 0.1;
   return s;
 }
@@ -55,16 +56,18 @@ double maxAbsDiff(const Grid<float>& a, const Grid<float>& b) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  double duration = 21600.0, spacing = 0.0;
+  double duration = 21600.0, spacing = 0.0, kernel_ratio = 0.0;
   std::string backends = "cuda,cpu";
   std::string dem = std::string(LAVA_SOURCE_DIR) + "/data/mount_st_helens_1980_30m/mount_st_helens_30m_crop_nodata_free.asc";
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--duration") && i + 1 < argc) duration = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--spacing") && i + 1 < argc) spacing = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--max-kernel-ratio") && i + 1 < argc) kernel_ratio = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--backends") && i + 1 < argc) backends = argv[++i];
     else if (!std::strcmp(argv[i], "--dem") && i + 1 < argc) dem = argv[++i];
     else {
-      std::fprintf(stderr, "usage: %s [--duration S] [--spacing M] [--backends cuda,cpu] [--dem FILE.asc]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--duration S] [--spacing M] [--max-kernel-ratio R] [--backends cuda,cpu] "
+                   "[--dem FILE.asc]\n", argv[0]);
       return 2;
     }
   }
@@ -79,9 +82,9 @@ int main(int argc, char** argv) {
       std::printf("# cuda: skipped (%s)\n", why.c_str());
       continue;
     }
-    ForecastDriver d(terrain, defaultScene(duration, spacing, b));
-    std::printf("# %s: spacing %.2f m, support %.2f m\n", d.solver().name(), d.summary().numerics.spacing,
-                d.summary().numerics.support);
+    ForecastDriver d(terrain, defaultScene(duration, spacing, kernel_ratio, b));
+    std::printf("# %s: spacing %.2f m, support %.2f m, Green support cap %.2f m\n", d.solver().name(),
+                d.summary().numerics.spacing, d.summary().numerics.support, d.summary().numerics.max_green_radius);
     std::fflush(stdout);
     d.run(duration, [](const Progress& p) {
       std::printf("#   sim %7.0f s  particles %zu  speed %.0fx\n", p.sim_time, p.particles, p.speedup());

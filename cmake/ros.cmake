@@ -21,7 +21,7 @@ function(_lava_ros_targets)
     return()
   endif()
   add_library(lava_ros STATIC src/ros/ros_conversions.cpp src/ros/forecast_markers.cpp)
-  target_include_directories(lava_ros PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+  target_include_directories(lava_ros PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR}/src/ros
                              ${CATKIN_DEVEL_PREFIX}/${CATKIN_GLOBAL_INCLUDE_DESTINATION})
   target_include_directories(lava_ros SYSTEM PUBLIC ${catkin_INCLUDE_DIRS})
   target_link_libraries(lava_ros PUBLIC lava_core ${catkin_LIBRARIES})
@@ -34,9 +34,12 @@ function(_lava_ros_targets)
   target_compile_definitions(forecast_node PRIVATE LAVA_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   add_dependencies(forecast_node ${PROJECT_NAME}_generate_messages_cpp)
 
+  foreach(t terrain_msg vent_msg)  # the ROS message decoders; the others are in CMakeLists.txt
+    lava_add_fuzz_target(${t} lava_ros)
+  endforeach()
+
   if(TARGET GTest::gtest_main)
     add_executable(lava_ros_tests test/ros/test_ros_conversions.cpp test/ros/test_forecast_markers.cpp)
-    target_include_directories(lava_ros_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/ros)
     target_link_libraries(lava_ros_tests PRIVATE lava_ros GTest::gtest_main)
     gtest_discover_tests(lava_ros_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS rosconv)
   endif()

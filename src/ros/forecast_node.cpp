@@ -182,6 +182,7 @@ class ForecastNode {
     o.cfl = pnh_.param("solver/cfl", o.cfl);
     o.diffusion_number = pnh_.param("solver/diffusion_number", o.diffusion_number);
     o.relaxation_floor = pnh_.param("solver/relaxation_floor", o.relaxation_floor);
+    o.max_kernel_ratio = pnh_.param("solver/max_kernel_ratio", o.max_kernel_ratio);
     o.max_particles = static_cast<std::size_t>(pnh_.param("solver/max_particles", static_cast<int>(o.max_particles)));
     o.threads = pnh_.param("solver/threads", o.threads);
     scene_.output.arrival_threshold = pnh_.param("arrival_threshold", scene_.output.arrival_threshold);
@@ -276,29 +277,14 @@ class ForecastNode {
         m.info.origin.position.x += tf.getOrigin().x();
         m.info.origin.position.y += tf.getOrigin().y();
       }
-      lava::Grid<double> z = lava::rosconv::elevationFromMsg(m);
-      const lava::RasterGeometry& cur = terrain_->geometry();
-      std::shared_ptr<const lava::Terrain> next;
-      std::string what;
-      if (lava::rosconv::overlaps(cur, z.geo) && !lava::rosconv::covers(z.geo, cur)) {
-        std::size_t changed = 0;
-        lava::Grid<double> merged = lava::rosconv::patchGrid(terrain_->elevation(), z, &changed);
-        next = std::make_shared<const lava::Terrain>(std::move(merged));
-        what = "patch of " + std::to_string(z.geo.cols) + " x " + std::to_string(z.geo.rows) + " cells updated " +
-               std::to_string(changed) + " cells";
-      } else {
-        if (z.geo.crs.empty()) z.geo.crs = cur.crs;
-        next = std::make_shared<const lava::Terrain>(std::move(z));
-        what = "replaced by a " + std::to_string(next->geometry().cols) + " x " +
-               std::to_string(next->geometry().rows) + " grid of " + num(next->geometry().dx) + " m";
-      }
+      lava::rosconv::TerrainUpdate u = lava::rosconv::terrainAfter(*terrain_, m);
       // Active vents must stay on the map.
       lava::Scene s = scene_;
       s.vents.clear();
       for (const auto& kv : vents_) s.vents.push_back({kv.second.id, {kv.second.x, kv.second.y}, lava::RateSchedule::constant(1.0)});
-      lava::validateVents(s, *next);
-      terrain_ = next;
-      ROS_INFO("forecast_node: terrain %s", what.c_str());
+      lava::validateVents(s, *u.terrain);
+      terrain_ = u.terrain;
+      ROS_INFO("forecast_node: terrain %s", u.what.c_str());
       terrain_pub_.publish(lava::rosconv::terrainToMsg(*terrain_, map_frame_, ros::Time::now()));
       publishTerrainMarkers();
       {
@@ -321,34 +307,28 @@ class ForecastNode {
       double t;
       std::string why;
       const std::string who = "vent observation '" + msg->vent_id + "'";
-      if (msg->vent_id.empty()) return reject("vent", "vent_id is empty");
       if (!stampTime(msg->header.stamp, t, why)) return reject("vent", who + ": " + why);
       tf2::Transform tf;
       if (!frameTransform(msg->header.frame_id, tf, why)) return reject("vent", who + ": " + why);
-      const tf2::Vector3 p = tf * tf2::Vector3(msg->position.x, msg->position.y, msg->position.z);
-      if (!std::isfinite(p.x()) || !std::isfinite(p.y())) return reject("vent", who + ": position is not finite");
-      auto it = vents_.find(msg->vent_id);
-      if (!msg->active) {
+      const lava::rosconv::VentReading v = lava::rosconv::ventFromMsg(*msg, tf);
+      auto it = vents_.find(v.id);
+      if (!v.active) {
         if (it == vents_.end()) {
           ROS_WARN("forecast_node: %s: inactive vent that is not erupting, ignored", who.c_str());
           return;
         }
         vents_.erase(it);
-        ROS_INFO("forecast_node: vent '%s' stopped", msg->vent_id.c_str());
+        ROS_INFO("forecast_node: vent '%s' stopped", v.id.c_str());
       } else {
-        if (!std::isfinite(msg->effusion_rate) || msg->effusion_rate < 0)
-          return reject("vent", who + ": effusion rate must be finite and >= 0 m3/s (got " + num(msg->effusion_rate) + ")");
         lava::Scene s = scene_;
-        s.vents = {{msg->vent_id, {p.x(), p.y()}, lava::RateSchedule::constant(msg->effusion_rate)}};
+        s.vents = {{v.id, {v.x, v.y}, lava::RateSchedule::constant(v.rate)}};
         lava::validateVents(s, *terrain_);  // off the map or on nodata: InputError
-        if (it != vents_.end() && it->second.x == p.x() && it->second.y == p.y() &&
-            it->second.rate == msg->effusion_rate) {
+        if (it != vents_.end() && it->second.x == v.x && it->second.y == v.y && it->second.rate == v.rate) {
           ROS_DEBUG("forecast_node: %s: no change", who.c_str());
           return;
         }
-        ROS_INFO("forecast_node: vent '%s' at (%.1f, %.1f): %g m3/s from t = %.3f", msg->vent_id.c_str(), p.x(),
-                 p.y(), msg->effusion_rate, t);
-        vents_[msg->vent_id] = VentObs{msg->vent_id, p.x(), p.y(), msg->effusion_rate, t};
+        ROS_INFO("forecast_node: vent '%s' at (%.1f, %.1f): %g m3/s from t = %.3f", v.id.c_str(), v.x, v.y, v.rate, t);
+        vents_[v.id] = VentObs{v.id, v.x, v.y, v.rate, t};
       }
       {
         std::lock_guard<std::mutex> lk(stats_mutex_);

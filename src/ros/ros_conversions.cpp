@@ -20,6 +20,10 @@ std::string num(double v) {
 RasterGeometry geometryFromInfo(const nav_msgs::MapMetaData& info) {
   if (info.width == 0 || info.height == 0)
     throw InputError("map is empty (" + std::to_string(info.width) + " x " + std::to_string(info.height) + " cells)");
+  constexpr uint32_t kMaxSide = std::numeric_limits<int>::max();
+  if (info.width > kMaxSide || info.height > kMaxSide)
+    throw InputError("map of " + std::to_string(info.width) + " x " + std::to_string(info.height) +
+                     " cells: a side exceeds " + std::to_string(kMaxSide) + " cells");
   if (!std::isfinite(info.resolution) || !(info.resolution > 0))
     throw InputError("map resolution must be a positive number of metres per cell (got " + num(info.resolution) + ")");
   const auto& p = info.origin.position;
@@ -112,6 +116,41 @@ lava_forecast::TerrainMap terrainToMsg(const Terrain& t, const std::string& fram
   m.elevation = toRosOrder(t.elevation());
   m.crs = t.geometry().crs;
   return m;
+}
+
+TerrainUpdate terrainAfter(const Terrain& current, const lava_forecast::TerrainMap& m) {
+  Grid<double> z = elevationFromMsg(m);
+  const RasterGeometry& cur = current.geometry();
+  TerrainUpdate u;
+  if (overlaps(cur, z.geo) && !covers(z.geo, cur)) {
+    std::size_t changed = 0;
+    u.terrain = std::make_shared<const Terrain>(patchGrid(current.elevation(), z, &changed));
+    u.what = "patch of " + std::to_string(z.geo.cols) + " x " + std::to_string(z.geo.rows) + " cells updated " +
+             std::to_string(changed) + " cells";
+  } else {
+    if (z.geo.crs.empty()) z.geo.crs = cur.crs;
+    u.terrain = std::make_shared<const Terrain>(std::move(z));
+    const RasterGeometry& g = u.terrain->geometry();
+    u.what = "replaced by a " + std::to_string(g.cols) + " x " + std::to_string(g.rows) + " grid of " + num(g.dx) + " m";
+  }
+  return u;
+}
+
+VentReading ventFromMsg(const lava_forecast::VentObservation& m, const tf2::Transform& to_map) {
+  if (m.vent_id.empty()) throw InputError("vent_id is empty");
+  const tf2::Vector3 p = to_map * tf2::Vector3(m.position.x, m.position.y, m.position.z);
+  if (!std::isfinite(p.x()) || !std::isfinite(p.y())) throw InputError("position is not finite");
+  VentReading v;
+  v.id = m.vent_id;
+  v.x = p.x();
+  v.y = p.y();
+  v.active = m.active;
+  if (m.active) {
+    if (!std::isfinite(m.effusion_rate) || m.effusion_rate < 0)
+      throw InputError("effusion rate must be finite and >= 0 m3/s (got " + num(m.effusion_rate) + ")");
+    v.rate = m.effusion_rate;
+  }
+  return v;
 }
 
 bool overlaps(const RasterGeometry& a, const RasterGeometry& b) {

@@ -5,14 +5,17 @@
 // lower-left (south-west) corner, row 0 = southern row. Every converter here flips the rows.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
 
 #include <lava_forecast/FlowForecast.h>
 #include <lava_forecast/TerrainMap.h>
+#include <lava_forecast/VentObservation.h>
 #include <nav_msgs/MapMetaData.h>
 #include <nav_msgs/OccupancyGrid.h>
 #include <ros/time.h>
+#include <tf2/LinearMath/Transform.h>
 
 #include "lava_forecast/core/forecast_driver.hpp"
 #include "lava_forecast/core/raster.hpp"
@@ -39,6 +42,26 @@ Grid<double> elevationFromMsg(const lava_forecast::TerrainMap& m);
 /// Terrain(elevationFromMsg(m)).
 Terrain terrainFromMsg(const lava_forecast::TerrainMap& m);
 lava_forecast::TerrainMap terrainToMsg(const Terrain& t, const std::string& frame, const ros::Time& stamp);
+
+/// What a TerrainMap, already in the map frame, makes of the current terrain: a patch merged into it (patchGrid)
+/// where the map overlaps it without covering it, else a replacement, which inherits the current CRS when it
+/// names none. Throws InputError as elevationFromMsg does. `what` says which, for the log.
+struct TerrainUpdate {
+  std::shared_ptr<const Terrain> terrain;
+  std::string what;
+};
+TerrainUpdate terrainAfter(const Terrain& current, const lava_forecast::TerrainMap& m);
+
+/// One vent observation, checked and moved into the map frame.
+struct VentReading {
+  std::string id;
+  double x = 0, y = 0;  ///< position in the map frame [m]
+  double rate = 0;      ///< effusion rate [m3/s]; 0 for an inactive vent
+  bool active = true;
+};
+/// Throws InputError naming the problem: an empty vent_id, a position that is not finite in the map frame, or an
+/// active vent's effusion rate that is not finite and >= 0. Whether the vent lies on the map is validateVents'.
+VentReading ventFromMsg(const lava_forecast::VentObservation& m, const tf2::Transform& to_map);
 
 /// Positive-area intersection of the two extents / `outer` covers `inner` entirely.
 bool overlaps(const RasterGeometry& a, const RasterGeometry& b);

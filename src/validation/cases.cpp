@@ -9,6 +9,7 @@
 #include <cstdarg>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <functional>
 #include <memory>
 #include <stdexcept>
@@ -46,7 +47,7 @@ Scene scene(const Variant& v, double density, double viscosity, double spacing, 
   s.solver.kernel = v.kernel;
   s.solver.particle_spacing = spacing;
   s.solver.reference_thickness = h_ref;
-  if (v.full_kernel) s.solver.max_kernel_ratio = 100;  // the largest allowed: in these cases only the tail cuts
+  if (v.kernel_cap > 0) s.solver.max_kernel_ratio = v.kernel_cap;
   s.solver.cfl *= v.step_scale;
   s.solver.diffusion_number *= v.step_scale;
   return s;
@@ -231,7 +232,7 @@ CaseResult damBreak(int level, const Variant& v) {
 // ---- C4: Nusselt flow fed by a row of vents across a strip periodic in y, measured mid-slope at steady state.
 CaseResult nusselt(int level, const Variant& v) {
   const double rho = 2600, mu = 1000, c = rho * 9.81 / (3 * mu), tanb = std::tan(10 * M_PI / 180), q = 0.5;
-  const double hn = nusseltThickness(c, q, tanb), un = q / hn, t1 = std::getenv("T1") ? std::atof(std::getenv("T1")) : 300;
+  const double hn = nusseltThickness(c, q, tanb), un = q / hn, t1 = 300;
   const double a = 2.0 / levelFactor(level), cell = 4 * a, W = 16 * a;
   const int cols = static_cast<int>(std::ceil(100.0 / cell));
   const double L = cols * cell;
@@ -411,12 +412,13 @@ std::shared_ptr<Terrain> analyticTerrain(int cols, int rows, double cell, double
 
 std::string Variant::name() const {
   std::string s = toString(velocity);
-  if (velocity == VelocityModel::Green) s += std::string("-") + toString(kernel) + (full_kernel ? "-full" : "");
-  if (step_scale != 1.0) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "-dt%g", step_scale);
-    s += buf;
+  char buf[32];
+  if (velocity == VelocityModel::Green) {
+    s += std::string("-") + toString(kernel);
+    if (kernel_cap == kFullKernel) s += "-full";
+    else if (kernel_cap > 0) s += (std::snprintf(buf, sizeof buf, "-cap%g", kernel_cap), buf);
   }
+  if (step_scale != 1.0) s += (std::snprintf(buf, sizeof buf, "-dt%g", step_scale), buf);
   return s + "-" + toString(backend);
 }
 
@@ -426,16 +428,20 @@ Variant parseVariant(const std::string& s) {
   if (has("local")) v.velocity = VelocityModel::Local;
   else if (!has("green")) throw std::invalid_argument("variant '" + s + "': say green or local");
   v.kernel = has("series") ? KernelKind::Series : KernelKind::Exact;
-  v.full_kernel = has("full");
   v.backend = has("cuda") ? Backend::Cuda : Backend::Cpu;
-  const std::size_t dt = s.find("-dt");
-  if (dt != std::string::npos) {
+  // The number after `key` in s, when s has it; `ok` says which values the key takes.
+  const auto number = [&](const char* key, double& out, bool (*ok)(double), const char* which) {
+    const std::size_t at = s.find(key);
+    if (at == std::string::npos) return;
+    const char* from = s.c_str() + at + std::strlen(key);
     char* end = nullptr;
-    v.step_scale = std::strtod(s.c_str() + dt + 3, &end);
-    if (end == s.c_str() + dt + 3 || !(v.step_scale > 0 && v.step_scale <= 1))
-      throw std::invalid_argument("variant '" + s + "': -dtX needs 0 < X <= 1 (a fraction of the controller's step)");
-  }
-  if (v.velocity == VelocityModel::Local && (has("series") || has("full")))
+    out = std::strtod(from, &end);
+    if (end == from || !ok(out)) throw std::invalid_argument("variant '" + s + "': " + key + "X needs " + which);
+  };
+  number("-dt", v.step_scale, [](double x) { return x > 0 && x <= 1; }, "0 < X <= 1 (a fraction of the controller's step)");
+  number("-cap", v.kernel_cap, [](double x) { return x >= 1 && x <= Variant::kFullKernel; }, "1 <= X <= 100 (solver.max_kernel_ratio)");
+  if (has("full")) v.kernel_cap = Variant::kFullKernel;
+  if (v.velocity == VelocityModel::Local && (has("series") || v.kernel_cap > 0))
     throw std::invalid_argument("variant '" + s + "': the local model has no kernel to choose");
   return v;
 }
@@ -468,7 +474,7 @@ const CaseInfo& caseInfo(const std::string& id) {
 
 CaseResult runCase(const std::string& id, int level, const Variant& v) {
   caseInfo(id);
-  if (level < 0 || level >= kLevels) throw std::invalid_argument("level must be 0.." + std::to_string(kLevels - 1));
+  if (level < 0 || level > kMaxLevel) throw std::invalid_argument("level must be 0.." + std::to_string(kMaxLevel));
   CaseResult r = id == "1"    ? spreadingVolume(level, v)
                  : id == "2"  ? spreadingFlux(level, v)
                  : id == "3"  ? damBreak(level, v)

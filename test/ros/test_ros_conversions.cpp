@@ -94,6 +94,61 @@ TEST(RosConversions, BadMapsAreRejected) {
   m.info.width = 0;
   m.elevation.clear();
   EXPECT_THROW(rc::elevationFromMsg(m), lava::InputError);
+  m = map3x2();  // a side that does not fit an int, with a length that matches modulo 2^32
+  m.info.width = 0x80000000u;
+  m.info.height = 1;
+  EXPECT_THROW(rc::elevationFromMsg(m), lava::InputError);
+}
+
+TEST(RosConversions, TerrainAfterPatchesOrReplaces) {
+  const lava::Terrain base(rc::elevationFromMsg(map3x2()));  // x 100..130, y 200..220
+  lava_forecast::TerrainMap patch = map3x2();
+  patch.info.width = patch.info.height = 1;
+  patch.info.origin.position.x = 110.0;  // over the middle southern cell
+  patch.elevation = {50};
+  const rc::TerrainUpdate p = rc::terrainAfter(base, patch);
+  EXPECT_EQ(p.terrain->geometry().cols, 3);
+  EXPECT_DOUBLE_EQ(p.terrain->elevation().at(1, 1), 50.0);
+  EXPECT_DOUBLE_EQ(p.terrain->elevation().at(0, 1), 1.0);
+  EXPECT_NE(p.what.find("updated 1 cells"), std::string::npos) << p.what;
+
+  lava_forecast::TerrainMap wide = map3x2();  // covers the base: a replacement, which keeps the base's CRS
+  wide.info.origin.position.x = 0.0;
+  wide.info.width = 20;
+  wide.elevation.assign(40, 7.0f);
+  wide.crs.clear();
+  const rc::TerrainUpdate r = rc::terrainAfter(base, wide);
+  EXPECT_EQ(r.terrain->geometry().cols, 20);
+  EXPECT_EQ(r.terrain->geometry().crs, "EPSG:26710");
+  EXPECT_NE(r.what.find("replaced"), std::string::npos) << r.what;
+}
+
+TEST(RosConversions, VentReadingsAreCheckedAndMovedIntoTheMapFrame) {
+  lava_forecast::VentObservation v;
+  v.vent_id = "crater";
+  v.position.x = 1.0;
+  v.position.y = 2.0;
+  v.effusion_rate = 20.0;
+  v.active = true;
+  const tf2::Transform shift(tf2::Quaternion::getIdentity(), tf2::Vector3(100.0, 200.0, 0.0));
+  const rc::VentReading r = rc::ventFromMsg(v, shift);
+  EXPECT_DOUBLE_EQ(r.x, 101.0);
+  EXPECT_DOUBLE_EQ(r.y, 202.0);
+  EXPECT_DOUBLE_EQ(r.rate, 20.0);
+  const tf2::Transform id = tf2::Transform::getIdentity();
+  for (double bad : {-1.0, std::nan(""), std::numeric_limits<double>::infinity()}) {
+    lava_forecast::VentObservation b = v;
+    b.effusion_rate = bad;
+    EXPECT_THROW(rc::ventFromMsg(b, id), lava::InputError) << bad;
+    b.active = false;  // a stopped vent's rate is not read
+    EXPECT_FALSE(rc::ventFromMsg(b, id).active);
+  }
+  lava_forecast::VentObservation b = v;
+  b.vent_id.clear();
+  EXPECT_THROW(rc::ventFromMsg(b, id), lava::InputError);
+  b = v;
+  b.position.y = std::nan("");
+  EXPECT_THROW(rc::ventFromMsg(b, id), lava::InputError);
 }
 
 TEST(RosConversions, OccupancyFromThickness) {

@@ -49,7 +49,7 @@ struct SolverOptions {
   double reference_thickness = 0.0; ///< thickness a particle of the nominal spacing represents [m]; 0 = auto
   double smoothing_ratio = 2.5;     ///< eta: thickness-kernel support radius / local spacing sqrt(V/h) [-]
   double kernel_tail = 1e-3;        ///< Green-kernel mass left out by truncation, kR K1(kR) [-]
-  double max_kernel_ratio = 3.0;    ///< largest Green support radius / thickness support radius [-]
+  double max_kernel_ratio = 10.0;   ///< largest Green support radius / thickness support radius [-] (docs/method.md)
   double cfl = 0.25;                ///< advection: fraction of the local spacing a particle moves per step [-]
   double diffusion_number = 0.2;    ///< fraction of the explicit diffusive limit used per step [-]
   double min_thickness = 1e-3;      ///< floor of h in k = sqrt(alpha)/h and in ubar = q/h [m]

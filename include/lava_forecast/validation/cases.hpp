@@ -29,12 +29,14 @@ struct Variant {
   VelocityModel velocity = VelocityModel::Green;
   KernelKind kernel = KernelKind::Exact;
   Backend backend = Backend::Cpu;
-  /// The Green support cut only by the tail tolerance, not capped at max_kernel_ratio x the thickness support
-  /// (the product's default cap keeps neighbour counts bounded where the kernel is resolved, kR >> dx).
-  bool full_kernel = false;
+  /// solver.max_kernel_ratio [-]; 0 keeps the product's default. kFullKernel (the largest allowed) leaves the
+  /// Green support cut only by the tail tolerance ("-full"); other values are named "-capN".
+  double kernel_cap = 0;
+  static constexpr double kFullKernel = 100;
   /// Multiplies the step controller's cfl and diffusion number [-], to measure the time-stepping error.
   double step_scale = 1.0;
-  std::string name() const;  ///< e.g. "green-exact-cpu", "green-exact-full-cpu", "local-cpu", "local-dt0.25-cpu"
+  /// e.g. "green-exact-cpu", "green-exact-full-cpu", "green-exact-cap6-cpu", "local-cpu", "local-dt0.25-cpu"
+  std::string name() const;
 };
 /// Parses "green-exact-cpu", "green-series-full-cuda", "local-cpu", ... Throws std::invalid_argument.
 Variant parseVariant(const std::string& s);
@@ -66,8 +68,10 @@ const CaseInfo& caseInfo(const std::string& id);  ///< throws std::invalid_argum
 
 /// Resolution levels 0 .. kLevels-1: each halves the area per particle (about 250 * 2^level particles for the
 /// cases with a volume; the planar cases refine their spacing by sqrt(2)). kDefaultLevel is the resolution the
-/// product picks by itself (deriveNumerics aims at about 1000 particles per flow).
+/// product picks by itself (deriveNumerics aims at about 1000 particles per flow). The sweep runs 0 .. kLevels-1;
+/// levels up to kMaxLevel can be asked for (lava_validate --levels) to look at the asymptotic range.
 constexpr int kLevels = 5;
+constexpr int kMaxLevel = 8;
 constexpr int kDefaultLevel = 2;
 
 /// Runs one case. Throws std::invalid_argument for an unknown case or level, InputError when the variant's

@@ -1,0 +1,36 @@
+#!/usr/bin/env python3
+# Writes the seed corpus of the ROS message fuzz targets (test/fuzz/corpus/{terrain_msg,vent_msg}) from a built
+# devel space: run from the repository root after ./scripts/test has built it.
+import io, math, sys
+sys.path.insert(0, 'build/release/devel/lib/python3/dist-packages')
+from lava_forecast.msg import TerrainMap, VentObservation
+def save(path, m):
+    b = io.BytesIO(); m.serialize(b); open(path, 'wb').write(b.getvalue())
+def terrain(w, h, res, x0, y0, f, crs=''):
+    m = TerrainMap(); m.header.frame_id = 'map'; m.info.width = w; m.info.height = h; m.info.resolution = res
+    m.info.origin.position.x = x0; m.info.origin.position.y = y0; m.info.origin.orientation.w = 1.0
+    m.elevation = [f(c, r) for r in range(h) for c in range(w)]; m.crs = crs; return m
+d = 'test/fuzz/corpus/terrain_msg/'
+save(d + 'patch_4x4', terrain(4, 4, 10.0, 100.0, 100.0, lambda c, r: 450.0 + c + r))
+save(d + 'replace_covering', terrain(8, 8, 50.0, -20.0, -20.0, lambda c, r: 400.0 - c, 'EPSG:32610'))
+save(d + 'patch_nan_cells', terrain(3, 3, 10.0, 150.0, 150.0, lambda c, r: float('nan') if c == r else 480.0))
+save(d + 'all_nan', terrain(2, 2, 10.0, 0.0, 0.0, lambda c, r: float('nan')))
+save(d + 'infinite_cell', terrain(2, 2, 10.0, 0.0, 0.0, lambda c, r: float('inf') if c else 1.0))
+save(d + 'off_the_map', terrain(3, 3, 10.0, 5000.0, 5000.0, lambda c, r: 1.0))
+save(d + 'vent_on_nodata', terrain(64, 64, 5.0, 0.0, 0.0, lambda c, r: float('nan') if abs(c - 32) < 3 and abs(r - 32) < 3 else 1.0))
+m = terrain(3, 3, 10.0, 0.0, 0.0, lambda c, r: 1.0); m.elevation = m.elevation[:5]; save(d + 'short_elevation', m)
+m = terrain(3, 3, 0.0, 0.0, 0.0, lambda c, r: 1.0); save(d + 'zero_resolution', m)
+m = terrain(3, 3, 10.0, 0.0, 0.0, lambda c, r: 1.0); m.info.origin.orientation.z = 0.7; save(d + 'rotated', m)
+d = 'test/fuzz/corpus/vent_msg/'
+def vent(i, x, y, q, active=True, frame='map'):
+    v = VentObservation(); v.header.frame_id = frame; v.vent_id = i; v.position.x = x; v.position.y = y
+    v.effusion_rate = q; v.effusion_rate_stddev = 0.1 * q if math.isfinite(q) else 0.0; v.temperature = 1400.0
+    v.active = active; return v
+save(d + 'crater', vent('crater', 160.0, 160.0, 20.0))
+save(d + 'stopped', vent('crater', 160.0, 160.0, 0.0, False))
+save(d + 'negative_rate', vent('crater', 160.0, 160.0, -1.0))
+save(d + 'nan_rate', vent('crater', 160.0, 160.0, float('nan')))
+save(d + 'off_the_map', vent('flank', -100.0, 50.0, 5.0))
+save(d + 'on_nodata', vent('corner', 5.0, 315.0, 5.0))
+save(d + 'empty_id', vent('', 160.0, 160.0, 5.0))
+save(d + 'infinite_position', vent('x', float('inf'), 0.0, 5.0))
