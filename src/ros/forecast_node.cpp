@@ -61,7 +61,9 @@ struct VentObs {
 struct Event {
   enum Kind { Terrain, Vents, Reset } kind = Vents;
   double t = 0;  ///< ROS time [s]
-  std::shared_ptr<const lava::Terrain> terrain;
+  /// The map as it arrived (a patch or a replacement, in the map frame): the worker merges it into its own
+  /// terrain. Not the merged terrain, so that a backlog of events holds patches, not copies of the whole DEM.
+  std::shared_ptr<const lava::Grid<double>> map;
   std::vector<VentObs> vents;  ///< every active vent after the observation
 };
 
@@ -277,7 +279,8 @@ class ForecastNode {
         m.info.origin.position.x += tf.getOrigin().x();
         m.info.origin.position.y += tf.getOrigin().y();
       }
-      lava::rosconv::TerrainUpdate u = lava::rosconv::terrainAfter(*terrain_, m);
+      auto map = std::make_shared<const lava::Grid<double>>(lava::rosconv::elevationFromMsg(m));
+      lava::rosconv::TerrainUpdate u = lava::rosconv::terrainAfter(*terrain_, *map);
       // Active vents must stay on the map.
       lava::Scene s = scene_;
       s.vents.clear();
@@ -294,7 +297,7 @@ class ForecastNode {
       Event e;
       e.kind = Event::Terrain;
       e.t = t;
-      e.terrain = terrain_;
+      e.map = std::move(map);
       push(std::move(e), "terrain");
     } catch (const lava::InputError& e) {
       reject("terrain", e.what());
@@ -481,8 +484,9 @@ class ForecastNode {
         try {
           lava::Scene s = scene_;
           s.vents = driverVents(worker_vents_);
-          lava::validateVents(s, *e.terrain);
-          worker_terrain_ = e.terrain;
+          lava::rosconv::TerrainUpdate u = lava::rosconv::terrainAfter(*worker_terrain_, *e.map);
+          lava::validateVents(s, *u.terrain);
+          worker_terrain_ = u.terrain;
           if (pristine()) rebuild(std::max(e.t, nowcastRosTime()));
           else nowcast_->setTerrain(worker_terrain_);
         } catch (const lava::InputError& err) {

@@ -119,7 +119,10 @@ lava_forecast::TerrainMap terrainToMsg(const Terrain& t, const std::string& fram
 }
 
 TerrainUpdate terrainAfter(const Terrain& current, const lava_forecast::TerrainMap& m) {
-  Grid<double> z = elevationFromMsg(m);
+  return terrainAfter(current, elevationFromMsg(m));
+}
+
+TerrainUpdate terrainAfter(const Terrain& current, Grid<double> z) {
   const RasterGeometry& cur = current.geometry();
   TerrainUpdate u;
   if (overlaps(cur, z.geo) && !covers(z.geo, cur)) {

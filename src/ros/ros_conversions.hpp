@@ -51,6 +51,8 @@ struct TerrainUpdate {
   std::string what;
 };
 TerrainUpdate terrainAfter(const Terrain& current, const lava_forecast::TerrainMap& m);
+/// The same from an elevation grid already checked by elevationFromMsg.
+TerrainUpdate terrainAfter(const Terrain& current, Grid<double> z);
 
 /// One vent observation, checked and moved into the map frame.
 struct VentReading {

@@ -201,7 +201,9 @@ TEST_P(CudaBothModels, UniformSheetOnAnInclineAgreesWithTheCpu) {
   const double V0 = cpu.residentVolume();
   EXPECT_NEAR(gpu.residentVolume(), V0, 1e-12 * V0);
   const double u_nusselt = 2600.0 * 9.81 * h0 * h0 * tanb / (3 * mu);
-  const double t_end = 60.0 / u_nusselt;  // the sheet moves ~60 m: its front leaves the map at x = 120
+  // The front, at x = 60, reaches the low edge at x = 120 after about 100 m of the Nusselt speed: on the CPU it is
+  // at 107 m after 60 (the sheet thins as it stretches) and 6% of the volume has left after 100.
+  const double t_end = 100.0 / u_nusselt;
   for (double time : {0.5 * t_end, t_end}) {
     cpu.advance(time);
     gpu.advance(time);
@@ -218,7 +220,8 @@ TEST_P(CudaBothModels, UniformSheetOnAnInclineAgreesWithTheCpu) {
     gpu.depositVolume(t->geometry(), vg);
     EXPECT_LT(maxAbsDiff(vc, vg), 0.1 * h0) << "t = " << time;  // cell area 1 m2: volume = thickness
   }
-  EXPECT_GT(gpu.outflowVolume(), 0.0) << "the sheet must reach the low edge";
+  EXPECT_GT(cpu.outflowVolume(), 0.01 * V0) << "the sheet must reach the low edge";
+  EXPECT_GT(gpu.outflowVolume(), 0.01 * V0) << "the sheet must reach the low edge";
 }
 
 TEST(CudaSolver, VolumeConservedWithOutflowAtEdgesAndNodata) {
