@@ -614,6 +614,12 @@ class ForecastNode {
       viz_vents_.clear();
       for (const auto& kv : vents_) viz_vents_.push_back({kv.second.id, {kv.second.x, kv.second.y}, kv.second.rate});
     }
+    // Vents may come at 10 Hz, and each rebuild copies the lava surface mesh: at most one rebuild a second from
+    // here. Nothing is lost by skipping one: every accepted observation also asks for a forecast, whose markers
+    // carry the vents as they are then.
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_vent_markers_ < std::chrono::seconds(1)) return;
+    last_vent_markers_ = now;
     publishMarkers();
   }
 
@@ -739,6 +745,7 @@ class ForecastNode {
   std::thread worker_;
   std::unique_ptr<lava::ForecastDriver> nowcast_;
   std::shared_ptr<const lava::Terrain> worker_terrain_;
+  std::chrono::steady_clock::time_point last_vent_markers_;  ///< spinner thread only
   std::vector<VentObs> worker_vents_;
   double epoch_ = 0.0;  ///< ROS time of the nowcast's time 0 [s]
   std::string last_build_log_;

@@ -137,7 +137,9 @@ class BadInputs(NodeTest):
         for _ in range(int(10 * rate)):
             pub.publish(flood)
             time.sleep(0.1 / rate)
-        self.assertLess(time.time() - t0, 2.0, 'the flood took too long to send')
+        # Nominally 1 s. The token bucket admits at most rate * (T + 1) of the 10 * rate maps sent in T seconds, so
+        # any T under 9 s still floods it; 5 s leaves room for a busy 2-core machine (2.09 s was seen once).
+        self.assertLess(time.time() - t0, 5.0, 'the flood took too long to send')
         h.wait(lambda: h.diag_int('terrain maps dropped (flood)') > dropped, 10, 'dropped terrain maps in diagnostics')
         self.assertGreater(h.diag_int(TERRAIN), before)
         n = h.count()
