@@ -48,12 +48,17 @@ void KedadryCordonnier2024Cpu::setTerrain(std::shared_ptr<const Terrain> terrain
 }
 
 void KedadryCordonnier2024Cpu::addParticles(const std::vector<Vec2>& pos, const std::vector<double>& vol) {
-  for (std::size_t i = 0; i < pos.size(); ++i) p_.push(pos[i].x, pos[i].y, vol[i]);
+  for (std::size_t i = 0; i < pos.size(); ++i) {
+    p_.push(pos[i].x, pos[i].y, vol[i]);
+    if (num_.thermal.enabled) p_.T.push_back(num_.thermal.eruption_temperature);
+  }
 }
 
 void KedadryCordonnier2024Cpu::setParticles(const ParticleSet& particles) {
   p_ = particles;
   p_.resize(p_.x.size());  // diagnostics missing from the caller's set start at zero
+  if (!num_.thermal.enabled) p_.T.clear();
+  else if (p_.T.size() != p_.x.size()) p_.T.resize(p_.x.size(), num_.thermal.eruption_temperature);
 }
 
 NeighborGrid::Periodicity KedadryCordonnier2024Cpu::periodicity() const {
@@ -68,10 +73,14 @@ NeighborGrid::Periodicity KedadryCordonnier2024Cpu::periodicity() const {
   return per;
 }
 
-double KedadryCordonnier2024Cpu::computeFields() {
+double KedadryCordonnier2024Cpu::computeFields() { return num_.thermal.enabled ? fields<true>() : fields<false>(); }
+
+template <bool kThermal>
+double KedadryCordonnier2024Cpu::fields() {
   const std::size_t n = p_.size();
   if (n == 0) return kInf;
   area_.resize(n); rs_.resize(n); s_.resize(n); cgx_.resize(n); cgy_.resize(n); gsx_.resize(n); gsy_.resize(n); q0x_.resize(n); q0y_.resize(n); u0_.resize(n);
+  if constexpr (kThermal) mob_.resize(n);
   grid_.build(p_.x.data(), p_.y.data(), n, num_.support, periodicity());
   const Terrain& terrain = *terrain_;
   const double* X = p_.x.data();
@@ -160,9 +169,21 @@ double KedadryCordonnier2024Cpu::computeFields() {
     gsx_[i] = sx;
     gsy_[i] = sy;
     const double h = H[i];
+    // Thermal: the mobility at the particle's temperature, times the Bingham plug factor (PHYSICS.md E4). With a
+    // constant law and no yield strength this is c times 1.0, so the result is bit-identical to the isothermal one.
+    double ci = c;
+    if constexpr (kThermal) {
+      const ThermalOptions& th = num_.thermal;
+      LavaProperties l = num_.lava;
+      l.viscosity = th.viscosity.viscosity(p_.T[i]);
+      const double rho_g = l.density * l.gravity;
+      ci = l.mobility() * rheology::plugFactor(rheology::plugFraction(th.yield.yieldStrength(p_.T[i]), rho_g, h,
+                                                                      std::hypot(sx, sy)));
+      mob_[i] = ci;
+    }
     // 0-th order lubrication flux q0 = -D grad S and speed |ubar0| = D/h |grad S| (PHYSICS.md A), D = c h^3
     // capped by the relaxation floor (docs/method.md, "Time step").
-    const double D = cappedDiffusivity(c * h * h * h, R, num_.relaxation_floor);
+    const double D = cappedDiffusivity(ci * h * h * h, R, num_.relaxation_floor);
     q0x_[i] = -D * sx;
     q0y_[i] = -D * sy;
     u0_[i] = h > 0 ? D / h * std::hypot(sx, sy) : 0.0;
@@ -217,7 +238,7 @@ double KedadryCordonnier2024Cpu::computeFields() {
     // lubrication operator, widened where the Green kernel smooths short waves (docs/method.md, "Time step").
     const double u = std::hypot(ux, uy);
     const double dt_adv = u > 0 ? num_.cfl * std::sqrt(area_[i]) / u : kInf;
-    const double D = cappedDiffusivity(c * h * h * h, rs_[i], num_.relaxation_floor);
+    const double D = cappedDiffusivity((kThermal ? mob_[i] : c) * h * h * h, rs_[i], num_.relaxation_floor);
     const double dt_diff = num_.diffusion_number * (rs_[i] * rs_[i] + 6.25 * l_eff * l_eff) / D;
     dt_min = std::min(dt_min, std::min(dt_adv, dt_diff));
   }
@@ -235,6 +256,7 @@ void KedadryCordonnier2024Cpu::removeOutflow() {
     --n;
     p_.x[i] = p_.x[n]; p_.y[i] = p_.y[n]; p_.volume[i] = p_.volume[n];
     p_.h[i] = p_.h[n]; p_.ux[i] = p_.ux[n]; p_.uy[i] = p_.uy[n]; p_.support[i] = p_.support[n];
+    if (!p_.T.empty()) p_.T[i] = p_.T[n];
   }
   p_.resize(n);
 }
@@ -262,6 +284,7 @@ StepStats KedadryCordonnier2024Cpu::advance(double t_target) {
       p_.x[i] = w.x;
       p_.y[i] = w.y;
     }
+    if (num_.thermal.enabled) cool(dt);
     removeOutflow();
     t_ = dt == remaining ? t_target : t_ + dt;
     ++st.steps;
@@ -273,6 +296,17 @@ StepStats KedadryCordonnier2024Cpu::advance(double t_target) {
   }
   if (st.dt_min == kInf) st.dt_min = 0.0;
   return st;
+}
+
+void KedadryCordonnier2024Cpu::cool(double dt) {
+  // Explicit in time: the cooling time of a column (thousands of seconds for a metre, PHYSICS.md E3) is far
+  // longer than any stable step of the flow. A film at the front, thinner than min_thickness, cools as that
+  // thickness, and nothing cools below the ambient temperature it loses heat to.
+  const rheology::CoolingModel& m = num_.thermal.cooling;
+  const double rho = num_.lava.density, hmin = num_.min_thickness;
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t i = 0; i < static_cast<std::ptrdiff_t>(p_.size()); ++i)
+    p_.T[i] = std::max(m.ambient, p_.T[i] + dt * m.coolingRate(p_.T[i], std::max(p_.h[i], hmin), rho));
 }
 
 std::vector<double> KedadryCordonnier2024Cpu::clearance(const std::vector<Vec2>& points, double radius) const {

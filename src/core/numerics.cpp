@@ -23,6 +23,7 @@ Numerics deriveNumerics(const Scene& scene, const Terrain& terrain) {
   const SolverOptions& o = scene.solver;
   Numerics n;
   n.lava = scene.lava;
+  n.thermal = scene.thermal;
   n.velocity = o.velocity;
   n.kernel = o.kernel;
   n.alpha = o.alpha;

@@ -106,6 +106,21 @@ void validateScene(const Scene& s) {
           "solver.relaxation_floor must be >= 0 [s] (0 = off) or auto");
   require(o.max_particles >= 1, "solver.max_particles must be at least 1");
   require(o.threads >= 0, "solver.threads must be >= 0");
+  if (s.thermal.enabled) {
+    const ThermalOptions& th = s.thermal;
+    const rheology::CoolingModel& c = th.cooling;
+    require(std::isfinite(c.ambient) && c.ambient > 0, "thermal.cooling.ambient must be a positive temperature [K]");
+    require(std::isfinite(th.eruption_temperature) && th.eruption_temperature > c.ambient,
+            "thermal.eruption_temperature must be above the ambient temperature [K]");
+    require(c.emissivity >= 0 && c.emissivity <= 1, "thermal.cooling.emissivity must lie in [0, 1]");
+    require(c.crust_fraction >= 0 && c.crust_fraction <= 1, "thermal.cooling.crust_fraction must lie in [0, 1]");
+    require(c.convection >= 0 && c.ground_conductivity >= 0 && c.basal_layer > 0 && c.heat_capacity > 0,
+            "thermal.cooling: convection and ground conductivity must be >= 0, basal layer and heat capacity > 0");
+    require(th.viscosity.law != rheology::ViscosityLaw::Vft || th.eruption_temperature > th.viscosity.C,
+            "thermal.viscosity: the eruption temperature must lie above the VFT constant C");
+    require(th.viscosity.mu0 > 0 && std::isfinite(th.viscosity.mu0), "thermal.viscosity.mu0 must be positive [Pa s]");
+    require(th.yield.tau0 >= 0 && std::isfinite(th.yield.tau0), "thermal.yield.tau0 must be >= 0 [Pa]");
+  }
   require(s.output.arrival_threshold > 0 && std::isfinite(s.output.arrival_threshold),
           "output.arrival_threshold must be positive [m]");
   require(s.output.monitor_interval >= 0 && std::isfinite(s.output.monitor_interval),

@@ -34,11 +34,12 @@ class SceneParser {
     if (root.IsNull()) throw InputError("empty scene (it needs terrain, vents and duration)" + where(YAML::Mark::null_mark()));
 
     Scene s;
-    const Children top = children(root, "", {"terrain", "vents", "lava", "duration", "solver", "output"});
+    const Children top = children(root, "", {"terrain", "vents", "lava", "thermal", "duration", "solver", "output"});
     terrain(require(top, root, "", "terrain"), s);
     vents(require(top, root, "", "vents"), s);
     s.duration = number(require(top, root, "", "duration"), "duration");
     if (const YAML::Node* n = find(top, "lava")) lava(*n, s.lava);
+    if (const YAML::Node* n = find(top, "thermal")) thermal(*n, s.thermal);
     if (const YAML::Node* n = find(top, "solver")) solver(*n, s.solver);
     if (const YAML::Node* n = find(top, "output")) output(*n, s.output);
 
@@ -217,6 +218,49 @@ class SceneParser {
     if (const YAML::Node* v = find(c, "density")) l.density = number(*v, "lava.density");
     if (const YAML::Node* v = find(c, "viscosity")) l.viscosity = number(*v, "lava.viscosity");
     if (const YAML::Node* v = find(c, "gravity")) l.gravity = number(*v, "lava.gravity");
+  }
+
+  /// Reads the listed (key, member) reals of one block; `block` names it in errors.
+  template <class T, std::size_t N>
+  void reals(const Children& c, const char* block, T& out, const std::pair<const char*, double T::*> (&keys)[N]) const {
+    for (const auto& [key, member] : keys)
+      if (const YAML::Node* v = find(c, key)) out.*member = number(*v, join(block, key));
+  }
+
+  /// The block's presence turns thermal physics on (ThermalOptions), unless it says `enabled: false`.
+  void thermal(const YAML::Node& n, ThermalOptions& th) const {
+    const Children c = children(n, "thermal", {"enabled", "eruption_temperature", "viscosity", "yield", "cooling"});
+    th.enabled = true;
+    if (const YAML::Node* v = find(c, "enabled")) th.enabled = choice<bool>(*v, "thermal.enabled", {{"true", true}, {"false", false}});
+    if (const YAML::Node* v = find(c, "eruption_temperature"))
+      th.eruption_temperature = number(*v, "thermal.eruption_temperature");
+    using namespace rheology;
+    if (const YAML::Node* v = find(c, "viscosity")) {
+      const Children m = children(*v, "thermal.viscosity", {"law", "mu0", "reference_temperature", "b", "A", "B", "C"});
+      if (const YAML::Node* l = find(m, "law"))
+        th.viscosity.law = choice<ViscosityLaw>(*l, "thermal.viscosity.law", {{"constant", ViscosityLaw::Constant},
+                                                {"exponential", ViscosityLaw::Exponential}, {"vft", ViscosityLaw::Vft}});
+      reals(m, "thermal.viscosity", th.viscosity,
+            {{"mu0", &ViscosityModel::mu0}, {"reference_temperature", &ViscosityModel::t_ref}, {"b", &ViscosityModel::b},
+             {"A", &ViscosityModel::A}, {"B", &ViscosityModel::B}, {"C", &ViscosityModel::C}});
+    }
+    if (const YAML::Node* v = find(c, "yield")) {
+      const Children m = children(*v, "thermal.yield", {"law", "tau0", "liquidus"});
+      if (const YAML::Node* l = find(m, "law"))
+        th.yield.law = choice<YieldLaw>(*l, "thermal.yield.law", {{"none", YieldLaw::None}, {"constant", YieldLaw::Constant},
+                                        {"dragoni", YieldLaw::Dragoni}, {"magflow", YieldLaw::Magflow}});
+      reals(m, "thermal.yield", th.yield, {{"tau0", &YieldModel::tau0}, {"liquidus", &YieldModel::t_liquidus}});
+    }
+    if (const YAML::Node* v = find(c, "cooling")) {
+      const Children m = children(*v, "thermal.cooling",
+                                  {"emissivity", "ambient", "crust_fraction", "crust_temperature", "convection",
+                                   "ground_conductivity", "basal_layer", "heat_capacity"});
+      reals(m, "thermal.cooling", th.cooling,
+            {{"emissivity", &CoolingModel::emissivity}, {"ambient", &CoolingModel::ambient},
+             {"crust_fraction", &CoolingModel::crust_fraction}, {"crust_temperature", &CoolingModel::crust_temperature},
+             {"convection", &CoolingModel::convection}, {"ground_conductivity", &CoolingModel::ground_conductivity},
+             {"basal_layer", &CoolingModel::basal_layer}, {"heat_capacity", &CoolingModel::heat_capacity}});
+    }
   }
 
   void solver(const YAML::Node& n, SolverOptions& o) const {

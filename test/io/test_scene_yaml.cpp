@@ -237,3 +237,24 @@ TEST_F(SceneYaml, DuplicateKeysAndVentIds) {
 TEST_F(SceneYaml, InvalidYamlSaysWhere) { expectError(kValid + "solver: {backend: [cpu\n", {"invalid YAML", "line"}); }
 
 }  // namespace
+
+TEST_F(SceneYaml, ThermalBlockTurnsTheThermalPhysicsOn) {
+  EXPECT_FALSE(parse(kValid).thermal.enabled);
+  const Scene s = parse(kValid + R"(thermal:
+  eruption_temperature: 1438
+  viscosity: {law: vft, A: -4.55, B: 5406, C: 615.7}
+  yield: {law: dragoni, liquidus: 1473}
+  cooling: {emissivity: 0.9, crust_fraction: 0.5, convection: 24}
+)");
+  EXPECT_TRUE(s.thermal.enabled);
+  EXPECT_EQ(s.thermal.eruption_temperature, 1438.0);
+  EXPECT_EQ(s.thermal.viscosity.law, lava::rheology::ViscosityLaw::Vft);
+  EXPECT_EQ(s.thermal.viscosity.C, 615.7);
+  EXPECT_EQ(s.thermal.yield.law, lava::rheology::YieldLaw::Dragoni);
+  EXPECT_EQ(s.thermal.cooling.crust_fraction, 0.5);
+  EXPECT_EQ(s.thermal.cooling.convection, 24.0);
+  EXPECT_FALSE(parse(kValid + "thermal: {enabled: false}\n").thermal.enabled);
+  expectError(kValid + "thermal: {viscosity: {law: arrhenius}}\n", {"thermal.viscosity.law", "vft"});
+  expectError(kValid + "thermal: {cooling: {albedo: 0.3}}\n", {"thermal.cooling.albedo"});
+  expectError(kValid + "thermal: {eruption_temperature: 200}\n", {"eruption_temperature", "ambient"});
+}

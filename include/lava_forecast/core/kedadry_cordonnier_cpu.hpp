@@ -40,6 +40,11 @@ class KedadryCordonnier2024Cpu final : public Solver {
   const std::vector<double>& surface() const { return s_; }
 
  private:
+  /// computeFields with the thermal terms compiled in or out (ThermalOptions::enabled), so an isothermal scene
+  /// runs no code that reads a temperature.
+  template <bool kThermal>
+  double fields();
+  void cool(double dt);
   NeighborGrid::Periodicity periodicity() const;
   void removeOutflow();
 
@@ -49,6 +54,7 @@ class KedadryCordonnier2024Cpu final : public Solver {
   double outflow_ = 0.0;
   NeighborGrid grid_;
   std::vector<double> area_, rs_, s_, cgx_, cgy_, gsx_, gsy_, q0x_, q0y_, u0_;
+  std::vector<double> mob_;  ///< thermal only: c(T_i) times the Bingham plug factor [1/(m s)]
   StepObserver observer_;
 };
 

@@ -8,6 +8,7 @@ namespace lava {
 /// What a solver needs to run, all derived once from a Scene (see deriveNumerics and docs/method.md).
 struct Numerics {
   LavaProperties lava;
+  ThermalOptions thermal;  ///< the scene's, as it is
   VelocityModel velocity = VelocityModel::Green;
   KernelKind kernel = KernelKind::Exact;
   double alpha = 2.5;             ///< [-]

@@ -14,10 +14,12 @@ struct ParticleSet {
   std::vector<double> h;       ///< thickness at the last step [m]
   std::vector<double> ux, uy;  ///< depth-averaged velocity at the last step [m/s]
   std::vector<double> support; ///< thickness-kernel support radius R_i [m]; 0 = not yet set (nominal)
+  std::vector<double> T;       ///< temperature [K]; empty when the scene is isothermal (ThermalOptions)
 
   std::size_t size() const { return x.size(); }
   void resize(std::size_t n) {
     x.resize(n); y.resize(n); volume.resize(n); h.resize(n); ux.resize(n); uy.resize(n); support.resize(n);
+    if (!T.empty()) T.resize(n);
   }
   void push(double px, double py, double v) {
     x.push_back(px); y.push_back(py); volume.push_back(v); h.push_back(0.0); ux.push_back(0.0); uy.push_back(0.0);

@@ -5,6 +5,7 @@
 #include <utility>
 #include <vector>
 
+#include "lava_forecast/core/rheology.hpp"
 #include "lava_forecast/core/types.hpp"
 
 namespace lava {
@@ -68,9 +69,22 @@ struct OutputOptions {
   double monitor_interval = 0.0;   ///< sampling of max thickness and arrival time [s]; 0 = auto
 };
 
+/// Which thermal physics runs (issue 8). Off (the default): isothermal and Newtonian at LavaProperties::viscosity,
+/// and no particle carries a temperature. On: every particle carries one from the vent's eruption temperature,
+/// cools by `cooling`, and moves with viscosity(T) and the Bingham plug factor of yield(T) (docs/method.md,
+/// "Rheology and cooling laws"). LavaProperties::viscosity still sets the numerics' estimates.
+struct ThermalOptions {
+  bool enabled = false;
+  double eruption_temperature = 1423.15;  ///< [K] (1150 C) of the lava every vent releases
+  rheology::ViscosityModel viscosity;
+  rheology::YieldModel yield;
+  rheology::CoolingModel cooling;
+};
+
 struct Scene {
   std::string terrain_file;  ///< absolute path once loaded from YAML
   LavaProperties lava;
+  ThermalOptions thermal;
   std::vector<Vent> vents;
   double duration = 0.0;     ///< simulated time [s]
   SolverOptions solver;

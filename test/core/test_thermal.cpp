@@ -1,0 +1,132 @@
+// The thermal terms in the CPU solver (issue 8): neutral settings change nothing to the bit, a static pond cools
+// as PHYSICS.md E3's closed form says, and a Bingham sheet stands below its critical thickness (E4).
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "lava_forecast/core/kedadry_cordonnier_cpu.hpp"
+#include "lava_forecast/core/solver.hpp"
+#include "test_worlds.hpp"
+
+using namespace lava;
+using namespace lava::testing_worlds;
+
+namespace {
+constexpr double kC = 273.15;
+
+Numerics thermal(Numerics n) {
+  n.thermal.enabled = true;
+  n.thermal.viscosity.mu0 = n.lava.viscosity;  // constant law
+  return n;
+}
+
+double meanX(const ParticleSet& p) {
+  double m = 0, v = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    m += p.volume[i] * p.x[i];
+    v += p.volume[i];
+  }
+  return m / v;
+}
+}  // namespace
+
+TEST(Thermal, NeutralSettingsAreBitIdenticalToTheIsothermalRun) {
+  // A constant viscosity equal to the isothermal one, no yield strength, no heat loss: the thermal code path
+  // must reproduce the isothermal run exactly, so compiling the terms in costs no accuracy.
+  auto t = makeTerrain(60, 60, 1.0, -30.0, -30.0, [](double x, double y) { return -0.05 * x + 0.01 * y; });
+  const Numerics iso = makeNumerics(1.0, 1.0);
+  Numerics th = thermal(iso);
+  th.thermal.cooling.emissivity = 0;
+  th.thermal.cooling.convection = 0;
+  KedadryCordonnier2024Cpu a(iso, t), b(th, t);
+  const auto disc = [](double x, double y) { return x * x + y * y < 100.0; };
+  fillLattice(a, -10, 10, -10, 10, 1.0, 1.0, disc);
+  fillLattice(b, -10, 10, -10, 10, 1.0, 1.0, disc);
+  a.advance(5.0);
+  b.advance(5.0);
+  const ParticleSet pa = a.particles(), pb = b.particles();
+  ASSERT_EQ(pa.size(), pb.size());
+  EXPECT_TRUE(pa.T.empty());
+  ASSERT_EQ(pb.T.size(), pb.size());
+  EXPECT_EQ(pa.x, pb.x);
+  EXPECT_EQ(pa.y, pb.y);
+  EXPECT_EQ(pa.h, pb.h);
+  for (double T : pb.T) EXPECT_EQ(T, th.thermal.eruption_temperature);
+  EXPECT_GT(meanX(pa), 0.5);  // it did flow
+}
+
+TEST(Thermal, StaticPondCoolsAsTheClosedFormSays) {
+  // PHYSICS.md E3: 1 m of lava at 1150 C radiating to 300 K (eps 0.95, no convection) reaches 1100 C after
+  // 729 s and 1000 C after 2553 s. A flat periodic lattice does not move, so every particle is that column.
+  auto t = makeTerrain(20, 20, 1.0, 0.0, 0.0, [](double, double) { return 0.0; });
+  t->setPeriodic(true, true);
+  Numerics n = thermal(makeNumerics(1.0, 1.0, VelocityModel::Green, 1e5));
+  n.thermal.cooling.convection = 0;
+  KedadryCordonnier2024Cpu s(n, t);
+  fillLattice(s, 0, 20, 0, 20, 1.0, 1.0);
+  for (const auto& want : {std::pair<double, double>{729, 1100}, {2553, 1000}}) {
+    s.advance(want.first);
+    const ParticleSet p = s.particles();
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      ASSERT_NEAR(p.h[i], 1.0, 2e-3) << i;
+      ASSERT_NEAR(p.T[i] - kC, want.second, 0.6) << "particle " << i << " at t = " << want.first;
+    }
+  }
+}
+
+TEST(Thermal, BinghamSheetStandsBelowItsCriticalThickness) {
+  // PHYSICS.md E4 on a 10% incline: a 1 m sheet with h_c = 2 m stays where it is; with h_c = 0.5 m it flows at
+  // about the plug factor (2 - 3/2 + 1/8)/2 = 0.31 of the Newtonian sheet.
+  const double S = 0.1;
+  auto t = makeTerrain(160, 16, 1.0, 0.0, 0.0, [&](double x, double) { return -S * x; });
+  t->setPeriodic(false, true);
+  const auto run = [&](double h_c) {
+    Numerics n = thermal(makeNumerics(1.0, 1.0));
+    n.thermal.cooling.emissivity = n.thermal.cooling.convection = 0;
+    if (h_c > 0) {
+      n.thermal.yield.law = rheology::YieldLaw::Constant;
+      n.thermal.yield.tau0 = h_c * n.lava.density * n.lava.gravity * S;
+    }
+    KedadryCordonnier2024Cpu s(n, t);
+    fillLattice(s, 20, 60, 0, 16, 1.0, 1.0);
+    const double x0 = meanX(s.particles());
+    s.advance(20.0);
+    return meanX(s.particles()) - x0;
+  };
+  const double newton = run(0), stuck = run(2.0), plug = run(0.5);
+  EXPECT_GT(newton, 5.0);
+  EXPECT_LT(std::abs(stuck), 0.02 * newton) << "newtonian " << newton;
+  EXPECT_NEAR(plug / newton, 0.31, 0.08) << "newtonian " << newton << ", plug " << plug;
+}
+
+TEST(Thermal, CoolingSheetStopsSoonerTheFasterItCools) {
+  // A 0.2 m sheet at 1150 C on a 10% incline, with Dragoni's laws (viscosity x55 per 100 K; yield strength from a
+  // 1200 C liquidus): it flows at first and stops once cooling has raised tau_y past rho g h S. A higher
+  // emissivity cools it sooner, so its run-out is shorter.
+  const double S = 0.1;
+  auto t = makeTerrain(200, 16, 1.0, 0.0, 0.0, [&](double x, double) { return -S * x; });
+  t->setPeriodic(false, true);
+  const auto run = [&](double emissivity, double& late_speed) {
+    Numerics n = thermal(makeNumerics(1.0, 0.2));
+    n.thermal.viscosity.law = rheology::ViscosityLaw::Exponential;
+    n.thermal.viscosity.t_ref = n.thermal.eruption_temperature;
+    n.thermal.yield.law = rheology::YieldLaw::Dragoni;
+    n.thermal.yield.t_liquidus = 1200 + kC;
+    n.thermal.cooling.emissivity = emissivity;
+    KedadryCordonnier2024Cpu s(n, t);
+    fillLattice(s, 20, 40, 0, 16, 1.0, 0.2);
+    const double x0 = meanX(s.particles());
+    s.advance(2400.0);
+    const double x1 = meanX(s.particles());
+    s.advance(2700.0);
+    late_speed = (meanX(s.particles()) - x1) / 300.0;
+    return x1 - x0;
+  };
+  const double u0 = 2600 * 9.81 * 0.2 * 0.2 * S / (3 * 1000.0);  // the Newtonian sheet at the vent temperature
+  double late_fast = 0, late_slow = 0;
+  const double fast = run(0.95, late_fast), slow = run(0.4, late_slow);
+  EXPECT_GT(fast, 1.0) << "it flowed before it stopped";
+  EXPECT_LT(fast, 0.8 * slow) << "fast cooling " << fast << " m, slow " << slow << " m";
+  EXPECT_LT(late_fast, 1e-3 * u0) << "still moving at " << late_fast << " m/s";
+  EXPECT_LT(late_slow, 1e-3 * u0) << "still moving at " << late_slow << " m/s";
+}
