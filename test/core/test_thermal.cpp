@@ -130,3 +130,17 @@ TEST(Thermal, CoolingSheetStopsSoonerTheFasterItCools) {
   EXPECT_LT(late_fast, 1e-3 * u0) << "still moving at " << late_fast << " m/s";
   EXPECT_LT(late_slow, 1e-3 * u0) << "still moving at " << late_slow << " m/s";
 }
+
+TEST(Thermal, AThermalSceneRunsOnTheCpuBackendAndSaysSo) {
+  auto t = makeTerrain(10, 10, 1.0, 0.0, 0.0, [](double, double) { return 0.0; });
+  const Numerics n = thermal(makeNumerics(1.0, 1.0));
+  std::string log;
+  EXPECT_STREQ(makeSolver(Backend::Auto, n, t, &log)->name(), "cpu");
+  EXPECT_NE(log.find("thermal"), std::string::npos) << log;
+  try {
+    makeSolver(Backend::Cuda, n, t, &log);
+    ADD_FAILURE() << "backend cuda accepted a thermal scene";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("thermal"), std::string::npos) << e.what();
+  }
+}
