@@ -14,6 +14,9 @@ float32[] arrival_time
 # Probability that the cell is inundated (thickness >= threshold) within the span [0..1]; NaN on no data.
 # A single deterministic run gives 0 or 1.
 float32[] inundation_probability
+# Thermal forecasts: radiating surface temperature of the lava at header.stamp + horizon [K], NaN where there is no
+# lava; empty when the node runs isothermal lava.
+float32[] surface_temperature
 # Volume budget at header.stamp + horizon, cumulative since the eruption began [m3]:
 # erupted_volume = resident_volume + outflow_volume.
 float64 erupted_volume

@@ -34,7 +34,7 @@ constexpr const char* kUsage =
     "usage: lava_sim --scene FILE.yaml --out DIR [--backend auto|cpu|cuda] [--quiet]\n"
     "  --scene FILE   scene to simulate (terrain, vents, lava, duration, solver, output)\n"
     "  --out DIR      folder for thickness.tif, max_thickness.tif, arrival_time.tif, forecast.png, summary.json\n"
-    "                 (created)\n"
+    "                 (created; a thermal scene adds surface_temperature.tif [K])\n"
     "  --backend B    overrides the scene's solver.backend\n"
     "  --quiet        print errors only\n";
 
@@ -171,6 +171,8 @@ int run(const Args& a) {
   lava::writeGeoTiff((out / "thickness.tif").string(), fields.thickness);
   lava::writeGeoTiff((out / "max_thickness.tif").string(), fields.max_thickness);
   lava::writeGeoTiff((out / "arrival_time.tif").string(), fields.arrival_time);
+  if (fields.surface_temperature.geo.size() > 0)  // thermal scenes only
+    lava::writeGeoTiff((out / "surface_temperature.tif").string(), fields.surface_temperature);
   lava::MapImageOptions map;
   map.threshold = scene.output.arrival_threshold;
   map.horizon = scene.duration;

@@ -6,6 +6,8 @@
 #include <iostream>
 #include <limits>
 
+#include "lava_forecast/core/deposit.hpp"
+
 namespace lava {
 
 namespace {
@@ -115,7 +117,7 @@ void ForecastDriver::setVents(const std::vector<Vent>& vents) {
   }
   // Lava of vents that closed or moved is released where it erupted, as one last (smaller) particle.
   for (VentState& old : vents_) {
-    if (old.pending > 0) solver_->addParticles({old.sites.front()}, {old.pending});
+    if (old.pending > 0) solver_->addParticles({old.sites.front()}, {old.pending}, old.vent.temperature);
   }
   vents_ = std::move(states);
   scene_.vents = vents;
@@ -179,7 +181,7 @@ void ForecastDriver::releaseVentVolume(double t0, double t1) {
         clear[s] = std::min(clear[s], std::hypot(v.sites[s].x - p.x, v.sites[s].y - p.y));
     }
     if (v.pending < 0) v.pending = 0.0;  // the tail particle took everything
-    solver_->addParticles(pos, vol);
+    solver_->addParticles(pos, vol, v.vent.temperature);
   }
 }
 
@@ -267,8 +269,30 @@ Grid<float> ForecastDriver::thicknessNow() const {
   return out;
 }
 
+Grid<float> ForecastDriver::surfaceTemperatureNow() const {
+  if (!num_.thermal.enabled) return {};
+  // The same splat as the thickness, of volume and of volume x temperature, so their ratio is the cell's
+  // volume-mean temperature.
+  const RasterGeometry& geo = terrain_->geometry();
+  ParticleSet p = solver_->particles();
+  std::vector<double> vol, heat;
+  depositParticles(p, num_.support, *terrain_, geo, vol);
+  for (std::size_t i = 0; i < p.size(); ++i) p.volume[i] *= p.T[i];
+  depositParticles(p, num_.support, *terrain_, geo, heat);
+  const rheology::CoolingModel& c = num_.thermal.cooling;
+  Grid<float> out = Grid<float>::filledNaN(geo);
+  const double min_volume = 1e-6 * geo.cellArea();  // a micrometre of lava has no temperature worth showing
+  for (std::size_t i = 0; i < vol.size(); ++i) {
+    if (!(vol[i] > min_volume)) continue;
+    const double T = heat[i] / vol[i], Tc = std::min(c.crust_temperature, T);
+    out.data[i] = static_cast<float>(std::pow(c.crust_fraction * std::pow(Tc, 4) + (1 - c.crust_fraction) * std::pow(T, 4), 0.25));
+  }
+  return out;
+}
+
 ForecastFields ForecastDriver::fields() const {
   ForecastFields f;
+  f.surface_temperature = surfaceTemperatureNow();
   f.thickness = thicknessNow();
   f.max_thickness = max_thickness_;
   f.arrival_time = arrival_time_;

@@ -47,10 +47,12 @@ void KedadryCordonnier2024Cpu::setTerrain(std::shared_ptr<const Terrain> terrain
   removeOutflow();
 }
 
-void KedadryCordonnier2024Cpu::addParticles(const std::vector<Vec2>& pos, const std::vector<double>& vol) {
+void KedadryCordonnier2024Cpu::addParticles(const std::vector<Vec2>& pos, const std::vector<double>& vol,
+                                            double temperature) {
+  const double T = std::isnan(temperature) ? num_.thermal.eruption_temperature : temperature;
   for (std::size_t i = 0; i < pos.size(); ++i) {
     p_.push(pos[i].x, pos[i].y, vol[i]);
-    if (num_.thermal.enabled) p_.T.push_back(num_.thermal.eruption_temperature);
+    if (num_.thermal.enabled) p_.T.push_back(T);
   }
 }
 

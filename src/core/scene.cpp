@@ -79,6 +79,8 @@ void validateScene(const Scene& s) {
     const std::string who = "vent '" + v.id + "'";
     require(std::isfinite(v.position.x) && std::isfinite(v.position.y), who + ": position is not finite");
     require(!v.rate.points.empty(), who + ": no effusion rate given");
+    require(std::isnan(v.temperature) || (std::isfinite(v.temperature) && v.temperature > s.thermal.cooling.ambient),
+            who + ": temperature must be above the ambient temperature [K]");
     require(std::isfinite(v.rate.start) && !std::isnan(v.rate.end) && v.rate.end > v.rate.start,
             who + ": end must come after start");
     double last = -1e300;

@@ -1007,7 +1007,7 @@ void KedadryCordonnier2024Cuda::setTerrain(std::shared_ptr<const Terrain> terrai
   d_->removeOutflow();
 }
 
-void KedadryCordonnier2024Cuda::addParticles(const std::vector<Vec2>& pos, const std::vector<double>& vol) {
+void KedadryCordonnier2024Cuda::addParticles(const std::vector<Vec2>& pos, const std::vector<double>& vol, double) {
   const std::size_t add = std::min(pos.size(), vol.size());
   if (add == 0) return;
   Impl& d = *d_;

@@ -172,12 +172,13 @@ class SceneParser {
     for (std::size_t i = 0; i < n.size(); ++i) {
       const YAML::Node& v = n[i];
       const std::string path = "vents[" + std::to_string(i) + "]";
-      const Children c = children(v, path, {"id", "x", "y", "rate", "start", "end"});
+      const Children c = children(v, path, {"id", "x", "y", "rate", "start", "end", "temperature"});
       Vent vent;
       const YAML::Node* id = find(c, "id");
       vent.id = id ? text(*id, path + ".id") : "vent" + std::to_string(i);
       if (!ids.insert(vent.id).second) fail("duplicate vent id '" + vent.id + "' at '" + path + "'", v);
       vent.position.x = number(require(c, v, path, "x"), path + ".x");
+      if (const YAML::Node* T = find(c, "temperature")) vent.temperature = number(*T, path + ".temperature");
       vent.position.y = number(require(c, v, path, "y"), path + ".y");
       const YAML::Node* start = find(c, "start");
       const YAML::Node* end = find(c, "end");

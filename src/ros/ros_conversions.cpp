@@ -206,6 +206,7 @@ lava_forecast::FlowForecast forecastToMsg(const ForecastFields& f, const Forecas
   m.thickness = toRosOrder(f.thickness);
   m.max_thickness = toRosOrder(f.max_thickness);
   m.arrival_time = toRosOrder(f.arrival_time);
+  if (f.surface_temperature.geo.size() > 0) m.surface_temperature = toRosOrder(f.surface_temperature);
   m.inundation_probability.resize(m.max_thickness.size());
   const float thr = static_cast<float>(threshold);
   for (std::size_t i = 0; i < m.max_thickness.size(); ++i) {

@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "lava_forecast/core/forecast_driver.hpp"
 #include "lava_forecast/core/kedadry_cordonnier_cpu.hpp"
 #include "lava_forecast/core/solver.hpp"
 #include "test_worlds.hpp"
@@ -143,4 +144,67 @@ TEST(Thermal, AThermalSceneRunsOnTheCpuBackendAndSaysSo) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("thermal"), std::string::npos) << e.what();
   }
+}
+
+TEST(Thermal, EachVentReleasesLavaAtItsOwnTemperature) {
+  auto t = makeTerrain(80, 40, 2.0, 0.0, 0.0, [](double x, double) { return -0.05 * x; });
+  Scene s;
+  s.duration = 60;
+  s.solver.particle_spacing = 2.0;
+  s.solver.reference_thickness = 1.0;
+  s.solver.backend = Backend::Auto;  // a thermal scene takes the CPU
+  s.thermal.enabled = true;
+  s.thermal.cooling.emissivity = s.thermal.cooling.convection = 0;  // hold the temperatures for the check
+  s.vents.push_back({"hot", {40.0, 20.0}, RateSchedule::constant(2.0)});
+  s.vents.back().temperature = 1450.0;
+  s.vents.push_back({"default", {40.0, 60.0}, RateSchedule::constant(2.0)});
+  ForecastDriver d(t, s);
+  d.run(60.0);
+  const ParticleSet p = d.particles();
+  ASSERT_EQ(p.T.size(), p.size());
+  std::size_t hot = 0, other = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const bool from_hot = p.y[i] < 40.0;
+    EXPECT_EQ(p.T[i], from_hot ? 1450.0 : s.thermal.eruption_temperature) << i;
+    ++(from_hot ? hot : other);
+  }
+  EXPECT_GT(hot, 10u);
+  EXPECT_GT(other, 10u);
+  s.vents.back().temperature = 250.0;  // below the ambient 300 K
+  EXPECT_THROW(validateScene(s), InputError);
+}
+
+TEST(Thermal, SurfaceTemperatureRasterFollowsTheLava) {
+  // Lava from one vent onto a flat map. With no heat loss every particle keeps its eruption temperature, so the
+  // raster reads exactly that where lava lies, the crusted mix (f T_crust^4 + (1 - f) T^4)^(1/4) with a crust,
+  // and NaN on bare ground. Cooling then lowers it, never below the ambient. An isothermal scene has no raster.
+  auto t = makeTerrain(40, 40, 2.0, 0.0, 0.0, [](double, double) { return 0.0; });
+  Scene s;
+  s.duration = 300;
+  s.lava.viscosity = 1e5;
+  s.solver.particle_spacing = 2.0;
+  s.solver.reference_thickness = 1.0;
+  s.vents.push_back({"v", {40.0, 40.0}, RateSchedule::constant(2.0, 0.0, 200.0)});
+  EXPECT_EQ(ForecastDriver(t, s).fields().surface_temperature.geo.size(), 0u);
+  s.thermal.enabled = true;
+  const auto raster = [&](double emissivity, double convection, double crust) {
+    Scene c = s;
+    c.thermal.cooling.emissivity = emissivity;
+    c.thermal.cooling.convection = convection;
+    c.thermal.cooling.crust_fraction = crust;
+    ForecastDriver d(t, c);
+    d.run(300);
+    const ForecastFields f = d.fields();
+    EXPECT_TRUE(f.surface_temperature.geo.sameGrid(f.thickness.geo));
+    EXPECT_TRUE(std::isnan(f.surface_temperature.at(2, 2))) << "bare ground far from the vent";
+    return f.surface_temperature;
+  };
+  const double Te = s.thermal.eruption_temperature, Tc = s.thermal.cooling.crust_temperature;
+  const float at_vent = raster(0, 0, 0).at(20, 20);
+  EXPECT_FLOAT_EQ(at_vent, static_cast<float>(Te));
+  EXPECT_FLOAT_EQ(raster(0, 0, 0.6).at(20, 20),
+                  static_cast<float>(std::pow(0.6 * std::pow(Tc, 4) + 0.4 * std::pow(Te, 4), 0.25)));
+  const float cooled = raster(0.95, 10, 0).at(20, 20);
+  EXPECT_LT(cooled, Te - 1.0);
+  EXPECT_GT(cooled, s.thermal.cooling.ambient);
 }

@@ -1,6 +1,7 @@
 // Scene YAML parsing: the CLI's file format.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <string>
 
 #include "lava_forecast/core/types.hpp"
@@ -254,6 +255,10 @@ TEST_F(SceneYaml, ThermalBlockTurnsTheThermalPhysicsOn) {
   EXPECT_EQ(s.thermal.cooling.crust_fraction, 0.5);
   EXPECT_EQ(s.thermal.cooling.convection, 24.0);
   EXPECT_FALSE(parse(kValid + "thermal: {enabled: false}\n").thermal.enabled);
+  const Scene v = parse("terrain: {file: dem.tif}\nvents:\n  - {x: 1.0, y: 2.0, rate: 5.0, temperature: 1410}\n"
+                        "duration: 60.0\nthermal: {}\n");
+  EXPECT_EQ(v.vents[0].temperature, 1410.0);
+  EXPECT_TRUE(std::isnan(parse(kValid).vents[0].temperature));
   expectError(kValid + "thermal: {viscosity: {law: arrhenius}}\n", {"thermal.viscosity.law", "vft"});
   expectError(kValid + "thermal: {cooling: {albedo: 0.3}}\n", {"thermal.cooling.albedo"});
   expectError(kValid + "thermal: {eruption_temperature: 200}\n", {"eruption_temperature", "ambient"});

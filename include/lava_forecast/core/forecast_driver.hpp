@@ -41,6 +41,10 @@ struct ForecastFields {
   Grid<float> thickness;
   Grid<float> max_thickness;
   Grid<float> arrival_time;
+  /// Thermal scenes: the lava's radiating surface temperature at the end [K], NaN where there is no lava; empty
+  /// (no cells) when the scene is isothermal. From the cell's volume-mean temperature T and the crust:
+  /// (f T_crust^4 + (1 - f) T^4)^(1/4), with T_crust no hotter than T (what a thermal camera reads).
+  Grid<float> surface_temperature;
 };
 
 struct ForecastSummary {
@@ -91,6 +95,7 @@ class ForecastDriver {
 
   /// Thickness [m] on the DEM grid now (volume-conserving splat, vents' pending volume included).
   Grid<float> thicknessNow() const;
+  Grid<float> surfaceTemperatureNow() const;
   ForecastFields fields() const;
   ForecastSummary summary() const;
 

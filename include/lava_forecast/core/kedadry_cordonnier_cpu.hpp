@@ -18,7 +18,8 @@ class KedadryCordonnier2024Cpu final : public Solver {
 
   const char* name() const override { return "cpu"; }
   void setTerrain(std::shared_ptr<const Terrain> terrain) override;
-  void addParticles(const std::vector<Vec2>& positions, const std::vector<double>& volumes) override;
+  void addParticles(const std::vector<Vec2>& positions, const std::vector<double>& volumes,
+                    double temperature = std::numeric_limits<double>::quiet_NaN()) override;
   void setParticles(const ParticleSet& particles) override;
   ParticleSet particles() const override { return p_; }
   std::size_t size() const override { return p_.size(); }

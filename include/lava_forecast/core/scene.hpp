@@ -1,6 +1,7 @@
 // What to simulate: lava, vents, duration and numerical options. Filled from YAML (io/scene_yaml) or ROS.
 #pragma once
 
+#include <limits>
 #include <string>
 #include <utility>
 #include <vector>
@@ -38,6 +39,8 @@ struct Vent {
   std::string id;
   Vec2 position;       ///< map coordinates [m]
   RateSchedule rate;
+  /// Eruption temperature of this vent's lava [K] when the scene is thermal; NaN: ThermalOptions' own.
+  double temperature = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// Numerical settings. Zero means "derive from the scene" (see core/auto_params.hpp and docs/method.md).

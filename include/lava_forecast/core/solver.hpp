@@ -2,6 +2,7 @@
 #pragma once
 
 #include <functional>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -43,7 +44,9 @@ class Solver {
 
   /// Replaces the bed. Particles that now stand on no data or off the map become outflow at the next step.
   virtual void setTerrain(std::shared_ptr<const Terrain> terrain) = 0;
-  virtual void addParticles(const std::vector<Vec2>& positions, const std::vector<double>& volumes) = 0;
+  /// New lava at `temperature` [K] (thermal scenes; NaN: ThermalOptions::eruption_temperature).
+  virtual void addParticles(const std::vector<Vec2>& positions, const std::vector<double>& volumes,
+                            double temperature = std::numeric_limits<double>::quiet_NaN()) = 0;
   virtual void setParticles(const ParticleSet& particles) = 0;
   /// Copies the state to the host (for outputs; not called per step).
   virtual ParticleSet particles() const = 0;

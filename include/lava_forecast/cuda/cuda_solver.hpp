@@ -32,7 +32,9 @@ class KedadryCordonnier2024Cuda final : public Solver {
 
   const char* name() const override { return "cuda"; }
   void setTerrain(std::shared_ptr<const Terrain> terrain) override;
-  void addParticles(const std::vector<Vec2>& positions, const std::vector<double>& volumes) override;
+  /// Isothermal kernels: `temperature` is not stored (thermal scenes run on the CPU backend).
+  void addParticles(const std::vector<Vec2>& positions, const std::vector<double>& volumes,
+                    double temperature = std::numeric_limits<double>::quiet_NaN()) override;
   void setParticles(const ParticleSet& particles) override;
   ParticleSet particles() const override;
   std::size_t size() const override;
