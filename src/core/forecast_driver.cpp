@@ -279,14 +279,10 @@ Grid<float> ForecastDriver::surfaceTemperatureNow() const {
   depositParticles(p, num_.support, *terrain_, geo, vol);
   for (std::size_t i = 0; i < p.size(); ++i) p.volume[i] *= p.T[i];
   depositParticles(p, num_.support, *terrain_, geo, heat);
-  const rheology::CoolingModel& c = num_.thermal.cooling;
   Grid<float> out = Grid<float>::filledNaN(geo);
   const double min_volume = 1e-6 * geo.cellArea();  // a micrometre of lava has no temperature worth showing
-  for (std::size_t i = 0; i < vol.size(); ++i) {
-    if (!(vol[i] > min_volume)) continue;
-    const double T = heat[i] / vol[i], Tc = std::min(c.crust_temperature, T);
-    out.data[i] = static_cast<float>(std::pow(c.crust_fraction * std::pow(Tc, 4) + (1 - c.crust_fraction) * std::pow(T, 4), 0.25));
-  }
+  for (std::size_t i = 0; i < vol.size(); ++i)
+    if (vol[i] > min_volume) out.data[i] = static_cast<float>(num_.thermal.cooling.surfaceTemperature(heat[i] / vol[i]));
   return out;
 }
 

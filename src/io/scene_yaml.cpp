@@ -178,8 +178,8 @@ class SceneParser {
       vent.id = id ? text(*id, path + ".id") : "vent" + std::to_string(i);
       if (!ids.insert(vent.id).second) fail("duplicate vent id '" + vent.id + "' at '" + path + "'", v);
       vent.position.x = number(require(c, v, path, "x"), path + ".x");
-      if (const YAML::Node* T = find(c, "temperature")) vent.temperature = number(*T, path + ".temperature");
       vent.position.y = number(require(c, v, path, "y"), path + ".y");
+      if (const YAML::Node* T = find(c, "temperature")) vent.temperature = number(*T, path + ".temperature");
       const YAML::Node* start = find(c, "start");
       const YAML::Node* end = find(c, "end");
       const double t0 = start ? number(*start, path + ".start") : 0.0;
@@ -277,17 +277,15 @@ class SceneParser {
                                          {{"green", VelocityModel::Green}, {"local", VelocityModel::Local}});
     if (const YAML::Node* v = find(c, "kernel"))
       o.kernel = choice<KernelKind>(*v, "solver.kernel", {{"exact", KernelKind::Exact}, {"series", KernelKind::Series}});
-    const std::pair<const char*, double SolverOptions::*> reals[] = {
-        {"alpha", &SolverOptions::alpha},
-        {"smoothing_ratio", &SolverOptions::smoothing_ratio},
-        {"kernel_tail", &SolverOptions::kernel_tail},
-        {"max_kernel_ratio", &SolverOptions::max_kernel_ratio},
-        {"cfl", &SolverOptions::cfl},
-        {"diffusion_number", &SolverOptions::diffusion_number},
-        {"min_thickness", &SolverOptions::min_thickness},
-        {"shifting", &SolverOptions::shifting}};
-    for (const auto& [key, member] : reals)
-      if (const YAML::Node* v = find(c, key)) o.*member = number(*v, join("solver", key));
+    reals(c, "solver", o,
+          {{"alpha", &SolverOptions::alpha},
+           {"smoothing_ratio", &SolverOptions::smoothing_ratio},
+           {"kernel_tail", &SolverOptions::kernel_tail},
+           {"max_kernel_ratio", &SolverOptions::max_kernel_ratio},
+           {"cfl", &SolverOptions::cfl},
+           {"diffusion_number", &SolverOptions::diffusion_number},
+           {"min_thickness", &SolverOptions::min_thickness},
+           {"shifting", &SolverOptions::shifting}});
     if (const YAML::Node* v = find(c, "relaxation_floor")) {
       o.relaxation_floor = v->IsScalar() && v->Scalar() == "auto" ? -1.0 : number(*v, "solver.relaxation_floor");
     }

@@ -90,13 +90,21 @@ struct CoolingModel {
   /// PyFLOWGO after Pieri & Baloga (1986).
   LAVA_HD double heatLoss(double T) const {
     const double Ta4 = ambient * ambient * ambient * ambient;
-    const double Tc = crust_temperature < T ? crust_temperature : T;  // a crust is never hotter than the core
+    const double Tc = crustTemperature(T);
     const double f = crust_fraction;
     const double rad = emissivity * kStefanBoltzmann *
                        (f * (Tc * Tc * Tc * Tc - Ta4) + (1.0 - f) * (T * T * T * T - Ta4));
     const double conv = convection * (f * (Tc - ambient) + (1.0 - f) * (T - ambient));
     const double base = basal_layer > 0 ? ground_conductivity * (T - ambient) / basal_layer : 0.0;
     return rad + conv + base;
+  }
+  /// The crust's temperature over a core at T [K]: T_crust, but a crust is never hotter than its core.
+  LAVA_HD double crustTemperature(double T) const { return crust_temperature < T ? crust_temperature : T; }
+  /// The radiating surface temperature [K] over a core at T: (f T_crust^4 + (1 - f) T^4)^(1/4), what a thermal
+  /// camera reads.
+  LAVA_HD double surfaceTemperature(double T) const {
+    const double Tc = crustTemperature(T);
+    return std::pow(crust_fraction * Tc * Tc * Tc * Tc + (1.0 - crust_fraction) * T * T * T * T, 0.25);
   }
   /// dT/dt [K/s] of a column of thickness h [m] and density rho [kg/m3]: rho c_p h dT/dt = -heatLoss(T).
   LAVA_HD double coolingRate(double T, double h, double rho) const {
