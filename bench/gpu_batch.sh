@@ -11,6 +11,10 @@
 #   variant    lava_bench at 1e6 rebuilt with VARIANT_FLAGS as extra CUDA flags
 #   ncu        one profile of the three neighbour kernels (NCU_TIMEOUT)
 #   validate   the CUDA validation sweep, VALIDATE_ARGS, to OUTDIR/validation_cuda.csv (VALIDATE_TIMEOUT)
+#   overhead   the isothermal cost against an older tree in BASELINE_SRC (e.g. `git archive` of the commit before
+#              a change, carried under build/): lava_bench (GPU at OVERHEAD_SIZES, CPU at 1e5) and the default
+#              scene for OVERHEAD_SCENE_S seconds on the GPU, alternated OVERHEAD_ROUNDS times; then lava_bench
+#              --thermal once, for what the thermal terms cost
 # The build lives under the ignored build/device, so a later call on the same warm machine rebuilds only what changed.
 set -o pipefail
 OUT=${1:-/tmp/lava_out}; shift || true
@@ -18,8 +22,8 @@ BENCH_ARGS=("$@")
 STAGES=${STAGES:-tests,scenetest,core,bench,scene,variant,ncu,validate}
 mkdir -p "$OUT"
 B=$PWD/build/device
-configure() {  # build dir, extra CUDA flags
-  cmake -S . -B "$1" -DLAVA_WITH_ROS=OFF -DLAVA_WITH_GDAL=OFF -DLAVA_GTEST_SOURCE_DIR=$PWD/.gtest \
+configure() {  # build dir, extra CUDA flags[, source dir]
+  cmake -S "${3:-.}" -B "$1" -DLAVA_WITH_ROS=OFF -DLAVA_WITH_GDAL=OFF -DLAVA_GTEST_SOURCE_DIR=$PWD/.gtest \
         -DCMAKE_CUDA_ARCHITECTURES=90 -DCMAKE_BUILD_TYPE=Release "-DCMAKE_CUDA_FLAGS=$2"
 }
 {
@@ -61,6 +65,25 @@ stage_validate() {
   [ -n "${VALIDATE_ARGS:-}" ] || return 0
   inb ${VALIDATE_TIMEOUT:-120} ./lava_validate $VALIDATE_ARGS --csv "$OUT/validation_cuda.csv" > "$OUT/validate.log"
   tail -4 "$OUT/validate.log"
+}
+stage_overhead() {
+  [ -d "${BASELINE_SRC:-}" ] || { echo "no BASELINE_SRC"; return 0; }
+  [ -e "$BASELINE_SRC/.eigen" ] || ln -s "$PWD/.eigen" "$BASELINE_SRC/.eigen"
+  { configure $B-baseline "" "$BASELINE_SRC" && cmake --build $B-baseline -j16 --target lava_bench lava_scene_bench; } \
+    > "$OUT/baseline_build.log" 2>&1 || { tail -20 "$OUT/baseline_build.log"; return 0; }
+  cmake --build $B -j16 --target lava_bench lava_scene_bench > /dev/null
+  for k in $(seq ${OVERHEAD_ROUNDS:-3}); do
+    for tree in baseline current; do
+      dir=$B; [ $tree = baseline ] && dir=$B-baseline
+      (cd $dir && ./lava_bench --sizes ${OVERHEAD_SIZES:-1e5,1e6} --cpu-max 1e5 --cpu-steps 6 2>&1) > "$OUT/overhead_bench_${tree}_$k.log"
+      (cd $dir && timeout 120 ./lava_scene_bench --backends cuda --duration ${OVERHEAD_SCENE_S:-3600} 2>&1) \
+        > "$OUT/overhead_scene_${tree}_$k.log"
+      echo "$tree $k: $(grep -E '^\| (flat|cone) \| 1000000 \| cuda' "$OUT/overhead_bench_${tree}_$k.log" | cut -d'|' -f2,5 | tr '\n' ' ')" \
+           "scene: $(grep -E '^\| cuda' "$OUT/overhead_scene_${tree}_$k.log" | cut -d'|' -f4,5)"
+    done
+  done
+  (cd $B && ./lava_bench --sizes ${OVERHEAD_SIZES:-1e5,1e6} --cpu-max 1e5 --cpu-steps 6 --thermal 2>&1) > "$OUT/overhead_bench_thermal.log"
+  grep -E '^\| (flat|cone)' "$OUT/overhead_bench_thermal.log" | cut -d'|' -f2-6
 }
 for s in ${STAGES//,/ }; do
   echo "== $s ($(date -u +%T))"

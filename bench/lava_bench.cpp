@@ -2,7 +2,9 @@
 // GPU and CPU in the same run, with the GPU's time per step split by phase (cudaEvents, in a separate profiled
 // pass so the timed pass carries no extra synchronisation). A benchmark, not a test: prints a markdown table.
 //
-//   lava_bench [--sizes 1e4,1e5,1e6,4e6] [--gpu-steps 20] [--cpu-steps 3] [--cpu-max 1e5]
+//   lava_bench [--sizes 1e4,1e5,1e6,4e6] [--gpu-steps 20] [--cpu-steps 3] [--cpu-max 1e5] [--thermal]
+// --thermal runs every world with the thermal terms on (exponential viscosity, Dragoni yield strength, cooling),
+// to measure what they cost per step.
 //
 // Builds without GDAL or ROS; without CUDA it runs the CPU rows and prints 'skipped' for the GPU.
 #include <algorithm>
@@ -41,7 +43,7 @@ struct World {
 
 /// N particles of spacing 1 m and thickness 1 m: a square patch on a flat plane, or a disc around the summit of
 /// a cone of slope 0.4 (22 degrees), on a 2 m DEM with 100 m of margin.
-World makeWorld(const std::string& kind, std::size_t n) {
+World makeWorld(const std::string& kind, std::size_t n, bool thermal) {
   World w;
   w.name = kind;
   const double a = 1.0, h = 1.0;
@@ -67,6 +69,12 @@ World makeWorld(const std::string& kind, std::size_t n) {
   s.duration = 1.0;
   s.solver.particle_spacing = a;
   s.solver.reference_thickness = h;
+  if (thermal) {
+    s.thermal.enabled = true;
+    s.thermal.viscosity.law = rheology::ViscosityLaw::Exponential;
+    s.thermal.viscosity.mu0 = s.lava.viscosity;
+    s.thermal.yield.law = rheology::YieldLaw::Dragoni;
+  }
   w.num = deriveNumerics(s, *w.terrain);
   // Particles: lattice over the patch (flat) or the disc of the same area (cone), exactly n of them.
   const double rd = std::sqrt(static_cast<double>(n) / M_PI) * a;
@@ -120,13 +128,15 @@ int main(int argc, char** argv) {
   std::vector<double> sizes = {1e4, 1e5, 1e6, 4e6};
   int gpu_steps = 20, cpu_steps = 3;
   double cpu_max = 1e5;
+  bool thermal = false;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--sizes") && i + 1 < argc) sizes = parseList(argv[++i]);
     else if (!std::strcmp(argv[i], "--gpu-steps") && i + 1 < argc) gpu_steps = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--cpu-steps") && i + 1 < argc) cpu_steps = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--cpu-max") && i + 1 < argc) cpu_max = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--thermal")) thermal = true;
     else {
-      std::fprintf(stderr, "usage: %s [--sizes 1e4,1e5,...] [--gpu-steps K] [--cpu-steps K] [--cpu-max N]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--sizes 1e4,1e5,...] [--gpu-steps K] [--cpu-steps K] [--cpu-max N] [--thermal]\n", argv[0]);
       return 2;
     }
   }
@@ -136,14 +146,14 @@ int main(int argc, char** argv) {
 #endif
   std::string why;
   const bool gpu = cudaAvailable(&why);
-  std::printf("# lava_bench: GPU %s; CPU backend with %d OpenMP threads\n", gpu ? why.c_str() : ("none: " + why).c_str(),
-              threads);
+  std::printf("# lava_bench: GPU %s; CPU backend with %d OpenMP threads; %s\n",
+              gpu ? why.c_str() : ("none: " + why).c_str(), threads, thermal ? "thermal terms on" : "isothermal");
 
   std::vector<Row> rows;
   for (const std::string kind : {"flat", "cone"}) {
     for (double nd : sizes) {
       const std::size_t n = static_cast<std::size_t>(nd);
-      const World w = makeWorld(kind, n);
+      const World w = makeWorld(kind, n, thermal);
       double dt_gpu = 0;
       // ---- GPU
       Row g;

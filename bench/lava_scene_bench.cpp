@@ -4,6 +4,9 @@
 // machine has neither). A benchmark: it prints what it measured and asserts nothing.
 //
 //   lava_scene_bench [--duration S] [--spacing M] [--max-kernel-ratio R] [--backends cuda,cpu] [--dem FILE.asc]
+//                    [--ensemble N [--ensemble-threads K]]
+// --ensemble N: after each backend's deterministic run, an ensemble of N members of the same scene (rate 20%,
+// viscosity 0.2 in log10, vent position 30 m, DEM noise 1 m over 90 m): its wall time and members per second.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -15,6 +18,7 @@
 #include <vector>
 
 #include "lava_forecast/core/ascii_grid.hpp"
+#include "lava_forecast/core/ensemble.hpp"
 #include "lava_forecast/core/forecast_driver.hpp"
 #include "lava_forecast/core/solver.hpp"
 #include "lava_forecast/core/terrain.hpp"
@@ -57,6 +61,7 @@ double maxAbsDiff(const Grid<float>& a, const Grid<float>& b) {
 
 int main(int argc, char** argv) {
   double duration = 21600.0, spacing = 0.0, kernel_ratio = 0.0;
+  int members = 0, ensemble_threads = 0;
   std::string backends = "cuda,cpu";
   std::string dem = std::string(LAVA_SOURCE_DIR) + "/data/mount_st_helens_1980_30m/mount_st_helens_30m_crop_nodata_free.asc";
   for (int i = 1; i < argc; ++i) {
@@ -65,9 +70,11 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--max-kernel-ratio") && i + 1 < argc) kernel_ratio = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--backends") && i + 1 < argc) backends = argv[++i];
     else if (!std::strcmp(argv[i], "--dem") && i + 1 < argc) dem = argv[++i];
+    else if (!std::strcmp(argv[i], "--ensemble") && i + 1 < argc) members = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--ensemble-threads") && i + 1 < argc) ensemble_threads = std::atoi(argv[++i]);
     else {
       std::fprintf(stderr, "usage: %s [--duration S] [--spacing M] [--max-kernel-ratio R] [--backends cuda,cpu] "
-                   "[--dem FILE.asc]\n", argv[0]);
+                   "[--dem FILE.asc] [--ensemble N [--ensemble-threads K]]\n", argv[0]);
       return 2;
     }
   }
@@ -91,6 +98,28 @@ int main(int argc, char** argv) {
       std::fflush(stdout);
     }, 30.0);
     results.push_back({d.solver().name(), d.summary(), d.fields()});
+    if (members > 0) {
+      Scene es = defaultScene(duration, spacing, kernel_ratio, b);
+      es.ensemble.members = members;
+      es.ensemble.threads = ensemble_threads;
+      es.ensemble.viscosity_log10_stddev = 0.2;
+      es.ensemble.vent_position_stddev = 30.0;
+      es.ensemble.dem_noise_amplitude = 1.0;
+      es.ensemble.dem_noise_correlation = 90.0;
+      es.vents[0].rate_stddev = 10.0;
+      const ForecastDriver base(terrain, es);
+      const EnsembleResult e = runEnsemble(base, duration, [](int done, int total) {
+        std::printf("#   ensemble: %d / %d members\n", done, total);
+        std::fflush(stdout);
+      });
+      double p50_cells = 0;
+      for (float p : e.fields.inundation_probability.data) p50_cells += p >= 0.5f ? 1 : 0;
+      std::printf("# %s ensemble: %d members, %d at once, seed %llu: wall %.2f s (%.2f members/s, %.0fx real time "
+                  "per member), P50 inundated area %.4f km2\n", d.solver().name(), members, e.threads,
+                  static_cast<unsigned long long>(e.seed), e.wall_time, members / e.wall_time,
+                  members * duration / e.wall_time, p50_cells * terrain->geometry().cellArea() * 1e-6);
+      std::fflush(stdout);
+    }
   }
   std::printf("\n| backend | sim [s] | wall [s] | speed-up | particles | steps | steps/s | dt min..max [s] | erupted [m3] |"
               " volume error | inundated [km2] | max h [m] |\n|---|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|\n");

@@ -15,6 +15,15 @@ monitor_interval: 0.0    # sampling of max thickness / arrival time [s]; 0 = hor
 lava:
   density: 2600.0        # [kg/m3]
   viscosity: 1000.0      # [Pa s]
+thermal:                 # cooling lava (docs/method.md, "Rheology and cooling laws"); the scene's thermal block
+  enabled: false         # false = isothermal lava at lava/viscosity: no temperature is carried or computed
+  eruption_temperature: 1423.15  # [K] of vents whose observation gives none (VentObservation.temperature = 0)
+  solidus: 1273.15       # lava at rest below this becomes terrain [K]; 0 = never
+  stop_speed: 0.0001     # "at rest" [m/s]
+  viscosity: {law: constant}  # constant (mu0 = lava/viscosity) | exponential (mu0, reference_temperature, b) | vft (A, B, C)
+  yield: {law: none}     # none | constant (tau0 [Pa]) | dragoni (liquidus [K]) | magflow
+  cooling: {emissivity: 0.95, ambient: 300.0, crust_fraction: 0.0, crust_temperature: 1273.15, convection: 10.0,
+            ground_conductivity: 0.0, basal_layer: 1.0, heat_capacity: 1150.0}
 solver:
   velocity: green        # green (Kedadry & Cordonnier 2024) | local (lubrication, no horizontal viscosity)
   kernel: exact          # exact | series (K0/K1 approximation inside the Green kernel)

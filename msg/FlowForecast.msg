@@ -17,11 +17,15 @@ float32[] inundation_probability
 # Thermal forecasts: radiating surface temperature of the lava at header.stamp + horizon [K], NaN where there is no
 # lava; empty when the node runs isothermal lava.
 float32[] surface_temperature
+# Thermal forecasts: thickness of the lava that solidified onto the terrain by header.stamp + horizon [m] (the bed
+# later lava flows over); NaN on no-data cells; empty when the node runs isothermal lava.
+float32[] solidified_thickness
 # Volume budget at header.stamp + horizon, cumulative since the eruption began [m3]:
-# erupted_volume = resident_volume + outflow_volume.
+# erupted_volume = resident_volume + outflow_volume + solidified_volume (0 unless thermal).
 float64 erupted_volume
 float64 resident_volume
 float64 outflow_volume
+float64 solidified_volume
 # Particles at the end of the forecast.
 uint32 particles
 # Wall-clock time the forecast took [s], and horizon / wall_time [-].

@@ -9,7 +9,8 @@ geometry_msgs/Point position
 float64 effusion_rate
 # One-sigma uncertainty of effusion_rate [m3/s] (recorded; the deterministic forecast does not use it yet).
 float64 effusion_rate_stddev
-# Lava temperature at the vent [K] (informational; the isothermal model uses the node's viscosity).
+# Lava temperature at the vent [K]; 0 = not observed (the node's ~thermal/eruption_temperature). Used when the node
+# runs thermal lava (~thermal/enabled), where it must lie above ~thermal/cooling/ambient; informational otherwise.
 float64 temperature
 # false: the vent has stopped erupting (it is removed; lava already erupted keeps flowing).
 bool active

@@ -34,7 +34,7 @@ constexpr const char* kUsage =
     "usage: lava_sim --scene FILE.yaml --out DIR [--backend auto|cpu|cuda] [--quiet]\n"
     "  --scene FILE   scene to simulate (terrain, vents, lava, duration, solver, output)\n"
     "  --out DIR      folder for thickness.tif, max_thickness.tif, arrival_time.tif, forecast.png, summary.json\n"
-    "                 (created; a thermal scene adds surface_temperature.tif [K])\n"
+    "                 (created; a thermal scene adds surface_temperature.tif [K], solidified_thickness.tif [m])\n"
     "  --backend B    overrides the scene's solver.backend\n"
     "  --quiet        print errors only\n";
 
@@ -168,11 +168,11 @@ int run(const Args& a) {
   if (tty && progress_shown) std::fputc('\n', stderr);
 
   const lava::ForecastFields fields = driver.fields();
-  lava::writeGeoTiff((out / "thickness.tif").string(), fields.thickness);
-  lava::writeGeoTiff((out / "max_thickness.tif").string(), fields.max_thickness);
-  lava::writeGeoTiff((out / "arrival_time.tif").string(), fields.arrival_time);
-  if (fields.surface_temperature.geo.size() > 0)  // thermal scenes only
-    lava::writeGeoTiff((out / "surface_temperature.tif").string(), fields.surface_temperature);
+  std::string written;
+  for (const auto& [name, grid] : fields.layers()) {
+    lava::writeGeoTiff((out / (std::string(name) + ".tif")).string(), *grid);
+    written += std::string(name) + ".tif, ";
+  }
   lava::MapImageOptions map;
   map.threshold = scene.output.arrival_threshold;
   map.horizon = scene.duration;
@@ -184,12 +184,11 @@ int run(const Args& a) {
 
   if (!a.quiet) {
     const lava::VolumeBudget& b = summary.budget;
-    std::cout << "[lava_sim] wrote thickness.tif, max_thickness.tif, arrival_time.tif, forecast.png, summary.json to "
-              << out.string() << "\n";
-    char buf[256];
+    std::cout << "[lava_sim] wrote " << written << "forecast.png, summary.json to " << out.string() << "\n";
+    char buf[320];
     std::snprintf(buf, sizeof buf,
-                  "[lava_sim] volume: erupted %.6g m3 = resident %.6g m3 + outflow %.6g m3 (relative error %.2g)\n",
-                  b.erupted, b.resident, b.outflow, b.relativeError());
+                  "[lava_sim] volume: erupted %.6g m3 = resident %.6g m3 + outflow %.6g m3 + solidified %.6g m3 "
+                  "(relative error %.2g)\n", b.erupted, b.resident, b.outflow, b.solidified, b.relativeError());
     std::cout << buf;
   }
   return 0;

@@ -16,7 +16,7 @@ using Clock = std::chrono::steady_clock;
 }  // namespace
 
 double VolumeBudget::relativeError() const {
-  return std::abs(erupted - resident - outflow) / std::max(erupted, 1e-300);
+  return std::abs(erupted - resident - outflow - solidified) / std::max(erupted, 1e-300);
 }
 
 /// A vent, the lava it erupted but has not yet cut into a particle, and its candidate seeding sites.
@@ -49,7 +49,7 @@ std::vector<Vec2> seedingSites(Vec2 c, double spacing, double radius, const Terr
 }  // namespace
 
 ForecastDriver::ForecastDriver(std::shared_ptr<const Terrain> terrain, const Scene& scene, std::string* log)
-    : terrain_(std::move(terrain)), scene_(scene) {
+    : terrain_(terrain), base_terrain_(std::move(terrain)), scene_(scene) {
   validateScene(scene_);
   validateVents(scene_, *terrain_);
   num_ = deriveNumerics(scene_, *terrain_);
@@ -61,7 +61,8 @@ ForecastDriver::ForecastDriver(std::shared_ptr<const Terrain> terrain, const Sce
 }
 
 ForecastDriver::ForecastDriver(const ForecastDriver& o)
-    : terrain_(o.terrain_), scene_(o.scene_), num_(o.num_), vents_(o.vents_), erupted_(o.erupted_),
+    : terrain_(o.terrain_), base_terrain_(o.base_terrain_), deposit_(o.deposit_), solidified_(o.solidified_),
+      scene_(o.scene_), num_(o.num_), vents_(o.vents_), erupted_(o.erupted_),
       start_time_(o.start_time_), monitor_interval_(o.monitor_interval_), next_sample_(o.next_sample_),
       max_thickness_(o.max_thickness_), arrival_time_(o.arrival_time_), steps_(o.steps_), dt_min_(o.dt_min_),
       dt_max_(o.dt_max_) {
@@ -86,6 +87,7 @@ VolumeBudget ForecastDriver::budget() const {
   b.resident = solver_->residentVolume();
   for (const VentState& v : vents_) b.resident += v.pending;
   b.outflow = solver_->outflowVolume();
+  b.solidified = solidified_;
   return b;
 }
 
@@ -132,9 +134,22 @@ void ForecastDriver::setLava(const LavaProperties& lava) {
   solver_->setLava(lava);
 }
 
+void ForecastDriver::scaleViscosity(double factor) {
+  LavaProperties lava = scene_.lava;
+  lava.viscosity *= factor;
+  setLava(lava);
+  if (!num_.thermal.enabled) return;
+  rheology::ViscosityModel v = num_.thermal.viscosity;
+  v.mu0 *= factor;
+  v.A += std::log10(factor);
+  scene_.thermal.viscosity = num_.thermal.viscosity = v;
+  solver_->setViscosityModel(v);
+}
+
 void ForecastDriver::setTerrain(std::shared_ptr<const Terrain> terrain) {
-  terrain_ = std::move(terrain);
-  solver_->setTerrain(terrain_);
+  base_terrain_ = std::move(terrain);
+  if (!deposit_.geo.sameGrid(base_terrain_->geometry())) deposit_ = Grid<double>();
+  rebuildBed();
   for (VentState& v : vents_) {
     v.sites = seedingSites(v.vent.position, num_.spacing, 1.5 * num_.spacing, *terrain_);
     if (!terrain_->valid(v.vent.position.x, v.vent.position.y)) {
@@ -209,6 +224,46 @@ void ForecastDriver::sampleOutputs() {
   }
 }
 
+void ForecastDriver::rebuildBed() {
+  if (deposit_.data.empty()) {
+    terrain_ = base_terrain_;
+  } else {
+    Grid<double> z = base_terrain_->elevation();
+    for (std::size_t i = 0; i < z.data.size(); ++i) z.data[i] += deposit_.data[i];  // NaN stays no data
+    auto bed = std::make_shared<Terrain>(std::move(z));
+    bed->setPeriodic(base_terrain_->periodicX(), base_terrain_->periodicY());
+    terrain_ = std::move(bed);
+  }
+  solver_->setTerrain(terrain_);
+}
+
+void ForecastDriver::solidify() {
+  const ThermalOptions& th = num_.thermal;
+  if (!th.enabled || !(th.solidus > 0) || solver_->size() == 0) return;
+  ParticleSet p = solver_->particles();
+  ParticleSet rock, fluid;
+  const double v2 = th.stop_speed * th.stop_speed;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const bool solid = p.T[i] < th.solidus && p.ux[i] * p.ux[i] + p.uy[i] * p.uy[i] <= v2;
+    ParticleSet& to = solid ? rock : fluid;
+    to.push(p.x[i], p.y[i], p.volume[i]);
+    to.h.back() = p.h[i]; to.ux.back() = p.ux[i]; to.uy.back() = p.uy[i]; to.support.back() = p.support[i];
+    to.T.push_back(p.T[i]);
+  }
+  if (rock.size() == 0) return;
+  // The rock's volume is spread by the thickness kernel, as the thickness output is, so the bed rises by what
+  // the lava's surface stood at and the volume moves from resident to solidified exactly.
+  const RasterGeometry& geo = base_terrain_->geometry();
+  std::vector<double> cell_volume;
+  depositParticles(rock, num_.support, *terrain_, geo, cell_volume);
+  if (deposit_.data.empty()) deposit_ = Grid<double>(geo, 0.0);
+  const double inv_area = 1.0 / geo.cellArea();
+  for (std::size_t i = 0; i < cell_volume.size(); ++i) deposit_.data[i] += cell_volume[i] * inv_area;
+  solidified_ += rock.totalVolume();
+  solver_->setParticles(fluid);
+  rebuildBed();
+}
+
 void ForecastDriver::run(double t_end, const std::function<void(const Progress&)>& progress, double period) {
   const auto wall0 = Clock::now();
   auto last_report = wall0;
@@ -240,6 +295,7 @@ void ForecastDriver::run(double t_end, const std::function<void(const Progress&)
     }
     steps_ += st.steps;
     if (solver_->time() >= next_sample_ || solver_->time() >= t_end) {
+      solidify();
       sampleOutputs();
       next_sample_ = solver_->time() + monitor_interval_;
     }
@@ -286,9 +342,25 @@ Grid<float> ForecastDriver::surfaceTemperatureNow() const {
   return out;
 }
 
+std::vector<std::pair<const char*, const Grid<float>*>> ForecastFields::layers() const {
+  std::vector<std::pair<const char*, const Grid<float>*>> out = {
+      {"thickness", &thickness}, {"max_thickness", &max_thickness}, {"arrival_time", &arrival_time}};
+  if (surface_temperature.geo.size() > 0) out.push_back({"surface_temperature", &surface_temperature});
+  if (solidified_thickness.geo.size() > 0) out.push_back({"solidified_thickness", &solidified_thickness});
+  return out;
+}
+
 ForecastFields ForecastDriver::fields() const {
   ForecastFields f;
   f.surface_temperature = surfaceTemperatureNow();
+  if (num_.thermal.enabled) {
+    f.solidified_thickness = Grid<float>(terrain_->geometry(), 0.0f);
+    const Grid<double>& z = terrain_->elevation();
+    for (std::size_t i = 0; i < z.data.size(); ++i) {
+      if (std::isnan(z.data[i])) f.solidified_thickness.data[i] = static_cast<float>(kNaN);
+      else if (!deposit_.data.empty()) f.solidified_thickness.data[i] = static_cast<float>(deposit_.data[i]);
+    }
+  }
   f.thickness = thicknessNow();
   f.max_thickness = max_thickness_;
   f.arrival_time = arrival_time_;

@@ -176,11 +176,8 @@ double KedadryCordonnier2024Cpu::fields() {
     double ci = c;
     if constexpr (kThermal) {
       const ThermalOptions& th = num_.thermal;
-      LavaProperties l = num_.lava;
-      l.viscosity = th.viscosity.viscosity(p_.T[i]);
-      const double rho_g = l.density * l.gravity;
-      ci = l.mobility() * rheology::plugFactor(rheology::plugFraction(th.yield.yieldStrength(p_.T[i]), rho_g, h,
-                                                                      std::hypot(sx, sy)));
+      ci = rheology::binghamMobility(th.viscosity, th.yield, num_.lava.density * num_.lava.gravity, p_.T[i], h,
+                                     std::hypot(sx, sy));
       mob_[i] = ci;
     }
     // 0-th order lubrication flux q0 = -D grad S and speed |ubar0| = D/h |grad S| (PHYSICS.md A), D = c h^3
@@ -301,14 +298,12 @@ StepStats KedadryCordonnier2024Cpu::advance(double t_target) {
 }
 
 void KedadryCordonnier2024Cpu::cool(double dt) {
-  // Explicit in time: the cooling time of a column (thousands of seconds for a metre, PHYSICS.md E3) is far
-  // longer than any stable step of the flow. A film at the front, thinner than min_thickness, cools as that
-  // thickness, and nothing cools below the ambient temperature it loses heat to.
+  // A film at the front, thinner than min_thickness, cools as that thickness.
   const rheology::CoolingModel& m = num_.thermal.cooling;
   const double rho = num_.lava.density, hmin = num_.min_thickness;
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t i = 0; i < static_cast<std::ptrdiff_t>(p_.size()); ++i)
-    p_.T[i] = std::max(m.ambient, p_.T[i] + dt * m.coolingRate(p_.T[i], std::max(p_.h[i], hmin), rho));
+    p_.T[i] = m.cooled(p_.T[i], std::max(p_.h[i], hmin), rho, dt);
 }
 
 std::vector<double> KedadryCordonnier2024Cpu::clearance(const std::vector<Vec2>& points, double radius) const {

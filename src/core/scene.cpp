@@ -81,6 +81,7 @@ void validateScene(const Scene& s) {
     require(!v.rate.points.empty(), who + ": no effusion rate given");
     require(std::isnan(v.temperature) || (std::isfinite(v.temperature) && v.temperature > s.thermal.cooling.ambient),
             who + ": temperature must be above the ambient temperature [K]");
+    require(std::isfinite(v.rate_stddev) && v.rate_stddev >= 0, who + ": rate_stddev must be finite and >= 0 [m3/s]");
     require(std::isfinite(v.rate.start) && !std::isnan(v.rate.end) && v.rate.end > v.rate.start,
             who + ": end must come after start");
     double last = -1e300;
@@ -122,7 +123,19 @@ void validateScene(const Scene& s) {
             "thermal.viscosity: the eruption temperature must lie above the VFT constant C");
     require(th.viscosity.mu0 > 0 && std::isfinite(th.viscosity.mu0), "thermal.viscosity.mu0 must be positive [Pa s]");
     require(th.yield.tau0 >= 0 && std::isfinite(th.yield.tau0), "thermal.yield.tau0 must be >= 0 [Pa]");
+    require(std::isfinite(th.solidus) && th.solidus >= 0 && th.solidus < th.eruption_temperature,
+            "thermal.solidus must lie in [0, eruption_temperature) [K] (0 = lava never solidifies)");
+    require(std::isfinite(th.stop_speed) && th.stop_speed >= 0, "thermal.stop_speed must be >= 0 [m/s]");
   }
+  const EnsembleOptions& e = s.ensemble;
+  require(e.members >= 0 && e.members <= 10000, "ensemble.members must lie in [0, 10000]");
+  require(std::isfinite(e.vent_position_stddev) && e.vent_position_stddev >= 0 &&
+              std::isfinite(e.viscosity_log10_stddev) && e.viscosity_log10_stddev >= 0 &&
+              std::isfinite(e.dem_noise_amplitude) && e.dem_noise_amplitude >= 0 &&
+              std::isfinite(e.dem_noise_correlation) && e.dem_noise_correlation >= 0,
+          "ensemble: vent_position_stddev, viscosity_log10_stddev and the DEM noise's amplitude and correlation "
+          "must be finite and >= 0");
+  require(e.threads >= 0, "ensemble.threads must be >= 0");
   require(s.output.arrival_threshold > 0 && std::isfinite(s.output.arrival_threshold),
           "output.arrival_threshold must be positive [m]");
   require(s.output.monitor_interval >= 0 && std::isfinite(s.output.monitor_interval),

@@ -27,12 +27,6 @@ bool cudaAvailable(std::string* why) {
 std::unique_ptr<Solver> makeSolver(Backend backend, const Numerics& num, std::shared_ptr<const Terrain> terrain,
                                    std::string* log) {
   std::string why;
-  if (num.thermal.enabled) {  // the CUDA kernels are isothermal so far (issue 8)
-    if (backend == Backend::Cuda)
-      throw InputError("backend 'cuda' asked for, but thermal physics (thermal.enabled) runs on the CPU backend only");
-    if (log) *log = "backend: cpu (thermal physics runs on the CPU backend only)";
-    return std::make_unique<KedadryCordonnier2024Cpu>(num, std::move(terrain));
-  }
   if (backend == Backend::Cuda || backend == Backend::Auto) {
     if (cudaAvailable(&why)) {
 #ifdef LAVA_HAVE_CUDA

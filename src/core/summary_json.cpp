@@ -84,6 +84,7 @@ std::string summaryJson(const ForecastSummary& s) {
   o.number("erupted_volume_m3", s.budget.erupted);
   o.number("resident_volume_m3", s.budget.resident);
   o.number("outflow_volume_m3", s.budget.outflow);
+  o.number("solidified_volume_m3", s.budget.solidified);
   o.number("volume_relative_error", s.budget.relativeError());
   o.integer("particles", s.particles);
   o.integer("steps", s.steps);

@@ -234,6 +234,11 @@ struct NumParams {
   double cfl, diffusion_number, shifting, relaxation_floor;
   KernelKind kernel;
   int green;
+  // Thermal scenes only (ThermalOptions); the isothermal kernels never read them.
+  double rho_g, density;
+  rheology::ViscosityModel viscosity;
+  rheology::YieldModel yield;
+  rheology::CoolingModel cooling;
 };
 
 struct StepState {
@@ -249,11 +254,13 @@ struct StepState {
 struct Arrays {  // the persistent particle state, one buffer set
   double *x, *y, *vol, *h, *ux, *uy, *rs;
   unsigned char* alive;
+  double* T;  // temperature [K]; null when the scene is isothermal
 };
 
 struct Scratch {  // per-step fields
   double *rsu, *area, *s, *cgx, *cgy, *gsx, *gsy, *q0x, *q0y, *dtp;
   float4* conv;  // what the Green convolution reads of each neighbour, in one 16-byte load: area, q0x, q0y, u0
+  double* mob;   // thermal only: c(T) times the plug factor [1/(m s)]
 };
 
 __device__ __forceinline__ bool finished(const StepState* st) { return st && (st->error || !(st->t < st->t_target)); }
@@ -311,6 +318,9 @@ __global__ void iotaDevice(std::size_t n, unsigned* v) {
   if (i < n) v[i] = static_cast<unsigned>(i);
 }
 
+// Kernels that differ between isothermal and thermal scenes take kThermal: the isothermal instantiation is the
+// code as it was before temperature existed, so it costs an isothermal scene nothing (issue 8).
+template <bool kThermal>
 __global__ void gatherDevice(std::size_t n, const unsigned* __restrict__ order, Arrays src, Arrays dst) {
   const std::size_t s = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
   if (s >= n) return;
@@ -323,6 +333,7 @@ __global__ void gatherDevice(std::size_t n, const unsigned* __restrict__ order, 
   dst.uy[s] = src.uy[j];
   dst.rs[s] = src.rs[j];
   dst.alive[s] = src.alive[j];
+  if constexpr (kThermal) dst.T[s] = src.T[j];
 }
 
 __global__ void cellRangesDevice(std::size_t n, const unsigned* __restrict__ key, unsigned sentinel,
@@ -367,6 +378,7 @@ __global__ void thicknessDevice(std::size_t n, Arrays p, Scratch f, const GridPa
 }
 
 /// 2. Corrected surface gradient (with the CPU's fallback), concentration gradient, 0-th order flux and speed.
+template <bool kThermal>
 __global__ void gradientDevice(std::size_t n, Arrays p, Scratch f, const GridParams* gp,
                                const unsigned* __restrict__ cstart, const unsigned* __restrict__ cend,
                                DevTerrain terrain, NumParams np, const StepState* st, unsigned long long* pairs) {
@@ -426,7 +438,12 @@ __global__ void gradientDevice(std::size_t n, Arrays p, Scratch f, const GridPar
   f.gsx[i] = sx;
   f.gsy[i] = sy;
   const double h = p.h[i];
-  const double D = cappedDiffusivity(np.mobility * h * h * h, R, np.relaxation_floor);
+  double ci = np.mobility;
+  if constexpr (kThermal) {
+    ci = rheology::binghamMobility(np.viscosity, np.yield, np.rho_g, p.T[i], h, hypot(sx, sy));
+    f.mob[i] = ci;
+  }
+  const double D = cappedDiffusivity(ci * h * h * h, R, np.relaxation_floor);
   const double u0 = h > 0 ? D / h * hypot(sx, sy) : 0.0;
   f.q0x[i] = -D * sx;
   f.q0y[i] = -D * sy;
@@ -447,6 +464,7 @@ __global__ void gradientDevice(std::size_t n, Arrays p, Scratch f, const GridPar
 #endif
 
 /// 3. Green-kernel Shepard velocity (or the local closed form), the cap, and the particle's stable step.
+template <bool kThermal>
 __global__ void LAVA_VELOCITY_BOUNDS velocityDevice(std::size_t n, Arrays p, Scratch f, const GridParams* gp,
                                const unsigned* __restrict__ cstart, const unsigned* __restrict__ cend, NumParams np,
                                const StepState* st, unsigned long long* pairs) {
@@ -511,7 +529,7 @@ __global__ void LAVA_VELOCITY_BOUNDS velocityDevice(std::size_t n, Arrays p, Scr
   const double u = hypot(ux, uy);
   const double dt_adv = u > 0 ? np.cfl * sqrt(A[i]) / u : CUDART_INF;
   const double rs = f.rsu[i];
-  const double D = cappedDiffusivity(np.mobility * h * h * h, rs, np.relaxation_floor);
+  const double D = cappedDiffusivity((kThermal ? f.mob[i] : np.mobility) * h * h * h, rs, np.relaxation_floor);
   const double dt_diff = np.diffusion_number * (rs * rs + 6.25 * l_eff * l_eff) / D;
   f.dtp[i] = dmin(dt_adv, dt_diff);
   addPairs(pairs, visited);
@@ -539,15 +557,17 @@ __global__ void stepControlDevice(const double* dt_stable_p, StepState* st) {
   }
 }
 
-/// 4. Forward Euler with particle shifting; particles landing on nodata or off the map become outflow.
-__global__ void advectDevice(std::size_t n, Arrays p, Scratch f, DevTerrain terrain, double shifting,
-                             StepState* st) {
+/// 4. Forward Euler with particle shifting; particles landing on nodata or off the map become outflow. Thermal:
+/// the CPU's cool(dt), on the thickness of the step.
+template <bool kThermal>
+__global__ void advectDevice(std::size_t n, Arrays p, Scratch f, DevTerrain terrain, NumParams np, StepState* st) {
   const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
   if (i >= n || !st->active || !p.alive[i]) return;
   const double dt = st->dt;
   const double ux = p.ux[i], uy = p.uy[i];
   double sx, sy;
-  shiftDisplacement(shifting, f.rsu[i], hypot(ux, uy) * dt, f.cgx[i], f.cgy[i], sx, sy);
+  shiftDisplacement(np.shifting, f.rsu[i], hypot(ux, uy) * dt, f.cgx[i], f.cgy[i], sx, sy);
+  if constexpr (kThermal) p.T[i] = np.cooling.cooled(p.T[i], dmax(p.h[i], np.hmin), np.density, dt);
   double x = p.x[i] + ux * dt + sx, y = p.y[i] + uy * dt + sy;
   terrain.wrap(x, y);
   if (terrain.valid(x, y)) {
@@ -618,16 +638,18 @@ struct DBuf {
 };
 
 struct ParticleBuffers {
-  DBuf<double> x, y, vol, h, ux, uy, rs;
+  DBuf<double> x, y, vol, h, ux, uy, rs, T;
   DBuf<unsigned char> alive;
-  void reserve(std::size_t n, std::size_t keep) {
+  /// T is allocated only for thermal scenes.
+  void reserve(std::size_t n, std::size_t keep, bool thermal) {
     x.reserve(n, keep); y.reserve(n, keep); vol.reserve(n, keep); h.reserve(n, keep);
     ux.reserve(n, keep); uy.reserve(n, keep); rs.reserve(n, keep); alive.reserve(n, keep);
+    if (thermal) T.reserve(n, keep);
   }
-  Arrays arrays() { return {x.p, y.p, vol.p, h.p, ux.p, uy.p, rs.p, alive.p}; }
+  Arrays arrays() { return {x.p, y.p, vol.p, h.p, ux.p, uy.p, rs.p, alive.p, T.p}; }
   void swap(ParticleBuffers& o) {
     x.swap(o.x); y.swap(o.y); vol.swap(o.vol); h.swap(o.h); ux.swap(o.ux); uy.swap(o.uy); rs.swap(o.rs);
-    alive.swap(o.alive);
+    T.swap(o.T); alive.swap(o.alive);
   }
 };
 
@@ -648,7 +670,7 @@ struct KedadryCordonnier2024Cuda::Impl {
   Periodicity per;
 
   ParticleBuffers d_p, d_alt;  // current state and the gather / compaction target
-  DBuf<double> d_rsu, d_area, d_s, d_cgx, d_cgy, d_gsx, d_gsy, d_q0x, d_q0y, d_dtp;
+  DBuf<double> d_rsu, d_area, d_s, d_cgx, d_cgy, d_gsx, d_gsy, d_q0x, d_q0y, d_dtp, d_mob;
   DBuf<float4> d_conv;
   DBuf<unsigned> d_key, d_key_sorted, d_iota, d_order, d_cstart, d_cend;
   DBuf<unsigned char> d_temp;
@@ -719,7 +741,13 @@ struct KedadryCordonnier2024Cuda::Impl {
     np.shifting = nm.shifting;
     np.kernel = nm.kernel;
     np.green = nm.velocity == VelocityModel::Green ? 1 : 0;
+    np.rho_g = nm.lava.density * nm.lava.gravity;
+    np.density = nm.lava.density;
+    np.viscosity = nm.thermal.viscosity;
+    np.yield = nm.thermal.yield;
+    np.cooling = nm.thermal.cooling;
   }
+  bool thermal() const { return num.thermal.enabled; }
 
   void uploadTerrain(const Terrain& t) {
     const RasterGeometry& g = t.geometry();
@@ -744,13 +772,14 @@ struct KedadryCordonnier2024Cuda::Impl {
   }
 
   void reserveParticles(std::size_t m) {
-    d_p.reserve(m, n);
-    d_alt.reserve(m, 0);
+    d_p.reserve(m, n, thermal());
+    d_alt.reserve(m, 0, thermal());
   }
 
   void reserveScratch(std::size_t m) {
     for (DBuf<double>* b : {&d_rsu, &d_area, &d_s, &d_cgx, &d_cgy, &d_gsx, &d_gsy, &d_q0x, &d_q0y, &d_dtp})
       b->reserve(m);
+    if (thermal()) d_mob.reserve(m);
     d_conv.reserve(m);
     d_key.reserve(m);
     d_key_sorted.reserve(m);
@@ -802,6 +831,7 @@ struct KedadryCordonnier2024Cuda::Impl {
   unsigned long long* pairsPtr() { return profiling ? d_pairs.p : nullptr; }
 
   /// Grid, sort by cell key, gather into sorted order, cell ranges.
+  template <bool kThermal>
   void sortStep() {
     const int m = static_cast<int>(n);
     std::size_t bytes = d_temp.cap;
@@ -820,7 +850,7 @@ struct KedadryCordonnier2024Cuda::Impl {
     bytes = d_temp.cap;
     LAVA_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(d_temp.p, bytes, d_key.p, d_key_sorted.p, d_iota.p, d_order.p,
                                                     m, 0, bitsFor(cap_cells), stream));
-    gatherDevice<<<blocksFor(n), kBlock, 0, stream>>>(n, d_order.p, d_p.arrays(), d_alt.arrays());
+    gatherDevice<kThermal><<<blocksFor(n), kBlock, 0, stream>>>(n, d_order.p, d_p.arrays(), d_alt.arrays());
     LAVA_CUDA_LAUNCH_CHECK();
     d_p.swap(d_alt);
     LAVA_CUDA_CHECK(cudaMemsetAsync(d_cstart.p, 0, (cap_cells + 1) * sizeof(unsigned), stream));
@@ -830,24 +860,25 @@ struct KedadryCordonnier2024Cuda::Impl {
   }
 
   Scratch scratch() {
-    return {d_rsu.p, d_area.p, d_s.p, d_cgx.p, d_cgy.p, d_gsx.p, d_gsy.p, d_q0x.p, d_q0y.p, d_dtp.p, d_conv.p};
+    return {d_rsu.p, d_area.p, d_s.p, d_cgx.p, d_cgy.p, d_gsx.p, d_gsy.p, d_q0x.p, d_q0y.p, d_dtp.p, d_conv.p, d_mob.p};
   }
 
   /// Sort + thickness + gradient + convolution + min-reduction of the stable step into d_dtmin.
+  template <bool kThermal>
   void fields(const StepState* st) {
     mark(kSort);
-    sortStep();
+    sortStep<kThermal>();
     mark(kThickness);
     const Scratch f = scratch();
     thicknessDevice<<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.arrays(), f, d_grid.p, d_cstart.p, d_cend.p, dterrain, np, st,
                                               pairsPtr());
     LAVA_CUDA_LAUNCH_CHECK();
     mark(kGradient);
-    gradientDevice<<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.arrays(), f, d_grid.p, d_cstart.p, d_cend.p, dterrain, np, st,
+    gradientDevice<kThermal><<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.arrays(), f, d_grid.p, d_cstart.p, d_cend.p, dterrain, np, st,
                                              pairsPtr());
     LAVA_CUDA_LAUNCH_CHECK();
     mark(kConvolution);
-    velocityDevice<<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.arrays(), f, d_grid.p, d_cstart.p, d_cend.p, np, st,
+    velocityDevice<kThermal><<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.arrays(), f, d_grid.p, d_cstart.p, d_cend.p, np, st,
                                              pairsPtr());
     LAVA_CUDA_LAUNCH_CHECK();
     std::size_t bytes = d_temp.cap;
@@ -855,24 +886,26 @@ struct KedadryCordonnier2024Cuda::Impl {
   }
 
   /// One step of the device state machine: fields, dt on the device, advection. No host synchronisation.
+  template <bool kThermal>
   void step() {
-    fields(d_state.p);
+    fields<kThermal>(d_state.p);
     stepControlDevice<<<1, 1, 0, stream>>>(d_dtmin.p, d_state.p);
     LAVA_CUDA_LAUNCH_CHECK();
     mark(kAdvection);
-    advectDevice<<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.arrays(), scratch(), dterrain, np.shifting, d_state.p);
+    advectDevice<kThermal><<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.arrays(), scratch(), dterrain, np, d_state.p);
     LAVA_CUDA_LAUNCH_CHECK();
     mark(kCompaction);
     collect(kSort, kCompaction);
   }
+  void step() { thermal() ? step<true>() : step<false>(); }
 
   /// A CUDA graph of two steps (two, so that the gather's buffer swaps bring d_p back to where the capture
   /// found it), captured again whenever the particle count, a buffer or the terrain changed. Replaying it costs
   /// one launch instead of about twenty per step, which is what bounds small forecasts (the default scene has
   /// a few hundred particles).
   void ensureGraph() {
-    const std::vector<const void*> key = {reinterpret_cast<const void*>(n), d_p.x.p, d_alt.x.p, d_temp.p,
-                                          d_cstart.p, d_rsu.p, d_conv.p, d_key.p, d_z.p,
+    const std::vector<const void*> key = {reinterpret_cast<const void*>(n), d_p.x.p, d_alt.x.p, d_p.T.p, d_alt.T.p,
+                                          d_temp.p, d_cstart.p, d_rsu.p, d_conv.p, d_mob.p, d_key.p, d_z.p,
                                           reinterpret_cast<const void*>(static_cast<std::size_t>(terrain_generation)),
                                           reinterpret_cast<const void*>(static_cast<std::size_t>(numerics_generation))};
     if (graph && key == graph_key) return;
@@ -908,9 +941,9 @@ struct KedadryCordonnier2024Cuda::Impl {
     if (n == 0) return;
     const int m = static_cast<int>(n);
     Arrays a = d_p.arrays(), b = d_alt.arrays();
-    double* src[] = {a.x, a.y, a.vol, a.h, a.ux, a.uy, a.rs};
-    double* dst[] = {b.x, b.y, b.vol, b.h, b.ux, b.uy, b.rs};
-    for (int k = 0; k < 7; ++k) {
+    double* src[] = {a.x, a.y, a.vol, a.h, a.ux, a.uy, a.rs, a.T};
+    double* dst[] = {b.x, b.y, b.vol, b.h, b.ux, b.uy, b.rs, b.T};
+    for (int k = 0; k < (thermal() ? 8 : 7); ++k) {
       std::size_t bytes = d_temp.cap;
       LAVA_CUDA_CHECK(cub::DeviceSelect::Flagged(d_temp.p, bytes, src[k], a.alive, dst[k], d_nsel.p, m));
     }
@@ -1007,7 +1040,8 @@ void KedadryCordonnier2024Cuda::setTerrain(std::shared_ptr<const Terrain> terrai
   d_->removeOutflow();
 }
 
-void KedadryCordonnier2024Cuda::addParticles(const std::vector<Vec2>& pos, const std::vector<double>& vol, double) {
+void KedadryCordonnier2024Cuda::addParticles(const std::vector<Vec2>& pos, const std::vector<double>& vol,
+                                             double temperature) {
   const std::size_t add = std::min(pos.size(), vol.size());
   if (add == 0) return;
   Impl& d = *d_;
@@ -1024,6 +1058,10 @@ void KedadryCordonnier2024Cuda::addParticles(const std::vector<Vec2>& pos, const
   for (double* p : {d.d_p.h.p, d.d_p.ux.p, d.d_p.uy.p, d.d_p.rs.p})
     LAVA_CUDA_CHECK(cudaMemset(p + n0, 0, add * sizeof(double)));
   LAVA_CUDA_CHECK(cudaMemset(d.d_p.alive.p + n0, 1, add));
+  if (d.thermal()) {
+    const std::vector<double> hT(add, std::isnan(temperature) ? num_.thermal.eruption_temperature : temperature);
+    LAVA_CUDA_CHECK(cudaMemcpy(d.d_p.T.p + n0, hT.data(), add * sizeof(double), cudaMemcpyHostToDevice));
+  }
   d.n = n1;
 }
 
@@ -1032,9 +1070,9 @@ void KedadryCordonnier2024Cuda::setParticles(const ParticleSet& ps) {
   const std::size_t m = ps.x.size();
   d.n = 0;
   d.reserveParticles(std::max<std::size_t>(m, 1));
-  auto put = [&](double* dst, const std::vector<double>& src) {
+  auto put = [&](double* dst, const std::vector<double>& src, double fill = 0.0) {
     std::vector<double> v(src.begin(), src.begin() + std::min(src.size(), m));
-    v.resize(m, 0.0);  // diagnostics missing from the caller's set start at zero
+    v.resize(m, fill);  // diagnostics missing from the caller's set start at zero, temperatures at eruption
     if (m) LAVA_CUDA_CHECK(cudaMemcpy(dst, v.data(), m * sizeof(double), cudaMemcpyHostToDevice));
   };
   put(d.d_p.x.p, ps.x);
@@ -1044,6 +1082,7 @@ void KedadryCordonnier2024Cuda::setParticles(const ParticleSet& ps) {
   put(d.d_p.ux.p, ps.ux);
   put(d.d_p.uy.p, ps.uy);
   put(d.d_p.rs.p, ps.support);
+  if (d.thermal()) put(d.d_p.T.p, ps.T, num_.thermal.eruption_temperature);
   if (m) LAVA_CUDA_CHECK(cudaMemset(d.d_p.alive.p, 1, m));
   d.n = m;
 }
@@ -1051,6 +1090,7 @@ void KedadryCordonnier2024Cuda::setParticles(const ParticleSet& ps) {
 ParticleSet KedadryCordonnier2024Cuda::particles() const {
   Impl& d = *d_;
   ParticleSet ps;
+  if (d.thermal()) ps.T.resize(d.n);
   ps.resize(d.n);
   if (d.n == 0) return ps;
   LAVA_CUDA_CHECK(cudaDeviceSynchronize());
@@ -1064,6 +1104,7 @@ ParticleSet KedadryCordonnier2024Cuda::particles() const {
   get(ps.ux, d.d_p.ux.p);
   get(ps.uy, d.d_p.uy.p);
   get(ps.support, d.d_p.rs.p);
+  if (d.thermal()) get(ps.T, d.d_p.T.p);
   return ps;
 }
 
@@ -1088,7 +1129,7 @@ double KedadryCordonnier2024Cuda::computeFields() {
   Impl& d = *d_;
   if (d.n == 0) return kInf;
   d.reserveScratch(d.n);
-  d.fields(nullptr);
+  d.thermal() ? d.fields<true>(nullptr) : d.fields<false>(nullptr);
   d.mark(kAdvection);
   d.collect(kSort, kAdvection);
   double dt = 0.0;

@@ -34,7 +34,8 @@ class SceneParser {
     if (root.IsNull()) throw InputError("empty scene (it needs terrain, vents and duration)" + where(YAML::Mark::null_mark()));
 
     Scene s;
-    const Children top = children(root, "", {"terrain", "vents", "lava", "thermal", "duration", "solver", "output"});
+    const Children top = children(root, "", {"terrain", "vents", "lava", "thermal", "duration", "solver", "output",
+                                                    "ensemble"});
     terrain(require(top, root, "", "terrain"), s);
     vents(require(top, root, "", "vents"), s);
     s.duration = number(require(top, root, "", "duration"), "duration");
@@ -42,6 +43,7 @@ class SceneParser {
     if (const YAML::Node* n = find(top, "thermal")) thermal(*n, s.thermal);
     if (const YAML::Node* n = find(top, "solver")) solver(*n, s.solver);
     if (const YAML::Node* n = find(top, "output")) output(*n, s.output);
+    if (const YAML::Node* n = find(top, "ensemble")) ensemble(*n, s.ensemble);
 
     try {
       validateScene(s);
@@ -172,7 +174,7 @@ class SceneParser {
     for (std::size_t i = 0; i < n.size(); ++i) {
       const YAML::Node& v = n[i];
       const std::string path = "vents[" + std::to_string(i) + "]";
-      const Children c = children(v, path, {"id", "x", "y", "rate", "start", "end", "temperature"});
+      const Children c = children(v, path, {"id", "x", "y", "rate", "start", "end", "temperature", "rate_stddev"});
       Vent vent;
       const YAML::Node* id = find(c, "id");
       vent.id = id ? text(*id, path + ".id") : "vent" + std::to_string(i);
@@ -180,6 +182,7 @@ class SceneParser {
       vent.position.x = number(require(c, v, path, "x"), path + ".x");
       vent.position.y = number(require(c, v, path, "y"), path + ".y");
       if (const YAML::Node* T = find(c, "temperature")) vent.temperature = number(*T, path + ".temperature");
+      if (const YAML::Node* q = find(c, "rate_stddev")) vent.rate_stddev = number(*q, path + ".rate_stddev");
       const YAML::Node* start = find(c, "start");
       const YAML::Node* end = find(c, "end");
       const double t0 = start ? number(*start, path + ".start") : 0.0;
@@ -230,11 +233,12 @@ class SceneParser {
 
   /// The block's presence turns thermal physics on (ThermalOptions), unless it says `enabled: false`.
   void thermal(const YAML::Node& n, ThermalOptions& th) const {
-    const Children c = children(n, "thermal", {"enabled", "eruption_temperature", "viscosity", "yield", "cooling"});
+    const Children c = children(n, "thermal", {"enabled", "eruption_temperature", "solidus", "stop_speed",
+                                                       "viscosity", "yield", "cooling"});
     th.enabled = true;
     if (const YAML::Node* v = find(c, "enabled")) th.enabled = choice<bool>(*v, "thermal.enabled", {{"true", true}, {"false", false}});
-    if (const YAML::Node* v = find(c, "eruption_temperature"))
-      th.eruption_temperature = number(*v, "thermal.eruption_temperature");
+    reals(c, "thermal", th, {{"eruption_temperature", &ThermalOptions::eruption_temperature},
+                             {"solidus", &ThermalOptions::solidus}, {"stop_speed", &ThermalOptions::stop_speed}});
     using namespace rheology;
     if (const YAML::Node* v = find(c, "viscosity")) {
       const Children m = children(*v, "thermal.viscosity", {"law", "mu0", "reference_temperature", "b", "A", "B", "C"});
@@ -307,6 +311,22 @@ class SceneParser {
     const Children c = children(n, "output", {"arrival_threshold", "monitor_interval"});
     if (const YAML::Node* v = find(c, "arrival_threshold")) o.arrival_threshold = number(*v, "output.arrival_threshold");
     if (const YAML::Node* v = find(c, "monitor_interval")) o.monitor_interval = numberOrAuto(*v, "output.monitor_interval");
+  }
+
+  void ensemble(const YAML::Node& n, EnsembleOptions& e) const {
+    const Children c = children(n, "ensemble", {"members", "seed", "vent_position_stddev", "viscosity_log10_stddev",
+                                                "dem_noise", "threads"});
+    if (const YAML::Node* v = find(c, "members")) e.members = static_cast<int>(integer(*v, "ensemble.members", 0, 10000));
+    if (const YAML::Node* v = find(c, "seed"))
+      e.seed = static_cast<std::uint64_t>(integer(*v, "ensemble.seed", 0, std::numeric_limits<long long>::max()));
+    if (const YAML::Node* v = find(c, "threads")) e.threads = static_cast<int>(integer(*v, "ensemble.threads", 0, 4096));
+    reals(c, "ensemble", e, {{"vent_position_stddev", &EnsembleOptions::vent_position_stddev},
+                             {"viscosity_log10_stddev", &EnsembleOptions::viscosity_log10_stddev}});
+    if (const YAML::Node* v = find(c, "dem_noise")) {
+      const Children m = children(*v, "ensemble.dem_noise", {"amplitude", "correlation_length"});
+      reals(m, "ensemble.dem_noise", e, {{"amplitude", &EnsembleOptions::dem_noise_amplitude},
+                                         {"correlation_length", &EnsembleOptions::dem_noise_correlation}});
+    }
   }
 
   std::string base_dir_;

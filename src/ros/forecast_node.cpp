@@ -56,7 +56,20 @@ struct VentObs {
   double x = 0, y = 0;
   double rate = 0;   ///< [m3/s]
   double since = 0;  ///< ROS time of the observation [s]
+  double temperature = std::numeric_limits<double>::quiet_NaN();  ///< [K]; NaN: ~thermal/eruption_temperature
 };
+
+/// The value of the string parameter `name` among `options` (the first is the default); InputError otherwise.
+template <class E>
+E chooseParam(const ros::NodeHandle& nh, const std::string& name, std::initializer_list<std::pair<const char*, E>> options) {
+  const std::string got = nh.param<std::string>(name, options.begin()->first);
+  std::string names;
+  for (const auto& [key, value] : options) {
+    if (got == key) return value;
+    names += (names.empty() ? "" : ", ") + std::string(key);
+  }
+  throw lava::InputError("~" + name + " must be one of " + names + " (got '" + got + "')");
+}
 
 struct Event {
   enum Kind { Terrain, Vents, Reset } kind = Vents;
@@ -163,22 +176,17 @@ class ForecastNode {
       std::filesystem::create_directories(output_dir_, ec);
       if (ec) throw lava::InputError("~output_dir '" + output_dir_ + "' cannot be created: " + ec.message());
     }
-    const std::string backend = pnh_.param<std::string>("backend", "auto");
-    if (backend == "auto") scene_.solver.backend = lava::Backend::Auto;
-    else if (backend == "cpu") scene_.solver.backend = lava::Backend::Cpu;
-    else if (backend == "cuda") scene_.solver.backend = lava::Backend::Cuda;
-    else throw lava::InputError("~backend must be auto, cpu or cuda (got '" + backend + "')");
+    using lava::Backend;
+    scene_.solver.backend = chooseParam<Backend>(pnh_, "backend", {{"auto", Backend::Auto}, {"cpu", Backend::Cpu},
+                                                                   {"cuda", Backend::Cuda}});
     scene_.lava.density = pnh_.param("lava/density", scene_.lava.density);
     scene_.lava.viscosity = pnh_.param("lava/viscosity", scene_.lava.viscosity);
+    readThermalParams(scene_.thermal);
     lava::SolverOptions& o = scene_.solver;
-    const std::string velocity = pnh_.param<std::string>("solver/velocity", "green");
-    if (velocity == "green") o.velocity = lava::VelocityModel::Green;
-    else if (velocity == "local") o.velocity = lava::VelocityModel::Local;
-    else throw lava::InputError("~solver/velocity must be green or local (got '" + velocity + "')");
-    const std::string kernel = pnh_.param<std::string>("solver/kernel", "exact");
-    if (kernel == "exact") o.kernel = lava::KernelKind::Exact;
-    else if (kernel == "series") o.kernel = lava::KernelKind::Series;
-    else throw lava::InputError("~solver/kernel must be exact or series (got '" + kernel + "')");
+    o.velocity = chooseParam<lava::VelocityModel>(pnh_, "solver/velocity", {{"green", lava::VelocityModel::Green},
+                                                                            {"local", lava::VelocityModel::Local}});
+    o.kernel = chooseParam<lava::KernelKind>(pnh_, "solver/kernel", {{"exact", lava::KernelKind::Exact},
+                                                                     {"series", lava::KernelKind::Series}});
     o.particle_spacing = pnh_.param("solver/particle_spacing", o.particle_spacing);
     o.reference_thickness = pnh_.param("solver/reference_thickness", o.reference_thickness);
     o.cfl = pnh_.param("solver/cfl", o.cfl);
@@ -195,6 +203,36 @@ class ForecastNode {
     if (!(std::isfinite(max_future_) && max_future_ >= 0)) throw lava::InputError("~max_future_stamp must be >= 0 [s]");
     scene_.duration = horizon_;
     lava::validateScene(scene_);
+  }
+
+  /// ~thermal/...: the scene's `thermal` block, key for key (docs/ros_node.md); off unless ~thermal/enabled.
+  void readThermalParams(lava::ThermalOptions& th) const {
+    using namespace lava::rheology;
+    th.enabled = pnh_.param("thermal/enabled", false);
+    th.eruption_temperature = pnh_.param("thermal/eruption_temperature", th.eruption_temperature);
+    th.solidus = pnh_.param("thermal/solidus", th.solidus);
+    th.stop_speed = pnh_.param("thermal/stop_speed", th.stop_speed);
+    ViscosityModel& v = th.viscosity;
+    v.law = chooseParam<ViscosityLaw>(pnh_, "thermal/viscosity/law", {{"constant", ViscosityLaw::Constant},
+                                      {"exponential", ViscosityLaw::Exponential}, {"vft", ViscosityLaw::Vft}});
+    v.mu0 = pnh_.param("thermal/viscosity/mu0", scene_.lava.viscosity);
+    v.t_ref = pnh_.param("thermal/viscosity/reference_temperature", th.eruption_temperature);
+    v.b = pnh_.param("thermal/viscosity/b", v.b);
+    v.A = pnh_.param("thermal/viscosity/A", v.A);
+    v.B = pnh_.param("thermal/viscosity/B", v.B);
+    v.C = pnh_.param("thermal/viscosity/C", v.C);
+    YieldModel& y = th.yield;
+    y.law = chooseParam<YieldLaw>(pnh_, "thermal/yield/law", {{"none", YieldLaw::None}, {"constant", YieldLaw::Constant},
+                                  {"dragoni", YieldLaw::Dragoni}, {"magflow", YieldLaw::Magflow}});
+    y.tau0 = pnh_.param("thermal/yield/tau0", y.tau0);
+    y.t_liquidus = pnh_.param("thermal/yield/liquidus", y.t_liquidus);
+    CoolingModel& c = th.cooling;
+    for (const auto& [key, member] : {std::pair<const char*, double CoolingModel::*>{"emissivity", &CoolingModel::emissivity},
+             {"ambient", &CoolingModel::ambient}, {"crust_fraction", &CoolingModel::crust_fraction},
+             {"crust_temperature", &CoolingModel::crust_temperature}, {"convection", &CoolingModel::convection},
+             {"ground_conductivity", &CoolingModel::ground_conductivity}, {"basal_layer", &CoolingModel::basal_layer},
+             {"heat_capacity", &CoolingModel::heat_capacity}})
+      c.*member = pnh_.param(std::string("thermal/cooling/") + key, c.*member);
   }
 
   // --------------------------------------------------------------------------------------------- rejects --
@@ -313,7 +351,8 @@ class ForecastNode {
       if (!stampTime(msg->header.stamp, t, why)) return reject("vent", who + ": " + why);
       tf2::Transform tf;
       if (!frameTransform(msg->header.frame_id, tf, why)) return reject("vent", who + ": " + why);
-      const lava::rosconv::VentReading v = lava::rosconv::ventFromMsg(*msg, tf);
+      lava::rosconv::VentReading v = lava::rosconv::ventFromMsg(*msg, tf);
+      if (!scene_.thermal.enabled) v.temperature = std::numeric_limits<double>::quiet_NaN();  // informational
       auto it = vents_.find(v.id);
       if (!v.active) {
         if (it == vents_.end()) {
@@ -324,14 +363,17 @@ class ForecastNode {
         ROS_INFO("forecast_node: vent '%s' stopped", v.id.c_str());
       } else {
         lava::Scene s = scene_;
-        s.vents = {{v.id, {v.x, v.y}, lava::RateSchedule::constant(v.rate)}};
+        s.vents = {{v.id, {v.x, v.y}, lava::RateSchedule::constant(v.rate), v.temperature}};
+        lava::validateScene(s);  // a temperature at or below the ambient: InputError
         lava::validateVents(s, *terrain_);  // off the map or on nodata: InputError
-        if (it != vents_.end() && it->second.x == v.x && it->second.y == v.y && it->second.rate == v.rate) {
+        const auto same = [](double a, double b) { return a == b || (std::isnan(a) && std::isnan(b)); };
+        if (it != vents_.end() && it->second.x == v.x && it->second.y == v.y && it->second.rate == v.rate &&
+            same(it->second.temperature, v.temperature)) {
           ROS_DEBUG("forecast_node: %s: no change", who.c_str());
           return;
         }
         ROS_INFO("forecast_node: vent '%s' at (%.1f, %.1f): %g m3/s from t = %.3f", v.id.c_str(), v.x, v.y, v.rate, t);
-        vents_[v.id] = VentObs{v.id, v.x, v.y, v.rate, t};
+        vents_[v.id] = VentObs{v.id, v.x, v.y, v.rate, t, v.temperature};
       }
       {
         std::lock_guard<std::mutex> lk(stats_mutex_);
@@ -444,7 +486,8 @@ class ForecastNode {
   std::vector<lava::Vent> driverVents(const std::vector<VentObs>& obs) const {
     std::vector<lava::Vent> out;
     for (const VentObs& v : obs)
-      out.push_back({v.id, {v.x, v.y}, lava::RateSchedule::constant(v.rate, std::max(0.0, v.since - epoch_))});
+      out.push_back({v.id, {v.x, v.y}, lava::RateSchedule::constant(v.rate, std::max(0.0, v.since - epoch_)),
+                     v.temperature});
     return out;
   }
 
@@ -574,9 +617,7 @@ class ForecastNode {
         lava::writeGeoTiff(tmp.string(), g);
         fs::rename(tmp, dir / (std::string(name) + ".tif"));
       };
-      tif("thickness", f.thickness);
-      tif("max_thickness", f.max_thickness);
-      tif("arrival_time", f.arrival_time);
+      for (const auto& [name, grid] : f.layers()) tif(name, *grid);
       {
         lava::MapImageOptions map;
         map.threshold = scene_.output.arrival_threshold;
@@ -656,12 +697,23 @@ class ForecastNode {
     cloud.header.frame_id = map_frame_;
     cloud.header.stamp = stamp;
     sensor_msgs::PointCloud2Modifier mod(cloud);
-    mod.setPointCloud2Fields(5, "x", 1, sensor_msgs::PointField::FLOAT32, "y", 1, sensor_msgs::PointField::FLOAT32,
-                             "z", 1, sensor_msgs::PointField::FLOAT32, "thickness", 1,
-                             sensor_msgs::PointField::FLOAT32, "speed", 1, sensor_msgs::PointField::FLOAT32);
+    // Thermal lava carries a sixth field, its core temperature [K]; isothermal lava has none to show.
+    const bool thermal = !p.T.empty();
+    using sensor_msgs::PointField;
+    if (thermal)
+      mod.setPointCloud2Fields(6, "x", 1, PointField::FLOAT32, "y", 1, PointField::FLOAT32, "z", 1, PointField::FLOAT32,
+                               "thickness", 1, PointField::FLOAT32, "speed", 1, PointField::FLOAT32,
+                               "temperature", 1, PointField::FLOAT32);
+    else
+      mod.setPointCloud2Fields(5, "x", 1, PointField::FLOAT32, "y", 1, PointField::FLOAT32, "z", 1, PointField::FLOAT32,
+                               "thickness", 1, PointField::FLOAT32, "speed", 1, PointField::FLOAT32);
     mod.resize(p.size());
     sensor_msgs::PointCloud2Iterator<float> x(cloud, "x"), y(cloud, "y"), z(cloud, "z"), h(cloud, "thickness"),
         s(cloud, "speed");
+    if (thermal) {
+      sensor_msgs::PointCloud2Iterator<float> T(cloud, "temperature");
+      for (std::size_t i = 0; i < p.size(); ++i, ++T) *T = static_cast<float>(p.T[i]);
+    }
     const lava::Terrain& t = d.terrain();
     for (std::size_t i = 0; i < p.size(); ++i, ++x, ++y, ++z, ++h, ++s) {
       const double bed = t.valid(p.x[i], p.y[i]) ? t.height(p.x[i], p.y[i]) : 0.0;

@@ -152,6 +152,12 @@ VentReading ventFromMsg(const lava_forecast::VentObservation& m, const tf2::Tran
     if (!std::isfinite(m.effusion_rate) || m.effusion_rate < 0)
       throw InputError("effusion rate must be finite and >= 0 m3/s (got " + num(m.effusion_rate) + ")");
     v.rate = m.effusion_rate;
+    if (m.temperature != 0.0) {
+      if (!std::isfinite(m.temperature) || m.temperature < 0)
+        throw InputError("temperature must be finite and positive [K], or 0 when not observed (got " +
+                         num(m.temperature) + ")");
+      v.temperature = m.temperature;
+    }
   }
   return v;
 }
@@ -216,6 +222,8 @@ lava_forecast::FlowForecast forecastToMsg(const ForecastFields& f, const Forecas
   m.erupted_volume = s.budget.erupted;
   m.resident_volume = s.budget.resident;
   m.outflow_volume = s.budget.outflow;
+  m.solidified_volume = s.budget.solidified;
+  if (f.solidified_thickness.geo.size() > 0) m.solidified_thickness = toRosOrder(f.solidified_thickness);
   m.particles = static_cast<uint32_t>(s.particles);
   m.wall_time = s.wall_time;
   m.speedup = s.wall_time > 0 ? s.sim_time / s.wall_time : 0.0;

@@ -5,6 +5,7 @@
 // lower-left (south-west) corner, row 0 = southern row. Every converter here flips the rows.
 #pragma once
 
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -60,9 +61,12 @@ struct VentReading {
   double x = 0, y = 0;  ///< position in the map frame [m]
   double rate = 0;      ///< effusion rate [m3/s]; 0 for an inactive vent
   bool active = true;
+  double temperature = std::numeric_limits<double>::quiet_NaN();  ///< [K]; NaN: not observed (the message's 0)
 };
-/// Throws InputError naming the problem: an empty vent_id, a position that is not finite in the map frame, or an
-/// active vent's effusion rate that is not finite and >= 0. Whether the vent lies on the map is validateVents'.
+/// Throws InputError naming the problem: an empty vent_id, a position that is not finite in the map frame, an
+/// active vent's effusion rate that is not finite and >= 0, or a temperature that is neither 0 (not observed) nor
+/// finite and positive. Whether the vent lies on the map, and above the ambient temperature, is validateScene's
+/// and validateVents'.
 VentReading ventFromMsg(const lava_forecast::VentObservation& m, const tf2::Transform& to_map);
 
 /// Positive-area intersection of the two extents / `outer` covers `inner` entirely.

@@ -132,20 +132,6 @@ TEST(Thermal, CoolingSheetStopsSoonerTheFasterItCools) {
   EXPECT_LT(late_slow, 1e-3 * u0) << "still moving at " << late_slow << " m/s";
 }
 
-TEST(Thermal, AThermalSceneRunsOnTheCpuBackendAndSaysSo) {
-  auto t = makeTerrain(10, 10, 1.0, 0.0, 0.0, [](double, double) { return 0.0; });
-  const Numerics n = thermal(makeNumerics(1.0, 1.0));
-  std::string log;
-  EXPECT_STREQ(makeSolver(Backend::Auto, n, t, &log)->name(), "cpu");
-  EXPECT_NE(log.find("thermal"), std::string::npos) << log;
-  try {
-    makeSolver(Backend::Cuda, n, t, &log);
-    ADD_FAILURE() << "backend cuda accepted a thermal scene";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("thermal"), std::string::npos) << e.what();
-  }
-}
-
 TEST(Thermal, EachVentReleasesLavaAtItsOwnTemperature) {
   auto t = makeTerrain(80, 40, 2.0, 0.0, 0.0, [](double x, double) { return -0.05 * x; });
   Scene s;
@@ -207,4 +193,58 @@ TEST(Thermal, SurfaceTemperatureRasterFollowsTheLava) {
   const float cooled = raster(0.95, 10, 0).at(20, 20);
   EXPECT_LT(cooled, Te - 1.0);
   EXPECT_GT(cooled, s.thermal.cooling.ambient);
+}
+
+
+TEST(Thermal, LavaAtRestBelowItsSolidusBecomesTheBedAndKeepsItsVolume) {
+  auto t = makeTerrain(40, 40, 2.0, 0.0, 0.0, [](double, double) { return 0.0; });
+  ForecastDriver d(t, solidifyingScene(Backend::Cpu));
+  d.run(700);
+  EXPECT_EQ(d.particles().size(), 0u) << "the first pulse is rock by the time the second starts";
+  const float first = d.fields().solidified_thickness.at(20, 20);
+  d.run(800);
+  // The second pulse erupts onto the rock of the first: its bed is above the DEM.
+  const ParticleSet p = d.particles();
+  std::size_t on_rock = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) on_rock += d.terrain().height(p.x[i], p.y[i]) > 1e-3 ? 1 : 0;
+  EXPECT_GT(p.size(), 10u);
+  EXPECT_GT(on_rock, p.size() / 2) << "of " << p.size() << " fluid particles";
+  d.run(1500);
+  EXPECT_GT(d.fields().solidified_thickness.at(20, 20), 1.5f * first) << "the second pulse's rock lies on the first's";
+  const VolumeBudget b = d.budget();
+  EXPECT_GT(b.solidified, 0.5 * b.erupted) << "resident " << b.resident << " m3 of " << b.erupted;
+  EXPECT_LT(b.relativeError(), 1e-12) << "erupted = resident + outflow + solidified";
+  const ForecastFields f = d.fields();
+  ASSERT_TRUE(f.solidified_thickness.geo.sameGrid(t->geometry()));
+  double deposit = 0.0;
+  for (std::size_t i = 0; i < f.solidified_thickness.data.size(); ++i) {
+    const double z = d.terrain().elevation().data[i], dz = f.solidified_thickness.data[i];
+    ASSERT_GE(dz, 0.0f) << i;
+    ASSERT_NEAR(z, t->elevation().data[i] + dz, 1e-6) << "the bed is the DEM plus the rock, cell " << i;
+    deposit += dz * t->geometry().cellArea();
+  }
+  EXPECT_NEAR(deposit, b.solidified, 1e-6 * b.solidified) << "the rock's volume is the solidified volume";
+}
+
+TEST(Thermal, SolidusZeroKeepsEveryParticleAndAForkKeepsTheRock) {
+  auto t = makeTerrain(40, 40, 2.0, 0.0, 0.0, [](double, double) { return 0.0; });
+  Scene s = solidifyingScene(Backend::Cpu);
+  ForecastDriver d(t, s);
+  d.run(800);
+  const auto fork = d.fork();
+  EXPECT_EQ(fork->budget().solidified, d.budget().solidified);
+  EXPECT_EQ(fork->terrain().elevation().data, d.terrain().elevation().data);
+  // A new DEM of the same grid keeps the rock on top of it; the budget is unchanged.
+  auto raised = makeTerrain(40, 40, 2.0, 0.0, 0.0, [](double, double) { return 1.0; });
+  const double before = d.budget().solidified;
+  fork->setTerrain(raised);
+  EXPECT_EQ(fork->budget().solidified, before);
+  EXPECT_NEAR(fork->terrain().elevation().at(20, 20), 1.0 + fork->fields().solidified_thickness.at(20, 20), 1e-6);
+  s.thermal.solidus = 0.0;
+  ForecastDriver never(t, s);
+  never.run(600);
+  EXPECT_EQ(never.budget().solidified, 0.0);
+  EXPECT_LT(never.budget().relativeError(), 1e-12);
+  s.thermal.solidus = s.thermal.eruption_temperature + 1.0;
+  EXPECT_THROW(validateScene(s), InputError);
 }

@@ -58,6 +58,25 @@ inline double frontRadius(const ParticleSet& p, double cx, double cy) {
   return validation::momentFront(p, cx, cy, 3.0 / 7.0, false);
 }
 
+/// Thermal: two pulses from one place on a flat 80 m map, 0-200 s and 700-900 s. The lava stops (a constant yield
+/// strength) and cools past a solidus set 40 K below the eruption temperature, so the first pulse turns to rock
+/// within minutes and the second erupts onto it.
+inline Scene solidifyingScene(Backend backend) {
+  Scene s;
+  s.duration = 1500;
+  s.solver.backend = backend;
+  s.solver.particle_spacing = 2.0;
+  s.solver.reference_thickness = 0.5;
+  s.output.monitor_interval = 10;
+  s.thermal.enabled = true;
+  s.thermal.yield.law = rheology::YieldLaw::Constant;
+  s.thermal.yield.tau0 = 300.0;
+  s.thermal.solidus = s.thermal.eruption_temperature - 40.0;
+  s.vents.push_back({"first", {40.0, 40.0}, RateSchedule::constant(0.5, 0.0, 200.0)});
+  s.vents.push_back({"second", {40.0, 40.0}, RateSchedule::constant(0.5, 700.0, 900.0)});
+  return s;
+}
+
 /// The outflow world: a 20% incline (300 x 150 m, 5 m cells) running off its low (west) edge, with a nodata
 /// hole in the flow path, and one vent whose rate ramps 2 -> 8 m3/s and stops at 2500 s; 3000 s long.
 struct OutflowWorld {

@@ -121,7 +121,7 @@ class Harness(object):
     def wait_rejected(self, key, before, timeout=20):
         return self.wait(lambda: self.diag_int(key) > before, timeout, 'diagnostics "%s" > %d' % (key, before))
 
-    def vent(self, vent_id, xy, rate, active=True, frame='map', stamp=None, publish=True):
+    def vent(self, vent_id, xy, rate, active=True, frame='map', stamp=None, publish=True, temperature=1400.0):
         """Publishes (or, publish=False, returns) an observation stamped `stamp` [s] (default: the frozen clock)."""
         m = VentObservation()
         m.header.stamp = rospy.Time.from_sec(self.sim_t if stamp is None else stamp)
@@ -130,7 +130,7 @@ class Harness(object):
         m.position.x, m.position.y = xy
         m.effusion_rate = rate
         m.effusion_rate_stddev = 0.1 * abs(rate) if math.isfinite(rate) else 0.0
-        m.temperature = 1400.0
+        m.temperature = temperature
         m.active = active
         if publish:
             self.vent_pub.publish(m)
@@ -152,7 +152,8 @@ def relative(a, b):
 
 
 def budget_error(f):
-    return abs(f.erupted_volume - f.resident_volume - f.outflow_volume) / max(f.erupted_volume, 1e-300)
+    return abs(f.erupted_volume - f.resident_volume - f.outflow_volume - f.solidified_volume) / \
+        max(f.erupted_volume, 1e-300)
 
 
 class NodeTest(unittest.TestCase):

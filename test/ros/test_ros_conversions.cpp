@@ -149,6 +149,15 @@ TEST(RosConversions, VentReadingsAreCheckedAndMovedIntoTheMapFrame) {
   b = v;
   b.position.y = std::nan("");
   EXPECT_THROW(rc::ventFromMsg(b, id), lava::InputError);
+  // Temperature: the message's default 0 means not observed; otherwise finite and positive [K].
+  EXPECT_TRUE(std::isnan(r.temperature));
+  b = v;
+  b.temperature = 1400.0;
+  EXPECT_DOUBLE_EQ(rc::ventFromMsg(b, id).temperature, 1400.0);
+  for (double bad : {-5.0, std::nan(""), std::numeric_limits<double>::infinity()}) {
+    b.temperature = bad;
+    EXPECT_THROW(rc::ventFromMsg(b, id), lava::InputError) << bad;
+  }
 }
 
 TEST(RosConversions, OccupancyFromThickness) {
@@ -229,6 +238,22 @@ TEST(RosConversions, ForecastLayersAndBudget) {
   EXPECT_DOUBLE_EQ(m.outflow_volume, 4.0);
   EXPECT_EQ(m.particles, 3u);
   EXPECT_DOUBLE_EQ(m.speedup, 50.0);
+  EXPECT_TRUE(m.surface_temperature.empty()) << "isothermal fields have no thermal layers";
+  EXPECT_TRUE(m.solidified_thickness.empty());
+  f.surface_temperature = Grid<float>::filledNaN(g);
+  f.surface_temperature.at(0, 0) = 1350.0f;
+  f.solidified_thickness = Grid<float>(g);
+  f.solidified_thickness.at(0, 1) = 0.7f;  // south
+  s.budget.resident = 5.0;
+  s.budget.solidified = 1.0;
+  const lava_forecast::FlowForecast t = rc::forecastToMsg(f, s, 0.1);
+  ASSERT_EQ(t.surface_temperature.size(), 2u);
+  EXPECT_FLOAT_EQ(t.surface_temperature[1], 1350.0f);
+  EXPECT_TRUE(std::isnan(t.surface_temperature[0]));
+  ASSERT_EQ(t.solidified_thickness.size(), 2u);
+  EXPECT_FLOAT_EQ(t.solidified_thickness[0], 0.7f);
+  EXPECT_DOUBLE_EQ(t.solidified_volume, 1.0);
+  EXPECT_DOUBLE_EQ(t.erupted_volume, t.resident_volume + t.outflow_volume + t.solidified_volume);
 }
 
 }  // namespace

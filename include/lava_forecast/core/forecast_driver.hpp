@@ -6,6 +6,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "lava_forecast/core/raster.hpp"
@@ -15,12 +16,14 @@
 
 namespace lava {
 
-/// erupted = resident + outflow. Resident includes lava a vent has erupted but not yet cut into a particle.
+/// erupted = resident + outflow + solidified. Resident includes lava a vent has erupted but not yet cut into a
+/// particle.
 struct VolumeBudget {
-  double erupted = 0.0;   ///< integral of every vent's rate so far [m3]
-  double resident = 0.0;  ///< on the map: particles plus vents' pending volume [m3]
-  double outflow = 0.0;   ///< left the map or entered nodata [m3]
-  /// |erupted - resident - outflow| / max(erupted, tiny)
+  double erupted = 0.0;     ///< integral of every vent's rate so far [m3]
+  double resident = 0.0;    ///< on the map and fluid: particles plus vents' pending volume [m3]
+  double outflow = 0.0;     ///< left the map or entered nodata [m3]
+  double solidified = 0.0;  ///< thermal scenes: came to rest below the solidus, now part of the bed [m3]
+  /// |erupted - resident - outflow - solidified| / max(erupted, tiny)
   double relativeError() const;
 };
 
@@ -45,6 +48,13 @@ struct ForecastFields {
   /// (no cells) when the scene is isothermal. From the cell's volume-mean temperature T and the crust:
   /// (f T_crust^4 + (1 - f) T^4)^(1/4), with T_crust no hotter than T (what a thermal camera reads).
   Grid<float> surface_temperature;
+  /// Thermal scenes: thickness of the lava that solidified onto the bed since the driver started [m] (its volume
+  /// is VolumeBudget::solidified); empty when the scene is isothermal.
+  Grid<float> solidified_thickness;
+
+  /// The layers that exist (thermal ones only in thermal scenes), by their file names without extension:
+  /// thickness, max_thickness, arrival_time, surface_temperature, solidified_thickness.
+  std::vector<std::pair<const char*, const Grid<float>*>> layers() const;
 };
 
 struct ForecastSummary {
@@ -76,11 +86,16 @@ class ForecastDriver {
   /// Replaces the vents from now on. Lava that a removed vent erupted but had not yet released is released now.
   /// Throws InputError (and changes nothing) when a vent is off the map or on nodata.
   void setVents(const std::vector<Vent>& vents);
-  /// Replaces the terrain (same or other grid). Particles left on nodata or off the map become outflow.
+  /// Replaces the terrain (same or other grid). Particles left on nodata or off the map become outflow. Lava that
+  /// solidified stays on a new DEM of the same grid; on another grid it is dropped from the bed (a survey of the
+  /// new ground shows it) and stays counted as solidified.
   void setTerrain(std::shared_ptr<const Terrain> terrain);
   /// Changes the lava from now on (e.g. a viscosity jump as the flow degasses or cools). Throws InputError (and
   /// changes nothing) for a non-positive or non-finite density or viscosity.
   void setLava(const LavaProperties& lava);
+  /// Multiplies the viscosity by `factor` from now on: the isothermal one and, in thermal scenes, the law's (mu0,
+  /// and A of VFT by log10 factor). For ensemble members (core/ensemble.hpp).
+  void scaleViscosity(double factor);
   /// Calls `observer` after every solver step (CPU backend only: see Solver::setStepObserver).
   void setStepObserver(StepObserver observer) { solver_->setStepObserver(std::move(observer)); }
   /// Restarts the output layers (max thickness, arrival time) from the current time.
@@ -89,7 +104,10 @@ class ForecastDriver {
   double time() const;
   VolumeBudget budget() const;
   const Scene& scene() const { return scene_; }
+  /// The bed the lava flows over: the DEM given plus the lava that solidified on it.
   const Terrain& terrain() const { return *terrain_; }
+  /// The DEM given (setTerrain), without solidified lava.
+  const std::shared_ptr<const Terrain>& dem() const { return base_terrain_; }
   const Solver& solver() const { return *solver_; }
   ParticleSet particles() const { return solver_->particles(); }
 
@@ -104,9 +122,15 @@ class ForecastDriver {
   ForecastDriver(const ForecastDriver& other);  // used by fork()
   void releaseVentVolume(double t0, double t1);
   void sampleOutputs();
+  /// Thermal scenes: particles at rest below the solidus become part of the bed.
+  void solidify();
+  void rebuildBed();
   double nextEvent(double t, double t_end) const;
 
-  std::shared_ptr<const Terrain> terrain_;
+  std::shared_ptr<const Terrain> terrain_;  ///< base_terrain_ plus deposit_
+  std::shared_ptr<const Terrain> base_terrain_;
+  Grid<double> deposit_;  ///< solidified lava [m] on the base terrain's grid; no cells when nothing solidified
+  double solidified_ = 0.0;  ///< [m3]
   Scene scene_;
   Numerics num_;
   std::unique_ptr<Solver> solver_;

@@ -72,6 +72,14 @@ LAVA_HD double plugFraction(double tau_y, double rho_g, double h, double slope) 
 /// down (PHYSICS.md E4). The Green model scales q0 by it.
 LAVA_HD double plugFactor(double zeta) { return zeta < 1.0 ? 0.5 * (2.0 - 3.0 * zeta + zeta * zeta * zeta) : 0.0; }
 
+/// The lubrication mobility rho g / (3 mu(T)) times the Bingham plug factor of tau_y(T) [1/(m s)], of a layer of
+/// thickness h [m] under the surface slope |grad S| [-]; rho_g = rho g [Pa/m]. What both backends put in place of
+/// the isothermal mobility c (PHYSICS.md A, E4).
+LAVA_HD double binghamMobility(const ViscosityModel& v, const YieldModel& y, double rho_g, double T, double h,
+                               double slope) {
+  return rho_g / (3.0 * v.viscosity(T)) * plugFactor(plugFraction(y.yieldStrength(T), rho_g, h, slope));
+}
+
 /// What cools a column of lava (PHYSICS.md E3).
 struct CoolingModel {
   double emissivity = 0.95;         ///< eps [-] (PyFLOWGO default)
@@ -109,6 +117,13 @@ struct CoolingModel {
   /// dT/dt [K/s] of a column of thickness h [m] and density rho [kg/m3]: rho c_p h dT/dt = -heatLoss(T).
   LAVA_HD double coolingRate(double T, double h, double rho) const {
     return h > 0 ? -heatLoss(T) / (rho * heat_capacity * h) : 0.0;
+  }
+  /// T [K] after an explicit step dt [s] of a column h [m], never below the ambient. Explicit is enough: the
+  /// cooling time of a column (thousands of seconds for a metre, PHYSICS.md E3) is far longer than any stable
+  /// step of the flow.
+  LAVA_HD double cooled(double T, double h, double rho, double dt) const {
+    const double next = T + dt * coolingRate(T, h, rho);
+    return next > ambient ? next : ambient;
   }
 };
 

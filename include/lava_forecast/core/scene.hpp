@@ -1,6 +1,7 @@
 // What to simulate: lava, vents, duration and numerical options. Filled from YAML (io/scene_yaml) or ROS.
 #pragma once
 
+#include <cstdint>
 #include <limits>
 #include <string>
 #include <utility>
@@ -41,6 +42,8 @@ struct Vent {
   RateSchedule rate;
   /// Eruption temperature of this vent's lava [K] when the scene is thermal; NaN: ThermalOptions' own.
   double temperature = std::numeric_limits<double>::quiet_NaN();
+  /// One-sigma uncertainty of the effusion rate [m3/s] (of the schedule's peak rate); ensembles only.
+  double rate_stddev = 0.0;
 };
 
 /// Numerical settings. Zero means "derive from the scene" (see core/auto_params.hpp and docs/method.md).
@@ -82,6 +85,25 @@ struct ThermalOptions {
   rheology::ViscosityModel viscosity;
   rheology::YieldModel yield;
   rheology::CoolingModel cooling;
+  /// Lava at rest below this temperature is rock [K]: the driver deposits it onto the terrain (the bed later
+  /// lava flows over) and counts its volume as solidified. 0 = never solidifies. Default 1000 C, the upper end of
+  /// the basaltic solidus range in PHYSICS.md E.
+  double solidus = 1273.15;
+  /// "At rest" [m/s]: a particle slower than this may solidify (0.36 m/h; a Bingham plug is exactly 0).
+  double stop_speed = 1e-4;
+};
+
+/// A probabilistic forecast (issue 9): `members` runs that perturb what is uncertain, summarised as inundation
+/// probability, arrival-time percentiles and thickness statistics (core/ensemble.hpp, docs/method.md
+/// "Ensembles"). members = 0: the deterministic forecast alone.
+struct EnsembleOptions {
+  int members = 0;
+  std::uint64_t seed = 1;              ///< member k draws from splitmix64(seed, k): the same seed, the same result
+  double vent_position_stddev = 0.0;   ///< isotropic one-sigma offset of every vent [m]
+  double viscosity_log10_stddev = 0.0; ///< one-sigma of log10 of the viscosity [-] (log-normal)
+  double dem_noise_amplitude = 0.0;    ///< one-sigma of the DEM noise [m]
+  double dem_noise_correlation = 0.0;  ///< its correlation length [m] (Gaussian covariance); 0 = one DEM cell
+  int threads = 0;                     ///< CPU members run at once; 0 = one per core. CUDA members run one at a time
 };
 
 struct Scene {
@@ -92,6 +114,7 @@ struct Scene {
   double duration = 0.0;     ///< simulated time [s]
   SolverOptions solver;
   OutputOptions output;
+  EnsembleOptions ensemble;
 };
 
 /// Throws InputError naming the first problem: no vents, a negative or non-finite rate or duration, etc.

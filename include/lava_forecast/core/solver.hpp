@@ -74,6 +74,11 @@ class Solver {
     num_.lava = lava;
     numericsChanged();
   }
+  /// Thermal scenes: replaces the viscosity law from the next step on (an ensemble member's scaled viscosity).
+  void setViscosityModel(const rheology::ViscosityModel& v) {
+    num_.thermal.viscosity = v;
+    numericsChanged();
+  }
   /// Calls `observer` after every step (an empty one stops). Backends that keep the state on a device throw
   /// std::logic_error: a per-step copy is what they exist to avoid.
   virtual void setStepObserver(StepObserver observer);

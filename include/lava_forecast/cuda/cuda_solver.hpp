@@ -20,7 +20,8 @@ bool cudaDeviceUsable(std::string* why);
 /// The factory's seam (core/solver_factory.cpp): a KedadryCordonnier2024Cuda on device 0.
 std::unique_ptr<Solver> makeCudaSolver(const Numerics& num, std::shared_ptr<const Terrain> terrain);
 
-/// Same physics as KedadryCordonnier2024Cpu (computeFields/advance), with the state kept on the GPU.
+/// Same physics as KedadryCordonnier2024Cpu (computeFields/advance), thermal terms included (as template
+/// parameters of the kernels, so an isothermal scene runs none of them), with the state kept on the GPU.
 /// Precision: double positions, thickness (int64 fixed point) and gradients; float32 Green-kernel weights in the
 /// convolution; double volumes.
 class KedadryCordonnier2024Cuda final : public Solver {
@@ -32,7 +33,6 @@ class KedadryCordonnier2024Cuda final : public Solver {
 
   const char* name() const override { return "cuda"; }
   void setTerrain(std::shared_ptr<const Terrain> terrain) override;
-  /// Isothermal kernels: `temperature` is not stored (thermal scenes run on the CPU backend).
   void addParticles(const std::vector<Vec2>& positions, const std::vector<double>& volumes,
                     double temperature = std::numeric_limits<double>::quiet_NaN()) override;
   void setParticles(const ParticleSet& particles) override;

@@ -1,0 +1,228 @@
+#include "lava_forecast/core/ensemble.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <exception>
+#include <limits>
+#include <mutex>
+#include <random>
+#include <thread>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+namespace lava {
+
+namespace {
+constexpr float kNaNf = std::numeric_limits<float>::quiet_NaN();
+
+std::uint64_t splitmix64(std::uint64_t x) {
+  x += 0x9e3779b97f4a7c15ull;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
+  return x ^ (x >> 31);
+}
+
+/// Normalised Gaussian weights of standard deviation `sigma` [cells], truncated at 3 sigma (one weight of 1 for
+/// sigma 0).
+std::vector<double> gaussianWeights(double sigma) {
+  const int r = sigma > 0 ? static_cast<int>(std::ceil(3.0 * sigma)) : 0;
+  std::vector<double> w(2 * r + 1);
+  double sum = 0;
+  for (int i = -r; i <= r; ++i) sum += w[i + r] = sigma > 0 ? std::exp(-0.5 * i * i / (sigma * sigma)) : 1.0;
+  for (double& v : w) v /= sum;
+  return w;
+}
+
+/// Value of rank ceil(p n) (1-based) of `v` (sorted ascending), NaN when that value is +inf.
+float nearestRank(const std::vector<float>& v, double p) {
+  const std::size_t n = v.size();
+  const std::size_t k = std::min(n, static_cast<std::size_t>(std::max(1.0, std::ceil(p * static_cast<double>(n) - 1e-9))));
+  const float x = v[k - 1];
+  return std::isinf(x) ? kNaNf : x;
+}
+}  // namespace
+
+MemberPerturbation drawMember(const EnsembleOptions& o, const std::vector<Vent>& vents, int k) {
+  MemberPerturbation m;
+  m.index = k;
+  m.seed = splitmix64(o.seed ^ splitmix64(static_cast<std::uint64_t>(k)));
+  std::mt19937_64 rng(m.seed);
+  std::normal_distribution<double> z(0.0, 1.0);
+  // Draws in a fixed order, whether or not a spread is zero, so changing one spread leaves the others' draws.
+  for (const Vent& v : vents) {
+    const double peak = v.rate.maxRate();
+    const double zq = z(rng), zx = z(rng), zy = z(rng);
+    m.rate_factor.push_back(peak > 0 ? std::max(0.0, 1.0 + zq * v.rate_stddev / peak) : 1.0);
+    m.vent_offset.push_back({zx * o.vent_position_stddev, zy * o.vent_position_stddev});
+  }
+  m.viscosity_factor = std::pow(10.0, z(rng) * o.viscosity_log10_stddev);
+  m.dem_seed = rng();
+  return m;
+}
+
+Grid<double> correlatedNoise(const RasterGeometry& geo, double amplitude, double correlation, std::uint64_t seed) {
+  const std::vector<double> wx = gaussianWeights(correlation / geo.dx), wy = gaussianWeights(correlation / geo.dy);
+  const int rx = static_cast<int>(wx.size() / 2), ry = static_cast<int>(wy.size() / 2);
+  // White noise on the grid padded by the kernel's reach, so the field is as rough at the edges as inside.
+  const int pc = geo.cols + 2 * rx, pr = geo.rows + 2 * ry;
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> z(0.0, 1.0);
+  std::vector<double> white(static_cast<std::size_t>(pc) * pr), rows(static_cast<std::size_t>(geo.cols) * pr);
+  for (double& v : white) v = z(rng);
+  for (int r = 0; r < pr; ++r)
+    for (int c = 0; c < geo.cols; ++c) {
+      double s = 0;
+      for (int i = 0; i <= 2 * rx; ++i) s += wx[i] * white[static_cast<std::size_t>(r) * pc + c + i];
+      rows[static_cast<std::size_t>(r) * geo.cols + c] = s;
+    }
+  // A sum of independent unit normals with weights w has variance sum w^2: scale back to one sigma.
+  double var_x = 0, var_y = 0;
+  for (double w : wx) var_x += w * w;
+  for (double w : wy) var_y += w * w;
+  const double scale = amplitude / std::sqrt(var_x * var_y);
+  Grid<double> out(geo, 0.0);
+  for (int r = 0; r < geo.rows; ++r)
+    for (int c = 0; c < geo.cols; ++c) {
+      double s = 0;
+      for (int j = 0; j <= 2 * ry; ++j) s += wy[j] * rows[static_cast<std::size_t>(r + j) * geo.cols + c];
+      out.at(c, r) = scale * s;
+    }
+  return out;
+}
+
+std::unique_ptr<ForecastDriver> perturbedFork(const ForecastDriver& base, const EnsembleOptions& o,
+                                              const MemberPerturbation& m) {
+  std::unique_ptr<ForecastDriver> d = base.fork();
+  d->resetOutputs();
+  if (o.dem_noise_amplitude > 0) {
+    const Terrain& dem = *base.dem();
+    Grid<double> z = dem.elevation();
+    const Grid<double> noise = correlatedNoise(z.geo, o.dem_noise_amplitude, o.dem_noise_correlation, m.dem_seed);
+    for (std::size_t i = 0; i < z.data.size(); ++i) z.data[i] += noise.data[i];  // NaN stays no data
+    auto t = std::make_shared<Terrain>(std::move(z));
+    t->setPeriodic(dem.periodicX(), dem.periodicY());
+    d->setTerrain(std::move(t));
+  }
+  std::vector<Vent> vents = base.scene().vents;
+  for (std::size_t k = 0; k < vents.size() && k < m.rate_factor.size(); ++k) {
+    const Vec2 p{vents[k].position.x + m.vent_offset[k].x, vents[k].position.y + m.vent_offset[k].y};
+    if (d->terrain().valid(p.x, p.y)) vents[k].position = p;  // a vent moved off the map or onto nodata stays put
+    for (auto& point : vents[k].rate.points) point.second *= m.rate_factor[k];
+  }
+  d->setVents(vents);
+  if (m.viscosity_factor != 1.0) d->scaleViscosity(m.viscosity_factor);
+  return d;
+}
+
+std::vector<std::pair<const char*, const Grid<float>*>> EnsembleFields::layers() const {
+  return {{"inundation_probability", &inundation_probability}, {"arrival_time_p10", &arrival_p10},
+          {"arrival_time_p50", &arrival_p50}, {"arrival_time_p90", &arrival_p90},
+          {"thickness_mean", &thickness_mean}, {"thickness_p90", &thickness_p90}};
+}
+
+EnsembleFields summariseMembers(const std::vector<ForecastFields>& members, double threshold) {
+  EnsembleFields e;
+  if (members.empty()) return e;
+  const RasterGeometry& geo = members.front().thickness.geo;
+  for (Grid<float>* g : {&e.inundation_probability, &e.arrival_p10, &e.arrival_p50, &e.arrival_p90,
+                         &e.thickness_mean, &e.thickness_p90})
+    *g = Grid<float>::filledNaN(geo);
+  const std::size_t n = members.size();
+  const float thr = static_cast<float>(threshold);
+  std::vector<float> arrival(n), thick(n);
+  for (std::size_t i = 0; i < geo.size(); ++i) {
+    if (std::isnan(members.front().thickness.data[i])) continue;  // no data
+    std::size_t wet = 0;
+    double sum = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+      const ForecastFields& f = members[k];
+      wet += f.max_thickness.data[i] >= thr ? 1 : 0;
+      const float a = f.arrival_time.data[i];
+      arrival[k] = std::isnan(a) ? std::numeric_limits<float>::infinity() : a;
+      thick[k] = f.thickness.data[i];
+      sum += thick[k];
+    }
+    e.inundation_probability.data[i] = static_cast<float>(static_cast<double>(wet) / static_cast<double>(n));
+    e.thickness_mean.data[i] = static_cast<float>(sum / static_cast<double>(n));
+    std::sort(arrival.begin(), arrival.end());
+    std::sort(thick.begin(), thick.end());
+    e.arrival_p10.data[i] = nearestRank(arrival, 0.1);
+    e.arrival_p50.data[i] = nearestRank(arrival, 0.5);
+    e.arrival_p90.data[i] = nearestRank(arrival, 0.9);
+    e.thickness_p90.data[i] = nearestRank(thick, 0.9);
+  }
+  return e;
+}
+
+EnsembleResult runEnsemble(const ForecastDriver& base, double t_end,
+                           const std::function<void(int done, int total)>& progress) {
+  const EnsembleOptions& o = base.scene().ensemble;
+  EnsembleResult res;
+  res.seed = o.seed;
+  const int n = std::max(0, o.members);
+  if (n == 0) return res;
+  const bool gpu = std::string(base.solver().name()) == "cuda";
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  // CUDA members run one after the other: a member capturing its step graph is invalidated by another member's
+  // copies on the legacy default stream (measured on the H100), so they cannot share the device from threads.
+  const int threads = gpu ? 1 : std::clamp(o.threads > 0 ? o.threads : cores, 1, n);
+  // CPU members share the cores: each member's OpenMP team gets its part, so the ensemble never oversubscribes.
+  const int per_member = std::max(1, cores / threads);
+  res.threads = threads;
+  res.draws.resize(n);
+  res.summaries.resize(n);
+  std::vector<ForecastFields>& fields = res.members;
+  fields.resize(n);
+  std::atomic<int> next{0};
+  int done = 0;
+  std::mutex mu;  // forks read the base (a device copy on the GPU), and progress is reported in order
+  std::exception_ptr failure;
+  const auto wall0 = std::chrono::steady_clock::now();
+  auto work = [&]() {
+    for (int k; (k = next.fetch_add(1)) < n;) {
+      try {
+        std::unique_ptr<ForecastDriver> d;
+        {
+          std::lock_guard<std::mutex> lk(mu);
+          if (failure) return;
+          res.draws[k] = drawMember(o, base.scene().vents, k);
+          d = perturbedFork(base, o, res.draws[k]);
+        }
+#ifdef _OPENMP
+        omp_set_num_threads(per_member);
+#endif
+        d->run(t_end);
+        ForecastFields f = d->fields();
+        fields[k].thickness = std::move(f.thickness);  // the layers the statistics read
+        fields[k].max_thickness = std::move(f.max_thickness);
+        fields[k].arrival_time = std::move(f.arrival_time);
+        res.summaries[k] = d->summary();
+        std::lock_guard<std::mutex> lk(mu);
+        if (progress) progress(++done, n);
+      } catch (...) {
+        std::lock_guard<std::mutex> lk(mu);
+        if (!failure) failure = std::current_exception();
+      }
+    }
+  };
+#ifdef _OPENMP
+  const int caller_threads = omp_get_max_threads();  // work() runs on this thread too
+#endif
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
+  work();
+  for (std::thread& t : pool) t.join();
+#ifdef _OPENMP
+  omp_set_num_threads(caller_threads);
+#endif
+  if (failure) std::rethrow_exception(failure);
+  res.fields = summariseMembers(fields, base.scene().output.arrival_threshold);
+  res.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return res;
+}
+
+}  // namespace lava

@@ -1,0 +1,231 @@
+// Ensembles (issue 9): one member without spread is the deterministic run; probabilities and percentiles are
+// what they claim; a symmetric scene gives a symmetric map; the seed fixes the result; the draws and the DEM
+// noise have the stated statistics.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numeric>
+
+#include "lava_forecast/core/ensemble.hpp"
+#include "test_worlds.hpp"
+
+using namespace lava;
+using namespace lava::testing_worlds;
+
+namespace {
+
+/// A cone of slope 0.2 (80 x 80 m, 2 m cells) with a vent at its summit erupting 1 m3/s for 200 s.
+struct Cone {
+  std::shared_ptr<Terrain> terrain = makeTerrain(40, 40, 2.0, -40.0, -40.0,
+                                                 [](double x, double y) { return 50.0 - 0.2 * std::hypot(x, y); });
+  Scene scene;
+  Cone() {
+    scene.duration = 200;
+    scene.solver.backend = Backend::Cpu;
+    scene.solver.particle_spacing = 2.0;
+    scene.solver.reference_thickness = 0.5;
+    scene.output.monitor_interval = 5;
+    scene.vents.push_back({"summit", {0.0, 0.0}, RateSchedule::constant(1.0)});
+  }
+};
+
+/// Equal, NaN included.
+bool same(float a, float b) { return a == b || (std::isnan(a) && std::isnan(b)); }
+bool same(const Grid<float>& a, const Grid<float>& b) {
+  if (a.data.size() != b.data.size()) return false;
+  for (std::size_t i = 0; i < a.data.size(); ++i)
+    if (!same(a.data[i], b.data[i])) return false;
+  return true;
+}
+
+std::size_t nonNaN(const Grid<float>& g) {
+  std::size_t n = 0;
+  for (float v : g.data) n += std::isnan(v) ? 0 : 1;
+  return n;
+}
+
+}  // namespace
+
+TEST(Ensemble, OneMemberWithoutSpreadIsTheDeterministicRun) {
+  Cone w;
+  w.scene.ensemble.members = 1;
+  ForecastDriver base(w.terrain, w.scene);
+  auto det = base.fork();
+  det->run(200);
+  const ForecastFields f = det->fields();
+  const EnsembleResult e = runEnsemble(base, 200);
+  ASSERT_EQ(e.members.size(), 1u);
+  EXPECT_TRUE(same(e.members[0].thickness, f.thickness));
+  EXPECT_TRUE(same(e.members[0].arrival_time, f.arrival_time));
+  std::size_t wet = 0;
+  for (std::size_t i = 0; i < f.thickness.data.size(); ++i) {
+    const bool in = f.max_thickness.data[i] >= 0.1f;
+    wet += in ? 1 : 0;
+    ASSERT_EQ(e.fields.inundation_probability.data[i], in ? 1.0f : 0.0f) << i;
+    ASSERT_EQ(e.fields.thickness_mean.data[i], f.thickness.data[i]) << i;
+    ASSERT_EQ(e.fields.thickness_p90.data[i], f.thickness.data[i]) << i;
+    for (const Grid<float>* p : {&e.fields.arrival_p10, &e.fields.arrival_p50, &e.fields.arrival_p90})
+      ASSERT_TRUE(same(p->data[i], f.arrival_time.data[i])) << i;
+  }
+  EXPECT_GT(wet, 20u);
+  EXPECT_EQ(e.summaries[0].budget.erupted, det->budget().erupted);
+}
+
+TEST(Ensemble, ProbabilitiesLieInTheUnitIntervalAndFallAsTheThresholdRises) {
+  Cone w;
+  w.scene.ensemble.members = 6;
+  w.scene.ensemble.seed = 7;
+  w.scene.vents[0].rate_stddev = 0.4;
+  w.scene.ensemble.viscosity_log10_stddev = 0.3;
+  w.scene.ensemble.vent_position_stddev = 2.0;
+  w.scene.ensemble.dem_noise_amplitude = 0.2;
+  w.scene.ensemble.dem_noise_correlation = 6.0;
+  ForecastDriver base(w.terrain, w.scene);
+  const EnsembleResult e = runEnsemble(base, 200);
+  std::vector<EnsembleFields> by_threshold;
+  for (double thr : {0.02, 0.1, 0.3, 0.6}) by_threshold.push_back(summariseMembers(e.members, thr));
+  std::size_t partial = 0;
+  for (std::size_t i = 0; i < e.fields.inundation_probability.data.size(); ++i) {
+    float last = 1.0f;
+    for (const EnsembleFields& f : by_threshold) {
+      const float p = f.inundation_probability.data[i];
+      ASSERT_GE(p, 0.0f);
+      ASSERT_LE(p, 1.0f);
+      ASSERT_LE(p, last) << "cell " << i << ": a higher threshold cannot be reached more often";
+      last = p;
+    }
+    const float p = e.fields.inundation_probability.data[i];
+    partial += p > 0 && p < 1 ? 1 : 0;
+  }
+  EXPECT_GT(partial, 10u) << "the spreads must make the members differ (seed " << w.scene.ensemble.seed << ")";
+}
+
+TEST(Ensemble, PercentilesAreOrderedAndFiniteWhereEnoughMembersArrived) {
+  Cone w;
+  w.scene.ensemble.members = 10;
+  w.scene.vents[0].rate_stddev = 0.5;
+  w.scene.ensemble.viscosity_log10_stddev = 0.5;
+  ForecastDriver base(w.terrain, w.scene);
+  const EnsembleFields f = runEnsemble(base, 200).fields;
+  std::size_t finite = 0;
+  for (std::size_t i = 0; i < f.inundation_probability.data.size(); ++i) {
+    const float p = f.inundation_probability.data[i], a = f.arrival_p10.data[i], b = f.arrival_p50.data[i],
+                c = f.arrival_p90.data[i];
+    ASSERT_EQ(!std::isnan(a), p >= 0.1f - 1e-6f) << i;
+    ASSERT_EQ(!std::isnan(b), p >= 0.5f - 1e-6f) << i;
+    ASSERT_EQ(!std::isnan(c), p >= 0.9f - 1e-6f) << i;
+    if (!std::isnan(b)) ASSERT_LE(a, b) << i;
+    if (!std::isnan(c)) ASSERT_LE(b, c) << i;
+    ASSERT_GE(f.thickness_p90.data[i], 0.0f);
+    finite += std::isnan(c) ? 0 : 1;
+  }
+  EXPECT_GT(finite, 10u);
+}
+
+TEST(Ensemble, SymmetricSceneGivesASymmetricProbabilityMap) {
+  // Cone, central vent, isotropic spreads (rate and viscosity: every member is itself radially symmetric). The
+  // map must look the same mirrored east-west, north-south and across the diagonal, up to the particles'
+  // lattice: cells differing by more than one member's share are rare.
+  Cone w;
+  w.scene.ensemble.members = 5;
+  w.scene.vents[0].rate_stddev = 0.4;
+  w.scene.ensemble.viscosity_log10_stddev = 0.3;
+  ForecastDriver base(w.terrain, w.scene);
+  const Grid<float> p = runEnsemble(base, 200).fields.inundation_probability;
+  const int n = p.geo.cols;
+  std::size_t wet = 0, off = 0;
+  for (int r = 0; r < n; ++r)
+    for (int c = 0; c < n; ++c) {
+      const float v = p.at(c, r);
+      wet += v > 0 ? 1 : 0;
+      for (float m : {p.at(n - 1 - c, r), p.at(c, n - 1 - r), p.at(r, c)}) off += std::abs(v - m) > 0.21f ? 1 : 0;
+    }
+  EXPECT_GT(wet, 50u);
+  EXPECT_LT(off, 3 * wet / 20) << off << " of " << 3 * wet << " mirrored comparisons differ";
+}
+
+TEST(Ensemble, TheSeedFixesTheResultWhateverTheThreads) {
+  Cone w;
+  w.scene.ensemble.members = 4;
+  w.scene.ensemble.seed = 42;
+  w.scene.vents[0].rate_stddev = 0.3;
+  w.scene.ensemble.dem_noise_amplitude = 0.3;
+  w.scene.ensemble.dem_noise_correlation = 4.0;
+  w.scene.ensemble.threads = 1;
+  const EnsembleFields a = runEnsemble(ForecastDriver(w.terrain, w.scene), 200).fields;
+  w.scene.ensemble.threads = 2;
+  const EnsembleResult b = runEnsemble(ForecastDriver(w.terrain, w.scene), 200);
+  EXPECT_EQ(b.threads, 2);
+  for (std::size_t k = 0; k < a.layers().size(); ++k)
+    EXPECT_TRUE(same(*a.layers()[k].second, *b.fields.layers()[k].second)) << a.layers()[k].first;
+  w.scene.ensemble.seed = 43;
+  const EnsembleFields c = runEnsemble(ForecastDriver(w.terrain, w.scene), 200).fields;
+  EXPECT_NE(c.thickness_mean.data, a.thickness_mean.data) << "another seed, other members";
+  EXPECT_GT(nonNaN(a.arrival_p10), 0u);
+}
+
+TEST(Ensemble, DrawsHaveTheStatedSpreads) {
+  EnsembleOptions o;
+  o.seed = 3;
+  o.vent_position_stddev = 5.0;
+  o.viscosity_log10_stddev = 0.2;
+  std::vector<Vent> vents = {{"a", {0, 0}, RateSchedule::constant(10.0)}};
+  vents[0].rate_stddev = 2.0;
+  const int n = 4000;
+  double sq = 0, sq2 = 0, sx2 = 0, sl = 0, sl2 = 0;
+  for (int k = 0; k < n; ++k) {
+    const MemberPerturbation m = drawMember(o, vents, k);
+    sq += m.rate_factor[0];
+    sq2 += m.rate_factor[0] * m.rate_factor[0];
+    sx2 += m.vent_offset[0].x * m.vent_offset[0].x + m.vent_offset[0].y * m.vent_offset[0].y;
+    const double l = std::log10(m.viscosity_factor);
+    sl += l;
+    sl2 += l * l;
+    EXPECT_GE(m.rate_factor[0], 0.0);
+  }
+  EXPECT_NEAR(sq / n, 1.0, 0.01);
+  EXPECT_NEAR(std::sqrt(sq2 / n - (sq / n) * (sq / n)), 0.2, 0.01) << "rate stddev / rate";
+  EXPECT_NEAR(std::sqrt(sx2 / (2 * n)), 5.0, 0.2);
+  EXPECT_NEAR(sl / n, 0.0, 0.01);
+  EXPECT_NEAR(std::sqrt(sl2 / n), 0.2, 0.01);
+  EXPECT_EQ(drawMember(o, vents, 17).seed, drawMember(o, vents, 17).seed);
+  EXPECT_NE(drawMember(o, vents, 17).seed, drawMember(o, vents, 18).seed);
+}
+
+TEST(Ensemble, DemNoiseHasItsAmplitudeAndCorrelationLength) {
+  // Gaussian-smoothed white noise of kernel sigma L has the covariance exp(-d^2 / (4 L^2)): 0.78 at d = L.
+  RasterGeometry g;
+  g.cols = g.rows = 300;
+  g.dx = g.dy = 10.0;
+  const double L = 50.0;
+  const Grid<double> z = correlatedNoise(g, 2.0, L, 11);
+  double m = 0, v = 0, c = 0;
+  std::size_t nc = 0;
+  for (double x : z.data) m += x;
+  m /= static_cast<double>(z.data.size());
+  for (double x : z.data) v += (x - m) * (x - m);
+  v /= static_cast<double>(z.data.size());
+  const int lag = static_cast<int>(L / g.dx);
+  for (int r = 0; r < g.rows; ++r)
+    for (int col = 0; col + lag < g.cols; ++col, ++nc) c += (z.at(col, r) - m) * (z.at(col + lag, r) - m);
+  EXPECT_NEAR(m, 0.0, 0.2);
+  EXPECT_NEAR(std::sqrt(v), 2.0, 0.15);
+  EXPECT_NEAR(c / static_cast<double>(nc) / v, std::exp(-0.25), 0.06);
+  const Grid<double> white = correlatedNoise(g, 1.0, 0.0, 11);
+  double c1 = 0;
+  for (int r = 0; r < g.rows; ++r)
+    for (int col = 0; col + 1 < g.cols; ++col) c1 += white.at(col, r) * white.at(col + 1, r);
+  EXPECT_NEAR(c1 / (g.rows * (g.cols - 1.0)), 0.0, 0.02) << "correlation 0: independent cells";
+}
+
+TEST(Ensemble, BadOptionsAreRefused) {
+  Cone w;
+  for (auto bad : std::vector<std::function<void(Scene&)>>{
+           [](Scene& s) { s.ensemble.members = -1; }, [](Scene& s) { s.ensemble.vent_position_stddev = -1; },
+           [](Scene& s) { s.ensemble.viscosity_log10_stddev = NAN; }, [](Scene& s) { s.ensemble.dem_noise_amplitude = -0.1; },
+           [](Scene& s) { s.vents[0].rate_stddev = -2; }}) {
+    Scene s = w.scene;
+    bad(s);
+    EXPECT_THROW(validateScene(s), InputError);
+  }
+}
