@@ -24,6 +24,14 @@ thermal:                 # cooling lava (docs/method.md, "Rheology and cooling l
   yield: {law: none}     # none | constant (tau0 [Pa]) | dragoni (liquidus [K]) | magflow
   cooling: {emissivity: 0.95, ambient: 300.0, crust_fraction: 0.0, crust_temperature: 1273.15, convection: 10.0,
             ground_conductivity: 0.0, basal_layer: 1.0, heat_capacity: 1150.0}
+ensemble:                # probabilistic forecasts (docs/method.md, "Ensembles"); members 0 = deterministic only
+  members: 0             # runs per forecast, each perturbed; FlowForecast's inundation_probability is their share
+  seed: 1                # member k's perturbation is fixed by (seed, k): the same seed, the same forecast
+  threads: 0             # CPU members at once (0 = one per core); CUDA members run one at a time
+  vent_position_stddev: 0.0    # isotropic [m]
+  viscosity_log10_stddev: 0.0  # [-], log-normal
+  dem_noise: {amplitude: 0.0, correlation_length: 0.0}  # one-sigma [m], Gaussian correlation [m] (0 = per cell)
+  # each vent's rate spread is its observation's effusion_rate_stddev [m3/s]
 solver:
   velocity: green        # green (Kedadry & Cordonnier 2024) | local (lubrication, no horizontal viscosity)
   kernel: exact          # exact | series (K0/K1 approximation inside the Green kernel)

@@ -12,8 +12,20 @@ float32[] max_thickness
 # First time the thickness exceeded the arrival threshold [s since header.stamp]; NaN where never.
 float32[] arrival_time
 # Probability that the cell is inundated (thickness >= threshold) within the span [0..1]; NaN on no data.
-# A single deterministic run gives 0 or 1.
+# The share of the ensemble's members whose max thickness reached the threshold (~ensemble/members > 0); without
+# an ensemble, the deterministic run's 0 or 1.
 float32[] inundation_probability
+# Ensemble forecasts only (empty otherwise): arrival time percentiles [s since header.stamp] over the members,
+# nearest rank, NaN where fewer than that share of members arrived; thickness at header.stamp + horizon [m], mean
+# and 90th percentile over the members. Every other layer is the deterministic (unperturbed) run's.
+float32[] arrival_time_p10
+float32[] arrival_time_p50
+float32[] arrival_time_p90
+float32[] thickness_mean
+float32[] thickness_p90
+# Members of the ensemble (0: none) and its seed (member k's perturbation is fixed by seed and k).
+uint32 ensemble_members
+uint64 ensemble_seed
 # Thermal forecasts: radiating surface temperature of the lava at header.stamp + horizon [K], NaN where there is no
 # lava; empty when the node runs isothermal lava.
 float32[] surface_temperature

@@ -7,7 +7,8 @@ string vent_id
 geometry_msgs/Point position
 # Effusion rate [m3/s] (dense-rock lava volume per second), >= 0 and finite.
 float64 effusion_rate
-# One-sigma uncertainty of effusion_rate [m3/s] (recorded; the deterministic forecast does not use it yet).
+# One-sigma uncertainty of effusion_rate [m3/s], >= 0 and finite: the spread of the vent's rate over an ensemble's
+# members (~ensemble/members); the deterministic forecast does not use it.
 float64 effusion_rate_stddev
 # Lava temperature at the vent [K]; 0 = not observed (the node's ~thermal/eruption_temperature). Used when the node
 # runs thermal lava (~thermal/enabled), where it must lie above ~thermal/cooling/ambient; informational otherwise.

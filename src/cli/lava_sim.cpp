@@ -19,6 +19,7 @@
 #include <sstream>
 #include <string>
 
+#include "lava_forecast/core/ensemble.hpp"
 #include "lava_forecast/core/forecast_driver.hpp"
 #include "lava_forecast/core/summary_json.hpp"
 #include "lava_forecast/core/types.hpp"
@@ -34,7 +35,9 @@ constexpr const char* kUsage =
     "usage: lava_sim --scene FILE.yaml --out DIR [--backend auto|cpu|cuda] [--quiet]\n"
     "  --scene FILE   scene to simulate (terrain, vents, lava, duration, solver, output)\n"
     "  --out DIR      folder for thickness.tif, max_thickness.tif, arrival_time.tif, forecast.png, summary.json\n"
-    "                 (created; a thermal scene adds surface_temperature.tif [K], solidified_thickness.tif [m])\n"
+    "                 (created; a thermal scene adds surface_temperature.tif [K], solidified_thickness.tif [m];\n"
+    "                 an ensemble adds inundation_probability, arrival_time_p10/p50/p90, thickness_mean/p90 .tif\n"
+    "                 and inundation_probability.png)\n"
     "  --backend B    overrides the scene's solver.backend\n"
     "  --quiet        print errors only\n";
 
@@ -164,8 +167,22 @@ int run(const Args& a) {
     progress_shown = true;
   };
   std::cout.flush();
-  driver.run(driver.time() + scene.duration, progress, 1.0);
+  // An ensemble's members are forks of the driver before it runs: the deterministic run and the members share
+  // the start.
+  const std::unique_ptr<lava::ForecastDriver> start = scene.ensemble.members > 0 ? driver.fork() : nullptr;
+  const double t_end = driver.time() + scene.duration;
+  driver.run(t_end, progress, 1.0);
   if (tty && progress_shown) std::fputc('\n', stderr);
+  std::optional<lava::EnsembleResult> ensemble;
+  if (start) {
+    ensemble = lava::runEnsemble(*start, t_end, [&](int done, int total) {
+      if (a.quiet) return;
+      std::fprintf(stderr, tty ? "\r[lava_sim] ensemble: %d / %d members\033[K" : "[lava_sim] ensemble: %d / %d members\n",
+                   done, total);
+      if (tty && done == total) std::fputc('\n', stderr);
+      std::fflush(stderr);
+    });
+  }
 
   const lava::ForecastFields fields = driver.fields();
   std::string written;
@@ -179,8 +196,19 @@ int run(const Args& a) {
   map.title = fs::path(a.scene).stem().string() + ": lava thickness after " + clock(scene.duration) +
               ", isochrones of arrival";
   lava::writeMapPng((out / "forecast.png").string(), *terrain, fields, scene.vents, map);
+  if (ensemble) {
+    for (const auto& [name, grid] : ensemble->fields.layers()) {
+      lava::writeGeoTiff((out / (std::string(name) + ".tif")).string(), *grid);
+      written += std::string(name) + ".tif, ";
+    }
+    map.title = fs::path(a.scene).stem().string() + ": probability of inundation within " + clock(scene.duration) +
+                " (" + std::to_string(scene.ensemble.members) + " members), isochrones of median arrival";
+    lava::writeProbabilityPng((out / "inundation_probability.png").string(), *terrain, ensemble->fields,
+                              scene.vents, map);
+    written += "inundation_probability.png, ";
+  }
   const lava::ForecastSummary summary = driver.summary();
-  writeText(out / "summary.json", lava::summaryJson(summary));
+  writeText(out / "summary.json", lava::summaryJson(summary, ensemble ? &*ensemble : nullptr));
 
   if (!a.quiet) {
     const lava::VolumeBudget& b = summary.budget;
@@ -190,6 +218,9 @@ int run(const Args& a) {
                   "[lava_sim] volume: erupted %.6g m3 = resident %.6g m3 + outflow %.6g m3 + solidified %.6g m3 "
                   "(relative error %.2g)\n", b.erupted, b.resident, b.outflow, b.solidified, b.relativeError());
     std::cout << buf;
+    if (ensemble)
+      std::cout << "[lava_sim] ensemble: " << scene.ensemble.members << " members, seed " << ensemble->seed << ", "
+                << ensemble->threads << " at a time, " << ensemble->wall_time << " s\n";
   }
   return 0;
 }

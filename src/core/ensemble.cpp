@@ -159,7 +159,8 @@ EnsembleFields summariseMembers(const std::vector<ForecastFields>& members, doub
 }
 
 EnsembleResult runEnsemble(const ForecastDriver& base, double t_end,
-                           const std::function<void(int done, int total)>& progress) {
+                           const std::function<void(int done, int total)>& progress,
+                           const std::function<void(const Progress&)>& member_progress) {
   const EnsembleOptions& o = base.scene().ensemble;
   EnsembleResult res;
   res.seed = o.seed;
@@ -195,7 +196,7 @@ EnsembleResult runEnsemble(const ForecastDriver& base, double t_end,
 #ifdef _OPENMP
         omp_set_num_threads(per_member);
 #endif
-        d->run(t_end);
+        d->run(t_end, member_progress, 0.5);
         ForecastFields f = d->fields();
         fields[k].thickness = std::move(f.thickness);  // the layers the statistics read
         fields[k].max_thickness = std::move(f.max_thickness);

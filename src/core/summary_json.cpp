@@ -3,6 +3,8 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <string>
+#include <vector>
 
 namespace lava {
 namespace {
@@ -14,13 +16,7 @@ class JsonObject {
 
   void number(const char* key, double v) {
     beginKey(key);
-    if (!std::isfinite(v)) {
-      out_ += "null";
-      return;
-    }
-    char buf[64];
-    auto res = std::to_chars(buf, buf + sizeof buf, v);  // shortest round-trip text, locale-independent
-    out_.append(buf, res.ptr);
+    out_ += numberText(v);  // shortest round-trip text, locale-independent
   }
   void integer(const char* key, unsigned long long v) {
     beginKey(key);
@@ -29,6 +25,19 @@ class JsonObject {
   void string(const char* key, const std::string& v) {
     beginKey(key);
     appendString(v);
+  }
+  /// An array of already formatted JSON values (numbers, or strings quoted by quoted()).
+  void array(const char* key, const std::vector<std::string>& values) {
+    beginKey(key);
+    out_ += '[';
+    for (std::size_t i = 0; i < values.size(); ++i) out_ += (i ? ", " : "") + values[i];
+    out_ += ']';
+  }
+  static std::string numberText(double v) {
+    if (!std::isfinite(v)) return "null";
+    char buf[64];
+    auto res = std::to_chars(buf, buf + sizeof buf, v);
+    return std::string(buf, res.ptr);
   }
   /// Starts a nested object; write into it, then call its close().
   JsonObject object(const char* key) {
@@ -78,7 +87,7 @@ class JsonObject {
 
 }  // namespace
 
-std::string summaryJson(const ForecastSummary& s) {
+std::string summaryJson(const ForecastSummary& s, const EnsembleResult* e) {
   std::string out;
   JsonObject o(out, 0);
   o.number("erupted_volume_m3", s.budget.erupted);
@@ -117,6 +126,24 @@ std::string summaryJson(const ForecastSummary& s) {
   num.number("viscosity_pa_s", n.lava.viscosity);
   num.number("gravity_m_s2", n.lava.gravity);
   num.close();
+  if (e && !e->draws.empty()) {
+    // Seeds as strings: a 64-bit seed does not survive a JSON reader's doubles.
+    JsonObject en = o.object("ensemble");
+    en.integer("members", e->draws.size());
+    en.string("seed", std::to_string(e->seed));
+    en.integer("threads", static_cast<unsigned long long>(e->threads));
+    en.number("wall_time_s", e->wall_time);
+    std::vector<std::string> seeds, viscosity, erupted;
+    for (std::size_t k = 0; k < e->draws.size(); ++k) {
+      seeds.push_back('"' + std::to_string(e->draws[k].seed) + '"');
+      viscosity.push_back(JsonObject::numberText(e->draws[k].viscosity_factor));
+      erupted.push_back(JsonObject::numberText(e->summaries[k].budget.erupted));
+    }
+    en.array("member_seeds", seeds);
+    en.array("member_viscosity_factors", viscosity);
+    en.array("member_erupted_volumes_m3", erupted);
+    en.close();
+  }
   o.close();
   out += '\n';
   return out;

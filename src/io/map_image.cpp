@@ -82,7 +82,7 @@ CairoSurface cellImage(const Terrain& t, const Grid<float>& h, double threshold,
   return img;
 }
 
-void colourBar(cairo_t* c, double x, double y, double w, double hgt, double h_top) {
+void colourBar(cairo_t* c, double x, double y, double w, double hgt, double h_top, const MapImageOptions& o) {
   cairo_pattern_t* p = cairo_pattern_create_linear(0, y + hgt, 0, y);
   for (int k = 0; k <= 10; ++k) {
     const Rgb rgb = thicknessColour(h_top * k / 10, h_top);
@@ -97,10 +97,10 @@ void colourBar(cairo_t* c, double x, double y, double w, double hgt, double h_to
   cairo_stroke(c);
   char buf[32];
   for (int k = 0; k <= 4; ++k) {
-    std::snprintf(buf, sizeof buf, "%g m", h_top * k / 4);
+    std::snprintf(buf, sizeof buf, "%g%s%s", h_top * k / 4, o.scale_unit.empty() ? "" : " ", o.scale_unit.c_str());
     label(c, x + w + 6, y + hgt - hgt * k / 4 + 4, buf, 12, false);
   }
-  label(c, x - 4, y - 12, "lava thickness", 13, false);
+  label(c, x - 4, y - 12, o.scale_title, 13, false);
 }
 
 void scaleBar(cairo_t* c, const MapLayout& L, double map_width_m, double y) {
@@ -163,7 +163,7 @@ MapLayout writeMapPng(const std::string& path, const Terrain& t, const ForecastF
   const RasterGeometry& g = t.geometry();
   if (!f.thickness.geo.sameGrid(g) || !f.arrival_time.geo.sameGrid(g))
     throw InputError("map image: the forecast's rasters are not on the terrain's grid");
-  const double h_top = thicknessScaleTop(f.thickness);
+  const double h_top = o.scale_top > 0 ? o.scale_top : thicknessScaleTop(f.thickness);
 
   MapLayout L;
   frame(g, f.thickness, o.threshold, vents, o.crop_margin, o.min_extent, L);
@@ -237,7 +237,7 @@ MapLayout writeMapPng(const std::string& path, const Terrain& t, const ForecastF
   cairo_stroke(c);
   if (!o.title.empty()) label(c, L.x0, kMargin + 10, o.title, 18, false);
   const double panel_x = L.x0 + map_w + 30;
-  colourBar(c, panel_x, L.y0 + 40, 22, std::min(300.0, 0.6 * map_h), h_top);
+  colourBar(c, panel_x, L.y0 + 40, 22, std::min(300.0, 0.6 * map_h), h_top, o);
   northArrow(c, panel_x + 11, L.y0 + std::min(300.0, 0.6 * map_h) + 90);
   scaleBar(c, L, wm, L.y0 + map_h + 18);
 
@@ -245,6 +245,19 @@ MapLayout writeMapPng(const std::string& path, const Terrain& t, const ForecastF
   if (cairo_surface_write_to_png(out.s, path.c_str()) != CAIRO_STATUS_SUCCESS)
     throw InputError("cannot write the map image '" + path + "'");
   return L;
+}
+
+MapLayout writeProbabilityPng(const std::string& path, const Terrain& t, const EnsembleFields& e,
+                              const std::vector<Vent>& vents, MapImageOptions o) {
+  ForecastFields f;
+  f.thickness = e.inundation_probability;
+  f.max_thickness = e.inundation_probability;
+  f.arrival_time = e.arrival_p50;
+  o.threshold = 0.05;
+  o.scale_top = 1.0;
+  o.scale_title = "inundation probability";
+  o.scale_unit.clear();
+  return writeMapPng(path, t, f, vents, o);
 }
 
 }  // namespace lava

@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <optional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -37,6 +38,7 @@
 #include <tf2_ros/transform_listener.h>
 #include <visualization_msgs/MarkerArray.h>
 
+#include "lava_forecast/core/ensemble.hpp"
 #include "lava_forecast/core/forecast_driver.hpp"
 #include "lava_forecast/core/scene.hpp"
 #include "lava_forecast/core/summary_json.hpp"
@@ -57,6 +59,7 @@ struct VentObs {
   double rate = 0;   ///< [m3/s]
   double since = 0;  ///< ROS time of the observation [s]
   double temperature = std::numeric_limits<double>::quiet_NaN();  ///< [K]; NaN: ~thermal/eruption_temperature
+  double rate_stddev = 0;  ///< [m3/s], the observation's effusion_rate_stddev (ensembles)
 };
 
 /// The value of the string parameter `name` among `options` (the first is the default); InputError otherwise.
@@ -182,6 +185,7 @@ class ForecastNode {
     scene_.lava.density = pnh_.param("lava/density", scene_.lava.density);
     scene_.lava.viscosity = pnh_.param("lava/viscosity", scene_.lava.viscosity);
     readThermalParams(scene_.thermal);
+    readEnsembleParams(scene_.ensemble);
     lava::SolverOptions& o = scene_.solver;
     o.velocity = chooseParam<lava::VelocityModel>(pnh_, "solver/velocity", {{"green", lava::VelocityModel::Green},
                                                                             {"local", lava::VelocityModel::Local}});
@@ -233,6 +237,19 @@ class ForecastNode {
              {"ground_conductivity", &CoolingModel::ground_conductivity}, {"basal_layer", &CoolingModel::basal_layer},
              {"heat_capacity", &CoolingModel::heat_capacity}})
       c.*member = pnh_.param(std::string("thermal/cooling/") + key, c.*member);
+  }
+
+  /// ~ensemble/...: the scene's `ensemble` block (docs/ros_node.md); members 0 = deterministic forecasts only.
+  void readEnsembleParams(lava::EnsembleOptions& e) const {
+    e.members = pnh_.param("ensemble/members", e.members);
+    const int seed = pnh_.param("ensemble/seed", static_cast<int>(e.seed));  // XmlRpc has 32-bit integers
+    if (seed < 0) throw lava::InputError("~ensemble/seed must be >= 0");
+    e.seed = static_cast<std::uint64_t>(seed);
+    e.threads = pnh_.param("ensemble/threads", e.threads);
+    e.vent_position_stddev = pnh_.param("ensemble/vent_position_stddev", e.vent_position_stddev);
+    e.viscosity_log10_stddev = pnh_.param("ensemble/viscosity_log10_stddev", e.viscosity_log10_stddev);
+    e.dem_noise_amplitude = pnh_.param("ensemble/dem_noise/amplitude", e.dem_noise_amplitude);
+    e.dem_noise_correlation = pnh_.param("ensemble/dem_noise/correlation_length", e.dem_noise_correlation);
   }
 
   // --------------------------------------------------------------------------------------------- rejects --
@@ -363,17 +380,17 @@ class ForecastNode {
         ROS_INFO("forecast_node: vent '%s' stopped", v.id.c_str());
       } else {
         lava::Scene s = scene_;
-        s.vents = {{v.id, {v.x, v.y}, lava::RateSchedule::constant(v.rate), v.temperature}};
+        s.vents = {{v.id, {v.x, v.y}, lava::RateSchedule::constant(v.rate), v.temperature, v.rate_stddev}};
         lava::validateScene(s);  // a temperature at or below the ambient: InputError
         lava::validateVents(s, *terrain_);  // off the map or on nodata: InputError
         const auto same = [](double a, double b) { return a == b || (std::isnan(a) && std::isnan(b)); };
         if (it != vents_.end() && it->second.x == v.x && it->second.y == v.y && it->second.rate == v.rate &&
-            same(it->second.temperature, v.temperature)) {
+            same(it->second.temperature, v.temperature) && it->second.rate_stddev == v.rate_stddev) {
           ROS_DEBUG("forecast_node: %s: no change", who.c_str());
           return;
         }
         ROS_INFO("forecast_node: vent '%s' at (%.1f, %.1f): %g m3/s from t = %.3f", v.id.c_str(), v.x, v.y, v.rate, t);
-        vents_[v.id] = VentObs{v.id, v.x, v.y, v.rate, t, v.temperature};
+        vents_[v.id] = VentObs{v.id, v.x, v.y, v.rate, t, v.temperature, v.rate_stddev};
       }
       {
         std::lock_guard<std::mutex> lk(stats_mutex_);
@@ -487,7 +504,7 @@ class ForecastNode {
     std::vector<lava::Vent> out;
     for (const VentObs& v : obs)
       out.push_back({v.id, {v.x, v.y}, lava::RateSchedule::constant(v.rate, std::max(0.0, v.since - epoch_)),
-                     v.temperature});
+                     v.temperature, v.rate_stddev});
     return out;
   }
 
@@ -569,20 +586,28 @@ class ForecastNode {
     std::unique_ptr<lava::ForecastDriver> fc = nowcast_->fork();
     fc->resetOutputs();
     const double t0 = fc->time();
+    // The ensemble's members fork the forecast's start: from the same nowcast, each with its perturbations.
+    std::optional<lava::EnsembleResult> ensemble;
+    if (scene_.ensemble.members > 0) ensemble = lava::runEnsemble(*fc, t0 + horizon_, {}, cancelHook());
     fc->run(t0 + horizon_, cancelHook(), 0.5);
     const lava::ForecastFields fields = fc->fields();
     const lava::ForecastSummary summary = fc->summary();
     const ros::Time stamp(epoch_ + t0);
 
-    lava_forecast::FlowForecast msg = lava::rosconv::forecastToMsg(fields, summary, scene_.output.arrival_threshold);
+    const lava::EnsembleResult* members = ensemble ? &*ensemble : nullptr;
+    lava_forecast::FlowForecast msg = lava::rosconv::forecastToMsg(fields, summary, scene_.output.arrival_threshold,
+                                                                   members);
     msg.header.stamp = stamp;
     msg.header.frame_id = map_frame_;
     msg.info.map_load_time = stamp;
     msg.horizon = horizon_;
-    if (!output_dir_.empty()) writeOutputs(fields, summary, stamp);  // before publishing: a listener may stop us
+    // Written before publishing: a listener may stop us.
+    if (!output_dir_.empty()) writeOutputs(fields, summary, stamp, members);
     forecast_pub_.publish(msg);
-    inundation_pub_.publish(lava::rosconv::occupancyFromThickness(fields.max_thickness,
-                                                                  scene_.output.arrival_threshold, map_frame_, stamp));
+    inundation_pub_.publish(
+        members ? lava::rosconv::occupancyFromProbability(members->fields.inundation_probability, map_frame_, stamp)
+                : lava::rosconv::occupancyFromThickness(fields.max_thickness, scene_.output.arrival_threshold,
+                                                        map_frame_, stamp));
     if (particles_pub_.getNumSubscribers() > 0) publishParticles(*fc, stamp + ros::Duration(horizon_));
     {
       std::lock_guard<std::mutex> lk(viz_mutex_);
@@ -608,7 +633,8 @@ class ForecastNode {
   // ---------------------------------------------------------------------------------------------- output --
   /// The forecast's rasters (GeoTIFF) and summary.json in ~output_dir, replacing the previous forecast's: each
   /// file is written under a temporary name and renamed, so a reader never sees a half-written file.
-  void writeOutputs(const lava::ForecastFields& f, const lava::ForecastSummary& summary, const ros::Time& stamp) {
+  void writeOutputs(const lava::ForecastFields& f, const lava::ForecastSummary& summary, const ros::Time& stamp,
+                    const lava::EnsembleResult* ensemble) {
     namespace fs = std::filesystem;
     const fs::path dir(output_dir_);
     try {
@@ -618,6 +644,8 @@ class ForecastNode {
         fs::rename(tmp, dir / (std::string(name) + ".tif"));
       };
       for (const auto& [name, grid] : f.layers()) tif(name, *grid);
+      if (ensemble)
+        for (const auto& [name, grid] : ensemble->fields.layers()) tif(name, *grid);
       {
         lava::MapImageOptions map;
         map.threshold = scene_.output.arrival_threshold;
@@ -629,8 +657,13 @@ class ForecastNode {
         const fs::path tmp = dir / ".forecast.tmp.png";  // the vents this forecast ran with, not the newest ones
         lava::writeMapPng(tmp.string(), *worker_terrain_, f, driverVents(worker_vents_), map);
         fs::rename(tmp, dir / "forecast.png");
+        if (ensemble) {
+          const fs::path ptmp = dir / ".inundation_probability.tmp.png";
+          lava::writeProbabilityPng(ptmp.string(), *worker_terrain_, ensemble->fields, driverVents(worker_vents_), map);
+          fs::rename(ptmp, dir / "inundation_probability.png");
+        }
       }
-      std::string json = lava::summaryJson(summary);
+      std::string json = lava::summaryJson(summary, ensemble);
       // The ROS side of the forecast: its start (ROS time) and horizon, ahead of the solver's summary.
       std::ostringstream head;
       head.precision(17);

@@ -152,6 +152,9 @@ VentReading ventFromMsg(const lava_forecast::VentObservation& m, const tf2::Tran
     if (!std::isfinite(m.effusion_rate) || m.effusion_rate < 0)
       throw InputError("effusion rate must be finite and >= 0 m3/s (got " + num(m.effusion_rate) + ")");
     v.rate = m.effusion_rate;
+    if (!std::isfinite(m.effusion_rate_stddev) || m.effusion_rate_stddev < 0)
+      throw InputError("effusion rate stddev must be finite and >= 0 m3/s (got " + num(m.effusion_rate_stddev) + ")");
+    v.rate_stddev = m.effusion_rate_stddev;
     if (m.temperature != 0.0) {
       if (!std::isfinite(m.temperature) || m.temperature < 0)
         throw InputError("temperature must be finite and positive [K], or 0 when not observed (got " +
@@ -206,18 +209,31 @@ Grid<double> patchGrid(const Grid<double>& base, const Grid<double>& patch, std:
   return out;
 }
 
-lava_forecast::FlowForecast forecastToMsg(const ForecastFields& f, const ForecastSummary& s, double threshold) {
+lava_forecast::FlowForecast forecastToMsg(const ForecastFields& f, const ForecastSummary& s, double threshold,
+                                          const EnsembleResult* ensemble) {
   lava_forecast::FlowForecast m;
   m.info = infoFromGeometry(f.thickness.geo);
   m.thickness = toRosOrder(f.thickness);
   m.max_thickness = toRosOrder(f.max_thickness);
   m.arrival_time = toRosOrder(f.arrival_time);
   if (f.surface_temperature.geo.size() > 0) m.surface_temperature = toRosOrder(f.surface_temperature);
-  m.inundation_probability.resize(m.max_thickness.size());
-  const float thr = static_cast<float>(threshold);
-  for (std::size_t i = 0; i < m.max_thickness.size(); ++i) {
-    const float h = m.max_thickness[i];
-    m.inundation_probability[i] = std::isnan(h) ? std::numeric_limits<float>::quiet_NaN() : (h >= thr ? 1.0f : 0.0f);
+  if (ensemble && !ensemble->draws.empty()) {
+    const EnsembleFields& e = ensemble->fields;
+    m.inundation_probability = toRosOrder(e.inundation_probability);
+    m.arrival_time_p10 = toRosOrder(e.arrival_p10);
+    m.arrival_time_p50 = toRosOrder(e.arrival_p50);
+    m.arrival_time_p90 = toRosOrder(e.arrival_p90);
+    m.thickness_mean = toRosOrder(e.thickness_mean);
+    m.thickness_p90 = toRosOrder(e.thickness_p90);
+    m.ensemble_members = static_cast<uint32_t>(ensemble->draws.size());
+    m.ensemble_seed = ensemble->seed;
+  } else {
+    m.inundation_probability.resize(m.max_thickness.size());
+    const float thr = static_cast<float>(threshold);
+    for (std::size_t i = 0; i < m.max_thickness.size(); ++i) {
+      const float h = m.max_thickness[i];
+      m.inundation_probability[i] = std::isnan(h) ? std::numeric_limits<float>::quiet_NaN() : (h >= thr ? 1.0f : 0.0f);
+    }
   }
   m.erupted_volume = s.budget.erupted;
   m.resident_volume = s.budget.resident;
@@ -230,16 +246,29 @@ lava_forecast::FlowForecast forecastToMsg(const ForecastFields& f, const Forecas
   return m;
 }
 
+namespace {
+/// -1 where `g` is NaN (no data), value(cell) elsewhere, in ROS row order.
+template <class F>
+nav_msgs::OccupancyGrid occupancy(const Grid<float>& g, const std::string& frame, const ros::Time& stamp, F value) {
+  nav_msgs::OccupancyGrid o;
+  o.header.frame_id = frame;
+  o.header.stamp = stamp;
+  o.info = infoFromGeometry(g.geo, stamp);
+  const std::vector<float> v = toRosOrder(g);
+  o.data.resize(v.size());
+  for (std::size_t i = 0; i < v.size(); ++i) o.data[i] = std::isnan(v[i]) ? -1 : static_cast<std::int8_t>(value(v[i]));
+  return o;
+}
+}  // namespace
+
 nav_msgs::OccupancyGrid occupancyFromThickness(const Grid<float>& thickness, double threshold,
                                                const std::string& frame, const ros::Time& stamp) {
-  nav_msgs::OccupancyGrid g;
-  g.header.frame_id = frame;
-  g.header.stamp = stamp;
-  g.info = infoFromGeometry(thickness.geo, stamp);
-  const std::vector<float> h = toRosOrder(thickness);
-  g.data.resize(h.size());
-  for (std::size_t i = 0; i < h.size(); ++i) g.data[i] = std::isnan(h[i]) ? -1 : (h[i] >= threshold ? 100 : 0);
-  return g;
+  return occupancy(thickness, frame, stamp, [&](float h) { return h >= threshold ? 100 : 0; });
+}
+
+nav_msgs::OccupancyGrid occupancyFromProbability(const Grid<float>& probability, const std::string& frame,
+                                                 const ros::Time& stamp) {
+  return occupancy(probability, frame, stamp, [](float p) { return std::lround(100.0f * std::clamp(p, 0.0f, 1.0f)); });
 }
 
 }  // namespace lava::rosconv

@@ -18,6 +18,7 @@
 #include <ros/time.h>
 #include <tf2/LinearMath/Transform.h>
 
+#include "lava_forecast/core/ensemble.hpp"
 #include "lava_forecast/core/forecast_driver.hpp"
 #include "lava_forecast/core/raster.hpp"
 #include "lava_forecast/core/terrain.hpp"
@@ -62,9 +63,10 @@ struct VentReading {
   double rate = 0;      ///< effusion rate [m3/s]; 0 for an inactive vent
   bool active = true;
   double temperature = std::numeric_limits<double>::quiet_NaN();  ///< [K]; NaN: not observed (the message's 0)
+  double rate_stddev = 0;  ///< one-sigma of the rate [m3/s] (ensembles)
 };
 /// Throws InputError naming the problem: an empty vent_id, a position that is not finite in the map frame, an
-/// active vent's effusion rate that is not finite and >= 0, or a temperature that is neither 0 (not observed) nor
+/// active vent's effusion rate or its stddev that is not finite and >= 0, or a temperature that is neither 0 (not observed) nor
 /// finite and positive. Whether the vent lies on the map, and above the ambient temperature, is validateScene's
 /// and validateVents'.
 VentReading ventFromMsg(const lava_forecast::VentObservation& m, const tf2::Transform& to_map);
@@ -79,12 +81,17 @@ bool covers(const RasterGeometry& outer, const RasterGeometry& inner);
 /// finite corner of positive weight keeps its base value. `changed` (optional) receives the number of cells written.
 Grid<double> patchGrid(const Grid<double>& base, const Grid<double>& patch, std::size_t* changed = nullptr);
 
-/// The forecast layers and budget as a message. inundation_probability is 1 where max_thickness >= threshold,
-/// 0 elsewhere, NaN on no data (one deterministic run). header and horizon are left to the caller.
-lava_forecast::FlowForecast forecastToMsg(const ForecastFields& f, const ForecastSummary& s, double threshold);
+/// The forecast layers and budget as a message. inundation_probability is the ensemble's when one is given, else
+/// 1 where max_thickness >= threshold and 0 elsewhere (one deterministic run); NaN on no data. The ensemble's
+/// percentile layers, members and seed come with it. header and horizon are left to the caller.
+lava_forecast::FlowForecast forecastToMsg(const ForecastFields& f, const ForecastSummary& s, double threshold,
+                                          const EnsembleResult* ensemble = nullptr);
 
 /// 100 where `thickness` >= threshold, 0 below, -1 where NaN (no data).
 nav_msgs::OccupancyGrid occupancyFromThickness(const Grid<float>& thickness, double threshold,
                                                const std::string& frame, const ros::Time& stamp);
+/// An ensemble's inundation probability [0..1] as 0-100 (rounded), -1 where NaN (no data).
+nav_msgs::OccupancyGrid occupancyFromProbability(const Grid<float>& probability, const std::string& frame,
+                                                 const ros::Time& stamp);
 
 }  // namespace lava::rosconv

@@ -100,6 +100,51 @@ TEST(Thermal, BinghamSheetStandsBelowItsCriticalThickness) {
   EXPECT_NEAR(plug / newton, 0.31, 0.08) << "newtonian " << newton << ", plug " << plug;
 }
 
+TEST(Thermal, BinghamPileOnAFlatBedStopsAtItsStaticShape) {
+  // PHYSICS.md C5: on a flat bed a Bingham pile stops where rho g h |grad h| = tau_y, h = lambda (R - r)^(1/2),
+  // lambda = (2 tau_y / (rho g))^(1/2), R = (15 V / (8 pi lambda))^(2/5). Its volume-weighted <r^2> is
+  // R^2 B(4, 3/2) / B(2, 3/2) = (8/21) R^2. A 1.5 m cylinder of 500 m3 with tau_y = 200 Pa spreads to R = 22.4 m.
+  auto t = makeTerrain(80, 80, 1.0, -40.0, -40.0, [](double, double) { return 0.0; });
+  Numerics n = thermal(makeNumerics(1.0, 1.5));
+  n.thermal.cooling.emissivity = n.thermal.cooling.convection = 0;
+  n.thermal.yield.law = rheology::YieldLaw::Constant;
+  n.thermal.yield.tau0 = 200.0;
+  const double V = 500.0, r0 = std::sqrt(V / (M_PI * 1.5));
+  KedadryCordonnier2024Cpu s(n, t);
+  fillLattice(s, -r0, r0, -r0, r0, 1.0, 1.5, [&](double x, double y) { return x * x + y * y < r0 * r0; });
+  const double lambda = std::sqrt(2 * 200.0 / (n.lava.density * n.lava.gravity));
+  const double R = std::pow(15 * s.residentVolume() / (8 * M_PI * lambda), 0.4);
+  const auto radius = [&] { return validation::momentFront(s.particles(), 0, 0, 8.0 / 21.0, false); };
+  s.advance(1200.0);
+  const double r1 = radius();
+  s.advance(2400.0);
+  const double r2 = radius();
+  EXPECT_NEAR(r2, R, 0.08 * R) << "static radius, theory " << R << " m";
+  EXPECT_LT(r2 - r1, 0.01 * R) << "it has stopped: " << r1 << " m at 1200 s, " << r2 << " m at 2400 s";
+  const ParticleSet p = s.particles();
+  double h_max = 0;
+  for (double h : p.h) h_max = std::max(h_max, h);
+  EXPECT_NEAR(h_max, lambda * std::sqrt(R), 0.15 * lambda * std::sqrt(R)) << "centre thickness";
+}
+
+TEST(Thermal, BinghamDamOnAFlatBedStopsAtItsPlanarShape) {
+  // C5's planar shape: each half of a dam of cross-section 2A stops at x_N = (3 A / (2 lambda))^(2/3), with
+  // <x^2> = x_N^2 B(3, 3/2) / B(1, 3/2) = (8/35) x_N^2. A 2 m dam 10 m wide (A = 10 m2), tau_y = 200 Pa: 24.3 m.
+  auto t = makeTerrain(80, 8, 1.0, -40.0, 0.0, [](double, double) { return 0.0; });
+  t->setPeriodic(false, true);
+  Numerics n = thermal(makeNumerics(1.0, 2.0));
+  n.thermal.cooling.emissivity = n.thermal.cooling.convection = 0;
+  n.thermal.yield.law = rheology::YieldLaw::Constant;
+  n.thermal.yield.tau0 = 200.0;
+  KedadryCordonnier2024Cpu s(n, t);
+  fillLattice(s, -5, 5, 0, 8, 1.0, 2.0);
+  const double lambda = std::sqrt(2 * 200.0 / (n.lava.density * n.lava.gravity));
+  const double A = 0.5 * s.residentVolume() / 8.0;
+  const double xN = std::pow(3 * A / (2 * lambda), 2.0 / 3.0);
+  s.advance(600.0);
+  EXPECT_NEAR(validation::momentFront(s.particles(), 0, 0, 8.0 / 35.0, true), xN, 0.08 * xN) << "theory " << xN;
+}
+
 TEST(Thermal, CoolingSheetStopsSoonerTheFasterItCools) {
   // A 0.2 m sheet at 1150 C on a 10% incline, with Dragoni's laws (viscosity x55 per 100 K; yield strength from a
   // 1200 C liquidus): it flows at first and stops once cooling has raised tau_y past rho g h S. A higher

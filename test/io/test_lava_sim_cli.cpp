@@ -180,4 +180,30 @@ TEST_F(LavaSimCli, EndToEndInclinedPlane) {
   EXPECT_NEAR(sum * h.geo.cellArea(), resident, resident * 1e-6);
 }
 
+TEST_F(LavaSimCli, EnsembleWritesItsLayersAndSeeds) {
+  const std::string s = dir_.write(
+      "scene.yaml",
+      scene("plane.asc", "vents:\n  - {id: v1, x: 500100.0, y: 5000200.0, rate: 5.0, end: 300.0, rate_stddev: 1.0}\n",
+            "300", "solver: {backend: cpu}\nensemble: {members: 3, seed: 9, viscosity_log10_stddev: 0.2}\n"));
+  const std::string out = dir_ / "out";
+  const CommandResult r = runLavaSim("--scene " + quote(s) + " --out " + quote(out), dir_);
+  ASSERT_EQ(r.status, 0) << "stdout: " << r.out << "\nstderr: " << r.err;
+  EXPECT_NE(r.out.find("ensemble: 3 members, seed 9"), std::string::npos) << r.out;
+  const lava::Grid<double> dem = lava::readRaster(dir_ / "plane.asc");
+  for (const char* f : {"inundation_probability", "arrival_time_p10", "arrival_time_p50", "arrival_time_p90",
+                        "thickness_mean", "thickness_p90"}) {
+    const lava::Grid<double> g = lava::readRaster(out + "/" + f + ".tif");
+    EXPECT_TRUE(g.geo.sameGrid(dem.geo)) << f;
+  }
+  const lava::Grid<double> p = lava::readRaster(out + "/inundation_probability.tif");
+  EXPECT_GT(*std::max_element(p.data.begin(), p.data.end()), 0.99);
+  for (double v : p.data) EXPECT_TRUE(v == 0.0 || std::abs(v - 1.0 / 3) < 1e-6 || std::abs(v - 2.0 / 3) < 1e-6 ||
+                                      v == 1.0) << v;
+  EXPECT_EQ(lava_test::readText(out + "/inundation_probability.png").substr(1, 3), "PNG");
+  const std::string json = lava_test::readText(out + "/summary.json");
+  EXPECT_TRUE(lava_test::JsonChecker::valid(json)) << json;
+  EXPECT_NE(json.find("\"member_seeds\": [\""), std::string::npos) << json;
+  EXPECT_NE(json.find("\"seed\": \"9\""), std::string::npos) << json;
+}
+
 }  // namespace

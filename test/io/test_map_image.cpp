@@ -3,6 +3,7 @@
 
 #include <cairo.h>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 
@@ -23,8 +24,15 @@ bool lavaPixel(std::uint32_t argb) {
   return r >= 120 && r > g + 40 && b < 130;  // the palette's red dominance; hillshade grey has r ~ g
 }
 
+/// Any palette colour, the palest yellow of the scale's top included: well off the hillshade's grey (b = 0.97 r).
+bool colouredPixel(std::uint32_t argb) {
+  const int r = (argb >> 16) & 255, b = argb & 255;
+  return r - b > 30;
+}
+
 /// Lava pixels inside and outside a circle of `radius_px` around (cx, cy).
-std::pair<int, int> countLava(const std::string& png, double cx, double cy, double radius_px, const lava::MapLayout& L) {
+std::pair<int, int> countLava(const std::string& png, double cx, double cy, double radius_px, const lava::MapLayout& L,
+                              bool (*is_lava)(std::uint32_t) = lavaPixel) {
   cairo_surface_t* s = cairo_image_surface_create_from_png(png.c_str());
   EXPECT_EQ(cairo_surface_status(s), CAIRO_STATUS_SUCCESS) << png;
   EXPECT_EQ(cairo_image_surface_get_width(s), L.width);
@@ -35,7 +43,7 @@ std::pair<int, int> countLava(const std::string& png, double cx, double cy, doub
   for (int y = 0; y < cairo_image_surface_get_height(s); ++y)
     for (int x = 0; x < cairo_image_surface_get_width(s); ++x) {
       const auto v = reinterpret_cast<const std::uint32_t*>(data + static_cast<std::ptrdiff_t>(y) * stride)[x];
-      if (!lavaPixel(v)) continue;
+      if (!is_lava(v)) continue;
       // The colour bar and the vent marker are lava-coloured too: count only the map area's pixels.
       const bool on_map = x >= L.x0 && x < L.px(L.x_min + L.cols * 10.0) && y >= L.y0 && y < L.py(L.y_max - L.rows * 10.0);
       if (!on_map) continue;
@@ -96,5 +104,29 @@ TEST(MapImage, FramesTheFlowOnALargeMap) {
   EXPECT_DOUBLE_EQ(L.x_min, 10.0 * (46 - 14));
   const auto [in, out] = countLava(dir / "b.png", L.px(600), L.py(500), 150 * L.scale + 2, L);
   EXPECT_GT(in, 0);
+  EXPECT_EQ(out, 0);
+}
+
+TEST(MapImage, ProbabilityMapShowsWhereAnyShareOfMembersWent) {
+  // An ensemble's layers: probability 1 within 80 m of (600, 500), falling to 0 at 150 m. Cells from 5% up are
+  // drawn, on a 0-1 bar; the map is framed on them.
+  lava_test::ScratchDir dir;
+  const lava_test::BlobWorld b = blob(true);
+  lava::EnsembleFields e;
+  e.inundation_probability = lava::Grid<float>(b.terrain->geometry(), 0.0f);
+  e.arrival_p50 = b.fields.arrival_time;
+  const lava::RasterGeometry& g = b.terrain->geometry();
+  for (int r = 0; r < g.rows; ++r)
+    for (int c = 0; c < g.cols; ++c) {
+      const double d = std::hypot(g.cellCentreX(c) - 600, g.cellCentreY(r) - 500);
+      e.inundation_probability.at(c, r) = static_cast<float>(std::clamp((150 - d) / 70, 0.0, 1.0));
+    }
+  lava::MapImageOptions o;
+  o.max_map_pixels = 400;
+  o.horizon = 3600;
+  const std::string png = dir / "p.png";
+  const lava::MapLayout L = lava::writeProbabilityPng(png, *b.terrain, e, {}, o);
+  const auto [in, out] = countLava(png, L.px(600), L.py(500), 150 * L.scale + 2, L, colouredPixel);
+  EXPECT_GT(in, 0.8 * M_PI * std::pow(145 * L.scale, 2)) << "pixels of probability >= 5%";
   EXPECT_EQ(out, 0);
 }

@@ -158,6 +158,13 @@ TEST(RosConversions, VentReadingsAreCheckedAndMovedIntoTheMapFrame) {
     b.temperature = bad;
     EXPECT_THROW(rc::ventFromMsg(b, id), lava::InputError) << bad;
   }
+  b = v;
+  b.effusion_rate_stddev = 4.0;
+  EXPECT_DOUBLE_EQ(rc::ventFromMsg(b, id).rate_stddev, 4.0);
+  for (double bad : {-1.0, std::nan("")}) {
+    b.effusion_rate_stddev = bad;
+    EXPECT_THROW(rc::ventFromMsg(b, id), lava::InputError) << bad;
+  }
 }
 
 TEST(RosConversions, OccupancyFromThickness) {
@@ -254,6 +261,31 @@ TEST(RosConversions, ForecastLayersAndBudget) {
   EXPECT_FLOAT_EQ(t.solidified_thickness[0], 0.7f);
   EXPECT_DOUBLE_EQ(t.solidified_volume, 1.0);
   EXPECT_DOUBLE_EQ(t.erupted_volume, t.resident_volume + t.outflow_volume + t.solidified_volume);
+  EXPECT_EQ(t.ensemble_members, 0u);
+  EXPECT_TRUE(t.arrival_time_p50.empty());
+  // An ensemble's probability replaces the deterministic 0/1, and its layers come along.
+  lava::EnsembleResult e;
+  e.seed = 77;
+  e.draws.resize(4);
+  e.fields.inundation_probability = Grid<float>(g);
+  e.fields.inundation_probability.at(0, 0) = 0.75f;
+  for (Grid<float>* l : {&e.fields.arrival_p10, &e.fields.arrival_p50, &e.fields.arrival_p90, &e.fields.thickness_mean,
+                         &e.fields.thickness_p90})
+    *l = Grid<float>::filledNaN(g);
+  e.fields.arrival_p50.at(0, 0) = 30.0f;
+  const lava_forecast::FlowForecast p = rc::forecastToMsg(f, s, 0.1, &e);
+  EXPECT_EQ(p.ensemble_members, 4u);
+  EXPECT_EQ(p.ensemble_seed, 77u);
+  ASSERT_EQ(p.inundation_probability.size(), 2u);
+  EXPECT_FLOAT_EQ(p.inundation_probability[1], 0.75f);
+  EXPECT_FLOAT_EQ(p.inundation_probability[0], 0.0f);
+  ASSERT_EQ(p.arrival_time_p50.size(), 2u);
+  EXPECT_FLOAT_EQ(p.arrival_time_p50[1], 30.0f);
+  EXPECT_EQ(p.thickness_p90.size(), 2u);
+  const nav_msgs::OccupancyGrid o = rc::occupancyFromProbability(e.fields.inundation_probability, "map", ros::Time(5));
+  ASSERT_EQ(o.data.size(), 2u);
+  EXPECT_EQ(o.data[1], 75);
+  EXPECT_EQ(o.data[0], 0);
 }
 
 }  // namespace

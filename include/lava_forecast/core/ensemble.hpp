@@ -64,9 +64,12 @@ struct EnsembleResult {
   int threads = 0;         ///< members run at once
 };
 
-/// Runs base.scene().ensemble.members members of `base` (not changed) from its time to t_end. Throws what a
-/// member throws (after the others have finished).
+/// Runs base.scene().ensemble.members members of `base` (not changed) from its time to t_end. `progress` is
+/// called after each member; `member_progress` is each member's ForecastDriver::run callback (about every
+/// 0.5 s, from the member's thread), e.g. to cancel by throwing. Throws what a member throws, once every
+/// running member has stopped.
 EnsembleResult runEnsemble(const ForecastDriver& base, double t_end,
-                           const std::function<void(int done, int total)>& progress = {});
+                           const std::function<void(int done, int total)>& progress = {},
+                           const std::function<void(const Progress&)>& member_progress = {});
 
 }  // namespace lava

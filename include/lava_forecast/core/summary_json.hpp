@@ -4,6 +4,7 @@
 
 #include <string>
 
+#include "lava_forecast/core/ensemble.hpp"
 #include "lava_forecast/core/forecast_driver.hpp"
 
 namespace lava {
@@ -12,7 +13,8 @@ namespace lava {
 /// counts, times [s], speedup (simulated span / wall time), inundated area [m2], max thickness [m], step range
 /// [s], backend, and a nested "numerics" object with the resolved numerical settings. Keys carry their unit
 /// as a suffix (_m3, _s, ...). Numbers are written with the shortest text that parses back to the same double;
-/// NaN and infinities become null.
-std::string summaryJson(const ForecastSummary& s);
+/// NaN and infinities become null. With an ensemble, a nested "ensemble" object: members, seed, threads, wall
+/// time, and each member's seed, viscosity factor and erupted volume.
+std::string summaryJson(const ForecastSummary& s, const EnsembleResult* ensemble = nullptr);
 
 }  // namespace lava

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "lava_forecast/core/ensemble.hpp"
 #include "lava_forecast/core/forecast_driver.hpp"
 #include "lava_forecast/core/scene.hpp"
 #include "lava_forecast/core/terrain.hpp"
@@ -21,6 +22,10 @@ struct MapImageOptions {
   /// `min_extent` [m]; a negative value shows the whole terrain.
   double crop_margin = 0.5;
   double min_extent = 2000.0;
+  /// Colour bar: its top (0 = the round top of the largest thickness, core/colour_map.hpp), title and unit.
+  double scale_top = 0.0;
+  std::string scale_title = "lava thickness";
+  std::string scale_unit = "m";
 };
 
 /// Where the map area lies in the picture, so callers and tests can place world points on it.
@@ -39,5 +44,10 @@ struct MapLayout {
 /// be written or the fields are not on the terrain's grid.
 MapLayout writeMapPng(const std::string& path, const Terrain& terrain, const ForecastFields& fields,
                       const std::vector<Vent>& vents, const MapImageOptions& options);
+
+/// The ensemble's map (issue 9): the inundation probability in the same palette, on a 0-1 bar, with cells below
+/// 5% left bare, and isochrones of the median arrival (P50).
+MapLayout writeProbabilityPng(const std::string& path, const Terrain& terrain, const EnsembleFields& ensemble,
+                              const std::vector<Vent>& vents, MapImageOptions options);
 
 }  // namespace lava
