@@ -27,6 +27,16 @@ struct Cone {
     scene.output.monitor_interval = 5;
     scene.vents.push_back({"summit", {0.0, 0.0}, RateSchedule::constant(1.0)});
   }
+  /// `members` members with these spreads: rate [m3/s], log10 viscosity, vent position [m], DEM noise [m] over
+  /// `dem_length` [m].
+  void spread(int members, double rate, double viscosity, double position = 0, double dem = 0, double dem_length = 0) {
+    scene.ensemble.members = members;
+    scene.vents[0].rate_stddev = rate;
+    scene.ensemble.viscosity_log10_stddev = viscosity;
+    scene.ensemble.vent_position_stddev = position;
+    scene.ensemble.dem_noise_amplitude = dem;
+    scene.ensemble.dem_noise_correlation = dem_length;
+  }
 };
 
 /// Equal, NaN included.
@@ -73,13 +83,8 @@ TEST(Ensemble, OneMemberWithoutSpreadIsTheDeterministicRun) {
 
 TEST(Ensemble, ProbabilitiesLieInTheUnitIntervalAndFallAsTheThresholdRises) {
   Cone w;
-  w.scene.ensemble.members = 6;
+  w.spread(6, 0.4, 0.3, 2.0, 0.2, 6.0);
   w.scene.ensemble.seed = 7;
-  w.scene.vents[0].rate_stddev = 0.4;
-  w.scene.ensemble.viscosity_log10_stddev = 0.3;
-  w.scene.ensemble.vent_position_stddev = 2.0;
-  w.scene.ensemble.dem_noise_amplitude = 0.2;
-  w.scene.ensemble.dem_noise_correlation = 6.0;
   ForecastDriver base(w.terrain, w.scene);
   const EnsembleResult e = runEnsemble(base, 200);
   std::vector<EnsembleFields> by_threshold;
@@ -102,9 +107,7 @@ TEST(Ensemble, ProbabilitiesLieInTheUnitIntervalAndFallAsTheThresholdRises) {
 
 TEST(Ensemble, PercentilesAreOrderedAndFiniteWhereEnoughMembersArrived) {
   Cone w;
-  w.scene.ensemble.members = 10;
-  w.scene.vents[0].rate_stddev = 0.5;
-  w.scene.ensemble.viscosity_log10_stddev = 0.5;
+  w.spread(10, 0.5, 0.5);
   ForecastDriver base(w.terrain, w.scene);
   const EnsembleFields f = runEnsemble(base, 200).fields;
   std::size_t finite = 0;
@@ -127,9 +130,7 @@ TEST(Ensemble, SymmetricSceneGivesASymmetricProbabilityMap) {
   // map must look the same mirrored east-west, north-south and across the diagonal, up to the particles'
   // lattice: cells differing by more than one member's share are rare.
   Cone w;
-  w.scene.ensemble.members = 5;
-  w.scene.vents[0].rate_stddev = 0.4;
-  w.scene.ensemble.viscosity_log10_stddev = 0.3;
+  w.spread(5, 0.4, 0.3);
   ForecastDriver base(w.terrain, w.scene);
   const Grid<float> p = runEnsemble(base, 200).fields.inundation_probability;
   const int n = p.geo.cols;
@@ -146,11 +147,8 @@ TEST(Ensemble, SymmetricSceneGivesASymmetricProbabilityMap) {
 
 TEST(Ensemble, TheSeedFixesTheResultWhateverTheThreads) {
   Cone w;
-  w.scene.ensemble.members = 4;
+  w.spread(4, 0.3, 0.0, 0.0, 0.3, 4.0);
   w.scene.ensemble.seed = 42;
-  w.scene.vents[0].rate_stddev = 0.3;
-  w.scene.ensemble.dem_noise_amplitude = 0.3;
-  w.scene.ensemble.dem_noise_correlation = 4.0;
   w.scene.ensemble.threads = 1;
   const EnsembleFields a = runEnsemble(ForecastDriver(w.terrain, w.scene), 200).fields;
   w.scene.ensemble.threads = 2;

@@ -15,12 +15,6 @@ using namespace lava::testing_worlds;
 namespace {
 constexpr double kC = 273.15;
 
-Numerics thermal(Numerics n) {
-  n.thermal.enabled = true;
-  n.thermal.viscosity.mu0 = n.lava.viscosity;  // constant law
-  return n;
-}
-
 double meanX(const ParticleSet& p) {
   double m = 0, v = 0;
   for (std::size_t i = 0; i < p.size(); ++i) {
@@ -36,7 +30,7 @@ TEST(Thermal, NeutralSettingsAreBitIdenticalToTheIsothermalRun) {
   // must reproduce the isothermal run exactly, so compiling the terms in costs no accuracy.
   auto t = makeTerrain(60, 60, 1.0, -30.0, -30.0, [](double x, double y) { return -0.05 * x + 0.01 * y; });
   const Numerics iso = makeNumerics(1.0, 1.0);
-  Numerics th = thermal(iso);
+  Numerics th = thermalNumerics(iso);
   th.thermal.cooling.emissivity = 0;
   th.thermal.cooling.convection = 0;
   KedadryCordonnier2024Cpu a(iso, t), b(th, t);
@@ -61,7 +55,7 @@ TEST(Thermal, StaticPondCoolsAsTheClosedFormSays) {
   // 729 s and 1000 C after 2553 s. A flat periodic lattice does not move, so every particle is that column.
   auto t = makeTerrain(20, 20, 1.0, 0.0, 0.0, [](double, double) { return 0.0; });
   t->setPeriodic(true, true);
-  Numerics n = thermal(makeNumerics(1.0, 1.0, VelocityModel::Green, 1e5));
+  Numerics n = thermalNumerics(makeNumerics(1.0, 1.0, VelocityModel::Green, 1e5));
   n.thermal.cooling.convection = 0;
   KedadryCordonnier2024Cpu s(n, t);
   fillLattice(s, 0, 20, 0, 20, 1.0, 1.0);
@@ -82,7 +76,7 @@ TEST(Thermal, BinghamSheetStandsBelowItsCriticalThickness) {
   auto t = makeTerrain(160, 16, 1.0, 0.0, 0.0, [&](double x, double) { return -S * x; });
   t->setPeriodic(false, true);
   const auto run = [&](double h_c) {
-    Numerics n = thermal(makeNumerics(1.0, 1.0));
+    Numerics n = thermalNumerics(makeNumerics(1.0, 1.0));
     n.thermal.cooling.emissivity = n.thermal.cooling.convection = 0;
     if (h_c > 0) {
       n.thermal.yield.law = rheology::YieldLaw::Constant;
@@ -105,7 +99,7 @@ TEST(Thermal, BinghamPileOnAFlatBedStopsAtItsStaticShape) {
   // lambda = (2 tau_y / (rho g))^(1/2), R = (15 V / (8 pi lambda))^(2/5). Its volume-weighted <r^2> is
   // R^2 B(4, 3/2) / B(2, 3/2) = (8/21) R^2. A 1.5 m cylinder of 500 m3 with tau_y = 200 Pa spreads to R = 22.4 m.
   auto t = makeTerrain(80, 80, 1.0, -40.0, -40.0, [](double, double) { return 0.0; });
-  Numerics n = thermal(makeNumerics(1.0, 1.5));
+  Numerics n = thermalNumerics(makeNumerics(1.0, 1.5));
   n.thermal.cooling.emissivity = n.thermal.cooling.convection = 0;
   n.thermal.yield.law = rheology::YieldLaw::Constant;
   n.thermal.yield.tau0 = 200.0;
@@ -132,7 +126,7 @@ TEST(Thermal, BinghamDamOnAFlatBedStopsAtItsPlanarShape) {
   // <x^2> = x_N^2 B(3, 3/2) / B(1, 3/2) = (8/35) x_N^2. A 2 m dam 10 m wide (A = 10 m2), tau_y = 200 Pa: 24.3 m.
   auto t = makeTerrain(80, 8, 1.0, -40.0, 0.0, [](double, double) { return 0.0; });
   t->setPeriodic(false, true);
-  Numerics n = thermal(makeNumerics(1.0, 2.0));
+  Numerics n = thermalNumerics(makeNumerics(1.0, 2.0));
   n.thermal.cooling.emissivity = n.thermal.cooling.convection = 0;
   n.thermal.yield.law = rheology::YieldLaw::Constant;
   n.thermal.yield.tau0 = 200.0;
@@ -153,7 +147,7 @@ TEST(Thermal, CoolingSheetStopsSoonerTheFasterItCools) {
   auto t = makeTerrain(200, 16, 1.0, 0.0, 0.0, [&](double x, double) { return -S * x; });
   t->setPeriodic(false, true);
   const auto run = [&](double emissivity, double& late_speed) {
-    Numerics n = thermal(makeNumerics(1.0, 0.2));
+    Numerics n = thermalNumerics(makeNumerics(1.0, 0.2));
     n.thermal.viscosity.law = rheology::ViscosityLaw::Exponential;
     n.thermal.viscosity.t_ref = n.thermal.eruption_temperature;
     n.thermal.yield.law = rheology::YieldLaw::Dragoni;

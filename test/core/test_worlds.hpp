@@ -58,6 +58,14 @@ inline double frontRadius(const ParticleSet& p, double cx, double cy) {
   return validation::momentFront(p, cx, cy, 3.0 / 7.0, false);
 }
 
+/// Thermal physics on, with a constant viscosity law at the isothermal viscosity (the neutral start every
+/// thermal test changes one law of).
+inline Numerics thermalNumerics(Numerics n) {
+  n.thermal.enabled = true;
+  n.thermal.viscosity.mu0 = n.lava.viscosity;
+  return n;
+}
+
 /// Thermal: two pulses from one place on a flat 80 m map, 0-200 s and 700-900 s. The lava stops (a constant yield
 /// strength) and cools past a solidus set 40 K below the eruption temperature, so the first pulse turns to rock
 /// within minutes and the second erupts onto it.

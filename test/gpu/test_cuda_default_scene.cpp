@@ -7,6 +7,7 @@
 
 #include "lava_forecast/core/ascii_grid.hpp"
 #include "lava_forecast/core/forecast_driver.hpp"
+#include "require_gpu.hpp"
 
 using namespace lava;
 
@@ -30,8 +31,7 @@ Scene craterScene(Backend b, double duration) {
 }  // namespace
 
 TEST(CudaDefaultScene, FirstHourAgreesWithTheCpu) {
-  std::string why;
-  if (!cudaAvailable(&why)) GTEST_SKIP() << "no usable GPU: " << why;
+  REQUIRE_GPU();
   auto terrain = std::make_shared<const Terrain>(readAsciiGrid(
       std::string(LAVA_SOURCE_DIR) + "/data/mount_st_helens_1980_30m/mount_st_helens_30m_crop_nodata_free.asc"));
   const double T = 3600.0;

@@ -11,15 +11,10 @@
 #include "../core/test_worlds.hpp"
 #include "lava_forecast/core/forecast_driver.hpp"
 #include "lava_forecast/cuda/cuda_solver.hpp"
+#include "require_gpu.hpp"
 
 using namespace lava;
 using namespace lava::testing_worlds;
-
-#define REQUIRE_GPU()                                                  \
-  do {                                                                 \
-    std::string why;                                                   \
-    if (!lava::cudaAvailable(&why)) GTEST_SKIP() << "no usable GPU: " << why; \
-  } while (0)
 
 namespace {
 

@@ -8,24 +8,13 @@
 #include "lava_forecast/core/forecast_driver.hpp"
 #include "lava_forecast/core/rheology.hpp"
 #include "lava_forecast/cuda/cuda_solver.hpp"
+#include "require_gpu.hpp"
 
 using namespace lava;
 using namespace lava::testing_worlds;
 
-#define REQUIRE_GPU()                                                          \
-  do {                                                                         \
-    std::string why;                                                           \
-    if (!lava::cudaAvailable(&why)) GTEST_SKIP() << "no usable GPU: " << why;  \
-  } while (0)
-
 namespace {
 constexpr double kC = 273.15;
-
-Numerics thermal(Numerics n) {
-  n.thermal.enabled = true;
-  n.thermal.viscosity.mu0 = n.lava.viscosity;
-  return n;
-}
 
 /// Volume-weighted means of x and T.
 std::pair<double, double> meanXT(const ParticleSet& p) {
@@ -42,7 +31,7 @@ std::pair<double, double> meanXT(const ParticleSet& p) {
 TEST(CudaThermal, IsothermalStateHasNoTemperatureAndThermalStateKeepsIt) {
   REQUIRE_GPU();
   auto t = makeTerrain(30, 30, 1.0, 0.0, 0.0, [](double x, double) { return -0.05 * x; });
-  KedadryCordonnier2024Cuda iso(makeNumerics(1.0, 1.0), t), th(thermal(makeNumerics(1.0, 1.0)), t);
+  KedadryCordonnier2024Cuda iso(makeNumerics(1.0, 1.0), t), th(thermalNumerics(makeNumerics(1.0, 1.0)), t);
   fillLattice(iso, 10, 20, 10, 20, 1.0, 1.0);
   fillLattice(th, 10, 20, 10, 20, 1.0, 1.0);
   th.addParticles({{5.0, 5.0}}, {1.0}, 1500.0);
@@ -69,7 +58,7 @@ TEST(CudaThermal, StaticPondCoolsAsTheClosedFormSays) {
   REQUIRE_GPU();
   auto t = makeTerrain(20, 20, 1.0, 0.0, 0.0, [](double, double) { return 0.0; });
   t->setPeriodic(true, true);
-  Numerics n = thermal(makeNumerics(1.0, 1.0, VelocityModel::Green, 1e5));
+  Numerics n = thermalNumerics(makeNumerics(1.0, 1.0, VelocityModel::Green, 1e5));
   n.thermal.cooling.convection = 0;
   KedadryCordonnier2024Cuda s(n, t);
   fillLattice(s, 0, 20, 0, 20, 1.0, 1.0);
@@ -85,7 +74,7 @@ TEST(CudaThermal, CoolingBinghamSheetAgreesWithTheCpu) {
   const double S = 0.1;
   auto t = makeTerrain(200, 16, 1.0, 0.0, 0.0, [&](double x, double) { return -S * x; });
   t->setPeriodic(false, true);
-  Numerics n = thermal(makeNumerics(1.0, 0.2));
+  Numerics n = thermalNumerics(makeNumerics(1.0, 0.2));
   n.thermal.viscosity.law = rheology::ViscosityLaw::Exponential;
   n.thermal.viscosity.t_ref = n.thermal.eruption_temperature;
   n.thermal.yield.law = rheology::YieldLaw::Dragoni;
