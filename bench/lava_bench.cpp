@@ -136,7 +136,8 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--cpu-max") && i + 1 < argc) cpu_max = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--thermal")) thermal = true;
     else {
-      std::fprintf(stderr, "usage: %s [--sizes 1e4,1e5,...] [--gpu-steps K] [--cpu-steps K] [--cpu-max N] [--thermal]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--sizes 1e4,1e5,...] [--gpu-steps K] [--cpu-steps K] [--cpu-max N] [--thermal]\n",
+                   argv[0]);
       return 2;
     }
   }

@@ -177,8 +177,8 @@ int run(const Args& a) {
   if (start) {
     ensemble = lava::runEnsemble(*start, t_end, [&](int done, int total) {
       if (a.quiet) return;
-      std::fprintf(stderr, tty ? "\r[lava_sim] ensemble: %d / %d members\033[K" : "[lava_sim] ensemble: %d / %d members\n",
-                   done, total);
+      std::fprintf(stderr, tty ? "\r[lava_sim] ensemble: %d / %d members\033[K"
+                               : "[lava_sim] ensemble: %d / %d members\n", done, total);
       if (tty && done == total) std::fputc('\n', stderr);
       std::fflush(stderr);
     });

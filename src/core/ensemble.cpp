@@ -40,7 +40,9 @@ std::vector<double> gaussianWeights(double sigma) {
 /// Value of rank ceil(p n) (1-based) of `v` (sorted ascending), NaN when that value is +inf.
 float nearestRank(const std::vector<float>& v, double p) {
   const std::size_t n = v.size();
-  const std::size_t k = std::min(n, static_cast<std::size_t>(std::max(1.0, std::ceil(p * static_cast<double>(n) - 1e-9))));
+  // p N a hair above a whole number, from rounding, must not take the next rank.
+  const double rank = std::max(1.0, std::ceil(p * static_cast<double>(n) - 1e-9));
+  const std::size_t k = std::min(n, static_cast<std::size_t>(rank));
   const float x = v[k - 1];
   return std::isinf(x) ? kNaNf : x;
 }

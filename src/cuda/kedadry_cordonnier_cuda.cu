@@ -870,16 +870,16 @@ struct KedadryCordonnier2024Cuda::Impl {
     sortStep<kThermal>();
     mark(kThickness);
     const Scratch f = scratch();
-    thicknessDevice<<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.arrays(), f, d_grid.p, d_cstart.p, d_cend.p, dterrain, np, st,
-                                              pairsPtr());
+    thicknessDevice<<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.arrays(), f, d_grid.p, d_cstart.p, d_cend.p,
+                                                         dterrain, np, st, pairsPtr());
     LAVA_CUDA_LAUNCH_CHECK();
     mark(kGradient);
-    gradientDevice<kThermal><<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.arrays(), f, d_grid.p, d_cstart.p, d_cend.p, dterrain, np, st,
-                                             pairsPtr());
+    gradientDevice<kThermal><<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.arrays(), f, d_grid.p, d_cstart.p,
+                                                                  d_cend.p, dterrain, np, st, pairsPtr());
     LAVA_CUDA_LAUNCH_CHECK();
     mark(kConvolution);
-    velocityDevice<kThermal><<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.arrays(), f, d_grid.p, d_cstart.p, d_cend.p, np, st,
-                                             pairsPtr());
+    velocityDevice<kThermal><<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.arrays(), f, d_grid.p, d_cstart.p,
+                                                                  d_cend.p, np, st, pairsPtr());
     LAVA_CUDA_LAUNCH_CHECK();
     std::size_t bytes = d_temp.cap;
     LAVA_CUDA_CHECK(cub::DeviceReduce::Min(d_temp.p, bytes, d_dtp.p, d_dtmin.p, static_cast<int>(n), stream));
