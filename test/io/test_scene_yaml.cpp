@@ -262,4 +262,39 @@ TEST_F(SceneYaml, ThermalBlockTurnsTheThermalPhysicsOn) {
   expectError(kValid + "thermal: {viscosity: {law: arrhenius}}\n", {"thermal.viscosity.law", "vft"});
   expectError(kValid + "thermal: {cooling: {albedo: 0.3}}\n", {"thermal.cooling.albedo"});
   expectError(kValid + "thermal: {eruption_temperature: 200}\n", {"eruption_temperature", "ambient"});
+  const Scene r = parse(kValid + "thermal: {solidus: 1200, stop_speed: 0.001}\n");
+  EXPECT_EQ(r.thermal.solidus, 1200.0);
+  EXPECT_EQ(r.thermal.stop_speed, 0.001);
+  expectError(kValid + "thermal: {solidus: 1500}\n", {"thermal.solidus"});
+}
+
+TEST_F(SceneYaml, EnsembleBlockAndRateSpread) {
+  EXPECT_EQ(parse(kValid).ensemble.members, 0);
+  const Scene s = parse("terrain: {file: dem.tif}\nvents:\n  - {x: 1.0, y: 2.0, rate: 5.0, rate_stddev: 1.5}\n"
+                        "duration: 60.0\nensemble: {members: 12, seed: 99, vent_position_stddev: 25, "
+                        "viscosity_log10_stddev: 0.3, dem_noise: {amplitude: 2, correlation_length: 60}, threads: 3}\n");
+  EXPECT_EQ(s.vents[0].rate_stddev, 1.5);
+  EXPECT_EQ(s.ensemble.members, 12);
+  EXPECT_EQ(s.ensemble.seed, 99u);
+  EXPECT_EQ(s.ensemble.vent_position_stddev, 25.0);
+  EXPECT_EQ(s.ensemble.viscosity_log10_stddev, 0.3);
+  EXPECT_EQ(s.ensemble.dem_noise_amplitude, 2.0);
+  EXPECT_EQ(s.ensemble.dem_noise_correlation, 60.0);
+  EXPECT_EQ(s.ensemble.threads, 3);
+  expectError(kValid + "ensemble: {members: -1}\n", {"ensemble.members"});
+  expectError(kValid + "ensemble: {members: 2.5}\n", {"ensemble.members", "integer"});
+  expectError(kValid + "ensemble: {spread: 1}\n", {"ensemble.spread"});
+  expectError(kValid + "ensemble: {dem_noise: {amplitude: -1}}\n", {"ensemble", "amplitude"});
+}
+
+TEST(SceneFiles, TheBundledScenesLoad) {
+  // config/scenes/: the default scene and its thermal and ensemble variants, against the bundled DEM.
+  const std::string dir = std::string(LAVA_SOURCE_DIR) + "/config/scenes/";
+  EXPECT_FALSE(lava::loadScene(dir + "st_helens.yaml").thermal.enabled);
+  const Scene t = lava::loadScene(dir + "st_helens_thermal.yaml");
+  EXPECT_TRUE(t.thermal.enabled);
+  EXPECT_EQ(t.thermal.viscosity.law, lava::rheology::ViscosityLaw::Vft);
+  const Scene e = lava::loadScene(dir + "st_helens_ensemble.yaml");
+  EXPECT_GT(e.ensemble.members, 1);
+  EXPECT_GT(e.vents[0].rate_stddev, 0.0);
 }
