@@ -15,14 +15,7 @@ using namespace lava::testing_worlds;
 namespace {
 constexpr double kC = 273.15;
 
-double meanX(const ParticleSet& p) {
-  double m = 0, v = 0;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    m += p.volume[i] * p.x[i];
-    v += p.volume[i];
-  }
-  return m / v;
-}
+double meanX(const ParticleSet& p) { return volumeMean(p, p.x); }
 }  // namespace
 
 TEST(Thermal, NeutralSettingsAreBitIdenticalToTheIsothermalRun) {
@@ -53,11 +46,8 @@ TEST(Thermal, NeutralSettingsAreBitIdenticalToTheIsothermalRun) {
 TEST(Thermal, StaticPondCoolsAsTheClosedFormSays) {
   // PHYSICS.md E3: 1 m of lava at 1150 C radiating to 300 K (eps 0.95, no convection) reaches 1100 C after
   // 729 s and 1000 C after 2553 s. A flat periodic lattice does not move, so every particle is that column.
-  auto t = makeTerrain(20, 20, 1.0, 0.0, 0.0, [](double, double) { return 0.0; });
-  t->setPeriodic(true, true);
-  Numerics n = thermalNumerics(makeNumerics(1.0, 1.0, VelocityModel::Green, 1e5));
-  n.thermal.cooling.convection = 0;
-  KedadryCordonnier2024Cpu s(n, t);
+  const RadiatingPond pond;
+  KedadryCordonnier2024Cpu s(pond.num, pond.terrain);
   fillLattice(s, 0, 20, 0, 20, 1.0, 1.0);
   for (const auto& want : {std::pair<double, double>{729, 1100}, {2553, 1000}}) {
     s.advance(want.first);

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <functional>
 #include <memory>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -65,6 +66,27 @@ inline Numerics thermalNumerics(Numerics n) {
   n.thermal.viscosity.mu0 = n.lava.viscosity;
   return n;
 }
+
+/// Volume-weighted mean of a per-particle field (x, y, T, ...).
+inline double volumeMean(const ParticleSet& p, const std::vector<double>& field) {
+  double m = 0, v = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    m += p.volume[i] * field[i];
+    v += p.volume[i];
+  }
+  return m / v;
+}
+
+/// PHYSICS.md E3's pond: a flat, doubly periodic 20 m map and numerics for 1 m of lava at 1e5 Pa s (it does not
+/// move), radiating with eps 0.95 to 300 K and no convection. Fill it with fillLattice(s, 0, 20, 0, 20, 1, 1).
+struct RadiatingPond {
+  std::shared_ptr<Terrain> terrain = makeTerrain(20, 20, 1.0, 0.0, 0.0, [](double, double) { return 0.0; });
+  Numerics num = thermalNumerics(makeNumerics(1.0, 1.0, VelocityModel::Green, 1e5));
+  RadiatingPond() {
+    terrain->setPeriodic(true, true);
+    num.thermal.cooling.convection = 0;
+  }
+};
 
 /// Thermal: two pulses from one place on a flat 80 m map, 0-200 s and 700-900 s. The lava stops (a constant yield
 /// strength) and cools past a solidus set 40 K below the eruption temperature, so the first pulse turns to rock

@@ -18,15 +18,7 @@ using namespace lava::testing_worlds;
 
 namespace {
 
-Vec2 centroid(const ParticleSet& p) {
-  double mx = 0, my = 0, v = 0;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    mx += p.volume[i] * p.x[i];
-    my += p.volume[i] * p.y[i];
-    v += p.volume[i];
-  }
-  return {mx / v, my / v};
-}
+Vec2 centroid(const ParticleSet& p) { return {volumeMean(p, p.x), volumeMean(p, p.y)}; }
 
 /// Particles ordered by position, so the two backends' sets (CPU: insertion order, GPU: cell order) line up.
 std::vector<std::size_t> byPosition(const ParticleSet& p) {

@@ -17,15 +17,7 @@ namespace {
 constexpr double kC = 273.15;
 
 /// Volume-weighted means of x and T.
-std::pair<double, double> meanXT(const ParticleSet& p) {
-  double x = 0, T = 0, v = 0;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    x += p.volume[i] * p.x[i];
-    T += p.volume[i] * p.T[i];
-    v += p.volume[i];
-  }
-  return {x / v, T / v};
-}
+std::pair<double, double> meanXT(const ParticleSet& p) { return {volumeMean(p, p.x), volumeMean(p, p.T)}; }
 }  // namespace
 
 TEST(CudaThermal, IsothermalStateHasNoTemperatureAndThermalStateKeepsIt) {
@@ -56,11 +48,8 @@ TEST(CudaThermal, StaticPondCoolsAsTheClosedFormSays) {
   // PHYSICS.md E3, as Thermal.StaticPondCoolsAsTheClosedFormSays on the CPU: 1 m at 1150 C radiating to 300 K
   // reaches 1100 C after 729 s.
   REQUIRE_GPU();
-  auto t = makeTerrain(20, 20, 1.0, 0.0, 0.0, [](double, double) { return 0.0; });
-  t->setPeriodic(true, true);
-  Numerics n = thermalNumerics(makeNumerics(1.0, 1.0, VelocityModel::Green, 1e5));
-  n.thermal.cooling.convection = 0;
-  KedadryCordonnier2024Cuda s(n, t);
+  const RadiatingPond pond;
+  KedadryCordonnier2024Cuda s(pond.num, pond.terrain);
   fillLattice(s, 0, 20, 0, 20, 1.0, 1.0);
   s.advance(729.0);
   const ParticleSet p = s.particles();
