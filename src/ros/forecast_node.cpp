@@ -618,10 +618,15 @@ class ForecastNode {
     publishMarkers();
     const double latency = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
     ROS_INFO("forecast_node: forecast (%s) from t = %.3f over %g s: %zu particles, erupted %.6g m3 = resident "
-             "%.6g + outflow %.6g, %.3g s wall (x%.0f real time), catch-up %.3g s, latency %.3g s",
+             "%.6g + outflow %.6g + solidified %.6g, %.3g s wall (x%.0f real time), catch-up %.3g s, latency %.3g s",
              reason.c_str(), stamp.toSec(), horizon_, summary.particles, summary.budget.erupted,
-             summary.budget.resident, summary.budget.outflow, summary.wall_time, msg.speedup, catchup, latency);
+             summary.budget.resident, summary.budget.outflow, summary.budget.solidified, summary.wall_time, msg.speedup,
+             catchup, latency);
+    if (members)
+      ROS_INFO("forecast_node: ensemble of %zu members (seed %llu, %d at a time): %.3g s wall", members->draws.size(),
+               static_cast<unsigned long long>(members->seed), members->threads, members->wall_time);
     std::lock_guard<std::mutex> lk(stats_mutex_);
+    last_ensemble_wall_ = members ? members->wall_time : 0.0;
     ++forecasts_;
     last_failed_ = false;
     last_summary_ = summary;
@@ -790,6 +795,11 @@ class ForecastNode {
       st.add("backend", last_summary_.backend);
       st.add("particles", last_summary_.particles);
       st.add("forecast wall time [s]", last_summary_.wall_time);
+      if (scene_.ensemble.members > 0) {
+        st.add("ensemble members", scene_.ensemble.members);
+        st.add("ensemble seed", std::to_string(scene_.ensemble.seed));
+        st.add("ensemble wall time [s]", last_ensemble_wall_);
+      }
       st.add("speedup [x real time]", last_summary_.wall_time > 0 ? last_summary_.sim_time / last_summary_.wall_time : 0.0);
       st.add("latency [s]", last_latency_);
       st.add("forecast lead [s]", lead);
@@ -852,6 +862,7 @@ class ForecastNode {
   std::size_t forecasts_ = 0, failed_ = 0, accepted_terrain_ = 0, accepted_vents_ = 0;
   lava::ForecastSummary last_summary_;
   double last_latency_ = 0.0, last_stamp_ = 0.0, nowcast_time_ = 0.0;
+  double last_ensemble_wall_ = 0.0;  ///< [s] of the last forecast's ensemble, 0 without one
 };
 
 }  // namespace

@@ -37,6 +37,10 @@ class EnsembleNode(NodeTest):
         occ = h.wait(lambda: h.inundation if h.inundation is not None and 100 in h.inundation.data else None, 30,
                      'a latched inundation grid with certain cells')
         self.assertTrue(set(occ.data) <= {-1, 0, 33, 67, 100}, sorted(set(occ.data)))
+        d = h.wait(lambda: h.diag if float(h.diag.get('ensemble wall time [s]', '0')) > 0 else None, 20,
+                   'the ensemble in the diagnostics')
+        self.assertEqual(d['ensemble members'], str(MEMBERS))
+        self.assertEqual(d['ensemble seed'], '11')
 
 
 if __name__ == '__main__':
