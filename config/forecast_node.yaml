@@ -28,6 +28,7 @@ ensemble:                # probabilistic forecasts (docs/method.md, "Ensembles")
   members: 0             # runs per forecast, each perturbed; FlowForecast's inundation_probability is their share
   seed: 1                # member k's perturbation is fixed by (seed, k): the same seed, the same forecast
   threads: 0             # CPU members at once (0 = one per core); CUDA members run one at a time
+  backend: auto          # auto (the forecast's) | cpu (CPU threads beside a GPU forecast: faster for small flows) | cuda
   vent_position_stddev: 0.0    # isotropic [m]
   viscosity_log10_stddev: 0.0  # [-], log-normal
   dem_noise: {amplitude: 0.0, correlation_length: 0.0}  # one-sigma [m], Gaussian correlation [m] (0 = per cell)

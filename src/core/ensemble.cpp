@@ -98,7 +98,7 @@ Grid<double> correlatedNoise(const RasterGeometry& geo, double amplitude, double
 
 std::unique_ptr<ForecastDriver> perturbedFork(const ForecastDriver& base, const EnsembleOptions& o,
                                               const MemberPerturbation& m) {
-  std::unique_ptr<ForecastDriver> d = base.fork();
+  std::unique_ptr<ForecastDriver> d = base.fork(o.backend);
   d->resetOutputs();
   if (o.dem_noise_amplitude > 0) {
     const Terrain& dem = *base.dem();
@@ -168,7 +168,8 @@ EnsembleResult runEnsemble(const ForecastDriver& base, double t_end,
   res.seed = o.seed;
   const int n = std::max(0, o.members);
   if (n == 0) return res;
-  const bool gpu = std::string(base.solver().name()) == "cuda";
+  const bool gpu = o.backend == Backend::Cuda ||
+                   (o.backend == Backend::Auto && std::string(base.solver().name()) == "cuda");
   const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   // CUDA members run one after the other: a member capturing its step graph is invalidated by another member's
   // copies on the legacy default stream (measured on the H100), so they cannot share the device from threads.

@@ -155,6 +155,10 @@ class SceneParser {
     fail("'" + path + "' has unknown value '" + v + "' (expected one of: " + list + ")", n);
   }
 
+  Backend backend(const YAML::Node& n, const std::string& path) const {
+    return choice<Backend>(n, path, {{"auto", Backend::Auto}, {"cpu", Backend::Cpu}, {"cuda", Backend::Cuda}});
+  }
+
   void terrain(const YAML::Node& n, Scene& s) const {
     const Children c = children(n, "terrain", {"file"});
     const YAML::Node& file = require(c, n, "terrain", "file");
@@ -273,9 +277,7 @@ class SceneParser {
                                 {"backend", "velocity", "kernel", "alpha", "particle_spacing", "reference_thickness",
                                  "smoothing_ratio", "kernel_tail", "max_kernel_ratio", "cfl", "diffusion_number",
                                  "min_thickness", "shifting", "relaxation_floor", "max_particles", "threads"});
-    if (const YAML::Node* v = find(c, "backend"))
-      o.backend = choice<Backend>(*v, "solver.backend",
-                                  {{"auto", Backend::Auto}, {"cpu", Backend::Cpu}, {"cuda", Backend::Cuda}});
+    if (const YAML::Node* v = find(c, "backend")) o.backend = backend(*v, "solver.backend");
     if (const YAML::Node* v = find(c, "velocity"))
       o.velocity = choice<VelocityModel>(*v, "solver.velocity",
                                          {{"green", VelocityModel::Green}, {"local", VelocityModel::Local}});
@@ -315,11 +317,12 @@ class SceneParser {
 
   void ensemble(const YAML::Node& n, EnsembleOptions& e) const {
     const Children c = children(n, "ensemble", {"members", "seed", "vent_position_stddev", "viscosity_log10_stddev",
-                                                "dem_noise", "threads"});
+                                                "dem_noise", "threads", "backend"});
     if (const YAML::Node* v = find(c, "members")) e.members = static_cast<int>(integer(*v, "ensemble.members", 0, 10000));
     if (const YAML::Node* v = find(c, "seed"))
       e.seed = static_cast<std::uint64_t>(integer(*v, "ensemble.seed", 0, std::numeric_limits<long long>::max()));
     if (const YAML::Node* v = find(c, "threads")) e.threads = static_cast<int>(integer(*v, "ensemble.threads", 0, 4096));
+    if (const YAML::Node* v = find(c, "backend")) e.backend = backend(*v, "ensemble.backend");
     reals(c, "ensemble", e, {{"vent_position_stddev", &EnsembleOptions::vent_position_stddev},
                              {"viscosity_log10_stddev", &EnsembleOptions::viscosity_log10_stddev}});
     if (const YAML::Node* v = find(c, "dem_noise")) {

@@ -179,9 +179,7 @@ class ForecastNode {
       std::filesystem::create_directories(output_dir_, ec);
       if (ec) throw lava::InputError("~output_dir '" + output_dir_ + "' cannot be created: " + ec.message());
     }
-    using lava::Backend;
-    scene_.solver.backend = chooseParam<Backend>(pnh_, "backend", {{"auto", Backend::Auto}, {"cpu", Backend::Cpu},
-                                                                   {"cuda", Backend::Cuda}});
+    scene_.solver.backend = backendParam("backend");
     scene_.lava.density = pnh_.param("lava/density", scene_.lava.density);
     scene_.lava.viscosity = pnh_.param("lava/viscosity", scene_.lava.viscosity);
     readThermalParams(scene_.thermal);
@@ -239,8 +237,14 @@ class ForecastNode {
       c.*member = pnh_.param(std::string("thermal/cooling/") + key, c.*member);
   }
 
+  lava::Backend backendParam(const std::string& name) const {
+    using lava::Backend;
+    return chooseParam<Backend>(pnh_, name, {{"auto", Backend::Auto}, {"cpu", Backend::Cpu}, {"cuda", Backend::Cuda}});
+  }
+
   /// ~ensemble/...: the scene's `ensemble` block (docs/ros_node.md); members 0 = deterministic forecasts only.
   void readEnsembleParams(lava::EnsembleOptions& e) const {
+    e.backend = backendParam("ensemble/backend");
     e.members = pnh_.param("ensemble/members", e.members);
     const int seed = pnh_.param("ensemble/seed", static_cast<int>(e.seed));  // XmlRpc has 32-bit integers
     if (seed < 0) throw lava::InputError("~ensemble/seed must be >= 0");

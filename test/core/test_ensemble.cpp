@@ -162,6 +162,29 @@ TEST(Ensemble, TheSeedFixesTheResultWhateverTheThreads) {
   EXPECT_GT(nonNaN(a.arrival_p10), 0u);
 }
 
+TEST(Ensemble, MembersRunOnTheBackendAsked) {
+  // ensemble.backend: cpu members of any forecast; cuda ones where a GPU is usable, an InputError naming it where
+  // none is (the CPU-only CI machine).
+  Cone w;
+  w.spread(2, 0.3, 0.0);
+  w.scene.ensemble.backend = Backend::Cpu;
+  const ForecastDriver base(w.terrain, w.scene);
+  for (const ForecastSummary& s : runEnsemble(base, 50).summaries) EXPECT_EQ(s.backend, "cpu");
+  w.scene.ensemble.backend = Backend::Cuda;
+  const ForecastDriver gpu_members(w.terrain, w.scene);
+  std::string why;
+  if (cudaAvailable(&why)) {
+    for (const ForecastSummary& s : runEnsemble(gpu_members, 50).summaries) EXPECT_EQ(s.backend, "cuda");
+  } else {
+    try {
+      runEnsemble(gpu_members, 50);
+      ADD_FAILURE() << "cuda members ran without a GPU";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("cuda"), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(Ensemble, DrawsHaveTheStatedSpreads) {
   EnsembleOptions o;
   o.seed = 3;

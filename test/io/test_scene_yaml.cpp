@@ -281,6 +281,9 @@ TEST_F(SceneYaml, EnsembleBlockAndRateSpread) {
   EXPECT_EQ(s.ensemble.dem_noise_amplitude, 2.0);
   EXPECT_EQ(s.ensemble.dem_noise_correlation, 60.0);
   EXPECT_EQ(s.ensemble.threads, 3);
+  EXPECT_EQ(s.ensemble.backend, lava::Backend::Auto);
+  EXPECT_EQ(parse(kValid + "ensemble: {members: 2, backend: cpu}\n").ensemble.backend, lava::Backend::Cpu);
+  expectError(kValid + "ensemble: {backend: gpu}\n", {"ensemble.backend", "cuda"});
   expectError(kValid + "ensemble: {members: -1}\n", {"ensemble.members"});
   expectError(kValid + "ensemble: {members: 2.5}\n", {"ensemble.members", "integer"});
   expectError(kValid + "ensemble: {spread: 1}\n", {"ensemble.spread"});

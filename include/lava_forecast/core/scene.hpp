@@ -104,6 +104,9 @@ struct EnsembleOptions {
   double dem_noise_amplitude = 0.0;    ///< one-sigma of the DEM noise [m]
   double dem_noise_correlation = 0.0;  ///< its correlation length [m] (Gaussian covariance); 0 = one DEM cell
   int threads = 0;                     ///< CPU members run at once; 0 = one per core. CUDA members run one at a time
+  /// Where members run: Auto = the forecast's own backend; Cpu = CPU threads even beside a GPU forecast (faster for
+  /// scenes of a few hundred particles, which leave a GPU launch-bound: docs/benchmarks/gpu.md, "Ensembles").
+  Backend backend = Backend::Auto;
 };
 
 struct Scene {
