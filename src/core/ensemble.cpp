@@ -174,8 +174,10 @@ EnsembleResult runEnsemble(const ForecastDriver& base, double t_end,
   // CUDA members run one after the other: a member capturing its step graph is invalidated by another member's
   // copies on the legacy default stream (measured on the H100), so they cannot share the device from threads.
   const int threads = gpu ? 1 : std::clamp(o.threads > 0 ? o.threads : cores, 1, n);
-  // CPU members share the cores: each member's OpenMP team gets its part, so the ensemble never oversubscribes.
-  const int per_member = std::max(1, cores / threads);
+  // CPU members share the cores: each member's OpenMP team gets its part, so the ensemble never oversubscribes,
+  // and no more than solver.threads when the scene sets it.
+  const int set = base.solver().numerics().threads;
+  const int per_member = std::max(1, set > 0 ? std::min(set, cores / threads) : cores / threads);
   res.threads = threads;
   res.draws.resize(n);
   res.summaries.resize(n);

@@ -138,7 +138,10 @@ class ForecastNode {
         lava::topics::kTerrainMarkers, 1, [this](const ros::SingleSubscriberPublisher&) { publishTerrainMarkers(); },
         ros::SubscriberStatusCallback(), ros::VoidConstPtr(), true);
     particles_pub_ = nh_.advertise<sensor_msgs::PointCloud2>(lava::topics::kParticles, 1);
-    terrain_sub_ = nh_.subscribe(lava::topics::kTerrain, 2, &ForecastNode::onTerrain, this);
+    // Subscriber queues hold a burst of the flood gate's size (~max_terrain_rate 10, ~max_vent_rate 100 a second
+    // by default): what overflows a roscpp queue is dropped before any callback can count it. With 2 maps, a
+    // burst of 10 malformed maps lost 2 unseen in the short soak (test_soak.py).
+    terrain_sub_ = nh_.subscribe(lava::topics::kTerrain, 16, &ForecastNode::onTerrain, this);
     vents_sub_ = nh_.subscribe(lava::topics::kVents, 50, &ForecastNode::onVent, this);
     run_srv_ = pnh_.advertiseService(lava::topics::kRunForecast, &ForecastNode::onRunForecast, this);
     reset_srv_ = pnh_.advertiseService(lava::topics::kReset, &ForecastNode::onReset, this);
