@@ -186,10 +186,13 @@ int run(const Args& a) {
 
   const lava::ForecastFields fields = driver.fields();
   std::string written;
-  for (const auto& [name, grid] : fields.layers()) {
-    lava::writeGeoTiff((out / (std::string(name) + ".tif")).string(), *grid);
-    written += std::string(name) + ".tif, ";
-  }
+  const auto writeLayers = [&](const lava::NamedLayers& layers) {
+    for (const auto& [name, grid] : layers) {
+      lava::writeGeoTiff((out / (std::string(name) + ".tif")).string(), *grid);
+      written += std::string(name) + ".tif, ";
+    }
+  };
+  writeLayers(fields.layers());
   lava::MapImageOptions map;
   map.threshold = scene.output.arrival_threshold;
   map.horizon = scene.duration;
@@ -197,10 +200,7 @@ int run(const Args& a) {
               ", isochrones of arrival";
   lava::writeMapPng((out / "forecast.png").string(), *terrain, fields, scene.vents, map);
   if (ensemble) {
-    for (const auto& [name, grid] : ensemble->fields.layers()) {
-      lava::writeGeoTiff((out / (std::string(name) + ".tif")).string(), *grid);
-      written += std::string(name) + ".tif, ";
-    }
+    writeLayers(ensemble->fields.layers());
     map.title = fs::path(a.scene).stem().string() + ": probability of inundation within " + clock(scene.duration) +
                 " (" + std::to_string(scene.ensemble.members) + " members), isochrones of median arrival";
     lava::writeProbabilityPng((out / "inundation_probability.png").string(), *terrain, ensemble->fields,

@@ -50,7 +50,6 @@ float nearestRank(const std::vector<float>& v, double p) {
 
 MemberPerturbation drawMember(const EnsembleOptions& o, const std::vector<Vent>& vents, int k) {
   MemberPerturbation m;
-  m.index = k;
   m.seed = splitmix64(o.seed ^ splitmix64(static_cast<std::uint64_t>(k)));
   std::mt19937_64 rng(m.seed);
   std::normal_distribution<double> z(0.0, 1.0);
@@ -120,7 +119,7 @@ std::unique_ptr<ForecastDriver> perturbedFork(const ForecastDriver& base, const 
   return d;
 }
 
-std::vector<std::pair<const char*, const Grid<float>*>> EnsembleFields::layers() const {
+NamedLayers EnsembleFields::layers() const {
   return {{"inundation_probability", &inundation_probability}, {"arrival_time_p10", &arrival_p10},
           {"arrival_time_p50", &arrival_p50}, {"arrival_time_p90", &arrival_p90},
           {"thickness_mean", &thickness_mean}, {"thickness_p90", &thickness_p90}};

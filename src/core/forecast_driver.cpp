@@ -242,17 +242,14 @@ void ForecastDriver::rebuildBed() {
 void ForecastDriver::solidify() {
   const ThermalOptions& th = num_.thermal;
   if (!th.enabled || !(th.solidus > 0) || solver_->size() == 0) return;
-  ParticleSet p = solver_->particles();
-  ParticleSet rock, fluid;
+  const ParticleSet p = solver_->particles();
   const double v2 = th.stop_speed * th.stop_speed;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    const bool solid = p.T[i] < th.solidus && p.ux[i] * p.ux[i] + p.uy[i] * p.uy[i] <= v2;
-    ParticleSet& to = solid ? rock : fluid;
-    to.push(p.x[i], p.y[i], p.volume[i]);
-    to.h.back() = p.h[i]; to.ux.back() = p.ux[i]; to.uy.back() = p.uy[i]; to.support.back() = p.support[i];
-    to.T.push_back(p.T[i]);
-  }
-  if (rock.size() == 0) return;
+  std::vector<char> solid(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i)
+    solid[i] = p.T[i] < th.solidus && p.ux[i] * p.ux[i] + p.uy[i] * p.uy[i] <= v2;
+  if (std::find(solid.begin(), solid.end(), 1) == solid.end()) return;  // the usual sample: nothing to split
+  ParticleSet rock, fluid;
+  for (std::size_t i = 0; i < p.size(); ++i) (solid[i] ? rock : fluid).append(p, i);
   // The rock's volume is spread by the thickness kernel, as the thickness output is, so the bed rises by what
   // the lava's surface stood at and the volume moves from resident to solidified exactly.
   const RasterGeometry& geo = base_terrain_->geometry();
@@ -344,8 +341,8 @@ Grid<float> ForecastDriver::surfaceTemperatureNow() const {
   return out;
 }
 
-std::vector<std::pair<const char*, const Grid<float>*>> ForecastFields::layers() const {
-  std::vector<std::pair<const char*, const Grid<float>*>> out = {
+NamedLayers ForecastFields::layers() const {
+  NamedLayers out = {
       {"thickness", &thickness}, {"max_thickness", &max_thickness}, {"arrival_time", &arrival_time}};
   if (surface_temperature.geo.size() > 0) out.push_back({"surface_temperature", &surface_temperature});
   if (solidified_thickness.geo.size() > 0) out.push_back({"solidified_thickness", &solidified_thickness});

@@ -26,7 +26,7 @@ class JsonObject {
     beginKey(key);
     appendString(v);
   }
-  /// An array of already formatted JSON values (numbers, or strings quoted by quoted()).
+  /// An array of already formatted JSON values (numberText's, or strings in quotes).
   void array(const char* key, const std::vector<std::string>& values) {
     beginKey(key);
     out_ += '[';

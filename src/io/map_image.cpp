@@ -250,8 +250,7 @@ MapLayout writeMapPng(const std::string& path, const Terrain& t, const ForecastF
 MapLayout writeProbabilityPng(const std::string& path, const Terrain& t, const EnsembleFields& e,
                               const std::vector<Vent>& vents, MapImageOptions o) {
   ForecastFields f;
-  f.thickness = e.inundation_probability;
-  f.max_thickness = e.inundation_probability;
+  f.thickness = e.inundation_probability;  // the map reads the thickness and arrival layers only
   f.arrival_time = e.arrival_p50;
   o.threshold = 0.05;
   o.scale_top = 1.0;

@@ -16,9 +16,8 @@
 
 namespace lava {
 
-/// What member `index` changes, drawn from its own seed.
+/// What one member changes, drawn from its own seed.
 struct MemberPerturbation {
-  int index = 0;
   std::uint64_t seed = 0;
   std::vector<double> rate_factor;  ///< per vent: its whole schedule is multiplied by this [-], >= 0
   std::vector<Vec2> vent_offset;    ///< per vent [m]
@@ -48,7 +47,7 @@ struct EnsembleFields {
   Grid<float> arrival_p10, arrival_p50, arrival_p90;  ///< [s since the forecast's start]
   Grid<float> thickness_mean, thickness_p90;          ///< at the end [m]
   /// Layers by their file names without extension.
-  std::vector<std::pair<const char*, const Grid<float>*>> layers() const;
+  NamedLayers layers() const;
 };
 
 /// Statistics over the members' fields (thickness, max_thickness, arrival_time of each; all on one grid).

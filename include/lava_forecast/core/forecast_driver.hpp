@@ -38,6 +38,9 @@ struct Progress {
   double start_time = 0.0;
 };
 
+/// Output rasters by their file names without extension (ForecastFields::layers, EnsembleFields::layers).
+using NamedLayers = std::vector<std::pair<const char*, const Grid<float>*>>;
+
 /// Rasters on the DEM grid. Thickness [m] at the end; max thickness [m] over the run; arrival time [s since the
 /// driver's start time] when the thickness first exceeded the threshold, NaN where never.
 struct ForecastFields {
@@ -54,7 +57,7 @@ struct ForecastFields {
 
   /// The layers that exist (thermal ones only in thermal scenes), by their file names without extension:
   /// thickness, max_thickness, arrival_time, surface_temperature, solidified_thickness.
-  std::vector<std::pair<const char*, const Grid<float>*>> layers() const;
+  NamedLayers layers() const;
 };
 
 struct ForecastSummary {

@@ -25,6 +25,12 @@ struct ParticleSet {
     x.push_back(px); y.push_back(py); volume.push_back(v); h.push_back(0.0); ux.push_back(0.0); uy.push_back(0.0);
     support.push_back(0.0);
   }
+  /// Appends particle i of `from`, every field (the temperature where `from` carries one).
+  void append(const ParticleSet& from, std::size_t i) {
+    push(from.x[i], from.y[i], from.volume[i]);
+    h.back() = from.h[i]; ux.back() = from.ux[i]; uy.back() = from.uy[i]; support.back() = from.support[i];
+    if (!from.T.empty()) T.push_back(from.T[i]);
+  }
   double totalVolume() const {
     double s = 0.0;
     for (double v : volume) s += v;
