@@ -10,6 +10,8 @@
 #   scene      lava_scene_bench, the default scene on both backends (SCENE_ARGS, SCENE_TIMEOUT)
 #   variant    lava_bench at 1e6 rebuilt with VARIANT_FLAGS as extra CUDA flags
 #   ncu        one profile of the three neighbour kernels (NCU_TIMEOUT)
+#   ensemble   lava_scene_bench --backends cuda --ensemble-only ENSEMBLE_ARGS once per thread count in
+#              ENSEMBLE_THREADS (e.g. 1,4,16), each under ENSEMBLE_TIMEOUT, to OUTDIR/ensemble.log
 #   validate   the CUDA validation sweep, VALIDATE_ARGS, to OUTDIR/validation_cuda.csv (VALIDATE_TIMEOUT)
 #   overhead   the isothermal cost against an older tree in BASELINE_SRC (e.g. `git archive` of the commit before
 #              a change, carried under build/): lava_bench (GPU at OVERHEAD_SIZES, CPU at 1e5) and the default
@@ -60,6 +62,14 @@ stage_ncu() {
      --section SpeedOfLight --section Occupancy --section LaunchStats --section MemoryWorkloadAnalysis \
      ./lava_bench --sizes 1e6 --gpu-steps 2 --cpu-max 0 > "$OUT/ncu.log"
   grep -E "velocityDevice|gradientDevice|thicknessDevice|Throughput|Duration|Registers|Achieved Occupancy|Theoretical Occupancy|L1/TEX Hit|L2 Hit" "$OUT/ncu.log" | head -60
+}
+stage_ensemble() {
+  for k in ${ENSEMBLE_THREADS//,/ }; do
+    echo "-- ensemble ${ENSEMBLE_ARGS:-} --ensemble-threads $k" >> "$OUT/ensemble.log"
+    inb ${ENSEMBLE_TIMEOUT:-120} ./lava_scene_bench --backends cuda --ensemble-only ${ENSEMBLE_ARGS:-} \
+        --ensemble-threads $k >> "$OUT/ensemble.log"
+    grep -E "^# cuda ensemble" "$OUT/ensemble.log" | tail -2
+  done
 }
 stage_validate() {
   [ -n "${VALIDATE_ARGS:-}" ] || return 0

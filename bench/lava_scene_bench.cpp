@@ -4,15 +4,19 @@
 // machine has neither). A benchmark: it prints what it measured and asserts nothing.
 //
 //   lava_scene_bench [--duration S] [--spacing M] [--max-kernel-ratio R] [--backends cuda,cpu] [--dem FILE.asc]
-//                    [--ensemble N [--ensemble-threads K]]
+//                    [--ensemble N [--ensemble-threads K] [--ensemble-streams] [--ensemble-only]]
 // --ensemble N: after each backend's deterministic run, an ensemble of N members of the same scene (rate 20%,
 // viscosity 0.2 in log10, vent position 30 m, DEM noise 1 m over 90 m): its wall time and members per second.
+// CUDA members run as one batch, or with --ensemble-streams each on its own solver and stream, K at once (0: one
+// per core). --ensemble-only skips the deterministic runs.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <memory>
+#include <mutex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -62,6 +66,7 @@ double maxAbsDiff(const Grid<float>& a, const Grid<float>& b) {
 int main(int argc, char** argv) {
   double duration = 21600.0, spacing = 0.0, kernel_ratio = 0.0;
   int members = 0, ensemble_threads = 0;
+  bool ensemble_only = false, batch = true;
   std::string backends = "cuda,cpu";
   std::string dem = std::string(LAVA_SOURCE_DIR) + "/data/mount_st_helens_1980_30m/mount_st_helens_30m_crop_nodata_free.asc";
   for (int i = 1; i < argc; ++i) {
@@ -72,9 +77,12 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--dem") && i + 1 < argc) dem = argv[++i];
     else if (!std::strcmp(argv[i], "--ensemble") && i + 1 < argc) members = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--ensemble-threads") && i + 1 < argc) ensemble_threads = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--ensemble-only")) ensemble_only = true;
+    else if (!std::strcmp(argv[i], "--ensemble-streams")) batch = false;
     else {
       std::fprintf(stderr, "usage: %s [--duration S] [--spacing M] [--max-kernel-ratio R] [--backends cuda,cpu] "
-                   "[--dem FILE.asc] [--ensemble N [--ensemble-threads K]]\n", argv[0]);
+                   "[--dem FILE.asc] [--ensemble N [--ensemble-threads K] [--ensemble-streams] [--ensemble-only]]\n",
+                   argv[0]);
       return 2;
     }
   }
@@ -90,32 +98,54 @@ int main(int argc, char** argv) {
       continue;
     }
     ForecastDriver d(terrain, defaultScene(duration, spacing, kernel_ratio, b));
-    std::printf("# %s: spacing %.2f m, support %.2f m, Green support cap %.2f m\n", d.solver().name(),
-                d.summary().numerics.spacing, d.summary().numerics.support, d.summary().numerics.max_green_radius);
+    std::printf("# %s: spacing %.2f m, support %.2f m, Green support cap %.2f m, relaxation floor %.3g s\n",
+                d.solver().name(), d.summary().numerics.spacing, d.summary().numerics.support,
+                d.summary().numerics.max_green_radius, d.summary().numerics.relaxation_floor);
     std::fflush(stdout);
-    d.run(duration, [](const Progress& p) {
-      std::printf("#   sim %7.0f s  particles %zu  speed %.0fx\n", p.sim_time, p.particles, p.speedup());
-      std::fflush(stdout);
-    }, 30.0);
-    results.push_back({d.solver().name(), d.summary(), d.fields()});
+    if (!ensemble_only) {
+      d.run(duration, [](const Progress& p) {
+        std::printf("#   sim %7.0f s  particles %zu  speed %.0fx\n", p.sim_time, p.particles, p.speedup());
+        std::fflush(stdout);
+      }, 30.0);
+      results.push_back({d.solver().name(), d.summary(), d.fields()});
+    }
     if (members > 0) {
       Scene es = defaultScene(duration, spacing, kernel_ratio, b);
       es.ensemble.members = members;
       es.ensemble.threads = ensemble_threads;
+      es.ensemble.batch = batch;
       es.ensemble.viscosity_log10_stddev = 0.2;
       es.ensemble.vent_position_stddev = 30.0;
       es.ensemble.dem_noise_amplitude = 1.0;
       es.ensemble.dem_noise_correlation = 90.0;
       es.vents[0].rate_stddev = 10.0;
       const ForecastDriver base(terrain, es);
-      const EnsembleResult e = runEnsemble(base, duration, [](int done, int total) {
-        std::printf("#   ensemble: %d / %d members\n", done, total);
+      const auto t0 = std::chrono::steady_clock::now();
+      auto since = [&t0]() { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+      std::mutex mu;
+      double last = 0.0;
+      const EnsembleResult e = runEnsemble(base, duration, [&](int done, int total) {
+        std::printf("#   ensemble: %d / %d members at %.1f s\n", done, total, since());
+        std::fflush(stdout);
+      }, [&](const Progress& p) {  // every 20 s of wall time, one member's: batched members keep one time
+        std::lock_guard<std::mutex> lk(mu);
+        if (since() - last < 20.0) return;
+        last = since();
+        std::printf("#   ensemble at %.0f s: a member at sim %.0f s, %zu particles\n", last, p.sim_time, p.particles);
         std::fflush(stdout);
       });
+      std::size_t steps = 0, steps_max = 0;
+      for (const ForecastSummary& m : e.summaries) {
+        steps += m.steps;
+        steps_max = std::max(steps_max, m.steps);
+      }
+      std::printf("# %s ensemble steps: %zu in all, %zu in the longest member\n", d.solver().name(), steps,
+                  steps_max);
       double p50_cells = 0;
       for (float p : e.fields.inundation_probability.data) p50_cells += p >= 0.5f ? 1 : 0;
-      std::printf("# %s ensemble: %d members, %d at once, seed %llu: wall %.2f s (%.2f members/s, %.0fx real time "
-                  "per member), P50 inundated area %.4f km2\n", d.solver().name(), members, e.threads,
+      std::printf("# %s ensemble (%s): %d members, %d at once, seed %llu: wall %.2f s (%.2f members/s, %.0fx real time "
+                  "per member), P50 inundated area %.4f km2\n", d.solver().name(), e.batched ? "batched" : "threads", members,
+                  e.threads,
                   static_cast<unsigned long long>(e.seed), e.wall_time, members / e.wall_time,
                   members * duration / e.wall_time, p50_cells * terrain->geometry().cellArea() * 1e-6);
       std::fflush(stdout);

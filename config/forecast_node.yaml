@@ -27,7 +27,8 @@ thermal:                 # cooling lava (docs/method.md, "Rheology and cooling l
 ensemble:                # probabilistic forecasts (docs/method.md, "Ensembles"); members 0 = deterministic only
   members: 0             # runs per forecast, each perturbed; FlowForecast's inundation_probability is their share
   seed: 1                # member k's perturbation is fixed by (seed, k): the same seed, the same forecast
-  threads: 0             # CPU members at once (0 = one per core); CUDA members run one at a time
+  threads: 0             # members at once on threads (0 = one per core); batched CUDA members all run together
+  batch: true            # CUDA members step together as one solver (false: one solver and stream each)
   backend: auto          # auto (the forecast's) | cpu (CPU threads beside a GPU forecast: faster for small flows) | cuda
   vent_position_stddev: 0.0    # isotropic [m]
   viscosity_log10_stddev: 0.0  # [-], log-normal

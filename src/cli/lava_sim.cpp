@@ -220,6 +220,7 @@ int run(const Args& a) {
     std::cout << buf;
     if (ensemble)
       std::cout << "[lava_sim] ensemble: " << scene.ensemble.members << " members, seed " << ensemble->seed << ", "
+                << (ensemble->batched ? "stepped together as one batch, " : "")
                 << ensemble->threads << " at a time, " << ensemble->wall_time << " s\n";
   }
   return 0;

@@ -96,8 +96,8 @@ Grid<double> correlatedNoise(const RasterGeometry& geo, double amplitude, double
 }
 
 std::unique_ptr<ForecastDriver> perturbedFork(const ForecastDriver& base, const EnsembleOptions& o,
-                                              const MemberPerturbation& m) {
-  std::unique_ptr<ForecastDriver> d = base.fork(o.backend);
+                                              const MemberPerturbation& m, const SolverMaker& make) {
+  std::unique_ptr<ForecastDriver> d = make ? base.fork(make) : base.fork(o.backend);
   d->resetOutputs();
   if (o.dem_noise_amplitude > 0) {
     const Terrain& dem = *base.dem();
@@ -161,24 +161,41 @@ EnsembleFields summariseMembers(const std::vector<ForecastFields>& members, doub
 
 EnsembleResult runEnsemble(const ForecastDriver& base, double t_end,
                            const std::function<void(int done, int total)>& progress,
-                           const std::function<void(const Progress&)>& member_progress) {
+                           const std::function<void(const Progress&)>& member_progress,
+                           std::shared_ptr<SolverBatch> batch) {
   const EnsembleOptions& o = base.scene().ensemble;
   EnsembleResult res;
   res.seed = o.seed;
   const int n = std::max(0, o.members);
   if (n == 0) return res;
+  const auto wall0 = std::chrono::steady_clock::now();
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  res.draws.resize(n);
+  for (int k = 0; k < n; ++k) res.draws[k] = drawMember(o, base.scene().vents, k);
+  // A member of the default scene is a few hundred particles, far too few to fill a GPU. CUDA members therefore
+  // step together as one batch (one launch per kernel for all), each on a thread of its own that waits for the
+  // batch; all are built before any steps. Unbatched CUDA members share the device from `threads` threads, each
+  // solver on its own stream (docs/benchmarks/gpu.md, "Ensembles").
   const bool gpu = o.backend == Backend::Cuda ||
                    (o.backend == Backend::Auto && std::string(base.solver().name()) == "cuda");
-  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  // CUDA members run one after the other: a member capturing its step graph is invalidated by another member's
-  // copies on the legacy default stream (measured on the H100), so they cannot share the device from threads.
-  const int threads = gpu ? 1 : std::clamp(o.threads > 0 ? o.threads : cores, 1, n);
+  if (!batch && gpu && o.batch && n > 1) batch = makeSolverBatch(n, base.solver().numerics(), *base.dem());
+  if (batch && batch->members() != n)
+    throw std::invalid_argument("runEnsemble: a batch of " + std::to_string(batch->members()) + " for " +
+                                std::to_string(n) + " members");
+  std::vector<std::unique_ptr<ForecastDriver>> built(n);
+  if (batch) {
+    for (int k = 0; k < n; ++k)
+      built[k] = perturbedFork(base, o, res.draws[k], [&batch, k](const Numerics& num, std::shared_ptr<const Terrain> t) {
+        return batch->member(k, num, std::move(t));
+      });
+  }
+  const int threads = batch ? n : std::clamp(o.threads > 0 ? o.threads : cores, 1, n);
+  res.batched = batch != nullptr;
   // CPU members share the cores: each member's OpenMP team gets its part, so the ensemble never oversubscribes,
   // and no more than solver.threads when the scene sets it.
   const int set = base.solver().numerics().threads;
   const int per_member = std::max(1, set > 0 ? std::min(set, cores / threads) : cores / threads);
   res.threads = threads;
-  res.draws.resize(n);
   res.summaries.resize(n);
   std::vector<ForecastFields>& fields = res.members;
   fields.resize(n);
@@ -186,15 +203,13 @@ EnsembleResult runEnsemble(const ForecastDriver& base, double t_end,
   int done = 0;
   std::mutex mu;  // forks read the base (a device copy on the GPU), and progress is reported in order
   std::exception_ptr failure;
-  const auto wall0 = std::chrono::steady_clock::now();
   auto work = [&]() {
     for (int k; (k = next.fetch_add(1)) < n;) {
       try {
-        std::unique_ptr<ForecastDriver> d;
-        {
+        std::unique_ptr<ForecastDriver> d = std::move(built[k]);
+        if (!d) {
           std::lock_guard<std::mutex> lk(mu);
           if (failure) return;
-          res.draws[k] = drawMember(o, base.scene().vents, k);
           d = perturbedFork(base, o, res.draws[k]);
         }
 #ifdef _OPENMP

@@ -60,14 +60,13 @@ ForecastDriver::ForecastDriver(std::shared_ptr<const Terrain> terrain, const Sce
   resetOutputs();
 }
 
-ForecastDriver::ForecastDriver(const ForecastDriver& o, Backend backend)
+ForecastDriver::ForecastDriver(const ForecastDriver& o, const SolverMaker& make)
     : terrain_(o.terrain_), base_terrain_(o.base_terrain_), deposit_(o.deposit_), solidified_(o.solidified_),
       scene_(o.scene_), num_(o.num_), vents_(o.vents_), erupted_(o.erupted_),
       start_time_(o.start_time_), monitor_interval_(o.monitor_interval_), next_sample_(o.next_sample_),
       max_thickness_(o.max_thickness_), arrival_time_(o.arrival_time_), steps_(o.steps_), dt_min_(o.dt_min_),
       dt_max_(o.dt_max_) {
-  if (backend == Backend::Auto) backend = std::string(o.solver_->name()) == "cuda" ? Backend::Cuda : Backend::Cpu;
-  solver_ = makeSolver(backend, num_, terrain_);
+  solver_ = make(num_, terrain_);
   solver_->setParticles(o.solver_->particles());
   solver_->setTime(o.solver_->time());
   solver_->setOutflowVolume(o.solver_->outflowVolume());
@@ -78,7 +77,12 @@ ForecastDriver::~ForecastDriver() = default;
 std::unique_ptr<ForecastDriver> ForecastDriver::fork() const { return fork(Backend::Auto); }
 
 std::unique_ptr<ForecastDriver> ForecastDriver::fork(Backend backend) const {
-  return std::unique_ptr<ForecastDriver>(new ForecastDriver(*this, backend));
+  if (backend == Backend::Auto) backend = std::string(solver_->name()) == "cuda" ? Backend::Cuda : Backend::Cpu;
+  return fork([backend](const Numerics& num, std::shared_ptr<const Terrain> t) { return makeSolver(backend, num, t); });
+}
+
+std::unique_ptr<ForecastDriver> ForecastDriver::fork(const SolverMaker& make) const {
+  return std::unique_ptr<ForecastDriver>(new ForecastDriver(*this, make));
 }
 
 double ForecastDriver::time() const { return solver_->time(); }

@@ -4,6 +4,7 @@
 
 #include "lava_forecast/core/kedadry_cordonnier_cpu.hpp"
 #include "lava_forecast/core/solver.hpp"
+#include "lava_forecast/core/solver_batch.hpp"
 
 #ifdef LAVA_HAVE_CUDA
 #include "lava_forecast/cuda/cuda_solver.hpp"
@@ -40,6 +41,24 @@ std::unique_ptr<Solver> makeSolver(Backend backend, const Numerics& num, std::sh
     *log = "backend: cpu";
   }
   return std::make_unique<KedadryCordonnier2024Cpu>(num, std::move(terrain));
+}
+
+std::shared_ptr<SolverBatch> makeSolverBatch(int members, const Numerics& num, const Terrain& terrain,
+                                             std::string* why) {
+  if (terrain.periodicX() || terrain.periodicY()) {
+    if (why) *why = "a periodic terrain cannot be tiled";
+    return nullptr;
+  }
+  if (!cudaAvailable(why)) return nullptr;
+#ifdef LAVA_HAVE_CUDA
+  return makeTiledBatch(members, num, [](const Numerics& n, std::shared_ptr<const Terrain> t) {
+    return std::make_unique<KedadryCordonnier2024Cuda>(n, std::move(t));
+  }, "cuda");
+#else
+  (void)members;
+  (void)num;
+  return nullptr;
+#endif
 }
 
 }  // namespace lava

@@ -26,6 +26,10 @@ class JsonObject {
     beginKey(key);
     appendString(v);
   }
+  void boolean(const char* key, bool v) {
+    beginKey(key);
+    out_ += v ? "true" : "false";
+  }
   /// An array of already formatted JSON values (numberText's, or strings in quotes).
   void array(const char* key, const std::vector<std::string>& values) {
     beginKey(key);
@@ -132,6 +136,7 @@ std::string summaryJson(const ForecastSummary& s, const EnsembleResult* e) {
     en.integer("members", e->draws.size());
     en.string("seed", std::to_string(e->seed));
     en.integer("threads", static_cast<unsigned long long>(e->threads));
+    en.boolean("batched", e->batched);
     en.number("wall_time_s", e->wall_time);
     std::vector<std::string> seeds, viscosity, erupted;
     for (std::size_t k = 0; k < e->draws.size(); ++k) {

@@ -166,11 +166,28 @@ __device__ void smoothedBedGradient(const DevTerrain& t, double x, double y, dou
   oy = axis(0, 1, gy);
 }
 
+// ------------------------------------------------------------------ ensemble tiles (cuda_batch.hpp) ----------
+/// Members of a batched ensemble lie side by side in x: member k's map is tile 0's shifted by k * stride [m].
+/// One member (stride 0) is the plain solver.
+struct Tiling {
+  double x0 = 0.0;      ///< left edge of tile 0 [m]
+  double stride = 0.0;  ///< [m]
+  int members = 1;
+};
+__device__ __forceinline__ int memberOf(const Tiling& t, double x) {
+  if (t.members <= 1) return 0;
+  const int m = static_cast<int>(floor((x - t.x0) / t.stride));
+  return m < 0 ? 0 : (m >= t.members ? t.members - 1 : m);
+}
+
 // ------------------------------------------------------------------ neighbour grid (core/neighbor_grid.cpp) --
+/// Cells of member m's own grid (in its tile's coordinates) are keyed m * nx * ny + cell, so that no neighbour
+/// loop crosses into another member.
 struct GridParams {
   double x0, y0, wx, wy, lx, ly;
   int nx, ny;
   int px, py;
+  Tiling tiles;
 };
 
 __device__ __forceinline__ int clampIndex(double v, int n) {
@@ -201,7 +218,9 @@ __device__ __forceinline__ void forEachNeighbour(const GridParams& g, const unsi
                                                  const double* __restrict__ Y, double px, double py, double radius,
                                                  F&& f) {
   const int rx = static_cast<int>(ceil(radius / g.wx)), ry = static_cast<int>(ceil(radius / g.wy));
-  const int ci = cellX(g, px), cj = cellY(g, py);
+  const int member = memberOf(g.tiles, px);
+  const std::size_t base = static_cast<std::size_t>(member) * g.nx * g.ny;
+  const int ci = cellX(g, px - member * g.tiles.stride), cj = cellY(g, py);
   const double r2max = radius * radius;
   const bool all_y = g.py && 2 * ry + 1 > g.ny, all_x = g.px && 2 * rx + 1 > g.nx;
   const int jlo = all_y ? 0 : cj - ry, jhi = all_y ? g.ny - 1 : cj + ry;
@@ -212,7 +231,7 @@ __device__ __forceinline__ void forEachNeighbour(const GridParams& g, const unsi
     for (int ii = ilo; ii <= ihi; ++ii) {
       const int i = wrapCell(ii, g.nx, g.px);
       if (i < 0) continue;
-      const std::size_t c = static_cast<std::size_t>(j) * g.nx + i;
+      const std::size_t c = base + static_cast<std::size_t>(j) * g.nx + i;
       const unsigned s1 = cend[c];
       for (unsigned s = cstart[c]; s < s1; ++s) {
         double dx = px - X[s], dy = py - Y[s];
@@ -234,6 +253,9 @@ struct NumParams {
   double cfl, diffusion_number, shifting, relaxation_floor;
   KernelKind kernel;
   int green;
+  Tiling tiles;
+  const double* member_mobility;  // one factor per member (batched ensembles), or null
+  double* member_outflow;         // [m3] per member, or null
   // Thermal scenes only (ThermalOptions); the isothermal kernels never read them.
   double rho_g, density;
   rheology::ViscosityModel viscosity;
@@ -265,6 +287,16 @@ struct Scratch {  // per-step fields
 
 __device__ __forceinline__ bool finished(const StepState* st) { return st && (st->error || !(st->t < st->t_target)); }
 
+/// The scene's mobility [1/(m s)] times the member's factor (a batched member's perturbed viscosity).
+__device__ __forceinline__ double mobilityFactor(const NumParams& np, double x) {
+  return np.member_mobility ? np.member_mobility[memberOf(np.tiles, x)] : 1.0;
+}
+/// A particle leaves the domain: its volume counts as its member's outflow.
+__device__ __forceinline__ void addOutflow(StepState* st, const NumParams& np, double x, double vol) {
+  atomicAdd(&st->outflow, vol);
+  if (np.member_outflow) atomicAdd(&np.member_outflow[memberOf(np.tiles, x)], vol);
+}
+
 /// Profiling only: one atomic per converged group of lanes (the lanes that reach this point together).
 __device__ __forceinline__ void addPairs(unsigned long long* pairs, unsigned long long n) {
   if (!pairs) return;
@@ -275,14 +307,16 @@ __device__ __forceinline__ void addPairs(unsigned long long* pairs, unsigned lon
 
 // ------------------------------------------------------------------ kernels ----------------------------------
 __global__ void gridSetupDevice(const double* bbox, std::size_t n, double cell, int px, int py, double per_x0,
-                                double per_y0, double per_lx, double per_ly, unsigned cap, GridParams* out) {
+                                double per_y0, double per_lx, double per_ly, unsigned cap, Tiling tiles,
+                                GridParams* out) {
   GridParams g;
+  g.tiles = tiles;
   g.px = px;
   g.py = py;
   g.lx = per_lx;
   g.ly = per_ly;
   const double xmin = bbox[0], xmax = bbox[1], ymin = bbox[2], ymax = bbox[3];
-  const double max_cells = 4.0 * static_cast<double>(n) + 1024.0;
+  const double max_cells = 4.0 * static_cast<double>(n) + 1024.0 * tiles.members;
   auto axis = [&](bool periodic, double lo, double hi, double period, double& origin, double& width, int& count) {
     if (periodic) {
       origin = lo;
@@ -296,7 +330,8 @@ __global__ void gridSetupDevice(const double* bbox, std::size_t n, double cell, 
   };
   axis(px, px ? per_x0 : xmin, xmax, per_lx, g.x0, g.wx, g.nx);
   axis(py, py ? per_y0 : ymin, ymax, per_ly, g.y0, g.wy, g.ny);
-  while (static_cast<double>(g.nx) * g.ny > max_cells || static_cast<double>(g.nx) * g.ny > cap) {
+  while (static_cast<double>(g.nx) * g.ny * tiles.members > max_cells ||
+         static_cast<double>(g.nx) * g.ny * tiles.members > cap) {
     cell *= 2.0;
     axis(px, px ? per_x0 : xmin, xmax, per_lx, g.x0, g.wx, g.nx);
     axis(py, py ? per_y0 : ymin, ymax, per_ly, g.y0, g.wy, g.ny);
@@ -310,7 +345,30 @@ __global__ void keysDevice(std::size_t n, const double* __restrict__ X, const do
   const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
   if (i >= n) return;
   const GridParams g = *gp;
-  key[i] = alive[i] ? static_cast<unsigned>(cellY(g, Y[i]) * g.nx + cellX(g, X[i])) : sentinel;
+  const int m = memberOf(g.tiles, X[i]);
+  key[i] = alive[i] ? static_cast<unsigned>((m * g.ny + cellY(g, Y[i])) * g.nx + cellX(g, X[i] - m * g.tiles.stride))
+                    : sentinel;
+}
+
+/// x in its member's tile coordinates (tile 0's), for the grid's bounding box.
+__global__ void localXDevice(std::size_t n, const double* __restrict__ X, Tiling t, double* __restrict__ out) {
+  const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
+  if (i < n) out[i] = X[i] - memberOf(t, X[i]) * t.stride;
+}
+
+/// Per member: live particles and resident volume (batched ensembles).
+__global__ void memberTotalsDevice(std::size_t n, Arrays p, Tiling t, unsigned* count, double* volume) {
+  const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
+  if (i >= n || !p.alive[i]) return;
+  const int m = memberOf(t, p.x[i]);
+  atomicAdd(&count[m], 1u);
+  atomicAdd(&volume[m], p.vol[i]);
+}
+
+/// Removes member m's particles without counting them as outflow (the member has finished).
+__global__ void dropMemberDevice(std::size_t n, Arrays p, Tiling t, int m) {
+  const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
+  if (i < n && memberOf(t, p.x[i]) == m) p.alive[i] = 0;
 }
 
 __global__ void iotaDevice(std::size_t n, unsigned* v) {
@@ -439,10 +497,9 @@ __global__ void gradientDevice(std::size_t n, Arrays p, Scratch f, const GridPar
   f.gsy[i] = sy;
   const double h = p.h[i];
   double ci = np.mobility;
-  if constexpr (kThermal) {
-    ci = rheology::binghamMobility(np.viscosity, np.yield, np.rho_g, p.T[i], h, hypot(sx, sy));
-    f.mob[i] = ci;
-  }
+  if constexpr (kThermal) ci = rheology::binghamMobility(np.viscosity, np.yield, np.rho_g, p.T[i], h, hypot(sx, sy));
+  ci *= mobilityFactor(np, xi);  // exactly 1 outside batched ensembles
+  if constexpr (kThermal) f.mob[i] = ci;
   const double D = cappedDiffusivity(ci * h * h * h, R, np.relaxation_floor);
   const double u0 = h > 0 ? D / h * hypot(sx, sy) : 0.0;
   f.q0x[i] = -D * sx;
@@ -529,7 +586,8 @@ __global__ void LAVA_VELOCITY_BOUNDS velocityDevice(std::size_t n, Arrays p, Scr
   const double u = hypot(ux, uy);
   const double dt_adv = u > 0 ? np.cfl * sqrt(A[i]) / u : CUDART_INF;
   const double rs = f.rsu[i];
-  const double D = cappedDiffusivity((kThermal ? f.mob[i] : np.mobility) * h * h * h, rs, np.relaxation_floor);
+  const double c = kThermal ? f.mob[i] : np.mobility * mobilityFactor(np, p.x[i]);
+  const double D = cappedDiffusivity(c * h * h * h, rs, np.relaxation_floor);
   const double dt_diff = np.diffusion_number * (rs * rs + 6.25 * l_eff * l_eff) / D;
   f.dtp[i] = dmin(dt_adv, dt_diff);
   addPairs(pairs, visited);
@@ -575,18 +633,18 @@ __global__ void advectDevice(std::size_t n, Arrays p, Scratch f, DevTerrain terr
     p.y[i] = y;
   } else {  // keeps its last position, so it cannot stretch the grid's bounding box, and sorts to the end
     p.alive[i] = 0;
-    atomicAdd(&st->outflow, p.vol[i]);
+    addOutflow(st, np, p.x[i], p.vol[i]);
   }
 }
 
 /// Flags particles that stand on no data or off the map (the CPU's removeOutflow at the start of advance and
 /// after setTerrain).
-__global__ void validateDevice(std::size_t n, Arrays p, DevTerrain terrain, StepState* st) {
+__global__ void validateDevice(std::size_t n, Arrays p, DevTerrain terrain, NumParams np, StepState* st) {
   const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
   if (i >= n || !p.alive[i]) return;
   if (!terrain.valid(p.x[i], p.y[i])) {
     p.alive[i] = 0;
-    atomicAdd(&st->outflow, p.vol[i]);
+    addOutflow(st, np, p.x[i], p.vol[i]);
   }
 }
 
@@ -620,13 +678,15 @@ struct DBuf {
   ~DBuf() {
     if (p) cudaFree(p);
   }
-  /// Grows to at least n elements; keeps the first `keep` elements.
-  void reserve(std::size_t n, std::size_t keep = 0) {
+  /// Grows to at least n elements; keeps the first `keep` elements (copied in order on `stream`; the free of the
+  /// old buffer waits for the copy).
+  void reserve(std::size_t n, cudaStream_t stream, std::size_t keep = 0) {
     if (n <= cap) return;
     const std::size_t nc = std::max<std::size_t>(n, cap + cap / 2);
     T* q = nullptr;
     LAVA_CUDA_CHECK(cudaMalloc(&q, nc * sizeof(T)));
-    if (p && keep) LAVA_CUDA_CHECK(cudaMemcpy(q, p, std::min(keep, cap) * sizeof(T), cudaMemcpyDeviceToDevice));
+    if (p && keep)
+      LAVA_CUDA_CHECK(cudaMemcpyAsync(q, p, std::min(keep, cap) * sizeof(T), cudaMemcpyDeviceToDevice, stream));
     if (p) cudaFree(p);
     p = q;
     cap = nc;
@@ -641,10 +701,10 @@ struct ParticleBuffers {
   DBuf<double> x, y, vol, h, ux, uy, rs, T;
   DBuf<unsigned char> alive;
   /// T is allocated only for thermal scenes.
-  void reserve(std::size_t n, std::size_t keep, bool thermal) {
-    x.reserve(n, keep); y.reserve(n, keep); vol.reserve(n, keep); h.reserve(n, keep);
-    ux.reserve(n, keep); uy.reserve(n, keep); rs.reserve(n, keep); alive.reserve(n, keep);
-    if (thermal) T.reserve(n, keep);
+  void reserve(std::size_t n, std::size_t keep, bool thermal, cudaStream_t s) {
+    x.reserve(n, s, keep); y.reserve(n, s, keep); vol.reserve(n, s, keep); h.reserve(n, s, keep);
+    ux.reserve(n, s, keep); uy.reserve(n, s, keep); rs.reserve(n, s, keep); alive.reserve(n, s, keep);
+    if (thermal) T.reserve(n, s, keep);
   }
   Arrays arrays() { return {x.p, y.p, vol.p, h.p, ux.p, uy.p, rs.p, alive.p, T.p}; }
   void swap(ParticleBuffers& o) {
@@ -681,6 +741,10 @@ struct KedadryCordonnier2024Cuda::Impl {
   DBuf<StepState> d_state;
   DBuf<unsigned long long> d_pairs;
   DBuf<int> d_nsel;
+  // Batched ensembles (setMembers): per-member mobility factor, outflow, count and volume; tile-local x.
+  Tiling tiles;
+  DBuf<double> d_member_mobility, d_member_outflow, d_member_volume, d_lx;
+  DBuf<unsigned> d_member_count;
 
   std::size_t n = 0;           // particles in the arrays (live ones, outside advance)
   double t = 0.0;
@@ -689,8 +753,10 @@ struct KedadryCordonnier2024Cuda::Impl {
   unsigned cap_cells = 0;
   std::size_t iota_n = 0;
 
-  // One stream for every per-step launch, so that a batch of steps can be captured as a CUDA graph (the legacy
-  // default stream cannot be captured). Created blocking: host copies on the default stream wait for it.
+  // Every launch and copy of this solver goes to its own stream, so that a batch of steps can be captured as a
+  // CUDA graph (the legacy default stream cannot be captured). Non-blocking, and nothing here touches the
+  // legacy stream: solvers driven from other threads (ensemble members) then share the device without
+  // implicit dependencies, which would invalidate one another's graph captures.
   cudaStream_t stream = nullptr;
   bool use_graphs = true;
   cudaGraphExec_t graph = nullptr;
@@ -704,17 +770,35 @@ struct KedadryCordonnier2024Cuda::Impl {
   unsigned long long h_pairs = 0;
 
   Impl() {
-    d_bbox.reserve(4);
-    d_dtmin.reserve(1);
-    d_sum.reserve(1);
-    d_grid.reserve(1);
-    d_state.reserve(1);
-    d_pairs.reserve(1);
-    d_nsel.reserve(1);
+    LAVA_CUDA_CHECK(cudaStreamCreateWithFlags(&stream, cudaStreamNonBlocking));
+    d_bbox.reserve(4, stream);
+    d_dtmin.reserve(1, stream);
+    d_sum.reserve(1, stream);
+    d_grid.reserve(1, stream);
+    d_state.reserve(1, stream);
+    d_pairs.reserve(1, stream);
+    d_nsel.reserve(1, stream);
     for (auto& e : ev) LAVA_CUDA_CHECK(cudaEventCreate(&e));
-    LAVA_CUDA_CHECK(cudaStreamCreate(&stream));
-    LAVA_CUDA_CHECK(cudaMemset(d_pairs.p, 0, sizeof(unsigned long long)));
+    zero(d_pairs.p, 1);
   }
+  // Copies in the stream's order. From the host: returns once the (pageable) source is staged. To the host:
+  // returns once the copy is done.
+  template <class T>
+  void toDevice(T* dst, const T* src, std::size_t count) {
+    if (count) LAVA_CUDA_CHECK(cudaMemcpyAsync(dst, src, count * sizeof(T), cudaMemcpyHostToDevice, stream));
+  }
+  template <class T>
+  void toHost(T* dst, const T* src, std::size_t count) {
+    if (!count) return;
+    LAVA_CUDA_CHECK(cudaMemcpyAsync(dst, src, count * sizeof(T), cudaMemcpyDeviceToHost, stream));
+    LAVA_CUDA_CHECK(cudaStreamSynchronize(stream));
+  }
+  template <class T>
+  void fill(T* dst, int byte, std::size_t count) {
+    if (count) LAVA_CUDA_CHECK(cudaMemsetAsync(dst, byte, count * sizeof(T), stream));
+  }
+  template <class T>
+  void zero(T* dst, std::size_t count) { fill(dst, 0, count); }
   ~Impl() {
     if (graph) cudaGraphExecDestroy(graph);
     if (stream) cudaStreamDestroy(stream);
@@ -746,13 +830,21 @@ struct KedadryCordonnier2024Cuda::Impl {
     np.viscosity = nm.thermal.viscosity;
     np.yield = nm.thermal.yield;
     np.cooling = nm.thermal.cooling;
+    applyTiling();
+  }
+  void applyTiling() {
+    ++numerics_generation;
+    np.tiles = tiles;
+    const bool batch = tiles.members > 1;
+    np.member_mobility = batch ? d_member_mobility.p : nullptr;
+    np.member_outflow = batch ? d_member_outflow.p : nullptr;
   }
   bool thermal() const { return num.thermal.enabled; }
 
   void uploadTerrain(const Terrain& t) {
     const RasterGeometry& g = t.geometry();
-    d_z.reserve(g.size());
-    LAVA_CUDA_CHECK(cudaMemcpy(d_z.p, t.elevation().data.data(), g.size() * sizeof(double), cudaMemcpyHostToDevice));
+    d_z.reserve(g.size(), stream);
+    toDevice(d_z.p, t.elevation().data.data(), g.size());
     dterrain.z = d_z.p;
     ++terrain_generation;
     dterrain.cols = g.cols;
@@ -772,29 +864,30 @@ struct KedadryCordonnier2024Cuda::Impl {
   }
 
   void reserveParticles(std::size_t m) {
-    d_p.reserve(m, n, thermal());
-    d_alt.reserve(m, 0, thermal());
+    d_p.reserve(m, n, thermal(), stream);
+    d_alt.reserve(m, 0, thermal(), stream);
   }
 
   void reserveScratch(std::size_t m) {
     for (DBuf<double>* b : {&d_rsu, &d_area, &d_s, &d_cgx, &d_cgy, &d_gsx, &d_gsy, &d_q0x, &d_q0y, &d_dtp})
-      b->reserve(m);
-    if (thermal()) d_mob.reserve(m);
-    d_conv.reserve(m);
-    d_key.reserve(m);
-    d_key_sorted.reserve(m);
-    d_order.reserve(m);
-    d_iota.reserve(m);
+      b->reserve(m, stream);
+    if (thermal()) d_mob.reserve(m, stream);
+    d_conv.reserve(m, stream);
+    d_key.reserve(m, stream);
+    d_key_sorted.reserve(m, stream);
+    d_order.reserve(m, stream);
+    d_iota.reserve(m, stream);
     if (iota_n < m) {
-      iotaDevice<<<blocksFor(d_iota.cap), kBlock>>>(d_iota.cap, d_iota.p);
+      iotaDevice<<<blocksFor(d_iota.cap), kBlock, 0, stream>>>(d_iota.cap, d_iota.p);
       LAVA_CUDA_LAUNCH_CHECK();
       iota_n = d_iota.cap;
     }
-    // Cells: the CPU's bound, 4n + 1024.
-    const double want = 4.0 * static_cast<double>(m) + 1024.0;
+    if (tiles.members > 1) d_lx.reserve(m, stream);
+    // Cells: the CPU's bound, 4n + 1024 (per member).
+    const double want = 4.0 * static_cast<double>(m) + 1024.0 * tiles.members;
     cap_cells = static_cast<unsigned>(std::min(want, 2.0e9));
-    d_cstart.reserve(cap_cells + 1);
-    d_cend.reserve(cap_cells + 1);
+    d_cstart.reserve(cap_cells + 1, stream);
+    d_cend.reserve(cap_cells + 1, stream);
     // CUB temporary storage: the largest of the calls made with m items.
     std::size_t bytes = 0, b = 0;
     const unsigned bits = bitsFor(cap_cells);
@@ -813,7 +906,7 @@ struct KedadryCordonnier2024Cuda::Impl {
     LAVA_CUDA_CHECK(cub::DeviceSelect::Flagged(nullptr, b, d_p.alive.p, d_p.alive.p, d_alt.alive.p, d_nsel.p,
                                                static_cast<int>(m)));
     bytes = std::max(bytes, b);
-    d_temp.reserve(bytes + 256);
+    d_temp.reserve(bytes + 256, stream);
   }
 
   void mark(int phase) {
@@ -835,15 +928,21 @@ struct KedadryCordonnier2024Cuda::Impl {
   void sortStep() {
     const int m = static_cast<int>(n);
     std::size_t bytes = d_temp.cap;
-    LAVA_CUDA_CHECK(cub::DeviceReduce::Min(d_temp.p, bytes, d_p.x.p, d_bbox.p + 0, m, stream));
+    const double* x = d_p.x.p;  // the bounding box of one member's grid: tile coordinates in a batch
+    if (tiles.members > 1) {
+      localXDevice<<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.x.p, tiles, d_lx.p);
+      LAVA_CUDA_LAUNCH_CHECK();
+      x = d_lx.p;
+    }
+    LAVA_CUDA_CHECK(cub::DeviceReduce::Min(d_temp.p, bytes, x, d_bbox.p + 0, m, stream));
     bytes = d_temp.cap;
-    LAVA_CUDA_CHECK(cub::DeviceReduce::Max(d_temp.p, bytes, d_p.x.p, d_bbox.p + 1, m, stream));
+    LAVA_CUDA_CHECK(cub::DeviceReduce::Max(d_temp.p, bytes, x, d_bbox.p + 1, m, stream));
     bytes = d_temp.cap;
     LAVA_CUDA_CHECK(cub::DeviceReduce::Min(d_temp.p, bytes, d_p.y.p, d_bbox.p + 2, m, stream));
     bytes = d_temp.cap;
     LAVA_CUDA_CHECK(cub::DeviceReduce::Max(d_temp.p, bytes, d_p.y.p, d_bbox.p + 3, m, stream));
     gridSetupDevice<<<1, 1, 0, stream>>>(d_bbox.p, n, num.support, per.x, per.y, per.x_min, per.y_min, per.lx, per.ly,
-                              cap_cells, d_grid.p);
+                              cap_cells, tiles, d_grid.p);
     LAVA_CUDA_LAUNCH_CHECK();
     keysDevice<<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.x.p, d_p.y.p, d_p.alive.p, d_grid.p, cap_cells, d_key.p);
     LAVA_CUDA_LAUNCH_CHECK();
@@ -904,7 +1003,7 @@ struct KedadryCordonnier2024Cuda::Impl {
   /// one launch instead of about twenty per step, which is what bounds small forecasts (the default scene has
   /// a few hundred particles).
   void ensureGraph() {
-    const std::vector<const void*> key = {reinterpret_cast<const void*>(n), d_p.x.p, d_alt.x.p, d_p.T.p, d_alt.T.p,
+    const std::vector<const void*> key = {reinterpret_cast<const void*>(n), d_p.x.p, d_alt.x.p, d_p.T.p, d_alt.T.p, d_lx.p,
                                           d_temp.p, d_cstart.p, d_rsu.p, d_conv.p, d_mob.p, d_key.p, d_z.p,
                                           reinterpret_cast<const void*>(static_cast<std::size_t>(terrain_generation)),
                                           reinterpret_cast<const void*>(static_cast<std::size_t>(numerics_generation))};
@@ -945,22 +1044,22 @@ struct KedadryCordonnier2024Cuda::Impl {
     double* dst[] = {b.x, b.y, b.vol, b.h, b.ux, b.uy, b.rs, b.T};
     for (int k = 0; k < (thermal() ? 8 : 7); ++k) {
       std::size_t bytes = d_temp.cap;
-      LAVA_CUDA_CHECK(cub::DeviceSelect::Flagged(d_temp.p, bytes, src[k], a.alive, dst[k], d_nsel.p, m));
+      LAVA_CUDA_CHECK(cub::DeviceSelect::Flagged(d_temp.p, bytes, src[k], a.alive, dst[k], d_nsel.p, m, stream));
     }
     int kept = 0;
-    LAVA_CUDA_CHECK(cudaMemcpy(&kept, d_nsel.p, sizeof(int), cudaMemcpyDeviceToHost));
-    LAVA_CUDA_CHECK(cudaMemset(b.alive, 1, d_alt.alive.cap));
+    toHost(&kept, d_nsel.p, 1);
+    fill(b.alive, 1, d_alt.alive.cap);
     d_p.swap(d_alt);
     n = static_cast<std::size_t>(kept);
   }
 
   StepState hostState() {
     StepState s{};
-    LAVA_CUDA_CHECK(cudaMemcpy(&s, d_state.p, sizeof(StepState), cudaMemcpyDeviceToHost));
+    toHost(&s, d_state.p, 1);
     return s;
   }
   void putState(const StepState& s) {
-    LAVA_CUDA_CHECK(cudaMemcpy(d_state.p, &s, sizeof(StepState), cudaMemcpyHostToDevice));
+    toDevice(d_state.p, &s, 1);
   }
 
   /// The CPU's removeOutflow: flag, count into the outflow, compact.
@@ -971,7 +1070,7 @@ struct KedadryCordonnier2024Cuda::Impl {
     s.t = t;
     s.t_target = t;
     putState(s);
-    validateDevice<<<blocksFor(n), kBlock>>>(n, d_p.arrays(), dterrain, d_state.p);
+    validateDevice<<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.arrays(), dterrain, np, d_state.p);
     LAVA_CUDA_LAUNCH_CHECK();
     reserveScratch(n);
     compact();
@@ -1026,7 +1125,7 @@ std::unique_ptr<Solver> makeCudaSolver(const Numerics& num, std::shared_ptr<cons
 }
 
 KedadryCordonnier2024Cuda::KedadryCordonnier2024Cuda(const Numerics& num, std::shared_ptr<const Terrain> terrain)
-    : Solver(num), d_(std::make_unique<Impl>()), terrain_(std::move(terrain)) {
+    : TiledSolver(num), d_(std::make_unique<Impl>()), terrain_(std::move(terrain)) {
   if (!terrain_) throw std::invalid_argument("KedadryCordonnier2024Cuda: no terrain");
   d_->setNumerics(num);
   d_->uploadTerrain(*terrain_);
@@ -1052,15 +1151,14 @@ void KedadryCordonnier2024Cuda::addParticles(const std::vector<Vec2>& pos, const
     hx[i] = pos[i].x;
     hy[i] = pos[i].y;
   }
-  LAVA_CUDA_CHECK(cudaMemcpy(d.d_p.x.p + n0, hx.data(), add * sizeof(double), cudaMemcpyHostToDevice));
-  LAVA_CUDA_CHECK(cudaMemcpy(d.d_p.y.p + n0, hy.data(), add * sizeof(double), cudaMemcpyHostToDevice));
-  LAVA_CUDA_CHECK(cudaMemcpy(d.d_p.vol.p + n0, vol.data(), add * sizeof(double), cudaMemcpyHostToDevice));
-  for (double* p : {d.d_p.h.p, d.d_p.ux.p, d.d_p.uy.p, d.d_p.rs.p})
-    LAVA_CUDA_CHECK(cudaMemset(p + n0, 0, add * sizeof(double)));
-  LAVA_CUDA_CHECK(cudaMemset(d.d_p.alive.p + n0, 1, add));
+  d.toDevice(d.d_p.x.p + n0, hx.data(), add);
+  d.toDevice(d.d_p.y.p + n0, hy.data(), add);
+  d.toDevice(d.d_p.vol.p + n0, vol.data(), add);
+  for (double* p : {d.d_p.h.p, d.d_p.ux.p, d.d_p.uy.p, d.d_p.rs.p}) d.zero(p + n0, add);
+  d.fill(d.d_p.alive.p + n0, 1, add);
   if (d.thermal()) {
     const std::vector<double> hT(add, std::isnan(temperature) ? num_.thermal.eruption_temperature : temperature);
-    LAVA_CUDA_CHECK(cudaMemcpy(d.d_p.T.p + n0, hT.data(), add * sizeof(double), cudaMemcpyHostToDevice));
+    d.toDevice(d.d_p.T.p + n0, hT.data(), add);
   }
   d.n = n1;
 }
@@ -1073,7 +1171,7 @@ void KedadryCordonnier2024Cuda::setParticles(const ParticleSet& ps) {
   auto put = [&](double* dst, const std::vector<double>& src, double fill = 0.0) {
     std::vector<double> v(src.begin(), src.begin() + std::min(src.size(), m));
     v.resize(m, fill);  // diagnostics missing from the caller's set start at zero, temperatures at eruption
-    if (m) LAVA_CUDA_CHECK(cudaMemcpy(dst, v.data(), m * sizeof(double), cudaMemcpyHostToDevice));
+    d.toDevice(dst, v.data(), m);
   };
   put(d.d_p.x.p, ps.x);
   put(d.d_p.y.p, ps.y);
@@ -1083,7 +1181,7 @@ void KedadryCordonnier2024Cuda::setParticles(const ParticleSet& ps) {
   put(d.d_p.uy.p, ps.uy);
   put(d.d_p.rs.p, ps.support);
   if (d.thermal()) put(d.d_p.T.p, ps.T, num_.thermal.eruption_temperature);
-  if (m) LAVA_CUDA_CHECK(cudaMemset(d.d_p.alive.p, 1, m));
+  d.fill(d.d_p.alive.p, 1, m);
   d.n = m;
 }
 
@@ -1093,10 +1191,7 @@ ParticleSet KedadryCordonnier2024Cuda::particles() const {
   if (d.thermal()) ps.T.resize(d.n);
   ps.resize(d.n);
   if (d.n == 0) return ps;
-  LAVA_CUDA_CHECK(cudaDeviceSynchronize());
-  auto get = [&](std::vector<double>& dst, const double* src) {
-    LAVA_CUDA_CHECK(cudaMemcpy(dst.data(), src, d.n * sizeof(double), cudaMemcpyDeviceToHost));
-  };
+  auto get = [&](std::vector<double>& dst, const double* src) { d.toHost(dst.data(), src, d.n); };
   get(ps.x, d.d_p.x.p);
   get(ps.y, d.d_p.y.p);
   get(ps.volume, d.d_p.vol.p);
@@ -1119,9 +1214,10 @@ double KedadryCordonnier2024Cuda::residentVolume() const {
   if (d.n == 0) return 0.0;
   d.reserveScratch(d.n);
   std::size_t bytes = d.d_temp.cap;
-  LAVA_CUDA_CHECK(cub::DeviceReduce::Sum(d.d_temp.p, bytes, d.d_p.vol.p, d.d_sum.p, static_cast<int>(d.n)));
+  LAVA_CUDA_CHECK(
+      cub::DeviceReduce::Sum(d.d_temp.p, bytes, d.d_p.vol.p, d.d_sum.p, static_cast<int>(d.n), d.stream));
   double s = 0.0;
-  LAVA_CUDA_CHECK(cudaMemcpy(&s, d.d_sum.p, sizeof(double), cudaMemcpyDeviceToHost));
+  d.toHost(&s, d.d_sum.p, 1);
   return s;
 }
 
@@ -1133,7 +1229,7 @@ double KedadryCordonnier2024Cuda::computeFields() {
   d.mark(kAdvection);
   d.collect(kSort, kAdvection);
   double dt = 0.0;
-  LAVA_CUDA_CHECK(cudaMemcpy(&dt, d.d_dtmin.p, sizeof(double), cudaMemcpyDeviceToHost));
+  d.toHost(&dt, d.d_dtmin.p, 1);
   return dt;
 }
 
@@ -1210,14 +1306,14 @@ std::vector<double> KedadryCordonnier2024Cuda::clearance(const std::vector<Vec2>
   std::fill(best.begin(), best.end(), inf_bits);
   DBuf<double> d_q;
   DBuf<unsigned long long> d_best;
-  d_q.reserve(2 * nq);
-  d_best.reserve(nq);
-  LAVA_CUDA_CHECK(cudaMemcpy(d_q.p, hq.data(), 2 * nq * sizeof(double), cudaMemcpyHostToDevice));
-  LAVA_CUDA_CHECK(cudaMemcpy(d_best.p, best.data(), nq * sizeof(unsigned long long), cudaMemcpyHostToDevice));
-  clearanceDevice<<<blocksFor(d.n), kBlock>>>(d.n, d.d_p.x.p, d.d_p.y.p, d_q.p, d_q.p + nq, static_cast<int>(nq),
+  d_q.reserve(2 * nq, d.stream);
+  d_best.reserve(nq, d.stream);
+  d.toDevice(d_q.p, hq.data(), 2 * nq);
+  d.toDevice(d_best.p, best.data(), nq);
+  clearanceDevice<<<blocksFor(d.n), kBlock, 0, d.stream>>>(d.n, d.d_p.x.p, d.d_p.y.p, d_q.p, d_q.p + nq, static_cast<int>(nq),
                                               radius, d.per.x, d.per.y, d.per.lx, d.per.ly, d_best.p);
   LAVA_CUDA_LAUNCH_CHECK();
-  LAVA_CUDA_CHECK(cudaMemcpy(best.data(), d_best.p, nq * sizeof(unsigned long long), cudaMemcpyDeviceToHost));
+  d.toHost(best.data(), d_best.p, nq);
   for (std::size_t q = 0; q < nq; ++q) {
     double r2;
     std::memcpy(&r2, &best[q], sizeof r2);
@@ -1230,6 +1326,67 @@ void KedadryCordonnier2024Cuda::depositVolume(const RasterGeometry& geo, std::ve
   // Once per output, on the host with the CPU backend's rule: the copy is a few arrays, and the scatter done in
   // order makes CPU and GPU rasters of the same particles agree to the bit.
   depositParticles(particles(), num_.support, *terrain_, geo, cell_volume);
+}
+
+void KedadryCordonnier2024Cuda::setMembers(int members, double x0, double stride) {
+  if (members < 1 || (members > 1 && !(stride > 0)))
+    throw std::invalid_argument("KedadryCordonnier2024Cuda::setMembers: members >= 1 and stride > 0");
+  if (members > 1 && (terrain_->periodicX() || terrain_->periodicY()))
+    throw std::invalid_argument("KedadryCordonnier2024Cuda::setMembers: tiles need a terrain without periodic axes");
+  Impl& d = *d_;
+  d.tiles = {x0, members > 1 ? stride : 0.0, members};
+  const std::size_t m = static_cast<std::size_t>(members);
+  d.d_member_mobility.reserve(m, d.stream);
+  d.d_member_outflow.reserve(m, d.stream);
+  d.d_member_volume.reserve(m, d.stream);
+  d.d_member_count.reserve(m, d.stream);
+  setMemberMobility(std::vector<double>(m, 1.0));
+  d.zero(d.d_member_outflow.p, m);
+  d.applyTiling();
+}
+
+void KedadryCordonnier2024Cuda::setMemberMobility(const std::vector<double>& factor) {
+  Impl& d = *d_;
+  if (factor.size() != static_cast<std::size_t>(d.tiles.members))
+    throw std::invalid_argument("KedadryCordonnier2024Cuda::setMemberMobility: one factor per member");
+  d.toDevice(d.d_member_mobility.p, factor.data(), factor.size());
+}
+
+KedadryCordonnier2024Cuda::MemberTotals KedadryCordonnier2024Cuda::memberTotals() const {
+  Impl& d = *d_;
+  const std::size_t m = static_cast<std::size_t>(d.tiles.members);
+  MemberTotals t;
+  t.count.assign(m, 0);
+  t.outflow.assign(m, 0.0);
+  t.resident.assign(m, 0.0);
+  if (m == 1) {
+    t.count[0] = d.n;
+    t.outflow[0] = d.h_outflow;
+    t.resident[0] = residentVolume();
+    return t;
+  }
+  d.zero(d.d_member_count.p, m);
+  d.zero(d.d_member_volume.p, m);
+  if (d.n) {
+    memberTotalsDevice<<<blocksFor(d.n), kBlock, 0, d.stream>>>(d.n, d.d_p.arrays(), d.tiles, d.d_member_count.p,
+                                                                 d.d_member_volume.p);
+    LAVA_CUDA_LAUNCH_CHECK();
+  }
+  std::vector<unsigned> c(m);
+  d.toHost(c.data(), d.d_member_count.p, m);
+  d.toHost(t.resident.data(), d.d_member_volume.p, m);
+  d.toHost(t.outflow.data(), d.d_member_outflow.p, m);
+  std::copy(c.begin(), c.end(), t.count.begin());
+  return t;
+}
+
+void KedadryCordonnier2024Cuda::dropMember(int member) {
+  Impl& d = *d_;
+  if (d.n == 0) return;
+  dropMemberDevice<<<blocksFor(d.n), kBlock, 0, d.stream>>>(d.n, d.d_p.arrays(), d.tiles, member);
+  LAVA_CUDA_LAUNCH_CHECK();
+  d.reserveScratch(d.n);
+  d.compact();
 }
 
 const char* KedadryCordonnier2024Cuda::phaseName(int phase) {
@@ -1247,13 +1404,13 @@ std::array<double, KedadryCordonnier2024Cuda::kPhaseCount> KedadryCordonnier2024
 
 std::uint64_t KedadryCordonnier2024Cuda::pairInteractions() const {
   unsigned long long v = 0;
-  LAVA_CUDA_CHECK(cudaMemcpy(&v, d_->d_pairs.p, sizeof(v), cudaMemcpyDeviceToHost));
+  d_->toHost(&v, d_->d_pairs.p, 1);
   return v;
 }
 
 void KedadryCordonnier2024Cuda::resetProfile() {
   d_->ms.fill(0.0);
-  LAVA_CUDA_CHECK(cudaMemset(d_->d_pairs.p, 0, sizeof(unsigned long long)));
+  d_->zero(d_->d_pairs.p, 1);
 }
 
 std::string KedadryCordonnier2024Cuda::deviceName() const {

@@ -253,6 +253,7 @@ class ForecastNode {
     if (seed < 0) throw lava::InputError("~ensemble/seed must be >= 0");
     e.seed = static_cast<std::uint64_t>(seed);
     e.threads = pnh_.param("ensemble/threads", e.threads);
+    e.batch = pnh_.param("ensemble/batch", e.batch);
     e.vent_position_stddev = pnh_.param("ensemble/vent_position_stddev", e.vent_position_stddev);
     e.viscosity_log10_stddev = pnh_.param("ensemble/viscosity_log10_stddev", e.viscosity_log10_stddev);
     e.dem_noise_amplitude = pnh_.param("ensemble/dem_noise/amplitude", e.dem_noise_amplitude);

@@ -141,5 +141,40 @@ inline void expectOutflowWorldEnd(const ForecastDriver& d, const OutflowWorld& w
   EXPECT_NEAR(sum * w.terrain->geometry().cellArea(), b.resident, 1e-6 * b.resident);
 }
 
+/// The ensemble tests' world: a cone of slope 0.2 (80 x 80 m, 2 m cells).
+inline std::shared_ptr<Terrain> summitCone() {
+  return makeTerrain(40, 40, 2.0, -40.0, -40.0, [](double x, double y) { return 50.0 - 0.2 * std::hypot(x, y); });
+}
+/// Its scene: 1 m3/s at the summit, 2 m particles of 0.5 m, samples every 20 s, and `members` members spread in
+/// rate (0.3 m3/s), vent position (1 m) and DEM (0.2 m over 8 m). Samples are sparse so that the members' vent
+/// releases (every 4 particles' volume at each member's own rate) fall at different times.
+inline Scene spreadConeScene(Backend backend, int members, double duration) {
+  Scene s;
+  s.duration = duration;
+  s.solver.backend = backend;
+  s.solver.particle_spacing = 2.0;
+  s.solver.reference_thickness = 0.5;
+  s.output.monitor_interval = 20;
+  s.vents.push_back({"summit", {0.0, 0.0}, RateSchedule::constant(1.0)});
+  s.vents[0].rate_stddev = 0.3;
+  s.ensemble.members = members;
+  s.ensemble.backend = backend;
+  s.ensemble.vent_position_stddev = 1.0;
+  s.ensemble.dem_noise_amplitude = 0.2;
+  s.ensemble.dem_noise_correlation = 8.0;
+  return s;
+}
+
+/// sum |a - b| / sum |a| over cells with data in both: how far one forecast layer lies from another.
+inline double relativeL1(const Grid<float>& a, const Grid<float>& b) {
+  double d = 0, n = 0;
+  for (std::size_t i = 0; i < a.data.size(); ++i) {
+    if (std::isnan(a.data[i]) || std::isnan(b.data[i])) continue;
+    d += std::abs(a.data[i] - b.data[i]);
+    n += std::abs(a.data[i]);
+  }
+  return d / n;
+}
+
 }  // namespace testing_worlds
 }  // namespace lava

@@ -204,6 +204,7 @@ TEST_F(LavaSimCli, EnsembleWritesItsLayersAndSeeds) {
   EXPECT_TRUE(lava_test::JsonChecker::valid(json)) << json;
   EXPECT_NE(json.find("\"member_seeds\": [\""), std::string::npos) << json;
   EXPECT_NE(json.find("\"seed\": \"9\""), std::string::npos) << json;
+  EXPECT_NE(json.find("\"batched\": false"), std::string::npos) << "CPU members are never batched: " << json;
 }
 
 }  // namespace

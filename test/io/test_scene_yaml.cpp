@@ -283,6 +283,9 @@ TEST_F(SceneYaml, EnsembleBlockAndRateSpread) {
   EXPECT_EQ(s.ensemble.threads, 3);
   EXPECT_EQ(s.ensemble.backend, lava::Backend::Auto);
   EXPECT_EQ(parse(kValid + "ensemble: {members: 2, backend: cpu}\n").ensemble.backend, lava::Backend::Cpu);
+  EXPECT_TRUE(s.ensemble.batch);
+  EXPECT_FALSE(parse(kValid + "ensemble: {members: 2, batch: false}\n").ensemble.batch);
+  expectError(kValid + "ensemble: {batch: maybe}\n", {"ensemble.batch"});
   expectError(kValid + "ensemble: {backend: gpu}\n", {"ensemble.backend", "cuda"});
   expectError(kValid + "ensemble: {members: -1}\n", {"ensemble.members"});
   expectError(kValid + "ensemble: {members: 2.5}\n", {"ensemble.members", "integer"});

@@ -13,6 +13,7 @@
 #include "lava_forecast/core/forecast_driver.hpp"
 #include "lava_forecast/core/raster.hpp"
 #include "lava_forecast/core/scene.hpp"
+#include "lava_forecast/core/solver_batch.hpp"
 
 namespace lava {
 
@@ -36,8 +37,9 @@ Grid<double> correlatedNoise(const RasterGeometry& geo, double amplitude, double
 
 /// A member: a fork of `base` at its current time with `m` applied (vents moved, and kept on valid terrain, and
 /// scaled; viscosity scaled, thermal laws included; DEM noise added to the base DEM). Outputs restart at the fork.
+/// `make` builds the member's solver (default: o.backend's).
 std::unique_ptr<ForecastDriver> perturbedFork(const ForecastDriver& base, const EnsembleOptions& o,
-                                              const MemberPerturbation& m);
+                                              const MemberPerturbation& m, const SolverMaker& make = {});
 
 /// Ensemble layers on the DEM grid, NaN on no-data cells. Percentiles are nearest-rank over the members: P_p is
 /// the ceil(p N)-th smallest value. An arrival percentile is NaN where fewer than that share of members arrived,
@@ -61,14 +63,17 @@ struct EnsembleResult {
   std::uint64_t seed = 0;
   double wall_time = 0.0;  ///< [s]
   int threads = 0;         ///< members run at once
+  bool batched = false;    ///< CUDA members stepped together (EnsembleOptions::batch)
 };
 
 /// Runs base.scene().ensemble.members members of `base` (not changed) from its time to t_end. `progress` is
 /// called after each member; `member_progress` is each member's ForecastDriver::run callback (about every
 /// 0.5 s, from the member's thread), e.g. to cancel by throwing. Throws what a member throws, once every
-/// running member has stopped.
+/// running member has stopped. `batch` steps the members together (default: the CUDA batch where members run
+/// on the GPU and EnsembleOptions::batch is on; core/solver_batch.hpp).
 EnsembleResult runEnsemble(const ForecastDriver& base, double t_end,
                            const std::function<void(int done, int total)>& progress = {},
-                           const std::function<void(const Progress&)>& member_progress = {});
+                           const std::function<void(const Progress&)>& member_progress = {},
+                           std::shared_ptr<SolverBatch> batch = nullptr);
 
 }  // namespace lava

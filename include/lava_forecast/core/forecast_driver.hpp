@@ -84,6 +84,8 @@ class ForecastDriver {
   std::unique_ptr<ForecastDriver> fork() const;
   /// The same on the given backend (Auto: this one's), e.g. CPU ensemble members of a GPU forecast.
   std::unique_ptr<ForecastDriver> fork(Backend backend) const;
+  /// The same, on a solver that `make` builds (an ensemble batch's member).
+  std::unique_ptr<ForecastDriver> fork(const SolverMaker& make) const;
 
   /// Advances to t_end [s], calling `progress` about every `progress_period` wall seconds.
   void run(double t_end, const std::function<void(const Progress&)>& progress = {}, double progress_period = 1.0);
@@ -124,7 +126,7 @@ class ForecastDriver {
 
  private:
   struct VentState;
-  ForecastDriver(const ForecastDriver& other, Backend backend);  // used by fork()
+  ForecastDriver(const ForecastDriver& other, const SolverMaker& make);  // used by fork()
   void releaseVentVolume(double t0, double t1);
   void sampleOutputs();
   /// Thermal scenes: particles at rest below the solidus become part of the bed.

@@ -103,7 +103,10 @@ struct EnsembleOptions {
   double viscosity_log10_stddev = 0.0; ///< one-sigma of log10 of the viscosity [-] (log-normal)
   double dem_noise_amplitude = 0.0;    ///< one-sigma of the DEM noise [m]
   double dem_noise_correlation = 0.0;  ///< its correlation length [m] (Gaussian covariance); 0 = one DEM cell
-  int threads = 0;                     ///< CPU members run at once; 0 = one per core. CUDA members run one at a time
+  int threads = 0;                     ///< members run at once on threads; 0 = one per core (batched: all)
+  /// CUDA members step together, as one batch of tiles in one solver (cuda/cuda_batch.hpp); false: each member
+  /// its own solver and stream, `threads` at once. Periodic terrains are never batched.
+  bool batch = true;
   /// Where members run: Auto = the forecast's own backend; Cpu = CPU threads even beside a GPU forecast (faster for
   /// scenes of a few hundred particles, which leave a GPU launch-bound: docs/benchmarks/gpu.md, "Ensembles").
   Backend backend = Backend::Auto;

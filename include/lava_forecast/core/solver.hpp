@@ -90,6 +90,8 @@ class Solver {
   Numerics num_;
 };
 
+using SolverMaker = std::function<std::unique_ptr<Solver>(const Numerics&, std::shared_ptr<const Terrain>)>;
+
 /// True when a CUDA device is usable by this build (false in builds without CUDA, or with no driver / GPU).
 bool cudaAvailable(std::string* why = nullptr);
 

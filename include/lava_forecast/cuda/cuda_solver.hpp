@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "lava_forecast/core/solver.hpp"
+#include "lava_forecast/core/solver_batch.hpp"
 
 namespace lava {
 
@@ -24,7 +24,7 @@ std::unique_ptr<Solver> makeCudaSolver(const Numerics& num, std::shared_ptr<cons
 /// parameters of the kernels, so an isothermal scene runs none of them), with the state kept on the GPU.
 /// Precision: double positions, thickness (int64 fixed point) and gradients; float32 Green-kernel weights in the
 /// convolution; double volumes.
-class KedadryCordonnier2024Cuda final : public Solver {
+class KedadryCordonnier2024Cuda final : public TiledSolver {
  public:
   KedadryCordonnier2024Cuda(const Numerics& num, std::shared_ptr<const Terrain> terrain);
   ~KedadryCordonnier2024Cuda() override;
@@ -64,6 +64,12 @@ class KedadryCordonnier2024Cuda final : public Solver {
   void resetProfile();
   /// Device name, for reports.
   std::string deviceName() const;
+
+  // TiledSolver (core/solver_batch.hpp): batched ensembles.
+  void setMembers(int members, double x0, double stride) override;
+  void setMemberMobility(const std::vector<double>& factor) override;
+  MemberTotals memberTotals() const override;
+  void dropMember(int member) override;
 
  protected:
   void numericsChanged() override;

@@ -1,0 +1,426 @@
+// Ensemble members stepped together as one TiledSolver over a terrain of side-by-side tiles (solver_batch.hpp).
+//
+// Each member is driven by a ForecastDriver on a thread of its own, and sees a Solver of its own (MemberSolver).
+// The Coordinator holds the one TiledSolver. A member's advance(t) waits until every member still alive is
+// waiting in advance(); the last to arrive steps the batch to the earliest time asked for and wakes the others.
+// Members whose time has come return; the rest wait for the next round. Between rounds every member is at the
+// batch's time, so adding particles, reading them, or a new terrain never race a step.
+// Before the first round, members hold their particles on the host (a fork sets them); the first round builds
+// the tiled terrain and uploads every member at once.
+#include "lava_forecast/core/solver_batch.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <condition_variable>
+#include <limits>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "lava_forecast/core/deposit.hpp"
+
+namespace lava {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+/// What a member's viscosity does to its mobility, against the batch's numerics: isothermal rho g / (3 mu), or
+/// the thermal law at the eruption temperature (a member scales mu by a constant factor at every temperature).
+double mobilityOf(const Numerics& n) {
+  if (n.thermal.enabled) return 1.0 / n.thermal.viscosity.viscosity(n.thermal.eruption_temperature);
+  return n.lava.mobility();
+}
+
+class Coordinator {
+ public:
+  Coordinator(int members, const Numerics& num, TiledSolverMaker make, std::string backend)
+      : num_(num), make_(std::move(make)), backend_(std::move(backend)), m_(static_cast<std::size_t>(members)) {}
+  const std::string& backendName() const { return backend_; }
+
+  void join(int k, const Numerics& num, std::shared_ptr<const Terrain> terrain) {
+    std::lock_guard<std::mutex> lk(mu_);
+    Member& m = at(k);
+    if (m.joined) throw std::logic_error("SolverBatch: member " + std::to_string(k) + " joined twice");
+    if (started_) throw std::logic_error("SolverBatch: member " + std::to_string(k) + " joined after the first step");
+    m.joined = true;
+    m.num = num;
+    m.terrain = std::move(terrain);
+  }
+  void leave(int k) {
+    std::lock_guard<std::mutex> lk(mu_);
+    Member& m = at(k);
+    m.left = true;
+    m.waiting = false;
+    if (started_ && !failure_) {
+      try {
+        big_->dropMember(k);
+        ++generation_;
+        refreshTotals();
+      } catch (...) {
+        failure_ = std::current_exception();
+      }
+    }
+    cv_.notify_all();
+  }
+
+  void setTerrain(int k, std::shared_ptr<const Terrain> t) {
+    std::lock_guard<std::mutex> lk(mu_);
+    at(k).terrain = std::move(t);
+    terrain_dirty_ = started_;
+  }
+  void setNumerics(int k, const Numerics& num) {
+    std::lock_guard<std::mutex> lk(mu_);
+    at(k).num = num;
+    if (started_) big_->setMemberMobility(factors());
+  }
+
+  void addParticles(int k, const std::vector<Vec2>& pos, const std::vector<double>& vol, double temperature) {
+    std::lock_guard<std::mutex> lk(mu_);
+    Member& m = at(k);
+    const std::size_t add = std::min(pos.size(), vol.size());
+    if (!started_) {
+      for (std::size_t i = 0; i < add; ++i) {
+        m.pending.push(pos[i].x, pos[i].y, vol[i]);
+        if (num_.thermal.enabled)
+          m.pending.T.push_back(std::isnan(temperature) ? num_.thermal.eruption_temperature : temperature);
+      }
+      return;
+    }
+    std::vector<Vec2> shifted(pos.begin(), pos.begin() + add);
+    for (Vec2& p : shifted) p.x += offset(k);
+    big_->addParticles(shifted, std::vector<double>(vol.begin(), vol.begin() + add), temperature);
+    // The host copy gets the same particles (as the device starts them: no thickness, speed or support yet), so
+    // that a hundred members adding and then sampling between two rounds copy the device's set once, not 100 times.
+    const bool cache_valid = cache_generation_ == generation_;
+    for (std::size_t i = 0; i < add; ++i) {
+      totals_.resident[k] += vol[i];
+      if (!cache_valid) continue;
+      all_.push(shifted[i].x, shifted[i].y, vol[i]);
+      if (num_.thermal.enabled)
+        all_.T.push_back(std::isnan(temperature) ? num_.thermal.eruption_temperature : temperature);
+    }
+    totals_.count[k] += add;
+  }
+  void setParticles(int k, const ParticleSet& ps) {
+    std::lock_guard<std::mutex> lk(mu_);
+    if (!started_) {
+      at(k).pending = ps;
+      return;
+    }
+    const ParticleSet& all = cached();
+    ParticleSet next;
+    for (std::size_t i = 0; i < all.size(); ++i)
+      if (memberOf(all.x[i]) != k) next.append(all, i);
+    appendShifted(next, ps, k);
+    big_->setParticles(next);
+    ++generation_;
+    refreshTotals();
+  }
+  ParticleSet particles(int k) {
+    std::lock_guard<std::mutex> lk(mu_);
+    if (!started_) return at(k).pending;
+    const ParticleSet& all = cached();
+    ParticleSet out;
+    for (std::size_t i = 0; i < all.size(); ++i) {
+      if (memberOf(all.x[i]) != k) continue;
+      out.append(all, i);
+      out.x.back() -= offset(k);
+    }
+    return out;
+  }
+  std::size_t size(int k) {
+    std::lock_guard<std::mutex> lk(mu_);
+    return started_ ? totals_.count[k] : at(k).pending.size();
+  }
+  double residentVolume(int k) {
+    std::lock_guard<std::mutex> lk(mu_);
+    return started_ ? totals_.resident[k] : at(k).pending.totalVolume();
+  }
+  double outflowVolume(int k) {
+    std::lock_guard<std::mutex> lk(mu_);
+    return at(k).outflow + (started_ ? totals_.outflow[k] : 0.0);
+  }
+  void setOutflowVolume(int k, double v) {
+    std::lock_guard<std::mutex> lk(mu_);
+    at(k).outflow = v - (started_ ? totals_.outflow[k] : 0.0);
+  }
+  double time(int k) {
+    std::lock_guard<std::mutex> lk(mu_);
+    return started_ ? big_->time() : at(k).t;
+  }
+  void setTime(int k, double t) {
+    std::lock_guard<std::mutex> lk(mu_);
+    if (!started_) {
+      at(k).t = t;
+    } else if (t != big_->time()) {
+      throw std::logic_error("SolverBatch: a member's time is the batch's once it has stepped");
+    }
+  }
+  std::vector<double> clearance(int k, const std::vector<Vec2>& points, double radius) {
+    std::lock_guard<std::mutex> lk(mu_);
+    if (!started_) {
+      const ParticleSet& p = at(k).pending;
+      std::vector<double> out(points.size(), kInf);
+      for (std::size_t q = 0; q < points.size(); ++q)
+        for (std::size_t i = 0; i < p.size(); ++i) {
+          const double d = std::hypot(points[q].x - p.x[i], points[q].y - p.y[i]);
+          if (d < radius) out[q] = std::min(out[q], d);
+        }
+      return out;
+    }
+    // The device query runs over every member's particles: the gap between tiles keeps the others out of reach.
+    if (!(radius < gap_))
+      throw std::logic_error("SolverBatch: a clearance radius of " + std::to_string(radius) + " m reaches the next tile");
+    std::vector<Vec2> shifted = points;
+    for (Vec2& p : shifted) p.x += offset(k);
+    return big_->clearance(shifted, radius);
+  }
+  const Terrain& terrain(int k) {
+    std::lock_guard<std::mutex> lk(mu_);
+    return *at(k).terrain;
+  }
+
+  StepStats advance(int k, double t_target) {
+    std::unique_lock<std::mutex> lk(mu_);
+    Member& me = at(k);
+    me.stats = StepStats{};
+    me.stats.dt_min = kInf;
+    me.target = t_target;
+    me.waiting = true;
+    for (;;) {
+      if (failure_) {
+        me.waiting = false;
+        std::rethrow_exception(failure_);
+      }
+      if (!(now() < me.target)) break;
+      if (allWaiting()) {
+        round();
+        cv_.notify_all();
+      } else {
+        cv_.wait(lk);
+      }
+    }
+    me.waiting = false;
+    StepStats s = me.stats;
+    if (s.dt_min == kInf) s.dt_min = 0.0;
+    return s;
+  }
+
+ private:
+  struct Member {
+    bool joined = false, left = false, waiting = false;
+    double target = 0.0;
+    Numerics num;
+    std::shared_ptr<const Terrain> terrain;
+    ParticleSet pending;  // before the first round
+    double t = 0.0;       // before the first round
+    double outflow = 0.0; // what the member had before, plus what it was set to since
+    StepStats stats;      // of the rounds since its advance() began
+  };
+
+  Member& at(int k) {
+    if (k < 0 || k >= static_cast<int>(m_.size())) throw std::out_of_range("SolverBatch: no member " + std::to_string(k));
+    return m_[static_cast<std::size_t>(k)];
+  }
+  double now() const {
+    if (started_) return big_->time();
+    double t = kInf;  // before the first round every member is at its own (equal) time
+    for (const Member& m : m_)
+      if (m.joined && !m.left) t = std::min(t, m.t);
+    return t;
+  }
+  /// Before the first round every member must have joined; after it, one that never did is not waited for.
+  bool allWaiting() const {
+    for (const Member& m : m_) {
+      if (m.left || (started_ && !m.joined)) continue;
+      if (!m.joined || !m.waiting) return false;
+    }
+    return true;
+  }
+  double offset(int k) const { return k * stride_; }
+  int memberOf(double x) const {
+    const int m = static_cast<int>(std::floor((x - x0_) / stride_));
+    return std::clamp(m, 0, static_cast<int>(m_.size()) - 1);
+  }
+  std::vector<double> factors() const {
+    const double base = mobilityOf(num_);
+    std::vector<double> f(m_.size(), 1.0);
+    for (std::size_t k = 0; k < m_.size(); ++k)
+      if (m_[k].joined) f[k] = mobilityOf(m_[k].num) / base;
+    return f;
+  }
+  void appendShifted(ParticleSet& to, const ParticleSet& from, int k) const {
+    for (std::size_t i = 0; i < from.size(); ++i) {
+      to.append(from, i);
+      to.x.back() += offset(k);
+      if (num_.thermal.enabled && from.T.empty()) to.T.push_back(num_.thermal.eruption_temperature);
+    }
+  }
+  const ParticleSet& cached() {
+    if (cache_generation_ != generation_) {
+      all_ = big_->particles();
+      cache_generation_ = generation_;
+    }
+    return all_;
+  }
+  void refreshTotals() { totals_ = big_->memberTotals(); }
+
+  /// One wide terrain: member k's DEM in columns [k (cols + gap), k (cols + gap) + cols), no data between.
+  std::shared_ptr<const Terrain> tiledTerrain() const {
+    const RasterGeometry& g = first().terrain->geometry();
+    RasterGeometry wide = g;
+    wide.cols = static_cast<int>(m_.size()) * (g.cols + gap_cells_) - gap_cells_;
+    Grid<double> z(wide, std::numeric_limits<double>::quiet_NaN());
+    for (std::size_t k = 0; k < m_.size(); ++k) {
+      const Member& m = m_[k];
+      if (!m.terrain) continue;
+      if (!m.terrain->geometry().sameGrid(g))
+        throw InputError("ensemble batch: member " + std::to_string(k) + "'s terrain is on another grid");
+      const Grid<double>& e = m.terrain->elevation();
+      for (int r = 0; r < g.rows; ++r)
+        std::copy_n(e.data.begin() + static_cast<std::ptrdiff_t>(r) * g.cols, g.cols,
+                    z.data.begin() + static_cast<std::ptrdiff_t>(r) * wide.cols +
+                        static_cast<std::ptrdiff_t>(k) * (g.cols + gap_cells_));
+    }
+    return std::make_shared<const Terrain>(std::move(z));
+  }
+  const Member& first() const {
+    for (const Member& m : m_)
+      if (m.joined) return m;
+    throw std::logic_error("SolverBatch: no member joined");
+  }
+
+  void start() {
+    const Member& f = first();
+    const RasterGeometry& g = f.terrain->geometry();
+    // The gap only has to stop particles walking into the next tile (they die on its no data) and the
+    // clearance queries of vent sites (2 spacings) from reaching it: neighbour grids never cross members.
+    gap_cells_ = static_cast<int>(std::ceil(4.0 * num_.spacing / g.dx)) + 2;
+    stride_ = (g.cols + gap_cells_) * g.dx;
+    gap_ = gap_cells_ * g.dx;
+    x0_ = g.x_min;
+    for (const Member& m : m_)
+      if (m.joined && !m.left && m.t != f.t) throw std::logic_error("SolverBatch: members start at different times");
+    big_ = make_(num_, tiledTerrain());
+    big_->setMembers(static_cast<int>(m_.size()), x0_, stride_);
+    big_->setMemberMobility(factors());
+    ParticleSet all;
+    for (std::size_t k = 0; k < m_.size(); ++k)
+      if (m_[k].joined && !m_[k].left) appendShifted(all, m_[k].pending, static_cast<int>(k));
+    big_->setParticles(all);
+    big_->setTime(f.t);
+    for (Member& m : m_) m.pending = ParticleSet();
+    started_ = true;
+    ++generation_;
+    refreshTotals();
+  }
+
+  /// Steps the batch to the earliest time a member waits for. Called with the lock held, every member waiting.
+  void round() {
+    try {
+      if (!started_) start();
+      if (terrain_dirty_) {
+        big_->setTerrain(tiledTerrain());
+        terrain_dirty_ = false;
+      }
+      double t1 = kInf;
+      for (const Member& m : m_)
+        if (m.joined && !m.left) t1 = std::min(t1, m.target);
+      const StepStats s = big_->advance(t1);
+      ++generation_;
+      refreshTotals();
+      for (Member& m : m_) {
+        if (!m.waiting) continue;
+        m.stats.steps += s.steps;
+        if (s.steps > 0 && s.dt_max > 0) {
+          m.stats.dt_min = std::min(m.stats.dt_min, s.dt_min);
+          m.stats.dt_max = std::max(m.stats.dt_max, s.dt_max);
+        }
+        // Released now, before its thread wakes: otherwise the batch would still count it as waiting and the
+        // caller would step again, holding the lock, for a member that is done.
+        if (!(big_->time() < m.target)) m.waiting = false;
+      }
+    } catch (...) {
+      failure_ = std::current_exception();
+    }
+  }
+
+  std::mutex mu_;
+  std::condition_variable cv_;
+  Numerics num_;
+  TiledSolverMaker make_;
+  std::string backend_;
+  std::vector<Member> m_;
+  std::unique_ptr<TiledSolver> big_;
+  bool started_ = false, terrain_dirty_ = false;
+  std::exception_ptr failure_;
+  int gap_cells_ = 0;
+  double stride_ = 0.0, gap_ = 0.0, x0_ = 0.0;
+  TiledSolver::MemberTotals totals_;
+  ParticleSet all_;
+  unsigned long long generation_ = 0, cache_generation_ = ~0ull;
+};
+
+/// What member k's ForecastDriver sees: a Solver whose every call goes to the coordinator.
+class MemberSolver final : public Solver {
+ public:
+  MemberSolver(std::shared_ptr<Coordinator> c, int k, const Numerics& num, std::shared_ptr<const Terrain> terrain)
+      : Solver(num), c_(std::move(c)), k_(k), name_(c_->backendName()) {
+    c_->join(k_, num, std::move(terrain));
+  }
+  ~MemberSolver() override { c_->leave(k_); }
+
+  const char* name() const override { return name_.c_str(); }
+  void setTerrain(std::shared_ptr<const Terrain> t) override { c_->setTerrain(k_, std::move(t)); }
+  void addParticles(const std::vector<Vec2>& pos, const std::vector<double>& vol, double temperature) override {
+    c_->addParticles(k_, pos, vol, temperature);
+  }
+  void setParticles(const ParticleSet& p) override { c_->setParticles(k_, p); }
+  ParticleSet particles() const override { return c_->particles(k_); }
+  std::size_t size() const override { return c_->size(k_); }
+  double time() const override { return c_->time(k_); }
+  void setTime(double t) override { c_->setTime(k_, t); }
+  StepStats advance(double t_target) override { return c_->advance(k_, t_target); }
+  double residentVolume() const override { return c_->residentVolume(k_); }
+  double outflowVolume() const override { return c_->outflowVolume(k_); }
+  void setOutflowVolume(double v) override { c_->setOutflowVolume(k_, v); }
+  std::vector<double> clearance(const std::vector<Vec2>& points, double radius) const override {
+    return c_->clearance(k_, points, radius);
+  }
+  void depositVolume(const RasterGeometry& geo, std::vector<double>& cell_volume) const override {
+    depositParticles(particles(), num_.support, c_->terrain(k_), geo, cell_volume);
+  }
+
+ protected:
+  void numericsChanged() override { c_->setNumerics(k_, num_); }
+
+ private:
+  std::shared_ptr<Coordinator> c_;
+  int k_;
+  std::string name_;
+};
+
+class TiledBatch final : public SolverBatch {
+ public:
+  TiledBatch(int members, const Numerics& num, TiledSolverMaker make, std::string backend)
+      : c_(std::make_shared<Coordinator>(members, num, std::move(make), std::move(backend))), n_(members) {}
+  std::unique_ptr<Solver> member(int k, const Numerics& num, std::shared_ptr<const Terrain> terrain) override {
+    return std::make_unique<MemberSolver>(c_, k, num, std::move(terrain));
+  }
+  int members() const override { return n_; }
+
+ private:
+  std::shared_ptr<Coordinator> c_;
+  int n_;
+};
+
+}  // namespace
+
+std::shared_ptr<SolverBatch> makeTiledBatch(int members, const Numerics& num, TiledSolverMaker make,
+                                            const std::string& backend) {
+  if (members < 1) throw std::invalid_argument("makeTiledBatch: members >= 1");
+  return std::make_shared<TiledBatch>(members, num, std::move(make), backend);
+}
+
+}  // namespace lava

@@ -1,0 +1,209 @@
+// The ensemble batch's coordination (core/solver_batch.hpp, issue 9) on the CPU: a TiledSolver stand-in over the
+// CPU backend, so that what the GPU batch relies on (rounds, release, leaving, failures, tiles) runs in CI.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <future>
+#include <stdexcept>
+#include <thread>
+
+#include "lava_forecast/core/ensemble.hpp"
+#include "lava_forecast/core/kedadry_cordonnier_cpu.hpp"
+#include "test_worlds.hpp"
+
+using namespace lava;
+using namespace lava::testing_worlds;
+
+namespace {
+
+/// The CPU backend over the tiled terrain. It has no per-member grid and no per-member mobility, so the tests
+/// use the local velocity model (support a few spacings, well inside the gap between tiles) and no viscosity
+/// spread. Member totals come from the particles.
+class CpuTiles final : public TiledSolver {
+ public:
+  CpuTiles(const Numerics& num, std::shared_ptr<const Terrain> t, int fail_after)
+      : TiledSolver(num), cpu_(num, std::move(t)), fail_after_(fail_after) {}
+  const char* name() const override { return "cpu-tiles"; }
+  void setTerrain(std::shared_ptr<const Terrain> t) override { cpu_.setTerrain(std::move(t)); }
+  void addParticles(const std::vector<Vec2>& p, const std::vector<double>& v, double T) override {
+    cpu_.addParticles(p, v, T);
+  }
+  void setParticles(const ParticleSet& p) override { cpu_.setParticles(p); }
+  ParticleSet particles() const override { return cpu_.particles(); }
+  std::size_t size() const override { return cpu_.size(); }
+  double time() const override { return cpu_.time(); }
+  void setTime(double t) override { cpu_.setTime(t); }
+  StepStats advance(double t) override {
+    if (fail_after_ >= 0 && rounds_++ >= fail_after_) throw std::runtime_error("injected solver failure");
+    const double before = cpu_.outflowVolume();
+    const ParticleSet p = cpu_.particles();
+    const StepStats s = cpu_.advance(t);
+    // Outflow by member: the particles that disappeared (a step never creates any).
+    const ParticleSet q = cpu_.particles();
+    std::vector<double> left(out_.size(), 0.0);
+    for (std::size_t i = 0; i < p.size(); ++i) left[member(p.x[i])] += p.volume[i];
+    for (std::size_t i = 0; i < q.size(); ++i) left[member(q.x[i])] -= q.volume[i];
+    double sum = 0.0;
+    for (std::size_t k = 0; k < out_.size(); ++k) {
+      out_[k] += left[k];
+      sum += left[k];
+    }
+    EXPECT_NEAR(sum, cpu_.outflowVolume() - before, 1e-9);
+    return s;
+  }
+  double residentVolume() const override { return cpu_.residentVolume(); }
+  double outflowVolume() const override { return cpu_.outflowVolume(); }
+  void setOutflowVolume(double v) override { cpu_.setOutflowVolume(v); }
+  std::vector<double> clearance(const std::vector<Vec2>& p, double r) const override { return cpu_.clearance(p, r); }
+  void depositVolume(const RasterGeometry& g, std::vector<double>& v) const override { cpu_.depositVolume(g, v); }
+
+  void setMembers(int members, double x0, double stride) override {
+    members_ = members;
+    x0_ = x0;
+    stride_ = stride;
+    out_.assign(members, 0.0);
+  }
+  void setMemberMobility(const std::vector<double>& f) override {
+    for (double v : f) EXPECT_EQ(v, 1.0) << "this stand-in has one mobility";
+  }
+  MemberTotals memberTotals() const override {
+    MemberTotals t;
+    t.count.assign(members_, 0);
+    t.resident.assign(members_, 0.0);
+    t.outflow = out_;
+    const ParticleSet p = cpu_.particles();
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      ++t.count[member(p.x[i])];
+      t.resident[member(p.x[i])] += p.volume[i];
+    }
+    return t;
+  }
+  void dropMember(int k) override {
+    const ParticleSet p = cpu_.particles();
+    ParticleSet keep;
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (member(p.x[i]) != k) keep.append(p, i);
+    cpu_.setParticles(keep);
+  }
+
+ private:
+  std::size_t member(double x) const {
+    return static_cast<std::size_t>(std::clamp(static_cast<int>(std::floor((x - x0_) / stride_)), 0, members_ - 1));
+  }
+  KedadryCordonnier2024Cpu cpu_;
+  int fail_after_, rounds_ = 0, members_ = 1;
+  double x0_ = 0, stride_ = 1;
+  std::vector<double> out_;
+};
+
+/// The summit cone for 100 s (test_worlds.hpp), the local model, one OpenMP thread a member. The batch runs
+/// rounds that release only some of the members.
+Scene coneScene(int members) {
+  Scene s = spreadConeScene(Backend::Cpu, members, 100);
+  s.solver.velocity = VelocityModel::Local;
+  s.solver.threads = 1;
+  return s;
+}
+
+std::shared_ptr<SolverBatch> cpuBatch(const ForecastDriver& base, int fail_after = -1) {
+  return makeTiledBatch(base.scene().ensemble.members, base.solver().numerics(),
+                        [fail_after](const Numerics& n, std::shared_ptr<const Terrain> t) {
+                          return std::make_unique<CpuTiles>(n, std::move(t), fail_after);
+                        }, "cpu-tiles");
+}
+
+/// runEnsemble under a watchdog: a batch that deadlocks fails the test instead of hanging the suite.
+EnsembleResult runWithin(const ForecastDriver& base, std::shared_ptr<SolverBatch> batch, double seconds = 120) {
+  auto f = std::async(std::launch::async, [&]() { return runEnsemble(base, base.scene().duration, {}, {}, batch); });
+  if (f.wait_for(std::chrono::duration<double>(seconds)) != std::future_status::ready) {
+    ADD_FAILURE() << "the batch did not finish within " << seconds << " s (deadlock?)";
+    std::fflush(nullptr);
+    std::_Exit(1);  // its threads cannot be joined
+  }
+  return f.get();
+}
+
+}  // namespace
+
+TEST(SolverBatch, MembersSteppedTogetherAgreeWithMembersRunAlone) {
+  // The batch steps every member with the smallest stable step of any, so a member may differ from its run
+  // alone by time-stepping error, which this test measures as the change from halving the member's own step
+  // (cfl and diffusion number). On this cone that change is 10-17% of the max-thickness field in L1 (the
+  // particle arrangement is sensitive); a member fed by another's vent or flowing on another's DEM would be
+  // off by about 100%.
+  const auto terrain = summitCone();
+  Scene s = coneScene(5);
+  s.solver.cfl = s.solver.diffusion_number = 0.05;
+  const ForecastDriver base(terrain, s);
+  s.solver.cfl = s.solver.diffusion_number = 0.025;
+  const ForecastDriver fine(terrain, s);
+  const EnsembleResult alone = runWithin(base, nullptr), alone_fine = runWithin(fine, nullptr);
+  const EnsembleResult batch = runWithin(base, cpuBatch(base));
+  ASSERT_FALSE(alone.batched);
+  ASSERT_TRUE(batch.batched);
+  EXPECT_EQ(batch.threads, 5);
+  std::size_t most_steps = 0;
+  for (const ForecastSummary& m : alone.summaries) most_steps = std::max(most_steps, m.steps);
+  for (int k = 0; k < 5; ++k) {
+    const ForecastSummary &a = alone.summaries[k], &b = batch.summaries[k];
+    EXPECT_STREQ(b.backend.c_str(), "cpu-tiles");
+    EXPECT_NEAR(b.budget.erupted, a.budget.erupted, 1e-9 * a.budget.erupted) << "member " << k;
+    EXPECT_NEAR(b.budget.resident, a.budget.resident, 1e-9 * a.budget.erupted) << "member " << k;
+    EXPECT_LT(b.budget.relativeError(), 1e-12) << "member " << k;
+    EXPECT_GE(b.steps, most_steps) << "member " << k << ": the shared step is the smallest of any member's";
+    const double step_error = relativeL1(alone.members[k].max_thickness, alone_fine.members[k].max_thickness);
+    EXPECT_LT(relativeL1(alone.members[k].max_thickness, batch.members[k].max_thickness), 2.0 * step_error + 0.02)
+        << "member " << k << "; halving its own step changes it by " << step_error;
+    EXPECT_NEAR(b.inundated_area, a.inundated_area, 0.1 * a.inundated_area) << "member " << k;
+  }
+}
+
+TEST(SolverBatch, OneMemberBatchIsTheMemberAlone) {
+  // One member: the batch steps it with its own step, so it is the member's run to the bit.
+  const auto terrain = summitCone();
+  const ForecastDriver base(terrain, coneScene(1));
+  const EnsembleResult alone = runWithin(base, nullptr);
+  const EnsembleResult batch = runWithin(base, cpuBatch(base));
+  ASSERT_TRUE(batch.batched);
+  EXPECT_EQ(alone.summaries[0].steps, batch.summaries[0].steps);
+  EXPECT_EQ(alone.members[0].thickness.data, batch.members[0].thickness.data);
+}
+
+TEST(SolverBatch, ASolverFailureReachesEveryMemberAndNothingHangs) {
+  const auto terrain = summitCone();
+  const ForecastDriver base(terrain, coneScene(4));
+  try {
+    runWithin(base, cpuBatch(base, 3));
+    FAIL() << "the injected failure was lost";
+  } catch (const std::runtime_error& e) {
+    EXPECT_STREQ(e.what(), "injected solver failure");
+  }
+}
+
+TEST(SolverBatch, AMemberThatLeavesIsNotWaitedFor) {
+  const auto terrain = summitCone();
+  const ForecastDriver base(terrain, coneScene(3));
+  auto batch = cpuBatch(base);
+  const EnsembleOptions& o = base.scene().ensemble;
+  auto maker = [&batch](int k) {
+    return [&batch, k](const Numerics& n, std::shared_ptr<const Terrain> t) { return batch->member(k, n, t); };
+  };
+  std::vector<std::unique_ptr<ForecastDriver>> d;
+  for (int k = 0; k < 3; ++k) d.push_back(perturbedFork(base, o, drawMember(o, base.scene().vents, k), maker(k)));
+  auto f = std::async(std::launch::async, [&]() {
+    std::thread t1([&]() { d[1]->run(50); }), t2([&]() { d[2]->run(50); });
+    d[0]->run(20);
+    d[0].reset();  // member 0 leaves half way
+    t1.join();
+    t2.join();
+  });
+  if (f.wait_for(std::chrono::seconds(60)) != std::future_status::ready) {
+    ADD_FAILURE() << "the batch waited for a member that had gone";
+    std::fflush(nullptr);
+    std::_Exit(1);
+  }
+  EXPECT_DOUBLE_EQ(d[1]->time(), 50.0);
+  EXPECT_DOUBLE_EQ(d[2]->time(), 50.0);
+  EXPECT_LT(d[1]->budget().relativeError(), 1e-12);
+}

@@ -1,0 +1,135 @@
+// CUDA ensemble members (issue 9): batched (one solver over tiles), or sharing the device from threads, each
+// solver on its own stream. Skips where no GPU is usable.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "../core/test_worlds.hpp"
+#include "lava_forecast/core/ensemble.hpp"
+#include "require_gpu.hpp"
+
+using namespace lava;
+using namespace lava::testing_worlds;
+
+namespace {
+
+/// The summit cone for 120 s with every spread on, viscosity included, sampled every 5 s.
+Scene coneScene(Backend backend, int members, int threads, bool batch) {
+  Scene s = spreadConeScene(backend, members, 120);
+  s.output.monitor_interval = 5;
+  s.vents[0].rate_stddev = 0.2;
+  s.ensemble.threads = threads;
+  s.ensemble.batch = batch;
+  s.ensemble.viscosity_log10_stddev = 0.2;
+  return s;
+}
+
+/// Largest |a - b| over cells where both are finite; +inf where only one is.
+double maxDiff(const Grid<float>& a, const Grid<float>& b) {
+  double m = 0;
+  for (std::size_t i = 0; i < a.data.size(); ++i) {
+    const float x = a.data[i], y = b.data[i];
+    if (std::isnan(x) != std::isnan(y)) return INFINITY;
+    if (!std::isnan(x)) m = std::max(m, std::abs(double(x) - double(y)));
+  }
+  return m;
+}
+
+}  // namespace
+
+TEST(CudaEnsemble, ConcurrentMembersGiveWhatMembersOneAfterAnotherGive) {
+  // Eight members on eight threads, so that graph captures, launches and copies of different members overlap;
+  // each member must come out as it does alone. Before each solver had its own non-blocking stream, two
+  // threads failed at once with cudaErrorStreamCaptureInvalidated.
+  REQUIRE_GPU();
+  const auto terrain = summitCone();
+  const ForecastDriver one_base(terrain, coneScene(Backend::Cuda, 8, 1, false));
+  const ForecastDriver many_base(terrain, coneScene(Backend::Cuda, 8, 8, false));
+  const EnsembleResult one = runEnsemble(one_base, 120);
+  const EnsembleResult many = runEnsemble(many_base, 120);
+  ASSERT_EQ(one.threads, 1);
+  ASSERT_EQ(many.threads, 8);
+  ASSERT_FALSE(many.batched);
+  for (int k = 0; k < 8; ++k) {
+    // The solver is deterministic but for the order of the outflow's atomic sums, which no layer reads.
+    EXPECT_EQ(maxDiff(one.members[k].thickness, many.members[k].thickness), 0.0) << "member " << k;
+    EXPECT_EQ(maxDiff(one.members[k].arrival_time, many.members[k].arrival_time), 0.0) << "member " << k;
+    EXPECT_EQ(one.summaries[k].steps, many.summaries[k].steps) << "member " << k;
+  }
+  EXPECT_EQ(maxDiff(one.fields.inundation_probability, many.fields.inundation_probability), 0.0);
+}
+
+TEST(CudaEnsemble, MembersAgreeWithTheCpuBackendsMembers) {
+  // The same draws on either backend (the seed fixes them): the probability maps agree but for members whose
+  // margins differ by rounding, i.e. within one member's share at a few cells.
+  REQUIRE_GPU();
+  const auto terrain = summitCone();
+  const ForecastDriver gpu_base(terrain, coneScene(Backend::Cuda, 6, 6, false));
+  const ForecastDriver cpu_base(terrain, coneScene(Backend::Cpu, 6, 2, false));
+  const EnsembleResult g = runEnsemble(gpu_base, 120);
+  const EnsembleResult c = runEnsemble(cpu_base, 120);
+  std::size_t cells = 0, differ = 0;
+  for (std::size_t i = 0; i < g.fields.inundation_probability.data.size(); ++i) {
+    const float a = g.fields.inundation_probability.data[i], b = c.fields.inundation_probability.data[i];
+    if (std::isnan(a)) continue;
+    cells += a > 0 || b > 0 ? 1 : 0;
+    EXPECT_LE(std::abs(a - b), 1.0f / 6.0f + 1e-6f) << "cell " << i;
+    differ += a != b ? 1 : 0;
+  }
+  EXPECT_GT(cells, 20u);
+  EXPECT_LE(differ, cells / 10) << differ << " of " << cells << " wet cells differ";
+  for (int k = 0; k < 6; ++k)
+    EXPECT_NEAR(g.summaries[k].inundated_area, c.summaries[k].inundated_area, 0.1 * c.summaries[k].inundated_area)
+        << "member " << k;
+}
+
+TEST(CudaEnsemble, BatchedMembersAgreeWithMembersRunAlone) {
+  // One solver over eight tiles against eight solvers, as SolverBatch.MembersSteppedTogetherAgreeWithMembersRunAlone
+  // on the CPU: members share the smallest stable step of any, so each may differ from its run alone by
+  // time-stepping error, measured as the change from halving its own step. Here the viscosity spread is on too
+  // (per-member mobility on the device).
+  REQUIRE_GPU();
+  const auto terrain = summitCone();
+  const int n = 8;
+  Scene s = coneScene(Backend::Cuda, n, 4, false);
+  s.solver.cfl = s.solver.diffusion_number = 0.05;
+  const ForecastDriver alone_base(terrain, s);
+  s.ensemble.batch = true;
+  const ForecastDriver batch_base(terrain, s);
+  s.ensemble.batch = false;
+  s.solver.cfl = s.solver.diffusion_number = 0.025;
+  const ForecastDriver fine_base(terrain, s);
+  const EnsembleResult alone = runEnsemble(alone_base, 120), fine = runEnsemble(fine_base, 120);
+  const EnsembleResult batch = runEnsemble(batch_base, 120);
+  ASSERT_FALSE(alone.batched);
+  ASSERT_TRUE(batch.batched);
+  EXPECT_EQ(batch.threads, n);
+  std::size_t most_steps = 0;
+  for (const ForecastSummary& m : alone.summaries) most_steps = std::max(most_steps, m.steps);
+  for (int k = 0; k < n; ++k) {
+    const ForecastSummary &a = alone.summaries[k], &b = batch.summaries[k];
+    EXPECT_NEAR(b.budget.erupted, a.budget.erupted, 1e-9 * a.budget.erupted) << "member " << k;
+    EXPECT_LT(b.budget.relativeError(), 1e-12) << "member " << k;
+    EXPECT_GE(b.steps, most_steps) << "member " << k;
+    const double step_error = relativeL1(alone.members[k].max_thickness, fine.members[k].max_thickness);
+    const double batch_error = relativeL1(alone.members[k].max_thickness, batch.members[k].max_thickness);
+    std::printf("member %d: L1 from the run alone %.4f, from halving the step %.4f; area %.0f / %.0f m2\n", k,
+                batch_error, step_error, b.inundated_area, a.inundated_area);
+    EXPECT_LT(batch_error, 2.0 * step_error + 0.02) << "member " << k;
+    EXPECT_NEAR(b.inundated_area, a.inundated_area, 0.1 * a.inundated_area) << "member " << k;
+  }
+}
+
+TEST(CudaEnsemble, BatchedRunsTwiceGiveTheSameForecast) {
+  // The batch's sums in arbitrary order touch only the reported per-member volumes, never the fields.
+  REQUIRE_GPU();
+  const auto terrain = summitCone();
+  const ForecastDriver base(terrain, coneScene(Backend::Cuda, 5, 0, true));
+  const EnsembleResult a = runEnsemble(base, 120), b = runEnsemble(base, 120);
+  ASSERT_TRUE(a.batched);
+  EXPECT_EQ(maxDiff(a.fields.inundation_probability, b.fields.inundation_probability), 0.0);
+  EXPECT_EQ(maxDiff(a.fields.arrival_p50, b.fields.arrival_p50), 0.0);
+  EXPECT_EQ(maxDiff(a.fields.thickness_p90, b.fields.thickness_p90), 0.0);
+}
