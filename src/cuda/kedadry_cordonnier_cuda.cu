@@ -166,7 +166,7 @@ __device__ void smoothedBedGradient(const DevTerrain& t, double x, double y, dou
   oy = axis(0, 1, gy);
 }
 
-// ------------------------------------------------------------------ ensemble tiles (cuda_batch.hpp) ----------
+// ------------------------------------------------------------------ ensemble tiles (core/solver_batch.hpp) ---
 /// Members of a batched ensemble lie side by side in x: member k's map is tile 0's shifted by k * stride [m].
 /// One member (stride 0) is the plain solver.
 struct Tiling {

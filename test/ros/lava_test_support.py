@@ -22,11 +22,17 @@ NODE = '/forecast_node'
 
 
 class Harness(object):
-    def __init__(self, name, sim_clock=True):
-        """sim_clock=False: no /clock (for launch files run on wall time)."""
+    def __init__(self, name, sim_clock=True, keep_forecasts=True):
+        """sim_clock=False: no /clock (for launch files run on wall time). keep_forecasts=False: of the forecasts,
+        keep only their count, the latest and the worst budget error (a long soak receives thousands of
+        forecasts of a few MB each: kept, they filled 24 GB in 3.7 simulated hours at 10x)."""
         rospy.init_node(name, anonymous=True)
         self.lock = threading.Lock()
+        self.keep_forecasts = keep_forecasts
         self.forecasts = []
+        self.forecast_count = 0
+        self.latest = None
+        self.worst_budget_error = 0.0
         self.terrain = None
         self.terrain_count = 0
         self.inundation = None
@@ -69,7 +75,11 @@ class Harness(object):
 
     def _on_forecast(self, m):
         with self.lock:
-            self.forecasts.append(m)
+            self.forecast_count += 1
+            self.latest = m
+            self.worst_budget_error = max(self.worst_budget_error, budget_error(m))
+            if self.keep_forecasts:
+                self.forecasts.append(m)
 
     def _on_terrain(self, m):
         with self.lock:
@@ -102,7 +112,7 @@ class Harness(object):
 
     def count(self):
         with self.lock:
-            return len(self.forecasts)
+            return self.forecast_count
 
     def forecast_after(self, n, pred=lambda f: True, timeout=120, what='a forecast'):
         """The first forecast with index >= n that satisfies pred."""
@@ -158,9 +168,10 @@ def budget_error(f):
 
 class NodeTest(unittest.TestCase):
     """Base of the rostests against forecast_node: one Harness for the class (named after the test module) and
-    the node's ~horizon."""
+    the node's ~horizon. KEEP_FORECASTS = False keeps only counts (Harness)."""
+    KEEP_FORECASTS = True
 
     @classmethod
     def setUpClass(cls):
-        cls.h = Harness('test_' + cls.__name__.lower())
+        cls.h = Harness('test_' + cls.__name__.lower(), keep_forecasts=cls.KEEP_FORECASTS)
         cls.horizon = rospy.get_param(NODE + '/horizon')

@@ -25,7 +25,7 @@ import rosgraph
 import rospy
 import rostest
 
-from lava_test_support import CRATER, NODE, SIM_T, NodeTest, budget_error
+from lava_test_support import CRATER, NODE, SIM_T, NodeTest
 
 
 def node_rss_mb():
@@ -39,6 +39,7 @@ def node_rss_mb():
 
 
 class Soak(NodeTest):
+    KEEP_FORECASTS = False  # thousands of forecasts over a long soak: only their count and worst budget
 
     def test_soak(self):
         h = self.h
@@ -96,9 +97,8 @@ class Soak(NodeTest):
                         h.terrain_pub.publish(p)
                     bad_sent += 1
             with h.lock:
-                for f in h.forecasts[n0:]:
-                    worst = max(worst, budget_error(f))
-                served = len(h.forecasts) - n0
+                worst = h.worst_budget_error  # from the node's first forecast on, the harness's set-up included
+                served = h.forecast_count - n0
             self.assertLess(worst, 1e-9, 'a forecast lost volume (relative budget error %g)' % worst)
             if h.sim_t >= next_row:
                 next_row += 600.0

@@ -104,7 +104,7 @@ struct EnsembleOptions {
   double dem_noise_amplitude = 0.0;    ///< one-sigma of the DEM noise [m]
   double dem_noise_correlation = 0.0;  ///< its correlation length [m] (Gaussian covariance); 0 = one DEM cell
   int threads = 0;                     ///< members run at once on threads; 0 = one per core (batched: all)
-  /// CUDA members step together, as one batch of tiles in one solver (cuda/cuda_batch.hpp); false: each member
+  /// CUDA members step together, as one batch of tiles in one solver (core/solver_batch.hpp); false: each member
   /// its own solver and stream, `threads` at once. Periodic terrains are never batched.
   bool batch = true;
   /// Where members run: Auto = the forecast's own backend; Cpu = CPU threads even beside a GPU forecast (faster for
