@@ -77,29 +77,26 @@ class Coordinator {
 
   void addParticles(int k, const std::vector<Vec2>& pos, const std::vector<double>& vol, double temperature) {
     std::lock_guard<std::mutex> lk(mu_);
-    Member& m = at(k);
     const std::size_t add = std::min(pos.size(), vol.size());
-    if (!started_) {
+    const double T = std::isnan(temperature) ? num_.thermal.eruption_temperature : temperature;
+    // As the device starts new particles: no thickness, speed or support yet.
+    auto append = [&](ParticleSet& to, double dx) {
       for (std::size_t i = 0; i < add; ++i) {
-        m.pending.push(pos[i].x, pos[i].y, vol[i]);
-        if (num_.thermal.enabled)
-          m.pending.T.push_back(std::isnan(temperature) ? num_.thermal.eruption_temperature : temperature);
+        to.push(pos[i].x + dx, pos[i].y, vol[i]);
+        if (num_.thermal.enabled) to.T.push_back(T);
       }
+    };
+    if (!started_) {
+      append(at(k).pending, 0.0);
       return;
     }
     std::vector<Vec2> shifted(pos.begin(), pos.begin() + add);
     for (Vec2& p : shifted) p.x += offset(k);
     big_->addParticles(shifted, std::vector<double>(vol.begin(), vol.begin() + add), temperature);
-    // The host copy gets the same particles (as the device starts them: no thickness, speed or support yet), so
-    // that a hundred members adding and then sampling between two rounds copy the device's set once, not 100 times.
-    const bool cache_valid = cache_generation_ == generation_;
-    for (std::size_t i = 0; i < add; ++i) {
-      totals_.resident[k] += vol[i];
-      if (!cache_valid) continue;
-      all_.push(shifted[i].x, shifted[i].y, vol[i]);
-      if (num_.thermal.enabled)
-        all_.T.push_back(std::isnan(temperature) ? num_.thermal.eruption_temperature : temperature);
-    }
+    // The host copy gets the same particles, so that a hundred members adding and then sampling between two
+    // rounds copy the device's set once, not 100 times.
+    if (cache_generation_ == generation_) append(all_, offset(k));
+    for (std::size_t i = 0; i < add; ++i) totals_.resident[k] += vol[i];
     totals_.count[k] += add;
   }
   void setParticles(int k, const ParticleSet& ps) {
