@@ -225,11 +225,11 @@ int main(int argc, char** argv) {
   }
 
   std::printf("\n| scene | N | backend | steps | ms/step | ms/step no graph | particle-steps/s | interactions/step | interactions/s |"
-              " sort | thickness | gradient | convolution | advection | compaction | note |\n");
-  std::printf("|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n");
+              " sort | thickness | gradient | surface | convolution | advection | compaction | note |\n");
+  std::printf("|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n");
   for (const Row& r : rows) {
     if (r.steps == 0) {
-      std::printf("| %s | %zu | %s | skipped | | | | | | | | | | | | %s |\n", r.scene.c_str(), r.n, r.backend.c_str(),
+      std::printf("| %s | %zu | %s | skipped | | | | | | | | | | | | | %s |\n", r.scene.c_str(), r.n, r.backend.c_str(),
                   r.note.c_str());
       continue;
     }
@@ -238,14 +238,15 @@ int main(int argc, char** argv) {
                 r.ms_per_step_launched > 0 ? std::to_string(r.ms_per_step_launched).substr(0, 6).c_str() : "",
                 r.psps, r.pairs_per_step,
                 r.pairs_per_step > 0 ? r.pairs_per_step / (r.ms_per_step * 1e-3) : 0.0);
-    for (int k = 0; k < 6; ++k) {
+    for (int k = 0; k < 7; ++k) {
       if (k < static_cast<int>(r.phase_ms.size())) std::printf(" %.3f |", r.phase_ms[k]);
       else std::printf(" |");
     }
     std::printf(" %s |\n", r.note.c_str());
   }
   std::printf("\nphase columns: GPU ms per step from cudaEvents in a separate profiled pass (sort = bbox + keys + "
-              "radix sort + gather + cell ranges; convolution includes the dt reduction and step control); "
+              "radix sort + gather + cell ranges; surface = the semi-implicit step's Jacobi sweeps and second gradient, "
+              "empty launches on explicit steps; convolution includes the dt reduction and step control); "
               "interactions = neighbour pairs within the kernel radius visited by the thickness, gradient and "
               "convolution loops (counted on the GPU; the CPU visits the same pairs).\n");
   return 0;

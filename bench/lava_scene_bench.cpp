@@ -3,7 +3,8 @@
 // lie from the CPU's. Reads the bundled ESRI ASCII copy of the DEM, so it needs neither GDAL nor ROS (the GPU
 // machine has neither). A benchmark: it prints what it measured and asserts nothing.
 //
-//   lava_scene_bench [--duration S] [--spacing M] [--max-kernel-ratio R] [--backends cuda,cpu] [--dem FILE.asc]
+//   lava_scene_bench [--duration S] [--spacing M] [--max-kernel-ratio R] [--implicit-gain G (1: explicit)]
+//                    [--backends cuda,cpu] [--dem FILE.asc]
 //                    [--ensemble N [--ensemble-threads K] [--ensemble-streams] [--ensemble-only]]
 // --ensemble N: after each backend's deterministic run, an ensemble of N members of the same scene (rate 20%,
 // viscosity 0.2 in log10, vent position 30 m, DEM noise 1 m over 90 m): its wall time and members per second.
@@ -39,7 +40,7 @@ struct Result {
 
 /// The default scene's vent and lava (config/scenes/st_helens.yaml), built in code: the YAML reader is in the
 /// GDAL-side I/O library.
-Scene defaultScene(double duration, double spacing, double kernel_ratio, Backend backend) {
+Scene defaultScene(double duration, double spacing, double kernel_ratio, double implicit_gain, Backend backend) {
   Scene s;
   s.lava.density = 2600.0;
   s.lava.viscosity = 1000.0;
@@ -48,6 +49,7 @@ Scene defaultScene(double duration, double spacing, double kernel_ratio, Backend
   s.solver.backend = backend;
   s.solver.particle_spacing = spacing;
   if (kernel_ratio > 0) s.solver.max_kernel_ratio = kernel_ratio;
+  if (implicit_gain > 0) s.solver.implicit_gain = implicit_gain;
   s.output.arrival_threshold = 0.1;
   return s;
 }
@@ -64,7 +66,7 @@ double maxAbsDiff(const Grid<float>& a, const Grid<float>& b) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  double duration = 21600.0, spacing = 0.0, kernel_ratio = 0.0;
+  double duration = 21600.0, spacing = 0.0, kernel_ratio = 0.0, implicit_gain = 0.0;
   int members = 0, ensemble_threads = 0;
   bool ensemble_only = false, batch = true;
   std::string backends = "cuda,cpu";
@@ -74,13 +76,14 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--spacing") && i + 1 < argc) spacing = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--max-kernel-ratio") && i + 1 < argc) kernel_ratio = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--backends") && i + 1 < argc) backends = argv[++i];
+    else if (!std::strcmp(argv[i], "--implicit-gain") && i + 1 < argc) implicit_gain = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--dem") && i + 1 < argc) dem = argv[++i];
     else if (!std::strcmp(argv[i], "--ensemble") && i + 1 < argc) members = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--ensemble-threads") && i + 1 < argc) ensemble_threads = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--ensemble-only")) ensemble_only = true;
     else if (!std::strcmp(argv[i], "--ensemble-streams")) batch = false;
     else {
-      std::fprintf(stderr, "usage: %s [--duration S] [--spacing M] [--max-kernel-ratio R] [--backends cuda,cpu] "
+      std::fprintf(stderr, "usage: %s [--duration S] [--spacing M] [--max-kernel-ratio R] [--implicit-gain G] [--backends cuda,cpu] "
                    "[--dem FILE.asc] [--ensemble N [--ensemble-threads K] [--ensemble-streams] [--ensemble-only]]\n",
                    argv[0]);
       return 2;
@@ -97,7 +100,7 @@ int main(int argc, char** argv) {
       std::printf("# cuda: skipped (%s)\n", why.c_str());
       continue;
     }
-    ForecastDriver d(terrain, defaultScene(duration, spacing, kernel_ratio, b));
+    ForecastDriver d(terrain, defaultScene(duration, spacing, kernel_ratio, implicit_gain, b));
     std::printf("# %s: spacing %.2f m, support %.2f m, Green support cap %.2f m, relaxation floor %.3g s\n",
                 d.solver().name(), d.summary().numerics.spacing, d.summary().numerics.support,
                 d.summary().numerics.max_green_radius, d.summary().numerics.relaxation_floor);
@@ -110,7 +113,7 @@ int main(int argc, char** argv) {
       results.push_back({d.solver().name(), d.summary(), d.fields()});
     }
     if (members > 0) {
-      Scene es = defaultScene(duration, spacing, kernel_ratio, b);
+      Scene es = defaultScene(duration, spacing, kernel_ratio, implicit_gain, b);
       es.ensemble.members = members;
       es.ensemble.threads = ensemble_threads;
       es.ensemble.batch = batch;

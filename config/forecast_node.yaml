@@ -42,5 +42,7 @@ solver:
   cfl: 0.25
   diffusion_number: 0.2
   relaxation_floor: -1.0 # shortest relaxation time of a particle-scale wave [s]; -1 = auto (horizon x 1e-5), 0 = off
+  implicit_gain: 40.0    # lava relaxing faster than this many floors steps semi-implicitly [-]; 1 = explicit
+  implicit_sweeps: 16    # Jacobi sweeps of the semi-implicit surface per step [-]
   max_particles: 2000000
   threads: 0             # CPU threads; 0 = all cores

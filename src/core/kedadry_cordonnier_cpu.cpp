@@ -58,6 +58,7 @@ void KedadryCordonnier2024Cpu::addParticles(const std::vector<Vec2>& pos, const 
 
 void KedadryCordonnier2024Cpu::setParticles(const ParticleSet& particles) {
   p_ = particles;
+  dt_prev_ = 0.0;
   p_.resize(p_.x.size());  // diagnostics missing from the caller's set start at zero
   if (!num_.thermal.enabled) p_.T.clear();
   else if (p_.T.size() != p_.x.size()) p_.T.resize(p_.x.size(), num_.thermal.eruption_temperature);
@@ -75,13 +76,15 @@ NeighborGrid::Periodicity KedadryCordonnier2024Cpu::periodicity() const {
   return per;
 }
 
-double KedadryCordonnier2024Cpu::computeFields() { return num_.thermal.enabled ? fields<true>() : fields<false>(); }
+double KedadryCordonnier2024Cpu::computeFields(double horizon) {
+  return num_.thermal.enabled ? fields<true>(horizon) : fields<false>(horizon);
+}
 
 template <bool kThermal>
-double KedadryCordonnier2024Cpu::fields() {
+double KedadryCordonnier2024Cpu::fields(double horizon) {
   const std::size_t n = p_.size();
   if (n == 0) return kInf;
-  area_.resize(n); rs_.resize(n); s_.resize(n); cgx_.resize(n); cgy_.resize(n); gsx_.resize(n); gsy_.resize(n); q0x_.resize(n); q0y_.resize(n); u0_.resize(n);
+  area_.resize(n); rs_.resize(n); s_.resize(n); cgx_.resize(n); cgy_.resize(n); gsx_.resize(n); gsy_.resize(n); q0x_.resize(n); q0y_.resize(n); u0_.resize(n); dif_.resize(n);
   if constexpr (kThermal) mob_.resize(n);
   grid_.build(p_.x.data(), p_.y.data(), n, num_.support, periodicity());
   const Terrain& terrain = *terrain_;
@@ -117,75 +120,17 @@ double KedadryCordonnier2024Cpu::fields() {
     RS[i] = std::clamp(next, num_.min_support, num_.max_support);
   }
 
-  // 2. Surface gradient, zero-order consistent (exactly zero where S_j == S_i) and corrected to be exact for
-  //    linear surfaces; where the neighbourhood is too sparse to fix a plane the terrain slope fills in.
-  const double c = num_.lava.mobility();
-#pragma omp parallel for schedule(static)
-  for (std::ptrdiff_t i = 0; i < static_cast<std::ptrdiff_t>(n); ++i) {
-    double m00 = 0, m01 = 0, m11 = 0, gx = 0, gy = 0, cx = 0, cy = 0;
-    const double si = s_[i], R = rs_[i];
-    grid_.forEach(X[i], Y[i], R, [&](std::uint32_t j, double dx, double dy, double r2) {
-      if (j == static_cast<std::uint32_t>(i)) return;
-      const double r = std::sqrt(r2);
-      const double w = area_[j] * wendland::derivOverR(r, R);
-      m00 -= w * dx * dx; m01 -= w * dx * dy; m11 -= w * dy * dy;
-      const double ds = (s_[j] - si) * w;
-      gx += ds * dx; gy += ds * dy;
-      // Concentration gradient for particle shifting; coincident pairs part along an index-derived direction.
-      if (r > 1e-9 * R) {
-        const double wc = area_[j] * spiky::derivOverR(r, R);
-        cx += wc * dx; cy += wc * dy;
-      } else {
-        const double ang = 2.399963229728653 * static_cast<double>(std::min<std::uint32_t>(i, j) + 1) +
-                           (j > static_cast<std::uint32_t>(i) ? 0.0 : 3.141592653589793);
-        const double wc = area_[j] * 9.549296585513721 / (R * R * R);
-        cx -= wc * std::cos(ang); cy -= wc * std::sin(ang);
-      }
-    });
-    cgx_[i] = cx;
-    cgy_[i] = cy;
-    const double tr = 0.5 * (m00 + m11);
-    const double det = m00 * m11 - m01 * m01;
-    const double lmin = tr - std::sqrt(std::max(0.0, tr * tr - det));
-    constexpr double tau = 0.5;  // smallest eigenvalue trusted (1 for a full, uniform neighbourhood)
-    double sx, sy;
-    if (lmin >= tau) {
-      sx = (m11 * gx - m01 * gy) / det;
-      sy = (m00 * gy - m01 * gx) / det;
-    } else {
-      // Prior for directions the neighbourhood cannot resolve: the bed slope averaged over the support (a
-      // point slope would pull particles onto the kinks of the bilinear DEM) plus the slope of the
-      // reconstructed lava thickness, sum_j V_j grad W_ij, which pushes away from piled-up lava.
-      Vec2 gh = smoothedBedGradient(terrain, X[i], Y[i], 0.5 * R);
-      grid_.forEach(X[i], Y[i], R, [&](std::uint32_t j, double dx, double dy, double r2) {
-        const double w = V[j] * wendland::derivOverR(std::sqrt(r2), R);
-        gh.x += w * dx;
-        gh.y += w * dy;
-      });
-      const double a = m00 + (tau - lmin), b = m01, d = m11 + (tau - lmin);
-      const double rx = gx - (m00 * gh.x + m01 * gh.y), ry = gy - (m01 * gh.x + m11 * gh.y);
-      const double dt = a * d - b * b;
-      sx = gh.x + (d * rx - b * ry) / dt;
-      sy = gh.y + (a * ry - b * rx) / dt;
-    }
-    gsx_[i] = sx;
-    gsy_[i] = sy;
-    const double h = H[i];
-    // Thermal: the mobility at the particle's temperature, times the Bingham plug factor (PHYSICS.md E4). With a
-    // constant law and no yield strength this is c times 1.0, so the result is bit-identical to the isothermal one.
-    double ci = c;
-    if constexpr (kThermal) {
-      const ThermalOptions& th = num_.thermal;
-      ci = rheology::binghamMobility(th.viscosity, th.yield, num_.lava.density * num_.lava.gravity, p_.T[i], h,
-                                     std::hypot(sx, sy));
-      mob_[i] = ci;
-    }
-    // 0-th order lubrication flux q0 = -D grad S and speed |ubar0| = D/h |grad S| (PHYSICS.md A), D = c h^3
-    // capped by the relaxation floor (docs/method.md, "Time step").
-    const double D = cappedDiffusivity(ci * h * h * h, R, num_.relaxation_floor);
-    q0x_[i] = -D * sx;
-    q0y_[i] = -D * sy;
-    u0_[i] = h > 0 ? D / h * std::hypot(sx, sy) : 0.0;
+  // 2. Surface gradient and flux; a step longer than the explicit diffusive limit takes them from the
+  //    backward-Euler surface instead (docs/method.md, "Semi-implicit surface step").
+  const DiffusiveLimits lim = gradients<kThermal>(s_.data(), true);
+  const double dt_diff = lim.explicit_step;
+  const bool implicit = num_.implicit_gain > 1;
+  const double dt_free = implicit ? lim.semiImplicitStep(dt_prev_) : dt_diff;
+  const double dt_solve = std::min(dt_free, horizon);
+  const bool solve = implicit && dt_solve > dt_diff;
+  if (solve) {
+    relaxSurface(dt_solve);
+    gradients<kThermal>(sstar_.data(), false);
   }
 
   // 3. Velocity. Green: the flux is the Shepard-normalised Green-kernel average of q0 (docs/method.md), with
@@ -193,11 +138,11 @@ double KedadryCordonnier2024Cpu::fields() {
   const bool green = num_.velocity == VelocityModel::Green;
   const double hmin = num_.min_thickness;
   const double sqa = std::sqrt(num_.alpha);
-  double dt_min = kInf;
-#pragma omp parallel for schedule(static) reduction(min : dt_min)
+  double dt_adv = kInf;
+#pragma omp parallel for schedule(static) reduction(min : dt_adv)
   for (std::ptrdiff_t i = 0; i < static_cast<std::ptrdiff_t>(n); ++i) {
     const double h = std::max(H[i], hmin);
-    double ux, uy, l_eff = 0.0;
+    double ux, uy;
     if (green) {
       const double k = sqa / h;
       double Rg = std::min(num_.kernel_extent / k, num_.max_green_radius);
@@ -226,22 +171,148 @@ double KedadryCordonnier2024Cpu::fields() {
         ux *= umax / u;
         uy *= umax / u;
       }
-      l_eff = std::min(1.0 / k, Rg / 3.0);
     } else {
       ux = q0x_[i] / h;
       uy = q0y_[i] / h;
     }
     p_.ux[i] = ux;
     p_.uy[i] = uy;
-    // Step limits: advection by a fraction of the local spacing, and the explicit diffusive limit of the SPH
-    // lubrication operator, widened where the Green kernel smooths short waves (docs/method.md, "Time step").
+    // Advection by a fraction of the local spacing.
     const double u = std::hypot(ux, uy);
-    const double dt_adv = u > 0 ? num_.cfl * std::sqrt(area_[i]) / u : kInf;
-    const double D = cappedDiffusivity((kThermal ? mob_[i] : c) * h * h * h, rs_[i], num_.relaxation_floor);
-    const double dt_diff = num_.diffusion_number * (rs_[i] * rs_[i] + 6.25 * l_eff * l_eff) / D;
-    dt_min = std::min(dt_min, std::min(dt_adv, dt_diff));
+    dt_adv = std::min(dt_adv, u > 0 ? num_.cfl * std::sqrt(area_[i]) / u : kInf);
   }
-  return dt_min;
+  if (implicit) dt_prev_ = std::min(dt_free, dt_adv);
+  return std::min(solve ? dt_solve : dt_diff, dt_adv);
+}
+
+template <bool kThermal>
+DiffusiveLimits KedadryCordonnier2024Cpu::gradients(const double* S, bool first) {
+  // Zero-order consistent (exactly zero where S_j == S_i) and corrected to be exact for linear surfaces; where
+  // the neighbourhood is too sparse to fix a plane the terrain slope fills in.
+  const std::size_t n = p_.size();
+  const Terrain& terrain = *terrain_;
+  const double* X = p_.x.data();
+  const double* Y = p_.y.data();
+  const double* V = p_.volume.data();
+  const double* H = p_.h.data();
+  const double c = num_.lava.mobility();
+  const double sqa = std::sqrt(num_.alpha);
+  const bool green = num_.velocity == VelocityModel::Green, series = num_.kernel == KernelKind::Series;
+  const double floor = num_.relaxation_floor, raised = num_.implicit_gain * floor;
+  double dt_explicit = kInf, dt_implicit = kInf;
+#pragma omp parallel for schedule(static) reduction(min : dt_explicit, dt_implicit)
+  for (std::ptrdiff_t i = 0; i < static_cast<std::ptrdiff_t>(n); ++i) {
+    double m00 = 0, m01 = 0, m11 = 0, gx = 0, gy = 0, cx = 0, cy = 0;
+    const double si = S[i], R = rs_[i];
+    grid_.forEach(X[i], Y[i], R, [&](std::uint32_t j, double dx, double dy, double r2) {
+      if (j == static_cast<std::uint32_t>(i)) return;
+      const double r = std::sqrt(r2);
+      const double w = area_[j] * wendland::derivOverR(r, R);
+      m00 -= w * dx * dx; m01 -= w * dx * dy; m11 -= w * dy * dy;
+      const double ds = (S[j] - si) * w;
+      gx += ds * dx; gy += ds * dy;
+      if (!first) return;
+      // Concentration gradient for particle shifting; coincident pairs part along an index-derived direction.
+      if (r > 1e-9 * R) {
+        const double wc = area_[j] * spiky::derivOverR(r, R);
+        cx += wc * dx; cy += wc * dy;
+      } else {
+        const double ang = 2.399963229728653 * static_cast<double>(std::min<std::uint32_t>(i, j) + 1) +
+                           (j > static_cast<std::uint32_t>(i) ? 0.0 : 3.141592653589793);
+        const double wc = area_[j] * 9.549296585513721 / (R * R * R);
+        cx -= wc * std::cos(ang); cy -= wc * std::sin(ang);
+      }
+    });
+    const double tr = 0.5 * (m00 + m11);
+    const double det = m00 * m11 - m01 * m01;
+    const double lmin = tr - std::sqrt(std::max(0.0, tr * tr - det));
+    constexpr double tau = 0.5;  // smallest eigenvalue trusted (1 for a full, uniform neighbourhood)
+    double sx, sy;
+    if (lmin >= tau) {
+      sx = (m11 * gx - m01 * gy) / det;
+      sy = (m00 * gy - m01 * gx) / det;
+    } else {
+      // Prior for directions the neighbourhood cannot resolve: the bed slope averaged over the support (a
+      // point slope would pull particles onto the kinks of the bilinear DEM) plus the slope of the
+      // reconstructed lava thickness, sum_j V_j grad W_ij, which pushes away from piled-up lava.
+      Vec2 gh = smoothedBedGradient(terrain, X[i], Y[i], 0.5 * R);
+      grid_.forEach(X[i], Y[i], R, [&](std::uint32_t j, double dx, double dy, double r2) {
+        const double w = V[j] * wendland::derivOverR(std::sqrt(r2), R);
+        gh.x += w * dx;
+        gh.y += w * dy;
+      });
+      const double a = m00 + (tau - lmin), b = m01, d = m11 + (tau - lmin);
+      const double rx = gx - (m00 * gh.x + m01 * gh.y), ry = gy - (m01 * gh.x + m11 * gh.y);
+      const double dt = a * d - b * b;
+      sx = gh.x + (d * rx - b * ry) / dt;
+      sy = gh.y + (a * ry - b * rx) / dt;
+    }
+    gsx_[i] = sx;
+    gsy_[i] = sy;
+    const double h = H[i];
+    if (first) {
+      cgx_[i] = cx;
+      cgy_[i] = cy;
+      // Thermal: the mobility at the particle's temperature, times the Bingham plug factor (PHYSICS.md E4). With
+      // a constant law and no yield strength this is c times 1.0, bit-identical to the isothermal one.
+      double ci = c;
+      if constexpr (kThermal) {
+        const ThermalOptions& th = num_.thermal;
+        ci = rheology::binghamMobility(th.viscosity, th.yield, num_.lava.density * num_.lava.gravity, p_.T[i], h,
+                                       std::hypot(sx, sy));
+        mob_[i] = ci;
+      }
+      // D = c h^3 capped by the relaxation floor (docs/method.md, "Time step"), held for the step: a
+      // semi-implicit step lags it, and the Bingham factor, at the explicit surface.
+      dif_[i] = cappedDiffusivity(ci * h * h * h, R, floor);
+      // The explicit limit of the SPH lubrication operator, widened where the Green kernel smooths short waves.
+      const double hk = std::max(h, num_.min_thickness);
+      const double l_eff = greenSmoothingLength(green, hk, sqa, num_.kernel_extent, num_.max_green_radius, series);
+      const double Dk = (kThermal ? mob_[i] : c) * hk * hk * hk;
+      dt_explicit = std::min(dt_explicit, diffusiveStep(num_.diffusion_number, R, l_eff, cappedDiffusivity(Dk, R, floor)));
+      dt_implicit = std::min(dt_implicit, diffusiveStep(num_.diffusion_number, R, l_eff, cappedDiffusivity(Dk, R, raised)));
+    }
+    // 0-th order lubrication flux q0 = -D grad S and speed |ubar0| = D/h |grad S| (PHYSICS.md A).
+    const double D = dif_[i];
+    q0x_[i] = -D * sx;
+    q0y_[i] = -D * sy;
+    u0_[i] = h > 0 ? D / h * std::hypot(sx, sy) : 0.0;
+  }
+  DiffusiveLimits lim;
+  lim.explicit_step = dt_explicit;
+  lim.implicit_step = dt_implicit;
+  return lim;
+}
+
+void KedadryCordonnier2024Cpu::relaxSurface(double dt) {
+  // Jacobi on (1 + dt sum_j a_ij) d_i = dt sum_j a_ij (S_j + d_j - S_i), d = S* - S, from d = 0. The matrix is
+  // diagonally dominant, so every sweep contracts; the stiff short waves, which limit the explicit step, are
+  // the ones the first sweeps settle.
+  const std::size_t n = p_.size();
+  const double* X = p_.x.data();
+  const double* Y = p_.y.data();
+  da_.assign(n, 0.0);
+  db_.resize(n);
+  sstar_.resize(n);
+  for (int sweep = 0; sweep < num_.implicit_sweeps; ++sweep) {
+    const double* d_in = da_.data();
+    double* d_out = db_.data();
+#pragma omp parallel for schedule(static)
+    for (std::ptrdiff_t i = 0; i < static_cast<std::ptrdiff_t>(n); ++i) {
+      const double si = s_[i], Ri = rs_[i], Di = dif_[i];
+      double diag = 0.0, sum = 0.0;
+      grid_.forEach(X[i], Y[i], Ri, [&](std::uint32_t j, double, double, double r2) {
+        const double Rm = std::min(Ri, rs_[j]);
+        if (j == static_cast<std::uint32_t>(i) || r2 >= Rm * Rm) return;
+        const double a = surfaceCoupling(area_[j], Di, dif_[j], wendland::derivOverR(std::sqrt(r2), Rm));
+        diag += a;
+        sum += a * (s_[j] + d_in[j] - si);
+      });
+      d_out[i] = dt * sum / (1.0 + dt * diag);
+    }
+    da_.swap(db_);
+  }
+  for (std::size_t i = 0; i < n; ++i) sstar_[i] = s_[i] + da_[i];
 }
 
 void KedadryCordonnier2024Cpu::removeOutflow() {
@@ -266,7 +337,7 @@ StepStats KedadryCordonnier2024Cpu::advance(double t_target) {
   removeOutflow();
   while (t_ < t_target) {
     const double remaining = t_target - t_;
-    const double dt_stable = computeFields();
+    const double dt_stable = computeFields(remaining);
     if (!(dt_stable > 0)) throw std::runtime_error("solver: non-positive or NaN time step at t = " + std::to_string(t_));
     // Take the remainder in one go when it is within 1% of a stable step, so no sliver steps are left.
     const double dt = remaining <= 1.01 * dt_stable ? remaining : dt_stable;

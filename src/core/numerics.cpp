@@ -31,6 +31,8 @@ Numerics deriveNumerics(const Scene& scene, const Terrain& terrain) {
   n.diffusion_number = o.diffusion_number;
   n.min_thickness = o.min_thickness;
   n.shifting = o.shifting;
+  n.implicit_gain = o.implicit_gain;
+  n.implicit_sweeps = o.implicit_sweeps;
   n.max_particles = o.max_particles;
   n.threads = o.threads;
 

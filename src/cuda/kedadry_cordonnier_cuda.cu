@@ -251,6 +251,7 @@ struct NumParams {
   double support, eta, min_support, max_support, quadrature;
   double mobility, sqa, kernel_extent, max_green_radius, hmin;
   double cfl, diffusion_number, shifting, relaxation_floor;
+  double implicit_gain;  // 1: explicit
   KernelKind kernel;
   int green;
   Tiling tiles;
@@ -263,6 +264,9 @@ struct NumParams {
   rheology::CoolingModel cooling;
 };
 
+/// Slots of the reduced step limits in Impl::d_dtmin.
+constexpr int kAdvectionLimit = 0, kExplicitLimit = 1, kImplicitLimit = 2;
+
 struct StepState {
   double t, t_target, dt;
   double dt_min, dt_max;
@@ -271,6 +275,11 @@ struct StepState {
   int active;  // this step moves particles
   int error;   // non-positive or NaN step
   double error_t;
+  // Semi-implicit surface (the CPU's dt_prev_ and the locals of its fields()).
+  double dt_prev;   // last stable step before output times clipped it [s]; 0: none yet
+  double dt_free;   // this step's semi-implicit limit before output times [s]
+  double dt_solve;  // the step the surface is relaxed for [s]
+  int solve;        // this step relaxes the surface
 };
 
 struct Arrays {  // the persistent particle state, one buffer set
@@ -281,6 +290,7 @@ struct Arrays {  // the persistent particle state, one buffer set
 
 struct Scratch {  // per-step fields
   double *rsu, *area, *s, *cgx, *cgy, *gsx, *gsy, *q0x, *q0y, *dtp;
+  double *dif, *dti;  // capped diffusivity D_i [m2/s]; the particle's semi-implicit diffusive limit [s]
   float4* conv;  // what the Green convolution reads of each neighbour, in one 16-byte load: area, q0x, q0y, u0
   double* mob;   // thermal only: c(T) times the plug factor [1/(m s)]
 };
@@ -436,19 +446,27 @@ __global__ void thicknessDevice(std::size_t n, Arrays p, Scratch f, const GridPa
 }
 
 /// 2. Corrected surface gradient (with the CPU's fallback), concentration gradient, 0-th order flux and speed.
+/// The second pass of a semi-implicit step (`dS` = S* - S, not null) reads the relaxed surface S + dS and the
+/// first pass's diffusivity, and leaves the concentration gradient and the mobility as they are.
 template <bool kThermal>
 __global__ void gradientDevice(std::size_t n, Arrays p, Scratch f, const GridParams* gp,
                                const unsigned* __restrict__ cstart, const unsigned* __restrict__ cend,
-                               DevTerrain terrain, NumParams np, const StepState* st, unsigned long long* pairs) {
+                               DevTerrain terrain, NumParams np, const StepState* st, const double* __restrict__ dS,
+                               unsigned long long* pairs) {
   const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
-  if (i >= n || finished(st) || !p.alive[i]) return;
+  const bool first = dS == nullptr;
+  if (i >= n || finished(st) || (!first && !st->solve)) return;
+  if (!p.alive[i]) {
+    if (first) f.dtp[i] = f.dti[i] = CUDART_INF;
+    return;
+  }
   const GridParams g = *gp;
   const double xi = p.x[i], yi = p.y[i];
   const double* __restrict__ A = f.area;
   const double* __restrict__ S = f.s;
   const unsigned ui = static_cast<unsigned>(i);
   double m00 = 0, m01 = 0, m11 = 0, gx = 0, gy = 0, cx = 0, cy = 0;
-  const double si = S[i], R = f.rsu[i];
+  const double si = first ? S[i] : S[i] + dS[i], R = f.rsu[i];
   unsigned long long visited = 0;
   forEachNeighbour(g, cstart, cend, p.x, p.y, xi, yi, R, [&](unsigned j, double dx, double dy, double r2) {
     ++visited;
@@ -456,8 +474,9 @@ __global__ void gradientDevice(std::size_t n, Arrays p, Scratch f, const GridPar
     const double r = sqrt(r2);
     const double w = A[j] * wendland::derivOverR(r, R);
     m00 -= w * dx * dx; m01 -= w * dx * dy; m11 -= w * dy * dy;
-    const double ds = (S[j] - si) * w;
+    const double ds = ((first ? S[j] : S[j] + dS[j]) - si) * w;
     gx += ds * dx; gy += ds * dy;
+    if (!first) return;
     if (r > 1e-9 * R) {
       const double wc = A[j] * spiky::derivOverR(r, R);
       cx += wc * dx; cy += wc * dy;
@@ -468,8 +487,6 @@ __global__ void gradientDevice(std::size_t n, Arrays p, Scratch f, const GridPar
       cx -= wc * cos(ang); cy -= wc * sin(ang);
     }
   });
-  f.cgx[i] = cx;
-  f.cgy[i] = cy;
   const double tr = 0.5 * (m00 + m11);
   const double det = m00 * m11 - m01 * m01;
   const double lmin = tr - sqrt(dmax(0.0, tr * tr - det));
@@ -496,16 +513,71 @@ __global__ void gradientDevice(std::size_t n, Arrays p, Scratch f, const GridPar
   f.gsx[i] = sx;
   f.gsy[i] = sy;
   const double h = p.h[i];
-  double ci = np.mobility;
-  if constexpr (kThermal) ci = rheology::binghamMobility(np.viscosity, np.yield, np.rho_g, p.T[i], h, hypot(sx, sy));
-  ci *= mobilityFactor(np, xi);  // exactly 1 outside batched ensembles
-  if constexpr (kThermal) f.mob[i] = ci;
-  const double D = cappedDiffusivity(ci * h * h * h, R, np.relaxation_floor);
+  if (first) {
+    f.cgx[i] = cx;
+    f.cgy[i] = cy;
+    double ci = np.mobility;
+    if constexpr (kThermal) ci = rheology::binghamMobility(np.viscosity, np.yield, np.rho_g, p.T[i], h, hypot(sx, sy));
+    ci *= mobilityFactor(np, xi);  // exactly 1 outside batched ensembles
+    if constexpr (kThermal) f.mob[i] = ci;
+    f.dif[i] = cappedDiffusivity(ci * h * h * h, R, np.relaxation_floor);
+    // The diffusive limits, explicit and with the floor raised (the CPU's gradients()).
+    const double hk = dmax(h, np.hmin);
+    const double l_eff = greenSmoothingLength(np.green, hk, np.sqa, np.kernel_extent, np.max_green_radius,
+                                              np.kernel == KernelKind::Series);
+    const double Dk = ci * hk * hk * hk;
+    f.dtp[i] = diffusiveStep(np.diffusion_number, R, l_eff, cappedDiffusivity(Dk, R, np.relaxation_floor));
+    f.dti[i] = diffusiveStep(np.diffusion_number, R, l_eff,
+                             cappedDiffusivity(Dk, R, np.implicit_gain * np.relaxation_floor));
+  }
+  const double D = f.dif[i];
   const double u0 = h > 0 ? D / h * hypot(sx, sy) : 0.0;
   f.q0x[i] = -D * sx;
   f.q0y[i] = -D * sy;
   f.conv[i] = make_float4(static_cast<float>(A[i]), static_cast<float>(-D * sx), static_cast<float>(-D * sy),
                           static_cast<float>(u0));
+  addPairs(pairs, visited);
+}
+
+/// The step controller's semi-implicit part, on one thread, from the reduced explicit and raised-floor limits
+/// (the CPU's fields()): the step the surface is relaxed for, and whether it is relaxed at all.
+__global__ void implicitControlDevice(const double* dt_explicit_p, const double* dt_implicit_p, NumParams np,
+                                      StepState* st) {
+  if (finished(st)) return;
+  DiffusiveLimits lim;
+  lim.explicit_step = *dt_explicit_p;
+  lim.implicit_step = *dt_implicit_p;
+  const bool implicit = np.implicit_gain > 1;
+  st->dt_free = implicit ? lim.semiImplicitStep(st->dt_prev) : lim.explicit_step;
+  st->dt_solve = dmin(st->dt_free, st->t_target - st->t);
+  st->solve = implicit && st->dt_solve > lim.explicit_step;
+}
+
+/// One Jacobi sweep of the backward-Euler surface (the CPU's relaxSurface): d_out = S* - S from d_in (null: 0).
+__global__ void relaxDevice(std::size_t n, Arrays p, Scratch f, const GridParams* gp,
+                            const unsigned* __restrict__ cstart, const unsigned* __restrict__ cend,
+                            const StepState* st, const double* __restrict__ d_in, double* __restrict__ d_out,
+                            unsigned long long* pairs) {
+  const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
+  if (i >= n || finished(st) || !st->solve || !p.alive[i]) return;
+  const GridParams g = *gp;
+  const double* __restrict__ A = f.area;
+  const double* __restrict__ S = f.s;
+  const double* __restrict__ D = f.dif;
+  const double* __restrict__ RS = f.rsu;
+  const unsigned ui = static_cast<unsigned>(i);
+  const double si = S[i], Ri = RS[i], Di = D[i], dt = st->dt_solve;
+  double diag = 0.0, sum = 0.0;
+  unsigned long long visited = 0;
+  forEachNeighbour(g, cstart, cend, p.x, p.y, p.x[i], p.y[i], Ri, [&](unsigned j, double, double, double r2) {
+    ++visited;
+    const double Rm = dmin(Ri, RS[j]);
+    if (j == ui || r2 >= Rm * Rm) return;
+    const double a = surfaceCoupling(A[j], Di, D[j], wendland::derivOverR(sqrt(r2), Rm));
+    diag += a;
+    sum += a * (S[j] + (d_in ? d_in[j] : 0.0) - si);
+  });
+  d_out[i] = dt * sum / (1.0 + dt * diag);
   addPairs(pairs, visited);
 }
 
@@ -539,7 +611,7 @@ __global__ void LAVA_VELOCITY_BOUNDS velocityDevice(std::size_t n, Arrays p, Scr
   const double* __restrict__ QY = f.q0y;
   const float4* __restrict__ C = f.conv;
   const double h = dmax(p.h[i], np.hmin);
-  double ux, uy, l_eff = 0.0;
+  double ux, uy;
   unsigned long long visited = 0;
   if (np.green) {
     const double k = np.sqa / h;
@@ -576,7 +648,6 @@ __global__ void LAVA_VELOCITY_BOUNDS velocityDevice(std::size_t n, Arrays p, Scr
       ux *= umax / u;
       uy *= umax / u;
     }
-    l_eff = dmin(1.0 / k, Rg / 3.0);
   } else {
     ux = QX[i] / h;
     uy = QY[i] / h;
@@ -584,20 +655,17 @@ __global__ void LAVA_VELOCITY_BOUNDS velocityDevice(std::size_t n, Arrays p, Scr
   p.ux[i] = ux;
   p.uy[i] = uy;
   const double u = hypot(ux, uy);
-  const double dt_adv = u > 0 ? np.cfl * sqrt(A[i]) / u : CUDART_INF;
-  const double rs = f.rsu[i];
-  const double c = kThermal ? f.mob[i] : np.mobility * mobilityFactor(np, p.x[i]);
-  const double D = cappedDiffusivity(c * h * h * h, rs, np.relaxation_floor);
-  const double dt_diff = np.diffusion_number * (rs * rs + 6.25 * l_eff * l_eff) / D;
-  f.dtp[i] = dmin(dt_adv, dt_diff);
+  f.dtp[i] = u > 0 ? np.cfl * sqrt(A[i]) / u : CUDART_INF;  // advection; the diffusive limits came before
   addPairs(pairs, visited);
 }
 
 /// The CPU's step logic, on one thread: dt from the reduced stable step, time, statistics, error flag.
-__global__ void stepControlDevice(const double* dt_stable_p, StepState* st) {
+__global__ void stepControlDevice(const double* dt_min_p, NumParams np, StepState* st) {
   st->active = 0;
   if (st->error || !(st->t < st->t_target)) return;
-  const double dt_stable = *dt_stable_p;
+  const double dt_adv = dt_min_p[kAdvectionLimit], dt_explicit = dt_min_p[kExplicitLimit];
+  const double dt_stable = dmin(st->solve ? st->dt_solve : dt_explicit, dt_adv);
+  if (np.implicit_gain > 1) st->dt_prev = dmin(st->dt_free, dt_adv);
   if (!(dt_stable > 0)) {
     st->error = 1;
     st->error_t = st->t;
@@ -731,11 +799,12 @@ struct KedadryCordonnier2024Cuda::Impl {
 
   ParticleBuffers d_p, d_alt;  // current state and the gather / compaction target
   DBuf<double> d_rsu, d_area, d_s, d_cgx, d_cgy, d_gsx, d_gsy, d_q0x, d_q0y, d_dtp, d_mob;
+  DBuf<double> d_dif, d_dti, d_relax[2];  // semi-implicit surface: D_i, raised-floor limit, Jacobi iterates
   DBuf<float4> d_conv;
   DBuf<unsigned> d_key, d_key_sorted, d_iota, d_order, d_cstart, d_cend;
   DBuf<unsigned char> d_temp;
   DBuf<double> d_bbox;        // xmin xmax ymin ymax
-  DBuf<double> d_dtmin;       // reduced stable step
+  DBuf<double> d_dtmin;       // reduced step limits: kAdvectionLimit, kExplicitLimit, kImplicitLimit
   DBuf<double> d_sum;         // resident volume
   DBuf<GridParams> d_grid;
   DBuf<StepState> d_state;
@@ -750,6 +819,7 @@ struct KedadryCordonnier2024Cuda::Impl {
   double t = 0.0;
   double h_outflow = 0.0;      // mirror of d_state->outflow outside advance
   double dt_last = 0.0;        // last step taken, to size the next batch
+  double dt_prev = 0.0;        // mirror of d_state->dt_prev outside advance (the semi-implicit step's growth)
   unsigned cap_cells = 0;
   std::size_t iota_n = 0;
 
@@ -772,7 +842,7 @@ struct KedadryCordonnier2024Cuda::Impl {
   Impl() {
     LAVA_CUDA_CHECK(cudaStreamCreateWithFlags(&stream, cudaStreamNonBlocking));
     d_bbox.reserve(4, stream);
-    d_dtmin.reserve(1, stream);
+    d_dtmin.reserve(3, stream);
     d_sum.reserve(1, stream);
     d_grid.reserve(1, stream);
     d_state.reserve(1, stream);
@@ -822,6 +892,7 @@ struct KedadryCordonnier2024Cuda::Impl {
     np.cfl = nm.cfl;
     np.diffusion_number = nm.diffusion_number;
     np.relaxation_floor = nm.relaxation_floor;
+    np.implicit_gain = nm.implicit_gain;
     np.shifting = nm.shifting;
     np.kernel = nm.kernel;
     np.green = nm.velocity == VelocityModel::Green ? 1 : 0;
@@ -869,8 +940,10 @@ struct KedadryCordonnier2024Cuda::Impl {
   }
 
   void reserveScratch(std::size_t m) {
-    for (DBuf<double>* b : {&d_rsu, &d_area, &d_s, &d_cgx, &d_cgy, &d_gsx, &d_gsy, &d_q0x, &d_q0y, &d_dtp})
+    for (DBuf<double>* b : {&d_rsu, &d_area, &d_s, &d_cgx, &d_cgy, &d_gsx, &d_gsy, &d_q0x, &d_q0y, &d_dtp, &d_dif, &d_dti})
       b->reserve(m, stream);
+    if (num.implicit_gain > 1)
+      for (DBuf<double>& b : d_relax) b.reserve(m, stream);
     if (thermal()) d_mob.reserve(m, stream);
     d_conv.reserve(m, stream);
     d_key.reserve(m, stream);
@@ -959,12 +1032,19 @@ struct KedadryCordonnier2024Cuda::Impl {
   }
 
   Scratch scratch() {
-    return {d_rsu.p, d_area.p, d_s.p, d_cgx.p, d_cgy.p, d_gsx.p, d_gsy.p, d_q0x.p, d_q0y.p, d_dtp.p, d_conv.p, d_mob.p};
+    return {d_rsu.p, d_area.p, d_s.p, d_cgx.p, d_cgy.p, d_gsx.p, d_gsy.p, d_q0x.p, d_q0y.p, d_dtp.p,
+            d_dif.p, d_dti.p, d_conv.p, d_mob.p};
   }
 
-  /// Sort + thickness + gradient + convolution + min-reduction of the stable step into d_dtmin.
+  void reduceMin(const double* in, int slot) {
+    std::size_t bytes = d_temp.cap;
+    LAVA_CUDA_CHECK(cub::DeviceReduce::Min(d_temp.p, bytes, in, d_dtmin.p + slot, static_cast<int>(n), stream));
+  }
+
+  /// Sort + thickness + gradient (+ the relaxed surface's, on semi-implicit steps) + convolution, with the step
+  /// limits reduced into d_dtmin and the semi-implicit decision in `st`.
   template <bool kThermal>
-  void fields(const StepState* st) {
+  void fields(StepState* st) {
     mark(kSort);
     sortStep<kThermal>();
     mark(kThickness);
@@ -974,21 +1054,38 @@ struct KedadryCordonnier2024Cuda::Impl {
     LAVA_CUDA_LAUNCH_CHECK();
     mark(kGradient);
     gradientDevice<kThermal><<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.arrays(), f, d_grid.p, d_cstart.p,
-                                                                  d_cend.p, dterrain, np, st, pairsPtr());
+                                                                  d_cend.p, dterrain, np, st, nullptr, pairsPtr());
     LAVA_CUDA_LAUNCH_CHECK();
+    reduceMin(d_dtp.p, kExplicitLimit);
+    reduceMin(d_dti.p, kImplicitLimit);
+    mark(kSurface);
+    implicitControlDevice<<<1, 1, 0, stream>>>(d_dtmin.p + kExplicitLimit, d_dtmin.p + kImplicitLimit, np, st);
+    LAVA_CUDA_LAUNCH_CHECK();
+    if (num.implicit_gain > 1) {  // every launch returns at once on a step that does not relax the surface
+      const double* in = nullptr;
+      for (int k = 0; k < num.implicit_sweeps; ++k) {
+        double* out = d_relax[k % 2].p;
+        relaxDevice<<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.arrays(), f, d_grid.p, d_cstart.p, d_cend.p, st, in,
+                                                         out, pairsPtr());
+        LAVA_CUDA_LAUNCH_CHECK();
+        in = out;
+      }
+      gradientDevice<kThermal><<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.arrays(), f, d_grid.p, d_cstart.p,
+                                                                    d_cend.p, dterrain, np, st, in, pairsPtr());
+      LAVA_CUDA_LAUNCH_CHECK();
+    }
     mark(kConvolution);
     velocityDevice<kThermal><<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.arrays(), f, d_grid.p, d_cstart.p,
                                                                   d_cend.p, np, st, pairsPtr());
     LAVA_CUDA_LAUNCH_CHECK();
-    std::size_t bytes = d_temp.cap;
-    LAVA_CUDA_CHECK(cub::DeviceReduce::Min(d_temp.p, bytes, d_dtp.p, d_dtmin.p, static_cast<int>(n), stream));
+    reduceMin(d_dtp.p, kAdvectionLimit);
   }
 
   /// One step of the device state machine: fields, dt on the device, advection. No host synchronisation.
   template <bool kThermal>
   void step() {
     fields<kThermal>(d_state.p);
-    stepControlDevice<<<1, 1, 0, stream>>>(d_dtmin.p, d_state.p);
+    stepControlDevice<<<1, 1, 0, stream>>>(d_dtmin.p, np, d_state.p);
     LAVA_CUDA_LAUNCH_CHECK();
     mark(kAdvection);
     advectDevice<kThermal><<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.arrays(), scratch(), dterrain, np, d_state.p);
@@ -1004,7 +1101,8 @@ struct KedadryCordonnier2024Cuda::Impl {
   /// a few hundred particles).
   void ensureGraph() {
     const std::vector<const void*> key = {reinterpret_cast<const void*>(n), d_p.x.p, d_alt.x.p, d_p.T.p, d_alt.T.p, d_lx.p,
-                                          d_temp.p, d_cstart.p, d_rsu.p, d_conv.p, d_mob.p, d_key.p, d_z.p,
+                                          d_temp.p, d_cstart.p, d_rsu.p, d_conv.p, d_mob.p, d_key.p, d_z.p, d_dif.p,
+                                          d_relax[0].p, d_relax[1].p,
                                           reinterpret_cast<const void*>(static_cast<std::size_t>(terrain_generation)),
                                           reinterpret_cast<const void*>(static_cast<std::size_t>(numerics_generation))};
     if (graph && key == graph_key) return;
@@ -1183,6 +1281,7 @@ void KedadryCordonnier2024Cuda::setParticles(const ParticleSet& ps) {
   if (d.thermal()) put(d.d_p.T.p, ps.T, num_.thermal.eruption_temperature);
   d.fill(d.d_p.alive.p, 1, m);
   d.n = m;
+  d.dt_prev = 0.0;
 }
 
 ParticleSet KedadryCordonnier2024Cuda::particles() const {
@@ -1225,12 +1324,20 @@ double KedadryCordonnier2024Cuda::computeFields() {
   Impl& d = *d_;
   if (d.n == 0) return kInf;
   d.reserveScratch(d.n);
-  d.thermal() ? d.fields<true>(nullptr) : d.fields<false>(nullptr);
+  StepState s{};  // no target: the fields of a step of any length, as the CPU's computeFields()
+  s.t = d.t;
+  s.t_target = kInf;
+  s.outflow = d.h_outflow;
+  s.dt_prev = d.dt_prev;
+  d.putState(s);
+  d.thermal() ? d.fields<true>(d.d_state.p) : d.fields<false>(d.d_state.p);
   d.mark(kAdvection);
   d.collect(kSort, kAdvection);
-  double dt = 0.0;
-  d.toHost(&dt, d.d_dtmin.p, 1);
-  return dt;
+  double lim[3];
+  d.toHost(lim, d.d_dtmin.p, 3);
+  s = d.hostState();
+  if (d.num.implicit_gain > 1) d.dt_prev = std::min(s.dt_free, lim[kAdvectionLimit]);
+  return std::min(s.solve ? s.dt_solve : lim[kExplicitLimit], lim[kAdvectionLimit]);
 }
 
 StepStats KedadryCordonnier2024Cuda::advance(double t_target) {
@@ -1254,6 +1361,7 @@ StepStats KedadryCordonnier2024Cuda::advance(double t_target) {
   s.dt_min = kInf;
   s.dt_max = 0.0;
   s.outflow = d.h_outflow;
+  s.dt_prev = d.dt_prev;
   d.putState(s);
   std::size_t batch = 4;
   if (d.dt_last > 0) batch = static_cast<std::size_t>(std::ceil((t_target - d.t) / d.dt_last * 1.05)) + 1;
@@ -1268,6 +1376,7 @@ StepStats KedadryCordonnier2024Cuda::advance(double t_target) {
     s = d.hostState();
     d.t = s.t;
     d.h_outflow = s.outflow;
+    d.dt_prev = s.dt_prev;
     if (s.error) throw std::runtime_error("solver: non-positive or NaN time step at t = " + std::to_string(s.error_t));
     if (!(s.t < t_target)) break;
     if (d.n == 0) {  // everything left the map: the remainder in one step, as the CPU
@@ -1390,7 +1499,7 @@ void KedadryCordonnier2024Cuda::dropMember(int member) {
 }
 
 const char* KedadryCordonnier2024Cuda::phaseName(int phase) {
-  static const char* names[] = {"sort", "thickness", "gradient", "convolution", "advection", "compaction"};
+  static const char* names[] = {"sort", "thickness", "gradient", "surface", "convolution", "advection", "compaction"};
   return phase >= 0 && phase < kPhaseCount ? names[phase] : "?";
 }
 

@@ -276,7 +276,8 @@ class SceneParser {
     const Children c = children(n, "solver",
                                 {"backend", "velocity", "kernel", "alpha", "particle_spacing", "reference_thickness",
                                  "smoothing_ratio", "kernel_tail", "max_kernel_ratio", "cfl", "diffusion_number",
-                                 "min_thickness", "shifting", "relaxation_floor", "max_particles", "threads"});
+                                 "min_thickness", "shifting", "relaxation_floor", "implicit_gain", "implicit_sweeps",
+                                 "max_particles", "threads"});
     if (const YAML::Node* v = find(c, "backend")) o.backend = backend(*v, "solver.backend");
     if (const YAML::Node* v = find(c, "velocity"))
       o.velocity = choice<VelocityModel>(*v, "solver.velocity",
@@ -291,7 +292,10 @@ class SceneParser {
            {"cfl", &SolverOptions::cfl},
            {"diffusion_number", &SolverOptions::diffusion_number},
            {"min_thickness", &SolverOptions::min_thickness},
-           {"shifting", &SolverOptions::shifting}});
+           {"shifting", &SolverOptions::shifting},
+           {"implicit_gain", &SolverOptions::implicit_gain},});
+    if (const YAML::Node* v = find(c, "implicit_sweeps"))
+      o.implicit_sweeps = static_cast<int>(integer(*v, "solver.implicit_sweeps", 1, 200));
     if (const YAML::Node* v = find(c, "relaxation_floor")) {
       o.relaxation_floor = v->IsScalar() && v->Scalar() == "auto" ? -1.0 : number(*v, "solver.relaxation_floor");
     }

@@ -1,5 +1,5 @@
 // The relaxation floor (docs/method.md, "Time step"): it caps the diffusivity of thick lava only, so thin flows
-// are untouched to the bit, and a deep pond still levels to the same lake at rest, in far fewer steps.
+// (and the semi-implicit step) are untouched to the bit, and a deep pond still levels to the same lake at rest, in far fewer steps.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -9,39 +9,30 @@
 using namespace lava;
 using namespace lava::testing_worlds;
 
-namespace {
-
-/// Mean and standard deviation of the lava surface bed + h over the particles [m].
-std::pair<double, double> surfaceStats(const Solver& s, const Terrain& t) {
-  const ParticleSet p = s.particles();
-  double m = 0, m2 = 0;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    const double z = t.height(p.x[i], p.y[i]) + p.h[i];
-    m += z;
-    m2 += z * z;
-  }
-  m /= p.size();
-  return {m, std::sqrt(std::max(0.0, m2 / p.size() - m * m))};
-}
-
-}  // namespace
-
 TEST(RelaxationFloor, ThinFlowIsUntouched) {
-  // A 1 m sheet on a 10% incline: R^2 / (c h^3) is about 0.7 s, far above a 1e-2 s floor.
+  // A 1 m sheet on a 10% incline: R^2 / (c h^3) is about 0.7 s, far above a 1e-2 s floor, and above 40 such
+  // floors, so the semi-implicit step (docs/method.md) leaves it explicit as well.
   auto t = makeTerrain(80, 40, 1.0, 0.0, 0.0, [](double x, double) { return 0.1 * x; });
   Numerics off = makeNumerics(1.0, 1.0), on = off;
   off.relaxation_floor = 0.0;
   on.relaxation_floor = 1e-2;
-  KedadryCordonnier2024Cpu a(off, t), b(on, t);
-  fillLattice(a, 40, 60, 10, 30, 1.0, 1.0);
-  fillLattice(b, 40, 60, 10, 30, 1.0, 1.0);
-  const StepStats sa = a.advance(5.0), sb = b.advance(5.0);
+  on.implicit_gain = 1.0;
+  Numerics semi = on;
+  semi.implicit_gain = 40.0;
+  KedadryCordonnier2024Cpu a(off, t), b(on, t), c(semi, t);
+  for (Solver* s : {static_cast<Solver*>(&a), static_cast<Solver*>(&b), static_cast<Solver*>(&c)})
+    fillLattice(*s, 40, 60, 10, 30, 1.0, 1.0);
+  const StepStats sa = a.advance(5.0), sb = b.advance(5.0), sc = c.advance(5.0);
   EXPECT_EQ(sa.steps, sb.steps);
-  const ParticleSet pa = a.particles(), pb = b.particles();
+  EXPECT_EQ(sa.steps, sc.steps);
+  const ParticleSet pa = a.particles(), pb = b.particles(), pc = c.particles();
   ASSERT_EQ(pa.size(), pb.size());
+  ASSERT_EQ(pa.size(), pc.size());
   for (std::size_t i = 0; i < pa.size(); ++i) {
     ASSERT_EQ(pa.x[i], pb.x[i]) << "particle " << i;
     ASSERT_EQ(pa.y[i], pb.y[i]) << "particle " << i;
+    ASSERT_EQ(pa.x[i], pc.x[i]) << "particle " << i;
+    ASSERT_EQ(pa.y[i], pc.y[i]) << "particle " << i;
   }
 }
 
@@ -53,6 +44,7 @@ TEST(RelaxationFloor, DeepPondLevelsToTheSameLakeInFewerSteps) {
   Numerics off = makeNumerics(1.0, 6.0, VelocityModel::Local), on = off;
   off.relaxation_floor = 0.0;
   on.relaxation_floor = 0.05;  // a 2.5 m wave relaxes in 50 ms instead of about 1 ms
+  on.implicit_gain = 1.0;      // the floor alone; SemiImplicit.* steps past it
   KedadryCordonnier2024Cpu a(off, t), b(on, t);
   const auto column = [](double x, double y) { return (x - 3) * (x - 3) + y * y < 36.0; };
   fillLattice(a, -3, 9, -6, 6, 1.0, 6.0, column);
@@ -61,8 +53,8 @@ TEST(RelaxationFloor, DeepPondLevelsToTheSameLakeInFewerSteps) {
   const StepStats sa = a.advance(8.0), sb = b.advance(8.0);
   EXPECT_GT(sa.steps, 4 * sb.steps) << "the floor must lift the step: " << sa.steps << " vs " << sb.steps;
   EXPECT_EQ(b.residentVolume() + b.outflowVolume(), V);
-  const auto [level_a, rough_a] = surfaceStats(a, *t);
-  const auto [level_b, rough_b] = surfaceStats(b, *t);
+  const auto [level_a, rough_a] = surfaceStats(a.particles(), *t);
+  const auto [level_b, rough_b] = surfaceStats(b.particles(), *t);
   EXPECT_NEAR(level_b, level_a, 0.02 * 6.0) << "lake level [m]";
   EXPECT_LT(rough_a, 0.1 * 6.0) << "the reference must have levelled";
   EXPECT_LT(rough_b, 0.1 * 6.0) << "with the floor, the pond must level as well";

@@ -1,6 +1,7 @@
 // Analytic test worlds: terrains given by formulas, sampled on fine rasters, and particle lattices.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <memory>
@@ -163,6 +164,28 @@ inline Scene spreadConeScene(Backend backend, int members, double duration) {
   s.ensemble.dem_noise_amplitude = 0.2;
   s.ensemble.dem_noise_correlation = 8.0;
   return s;
+}
+
+/// Mean and standard deviation of the lava surface bed + h over the particles [m] (a pond's level and roughness).
+inline std::pair<double, double> surfaceStats(const ParticleSet& p, const Terrain& t) {
+  double m = 0, m2 = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double z = t.height(p.x[i], p.y[i]) + p.h[i];
+    m += z;
+    m2 += z * z;
+  }
+  m /= p.size();
+  return {m, std::sqrt(std::max(0.0, m2 / p.size() - m * m))};
+}
+
+/// Particles ordered by position, so two backends' sets (CPU: insertion order, GPU: cell order) line up.
+inline std::vector<std::size_t> byPosition(const ParticleSet& p) {
+  std::vector<std::size_t> idx(p.size());
+  for (std::size_t i = 0; i < idx.size(); ++i) idx[i] = i;
+  std::sort(idx.begin(), idx.end(), [&](std::size_t a, std::size_t b) {
+    return p.x[a] < p.x[b] || (p.x[a] == p.x[b] && p.y[a] < p.y[b]);
+  });
+  return idx;
 }
 
 /// sum |a - b| / sum |a| over cells with data in both: how far one forecast layer lies from another.

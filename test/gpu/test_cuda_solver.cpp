@@ -4,9 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numeric>
 #include <random>
-#include <tuple>
 
 #include "../core/test_worlds.hpp"
 #include "lava_forecast/core/forecast_driver.hpp"
@@ -19,16 +17,6 @@ using namespace lava::testing_worlds;
 namespace {
 
 Vec2 centroid(const ParticleSet& p) { return {volumeMean(p, p.x), volumeMean(p, p.y)}; }
-
-/// Particles ordered by position, so the two backends' sets (CPU: insertion order, GPU: cell order) line up.
-std::vector<std::size_t> byPosition(const ParticleSet& p) {
-  std::vector<std::size_t> idx(p.size());
-  std::iota(idx.begin(), idx.end(), 0);
-  std::sort(idx.begin(), idx.end(), [&](std::size_t a, std::size_t b) {
-    return std::tie(p.x[a], p.y[a]) < std::tie(p.x[b], p.y[b]);
-  });
-  return idx;
-}
 
 double maxAbsDiff(const std::vector<double>& a, const std::vector<double>& b) {
   double m = 0;

@@ -196,6 +196,15 @@ TEST_F(SceneYaml, RelaxationFloorTakesAutoSecondsOrZero) {
   EXPECT_THROW(lava::validateScene(parse(kValid + "solver: {relaxation_floor: -2}\n")), lava::InputError);
 }
 
+TEST_F(SceneYaml, SemiImplicitStepKeys) {
+  const lava::Scene s = parse(kValid + "solver: {implicit_gain: 10, implicit_sweeps: 8}\n");
+  EXPECT_EQ(s.solver.implicit_gain, 10.0);
+  EXPECT_EQ(s.solver.implicit_sweeps, 8);
+  EXPECT_EQ(parse(kValid).solver.implicit_gain, 40.0);
+  EXPECT_THROW(lava::validateScene(parse(kValid + "solver: {implicit_gain: 0.5}\n")), lava::InputError);
+  EXPECT_THROW(parse(kValid + "solver: {implicit_sweeps: 0}\n"), lava::InputError);
+}
+
 TEST_F(SceneYaml, EnumValues) {
   expectError(kValid + "solver: {backend: gpu}\n", {"'solver.backend' has unknown value 'gpu'", "auto, cpu, cuda"});
   expectError(kValid + "solver: {velocity: fast}\n", {"'solver.velocity' has unknown value 'fast'"});

@@ -113,8 +113,13 @@ class Soak(NodeTest):
         for r in rows:
             rospy.loginfo('soak: %s', r)
 
-        self.assertGreaterEqual(served, 6 * hours, '%d forecasts in %g simulated hours (diagnostics: %s)'
-                                % (served, hours, h.diag.get('_message', '')))
+        # Six forecasts in every simulated hour, not in all: a node that falls behind for hours must fail.
+        def served_at(hour):
+            return next((r['forecasts'] for r in rows if r['sim_h'] >= hour - 1e-6), served)
+        for k in range(1, int(math.floor(hours + 1e-6)) + 1):
+            self.assertGreaterEqual(served_at(k) - served_at(k - 1), 6,
+                                    'fewer than 6 forecasts in simulated hour %d (%d in all; diagnostics: %s)'
+                                    % (k, served, h.diag.get('_message', '')))
         time.sleep(2)  # the last diagnostics
         rejected = h.diag_int('rejected inputs') - rejected0
         accepted = h.diag_int('accepted vent observations') + h.diag_int('accepted terrain maps') - accepted0

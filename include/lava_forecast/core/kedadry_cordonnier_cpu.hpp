@@ -33,9 +33,9 @@ class KedadryCordonnier2024Cpu final : public Solver {
   void depositVolume(const RasterGeometry& geo, std::vector<double>& cell_volume) const override;
   void setStepObserver(StepObserver observer) override { observer_ = std::move(observer); }
 
-  /// One evaluation of thickness, surface gradient and velocity at the current positions; returns the
-  /// stable step [s]. Public so tests can check fields without moving particles.
-  double computeFields();
+  /// One evaluation of thickness, surface gradient and velocity at the current positions for a step of at most
+  /// `horizon` [s]; returns the stable step [s]. Public so tests can check fields without moving particles.
+  double computeFields(double horizon = std::numeric_limits<double>::infinity());
   const std::vector<double>& surfaceGradientX() const { return gsx_; }
   const std::vector<double>& surfaceGradientY() const { return gsy_; }
   const std::vector<double>& surface() const { return s_; }
@@ -44,7 +44,13 @@ class KedadryCordonnier2024Cpu final : public Solver {
   /// computeFields with the thermal terms compiled in or out (ThermalOptions::enabled), so an isothermal scene
   /// runs no code that reads a temperature.
   template <bool kThermal>
-  double fields();
+  double fields(double horizon);
+  /// Corrected gradient of the surface S, flux q0 and speed u0; the first pass of a step also sets the
+  /// concentration gradient, the mobility and the capped diffusivity, and returns the diffusive step limits.
+  template <bool kThermal>
+  DiffusiveLimits gradients(const double* S, bool first);
+  /// The backward-Euler surface S* of a step dt [s], by Jacobi sweeps (docs/method.md), into sstar_.
+  void relaxSurface(double dt);
   void cool(double dt);
   NeighborGrid::Periodicity periodicity() const;
   void removeOutflow();
@@ -56,6 +62,11 @@ class KedadryCordonnier2024Cpu final : public Solver {
   NeighborGrid grid_;
   std::vector<double> area_, rs_, s_, cgx_, cgy_, gsx_, gsy_, q0x_, q0y_, u0_;
   std::vector<double> mob_;  ///< thermal only: c(T_i) times the Bingham plug factor [1/(m s)]
+  std::vector<double> dif_;  ///< capped lubrication diffusivity D_i [m2/s]
+  std::vector<double> sstar_, da_, db_;  ///< semi-implicit surface [m] and its Jacobi iterates of S* - S [m]
+  /// The last stable step before any output time clipped it [s] (0: none yet): a semi-implicit step grows from
+  /// it by at most kImplicitGrowth, so that the surface is relaxed for about the step that is then taken.
+  double dt_prev_ = 0.0;
   StepObserver observer_;
 };
 

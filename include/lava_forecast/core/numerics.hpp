@@ -1,6 +1,7 @@
 // Resolved numerical settings: every "auto" of SolverOptions turned into a number for one scene.
 #pragma once
 
+#include "lava_forecast/core/bessel.hpp"
 #include "lava_forecast/core/scene.hpp"
 
 namespace lava {
@@ -29,6 +30,8 @@ struct Numerics {
   /// Shortest relaxation time R_i^2 / D_i of a particle-scale surface wave [s]: caps the lubrication
   /// diffusivity D_i = c h_i^3 at R_i^2 / floor (0 = off).
   double relaxation_floor = 0.0;
+  double implicit_gain = 40.0;    ///< SolverOptions::implicit_gain; 1 = explicit [-]
+  int implicit_sweeps = 16;       ///< [-]
   std::size_t max_particles = 2000000;
   int threads = 0;
 };
@@ -38,6 +41,49 @@ struct Numerics {
 LAVA_HD double cappedDiffusivity(double D, double R, double floor_s) {
   return floor_s > 0 && D * floor_s > R * R ? R * R / floor_s : D;
 }
+
+/// Length over which the Green kernel smooths at thickness h [m] (the receiving particle's): min(1/k, R_g/3),
+/// k = sqrt(alpha)/h, R_g the truncated support; 0 for the local model.
+LAVA_HD double greenSmoothingLength(bool green, double h, double sqa, double kernel_extent, double max_green_radius,
+                                    bool series) {
+  if (!green) return 0.0;
+  const double k = sqa / h;
+  double rg = kernel_extent / k < max_green_radius ? kernel_extent / k : max_green_radius;
+  if (series && bessel::kPaperSeriesZero / k < rg) rg = bessel::kPaperSeriesZero / k;
+  return 1.0 / k < rg / 3.0 ? 1.0 / k : rg / 3.0;
+}
+
+/// Explicit diffusive step limit [s] of a particle of support R [m], Green smoothing length l [m] and
+/// diffusivity D [m2/s] (docs/method.md, "Time step"): the shortest resolved wave, 2.5/R, relaxes at
+/// D (2.5/R)^2 / (1 + (2.5 l/R)^2).
+LAVA_HD double diffusiveStep(double diffusion_number, double R, double l, double D) {
+  return diffusion_number * (R * R + 6.25 * l * l) / D;
+}
+
+/// Semi-implicit surface (docs/method.md): the coupling a_ij [1/s] of particles i and j in the backward-Euler
+/// system S*_i - S_i = dt sum_j a_ij (S*_j - S*_i), Brookshaw's SPH form of div(D grad S) with the Wendland
+/// kernel of the smaller support, so that a_ij A_i = a_ji A_j: the system is symmetric in the particles' areas.
+/// `dwdr_over_r` is wendland::derivOverR(r, min(R_i, R_j)) [1/m4], `area_j` [m2], D [m2/s].
+LAVA_HD double surfaceCoupling(double area_j, double D_i, double D_j, double dwdr_over_r) {
+  return -area_j * (D_i + D_j) * dwdr_over_r;
+}
+
+/// How much a semi-implicit step may grow over the last one [-] (docs/method.md).
+constexpr double kImplicitGrowth = 1.25;
+/// A step's diffusive limits [s] (docs/method.md, "Semi-implicit surface step"): the explicit one, and the one a
+/// semi-implicit step keeps, the same limit with the relaxation floor raised implicit_gain times. Only particles
+/// that relax faster than that raised floor (deep ponds) step past their explicit limit.
+struct DiffusiveLimits {
+  double explicit_step = HUGE_VAL;
+  double implicit_step = HUGE_VAL;
+  /// The longest semi-implicit step before output times clip it [s], no more than kImplicitGrowth times the
+  /// last stable step `dt_prev` [s] (0: none yet, grow from the explicit limit), so that the surface is relaxed
+  /// for about the step the advection limit then lets through.
+  LAVA_HD double semiImplicitStep(double dt_prev) const {
+    const double grown = kImplicitGrowth * (dt_prev > 0 ? dt_prev : explicit_step);
+    return implicit_step < grown ? implicit_step : grown;
+  }
+};
 
 class Terrain;
 /// Derives the numerics of a scene on a terrain: the particle spacing follows the DEM cell and a lubrication

@@ -65,6 +65,11 @@ struct SolverOptions {
   /// shrinks as 1/h^3, relax in this time instead of milliseconds (docs/method.md). -1 = auto
   /// (duration x 1e-5), 0 = off.
   double relaxation_floor = -1.0;
+  /// Semi-implicit surface step (docs/method.md, "Semi-implicit surface step"): lava that relaxes faster than
+  /// this many relaxation floors is stepped past its explicit limit, its surface relaxed by backward Euler
+  /// (1 = explicit everywhere) [-].
+  double implicit_gain = 40.0;
+  int implicit_sweeps = 16;         ///< Jacobi sweeps of the backward-Euler surface per step [-]
   std::size_t max_particles = 2000000;
   int threads = 0;                  ///< CPU threads; 0 = all cores
 };

@@ -52,7 +52,7 @@ class KedadryCordonnier2024Cuda final : public TiledSolver {
   double computeFields();
 
   /// Phases timed with cudaEvents when profiling is on (adds a device synchronisation per phase).
-  enum Phase { kSort = 0, kThickness, kGradient, kConvolution, kAdvection, kCompaction, kPhaseCount };
+  enum Phase { kSort = 0, kThickness, kGradient, kSurface, kConvolution, kAdvection, kCompaction, kPhaseCount };
   static const char* phaseName(int phase);
   void setProfiling(bool on);
   /// Replays batches of steps as a CUDA graph (default on; profiling runs launch one by one).
