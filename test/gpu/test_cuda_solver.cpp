@@ -9,6 +9,7 @@
 #include "../core/test_worlds.hpp"
 #include "lava_forecast/core/forecast_driver.hpp"
 #include "lava_forecast/cuda/cuda_solver.hpp"
+#include "field_agreement.hpp"
 #include "require_gpu.hpp"
 
 using namespace lava;
@@ -107,20 +108,7 @@ TEST_P(CudaBothModels, OneEvaluationMatchesTheCpuParticleByParticle) {
   }
   const double utol = GetParam() == VelocityModel::Green ? 2e-5 : 1e-8;
   EXPECT_NEAR(dt_g / dt_c, 1.0, utol);
-  const ParticleSet pc = cpu.particles(), pg = gpu.particles();
-  ASSERT_EQ(pc.size(), pg.size());
-  const auto ic = byPosition(pc), ig = byPosition(pg);
-  double umax = 0;
-  for (std::size_t i = 0; i < pc.size(); ++i) umax = std::max(umax, std::hypot(pc.ux[i], pc.uy[i]));
-  ASSERT_GT(umax, 0);
-  for (std::size_t k = 0; k < ic.size(); ++k) {
-    const std::size_t a = ic[k], b = ig[k];
-    ASSERT_EQ(pc.x[a], pg.x[b]);
-    ASSERT_NEAR(pc.h[a], pg.h[b], 1e-10) << "particle at " << pc.x[a] << ", " << pc.y[a];
-    ASSERT_NEAR(pc.support[a], pg.support[b], 1e-9);
-    ASSERT_NEAR(pc.ux[a], pg.ux[b], utol * umax) << "particle at " << pc.x[a] << ", " << pc.y[a];
-    ASSERT_NEAR(pc.uy[a], pg.uy[b], utol * umax) << "particle at " << pc.x[a] << ", " << pc.y[a];
-  }
+  expectSameFields(cpu.particles(), gpu.particles(), utol);
 }
 
 TEST_P(CudaBothModels, HuppertDiscAgreesWithTheCpu) {
