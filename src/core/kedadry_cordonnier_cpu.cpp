@@ -145,8 +145,8 @@ double KedadryCordonnier2024Cpu::fields(double horizon) {
     double ux, uy;
     if (green) {
       const double k = sqa / h;
-      double Rg = std::min(num_.kernel_extent / k, num_.max_green_radius);
-      if (num_.kernel == KernelKind::Series) Rg = std::min(Rg, bessel::kPaperSeriesZero / k);
+      const double Rg = greenSupportRadius(k, num_.kernel_extent, num_.max_green_radius,
+                                           num_.kernel == KernelKind::Series);
       const green::TruncatedWeights<double> w(k, Rg, num_.kernel);
       double sum = w.self(area_[i]);
       double qx = sum * q0x_[i], qy = sum * q0y_[i], umax = u0_[i];

@@ -42,14 +42,21 @@ LAVA_HD double cappedDiffusivity(double D, double R, double floor_s) {
   return floor_s > 0 && D * floor_s > R * R ? R * R / floor_s : D;
 }
 
+/// Truncated support R_g [m] of the Green kernel of wavenumber k [1/m] (docs/method.md, "Truncation"): the
+/// tail radius kernel_extent / k within the cap, and within the paper series' zero for the series kernel.
+LAVA_HD double greenSupportRadius(double k, double kernel_extent, double max_green_radius, bool series) {
+  double rg = max_green_radius < kernel_extent / k ? max_green_radius : kernel_extent / k;
+  if (series && bessel::kPaperSeriesZero / k < rg) rg = bessel::kPaperSeriesZero / k;
+  return rg;
+}
+
 /// Length over which the Green kernel smooths at thickness h [m] (the receiving particle's): min(1/k, R_g/3),
-/// k = sqrt(alpha)/h, R_g the truncated support; 0 for the local model.
+/// k = sqrt(alpha)/h; 0 for the local model.
 LAVA_HD double greenSmoothingLength(bool green, double h, double sqa, double kernel_extent, double max_green_radius,
                                     bool series) {
   if (!green) return 0.0;
   const double k = sqa / h;
-  double rg = kernel_extent / k < max_green_radius ? kernel_extent / k : max_green_radius;
-  if (series && bessel::kPaperSeriesZero / k < rg) rg = bessel::kPaperSeriesZero / k;
+  const double rg = greenSupportRadius(k, kernel_extent, max_green_radius, series);
   return 1.0 / k < rg / 3.0 ? 1.0 / k : rg / 3.0;
 }
 
