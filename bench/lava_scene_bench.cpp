@@ -4,6 +4,7 @@
 // machine has neither). A benchmark: it prints what it measured and asserts nothing.
 //
 //   lava_scene_bench [--duration S] [--spacing M] [--max-kernel-ratio R] [--implicit-gain G (1: explicit)]
+//                    [--merge-ratio R (0: no merging)] [--reference-thickness H]
 //                    [--backends cuda,cpu] [--dem FILE.asc]
 //                    [--ensemble N [--ensemble-threads K] [--ensemble-streams] [--ensemble-only]]
 // --ensemble N: after each backend's deterministic run, an ensemble of N members of the same scene (rate 20%,
@@ -40,16 +41,22 @@ struct Result {
 
 /// The default scene's vent and lava (config/scenes/st_helens.yaml), built in code: the YAML reader is in the
 /// GDAL-side I/O library.
-Scene defaultScene(double duration, double spacing, double kernel_ratio, double implicit_gain, Backend backend) {
+struct Overrides {  // 0 (or below): the scene's default
+  double spacing = 0, kernel_ratio = 0, implicit_gain = 0, merge_ratio = -1, reference_thickness = 0;
+};
+
+Scene defaultScene(double duration, const Overrides& o, Backend backend) {
   Scene s;
   s.lava.density = 2600.0;
   s.lava.viscosity = 1000.0;
   s.duration = duration;
   s.vents.push_back({"crater_floor", {562650.0, 5116370.0}, RateSchedule::constant(50.0, 0.0, 21600.0)});
   s.solver.backend = backend;
-  s.solver.particle_spacing = spacing;
-  if (kernel_ratio > 0) s.solver.max_kernel_ratio = kernel_ratio;
-  if (implicit_gain > 0) s.solver.implicit_gain = implicit_gain;
+  s.solver.particle_spacing = o.spacing;
+  s.solver.reference_thickness = o.reference_thickness;
+  if (o.kernel_ratio > 0) s.solver.max_kernel_ratio = o.kernel_ratio;
+  if (o.implicit_gain > 0) s.solver.implicit_gain = o.implicit_gain;
+  if (o.merge_ratio >= 0) s.solver.merge_ratio = o.merge_ratio;
   s.output.arrival_threshold = 0.1;
   return s;
 }
@@ -66,24 +73,28 @@ double maxAbsDiff(const Grid<float>& a, const Grid<float>& b) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  double duration = 21600.0, spacing = 0.0, kernel_ratio = 0.0, implicit_gain = 0.0;
+  double duration = 21600.0;
+  Overrides o;
   int members = 0, ensemble_threads = 0;
   bool ensemble_only = false, batch = true;
   std::string backends = "cuda,cpu";
   std::string dem = std::string(LAVA_SOURCE_DIR) + "/data/mount_st_helens_1980_30m/mount_st_helens_30m_crop_nodata_free.asc";
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--duration") && i + 1 < argc) duration = std::atof(argv[++i]);
-    else if (!std::strcmp(argv[i], "--spacing") && i + 1 < argc) spacing = std::atof(argv[++i]);
-    else if (!std::strcmp(argv[i], "--max-kernel-ratio") && i + 1 < argc) kernel_ratio = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--spacing") && i + 1 < argc) o.spacing = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--max-kernel-ratio") && i + 1 < argc) o.kernel_ratio = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--merge-ratio") && i + 1 < argc) o.merge_ratio = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--reference-thickness") && i + 1 < argc) o.reference_thickness = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--backends") && i + 1 < argc) backends = argv[++i];
-    else if (!std::strcmp(argv[i], "--implicit-gain") && i + 1 < argc) implicit_gain = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--implicit-gain") && i + 1 < argc) o.implicit_gain = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--dem") && i + 1 < argc) dem = argv[++i];
     else if (!std::strcmp(argv[i], "--ensemble") && i + 1 < argc) members = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--ensemble-threads") && i + 1 < argc) ensemble_threads = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--ensemble-only")) ensemble_only = true;
     else if (!std::strcmp(argv[i], "--ensemble-streams")) batch = false;
     else {
-      std::fprintf(stderr, "usage: %s [--duration S] [--spacing M] [--max-kernel-ratio R] [--implicit-gain G] [--backends cuda,cpu] "
+      std::fprintf(stderr, "usage: %s [--duration S] [--spacing M] [--max-kernel-ratio R] [--implicit-gain G] [--merge-ratio R] "
+                   "[--reference-thickness H] [--backends cuda,cpu] "
                    "[--dem FILE.asc] [--ensemble N [--ensemble-threads K] [--ensemble-streams] [--ensemble-only]]\n",
                    argv[0]);
       return 2;
@@ -100,10 +111,11 @@ int main(int argc, char** argv) {
       std::printf("# cuda: skipped (%s)\n", why.c_str());
       continue;
     }
-    ForecastDriver d(terrain, defaultScene(duration, spacing, kernel_ratio, implicit_gain, b));
-    std::printf("# %s: spacing %.2f m, support %.2f m, Green support cap %.2f m, relaxation floor %.3g s\n",
-                d.solver().name(), d.summary().numerics.spacing, d.summary().numerics.support,
-                d.summary().numerics.max_green_radius, d.summary().numerics.relaxation_floor);
+    ForecastDriver d(terrain, defaultScene(duration, o, b));
+    const Numerics& nm = d.summary().numerics;
+    std::printf("# %s: spacing %.2f m, particle volume %.4g m3, support %.2f m, Green support cap %.2f m, relaxation "
+                "floor %.3g s, merge spacing %.2f m\n", d.solver().name(), nm.spacing, nm.particle_volume, nm.support,
+                nm.max_green_radius, nm.relaxation_floor, nm.merge_spacing);
     std::fflush(stdout);
     if (!ensemble_only) {
       d.run(duration, [](const Progress& p) {
@@ -113,7 +125,7 @@ int main(int argc, char** argv) {
       results.push_back({d.solver().name(), d.summary(), d.fields()});
     }
     if (members > 0) {
-      Scene es = defaultScene(duration, spacing, kernel_ratio, implicit_gain, b);
+      Scene es = defaultScene(duration, o, b);
       es.ensemble.members = members;
       es.ensemble.threads = ensemble_threads;
       es.ensemble.batch = batch;

@@ -44,5 +44,6 @@ solver:
   relaxation_floor: -1.0 # shortest relaxation time of a particle-scale wave [s]; -1 = auto (horizon x 1e-5), 0 = off
   implicit_gain: 40.0    # lava relaxing faster than this many floors steps semi-implicitly [-]; 1 = explicit
   implicit_sweeps: 16    # Jacobi sweeps of the semi-implicit surface per step [-]
+  merge_ratio: 0.35      # particles stacked closer than this x the spacing merge in pairs [-]; 0 = off
   max_particles: 2000000
   threads: 0             # CPU threads; 0 = all cores

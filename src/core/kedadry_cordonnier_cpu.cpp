@@ -315,10 +315,56 @@ void KedadryCordonnier2024Cpu::relaxSurface(double dt) {
   for (std::size_t i = 0; i < n; ++i) sstar_[i] = s_[i] + da_[i];
 }
 
+std::size_t KedadryCordonnier2024Cpu::mergeOverStacked() {
+  const std::size_t n = p_.size();
+  const double m = num_.merge_spacing;
+  if (!(m > 0) || n < 2) return 0;
+  constexpr std::uint32_t kNoPartner = ~std::uint32_t{0};
+  const double* X = p_.x.data();
+  const double* Y = p_.y.data();
+  partner_.assign(n, kNoPartner);
+  pdx_.resize(n);
+  pdy_.resize(n);
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t i = 0; i < static_cast<std::ptrdiff_t>(n); ++i) {
+    if (!overStacked(area_[i], m)) continue;
+    std::uint32_t best = kNoPartner;
+    double best_r2 = m * m;
+    grid_.forEach(X[i], Y[i], m, [&](std::uint32_t j, double dx, double dy, double r2) {
+      if (j == static_cast<std::uint32_t>(i) || !overStacked(area_[j], m) || !nearerPartner(r2, j, best_r2, best)) return;
+      best = j;
+      best_r2 = r2;
+      pdx_[i] = dx;
+      pdy_[i] = dy;
+    });
+    partner_[i] = best;
+  }
+  // Mutual nearest pairs are disjoint, so each is merged by its lower index without a race.
+  const double eta = num_.support / num_.spacing;
+  std::size_t merged = 0;
+#pragma omp parallel for schedule(static) reduction(+ : merged)
+  for (std::ptrdiff_t i = 0; i < static_cast<std::ptrdiff_t>(n); ++i) {
+    const std::uint32_t j = partner_[i];
+    if (j == kNoPartner || j <= static_cast<std::uint32_t>(i) || partner_[j] != static_cast<std::uint32_t>(i)) continue;
+    const double vi = p_.volume[i], vj = p_.volume[j];
+    const Vec2 w = terrain_->wrap({X[i] - volumeMean(vi, 0.0, vj, pdx_[i]), Y[i] - volumeMean(vi, 0.0, vj, pdy_[i])});
+    p_.x[i] = w.x;
+    p_.y[i] = w.y;
+    p_.ux[i] = volumeMean(vi, p_.ux[i], vj, p_.ux[j]);
+    p_.uy[i] = volumeMean(vi, p_.uy[i], vj, p_.uy[j]);
+    if (!p_.T.empty()) p_.T[i] = volumeMean(vi, p_.T[i], vj, p_.T[j]);
+    p_.support[i] = std::clamp(eta * std::sqrt(area_[i] + area_[j]), num_.min_support, num_.max_support);
+    p_.volume[i] = vi + vj;
+    p_.volume[j] = 0.0;
+    ++merged;
+  }
+  return merged;
+}
+
 void KedadryCordonnier2024Cpu::removeOutflow() {
   std::size_t n = p_.size();
   for (std::size_t i = 0; i < n;) {
-    if (terrain_->valid(p_.x[i], p_.y[i])) {
+    if (p_.volume[i] > 0 && terrain_->valid(p_.x[i], p_.y[i])) {  // volume 0: absorbed by a merge
       ++i;
       continue;
     }
@@ -341,6 +387,7 @@ StepStats KedadryCordonnier2024Cpu::advance(double t_target) {
     if (!(dt_stable > 0)) throw std::runtime_error("solver: non-positive or NaN time step at t = " + std::to_string(t_));
     // Take the remainder in one go when it is within 1% of a stable step, so no sliver steps are left.
     const double dt = remaining <= 1.01 * dt_stable ? remaining : dt_stable;
+    mergeOverStacked();
     const std::size_t n = p_.size();
     const double cs = num_.shifting;
     const double u0_max = observer_ && n > 0 ? *std::max_element(u0_.begin(), u0_.begin() + n) : 0.0;

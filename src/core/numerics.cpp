@@ -65,6 +65,7 @@ Numerics deriveNumerics(const Scene& scene, const Terrain& terrain) {
   n.max_support = 4.0 * n.support;
   n.kernel_extent = kernelExtentForTail(o.kernel_tail);
   n.max_green_radius = o.max_kernel_ratio * n.support;
+  n.merge_spacing = o.merge_ratio * dx;
   n.relaxation_floor = o.relaxation_floor < 0 ? 1e-5 * scene.duration : o.relaxation_floor;
   return n;
 }

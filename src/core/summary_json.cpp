@@ -124,6 +124,7 @@ std::string summaryJson(const ForecastSummary& s, const EnsembleResult* e) {
   num.number("relaxation_floor_s", n.relaxation_floor);
   num.number("implicit_gain", n.implicit_gain);
   num.integer("implicit_sweeps", n.implicit_sweeps);
+  num.number("merge_spacing_m", n.merge_spacing);
   num.number("kernel_extent", n.kernel_extent);
   num.number("max_green_radius_m", n.max_green_radius);
   num.number("min_thickness_m", n.min_thickness);

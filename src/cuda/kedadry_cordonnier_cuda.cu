@@ -252,6 +252,7 @@ struct NumParams {
   double mobility, sqa, kernel_extent, max_green_radius, hmin;
   double cfl, diffusion_number, shifting, relaxation_floor;
   double implicit_gain;  // 1: explicit
+  double merge_spacing;  // 0: no merging
   KernelKind kernel;
   int green;
   Tiling tiles;
@@ -682,6 +683,56 @@ __global__ void stepControlDevice(const double* dt_min_p, NumParams np, StepStat
   }
 }
 
+/// Merging over-stacked particles, part 1 (the CPU's mergeOverStacked): each over-stacked particle's nearest
+/// over-stacked neighbour within the merge spacing, or kNoPartner, and its displacement from it.
+constexpr unsigned kNoPartner = ~0u;
+__global__ void mergeFindDevice(std::size_t n, Arrays p, Scratch f, const GridParams* gp,
+                                const unsigned* __restrict__ cstart, const unsigned* __restrict__ cend, NumParams np,
+                                const StepState* st, unsigned* partner, double* pdx, double* pdy) {
+  const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
+  if (i >= n || !st->active) return;
+  partner[i] = kNoPartner;
+  const double m = np.merge_spacing;
+  const double* __restrict__ A = f.area;
+  if (!p.alive[i] || !overStacked(A[i], m)) return;
+  const unsigned ui = static_cast<unsigned>(i);
+  unsigned best = kNoPartner;
+  double best_r2 = m * m, bx = 0.0, by = 0.0;
+  forEachNeighbour(*gp, cstart, cend, p.x, p.y, p.x[i], p.y[i], m, [&](unsigned j, double dx, double dy, double r2) {
+    if (j == ui || !overStacked(A[j], m) || !nearerPartner(r2, j, best_r2, best)) return;
+    best = j;
+    best_r2 = r2;
+    bx = dx;
+    by = dy;
+  });
+  partner[i] = best;
+  pdx[i] = bx;
+  pdy[i] = by;
+}
+
+/// Part 2: the lower index of each mutually nearest pair absorbs the other (pairs are disjoint, so no races);
+/// the absorbed one dies without outflow and sorts away at the next step.
+__global__ void mergeApplyDevice(std::size_t n, Arrays p, Scratch f, DevTerrain terrain, NumParams np,
+                                 const StepState* st, const unsigned* __restrict__ partner,
+                                 const double* __restrict__ pdx, const double* __restrict__ pdy) {
+  const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
+  if (i >= n || !st->active) return;
+  const unsigned j = partner[i];
+  if (j == kNoPartner || j <= i || partner[j] != static_cast<unsigned>(i)) return;
+  const double vi = p.vol[i], vj = p.vol[j];
+  double x = p.x[i] - volumeMean(vi, 0.0, vj, pdx[i]), y = p.y[i] - volumeMean(vi, 0.0, vj, pdy[i]);
+  terrain.wrap(x, y);
+  p.x[i] = x;
+  p.y[i] = y;
+  p.ux[i] = volumeMean(vi, p.ux[i], vj, p.ux[j]);
+  p.uy[i] = volumeMean(vi, p.uy[i], vj, p.uy[j]);
+  if (p.T) p.T[i] = volumeMean(vi, p.T[i], vj, p.T[j]);
+  p.rs[i] = dclamp(np.eta * sqrt(f.area[i] + f.area[j]), np.min_support, np.max_support);
+  p.vol[i] = vi + vj;
+  p.vol[j] = 0.0;
+  p.alive[j] = 0;
+}
+
 /// 4. Forward Euler with particle shifting; particles landing on nodata or off the map become outflow. Thermal:
 /// the CPU's cool(dt), on the thickness of the step.
 template <bool kThermal>
@@ -799,6 +850,8 @@ struct KedadryCordonnier2024Cuda::Impl {
   ParticleBuffers d_p, d_alt;  // current state and the gather / compaction target
   DBuf<double> d_rsu, d_area, d_s, d_cgx, d_cgy, d_gsx, d_gsy, d_q0x, d_q0y, d_dtp, d_mob;
   DBuf<double> d_dif, d_dti, d_relax[2];  // semi-implicit surface: D_i, raised-floor limit, Jacobi iterates
+  DBuf<unsigned> d_partner;                // merging: nearest over-stacked neighbour
+  DBuf<double> d_pdx, d_pdy;               // merging: displacement from it [m]
   DBuf<float4> d_conv;
   DBuf<unsigned> d_key, d_key_sorted, d_iota, d_order, d_cstart, d_cend;
   DBuf<unsigned char> d_temp;
@@ -892,6 +945,7 @@ struct KedadryCordonnier2024Cuda::Impl {
     np.diffusion_number = nm.diffusion_number;
     np.relaxation_floor = nm.relaxation_floor;
     np.implicit_gain = nm.implicit_gain;
+    np.merge_spacing = nm.merge_spacing;
     np.shifting = nm.shifting;
     np.kernel = nm.kernel;
     np.green = nm.velocity == VelocityModel::Green ? 1 : 0;
@@ -944,6 +998,11 @@ struct KedadryCordonnier2024Cuda::Impl {
     if (num.implicit_gain > 1)
       for (DBuf<double>& b : d_relax) b.reserve(m, stream);
     if (thermal()) d_mob.reserve(m, stream);
+    if (num.merge_spacing > 0) {
+      d_partner.reserve(m, stream);
+      d_pdx.reserve(m, stream);
+      d_pdy.reserve(m, stream);
+    }
     d_conv.reserve(m, stream);
     d_key.reserve(m, stream);
     d_key_sorted.reserve(m, stream);
@@ -1087,6 +1146,14 @@ struct KedadryCordonnier2024Cuda::Impl {
     stepControlDevice<<<1, 1, 0, stream>>>(d_dtmin.p, np, d_state.p);
     LAVA_CUDA_LAUNCH_CHECK();
     mark(kAdvection);
+    if (num.merge_spacing > 0) {
+      mergeFindDevice<<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.arrays(), scratch(), d_grid.p, d_cstart.p, d_cend.p,
+                                                           np, d_state.p, d_partner.p, d_pdx.p, d_pdy.p);
+      LAVA_CUDA_LAUNCH_CHECK();
+      mergeApplyDevice<<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.arrays(), scratch(), dterrain, np, d_state.p,
+                                                            d_partner.p, d_pdx.p, d_pdy.p);
+      LAVA_CUDA_LAUNCH_CHECK();
+    }
     advectDevice<kThermal><<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.arrays(), scratch(), dterrain, np, d_state.p);
     LAVA_CUDA_LAUNCH_CHECK();
     mark(kCompaction);
@@ -1101,7 +1168,7 @@ struct KedadryCordonnier2024Cuda::Impl {
   void ensureGraph() {
     const std::vector<const void*> key = {reinterpret_cast<const void*>(n), d_p.x.p, d_alt.x.p, d_p.T.p, d_alt.T.p, d_lx.p,
                                           d_temp.p, d_cstart.p, d_rsu.p, d_conv.p, d_mob.p, d_key.p, d_z.p, d_dif.p,
-                                          d_relax[0].p, d_relax[1].p,
+                                          d_relax[0].p, d_relax[1].p, d_partner.p, d_pdx.p, d_pdy.p,
                                           reinterpret_cast<const void*>(static_cast<std::size_t>(terrain_generation)),
                                           reinterpret_cast<const void*>(static_cast<std::size_t>(numerics_generation))};
     if (graph && key == graph_key) return;

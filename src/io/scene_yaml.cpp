@@ -277,7 +277,7 @@ class SceneParser {
                                 {"backend", "velocity", "kernel", "alpha", "particle_spacing", "reference_thickness",
                                  "smoothing_ratio", "kernel_tail", "max_kernel_ratio", "cfl", "diffusion_number",
                                  "min_thickness", "shifting", "relaxation_floor", "implicit_gain", "implicit_sweeps",
-                                 "max_particles", "threads"});
+                                 "merge_ratio", "max_particles", "threads"});
     if (const YAML::Node* v = find(c, "backend")) o.backend = backend(*v, "solver.backend");
     if (const YAML::Node* v = find(c, "velocity"))
       o.velocity = choice<VelocityModel>(*v, "solver.velocity",
@@ -293,7 +293,8 @@ class SceneParser {
            {"diffusion_number", &SolverOptions::diffusion_number},
            {"min_thickness", &SolverOptions::min_thickness},
            {"shifting", &SolverOptions::shifting},
-           {"implicit_gain", &SolverOptions::implicit_gain},});
+           {"implicit_gain", &SolverOptions::implicit_gain},
+           {"merge_ratio", &SolverOptions::merge_ratio}});
     if (const YAML::Node* v = find(c, "implicit_sweeps"))
       o.implicit_sweeps = static_cast<int>(integer(*v, "solver.implicit_sweeps", 1, 200));
     if (const YAML::Node* v = find(c, "relaxation_floor")) {

@@ -199,6 +199,7 @@ class ForecastNode {
     o.relaxation_floor = pnh_.param("solver/relaxation_floor", o.relaxation_floor);
     o.implicit_gain = pnh_.param("solver/implicit_gain", o.implicit_gain);
     o.implicit_sweeps = pnh_.param("solver/implicit_sweeps", o.implicit_sweeps);
+    o.merge_ratio = pnh_.param("solver/merge_ratio", o.merge_ratio);
     o.max_kernel_ratio = pnh_.param("solver/max_kernel_ratio", o.max_kernel_ratio);
     o.max_particles = static_cast<std::size_t>(pnh_.param("solver/max_particles", static_cast<int>(o.max_particles)));
     o.threads = pnh_.param("solver/threads", o.threads);

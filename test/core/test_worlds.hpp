@@ -5,6 +5,7 @@
 #include <cmath>
 #include <functional>
 #include <memory>
+#include <random>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -52,6 +53,33 @@ inline void fillLattice(Solver& s, double x0, double x1, double y0, double y1, d
         vol.push_back(h * a * a);
       }
   s.addParticles(pos, vol);
+}
+
+/// fillLattice's lattice with every position moved by up to `jitter` [m] in x and y (seeded), so that no two
+/// neighbours lie at the same distance.
+inline void fillJitteredLattice(Solver& s, double x0, double x1, double y0, double y1, double a, double h,
+                                double jitter, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> d(-jitter, jitter);
+  std::vector<Vec2> pos;
+  std::vector<double> vol;
+  for (double y = y0 + 0.5 * a; y < y1; y += a)
+    for (double x = x0 + 0.5 * a; x < x1; x += a) {
+      pos.push_back({x + d(rng), y + d(rng)});
+      vol.push_back(h * a * a);
+    }
+  s.addParticles(pos, vol);
+}
+
+/// Pairs of over-stacked particles (at their last thickness) closer than the merge spacing m [m] to each other:
+/// none are left once merging has run its course (docs/method.md, "Merging over-stacked particles").
+inline std::size_t overStackedPairs(const ParticleSet& p, double m) {
+  std::size_t pairs = 0;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (std::size_t j = i + 1; j < p.size(); ++j)
+      pairs += overStacked(p.volume[i] / p.h[i], m) && overStacked(p.volume[j] / p.h[j], m) &&
+               std::hypot(p.x[i] - p.x[j], p.y[i] - p.y[j]) < m;
+  return pairs;
 }
 
 /// Front radius [m] from the volume-weighted second moment about (cx, cy): for Huppert's profile

@@ -205,6 +205,13 @@ TEST_F(SceneYaml, SemiImplicitStepKeys) {
   EXPECT_THROW(parse(kValid + "solver: {implicit_sweeps: 0}\n"), lava::InputError);
 }
 
+TEST_F(SceneYaml, MergeRatioKey) {
+  EXPECT_EQ(parse(kValid + "solver: {merge_ratio: 0}\n").solver.merge_ratio, 0.0);
+  EXPECT_EQ(parse(kValid).solver.merge_ratio, 0.35);
+  EXPECT_THROW(lava::validateScene(parse(kValid + "solver: {merge_ratio: 1.5}\n")), lava::InputError);
+  EXPECT_THROW(lava::validateScene(parse(kValid + "solver: {merge_ratio: -0.1}\n")), lava::InputError);
+}
+
 TEST_F(SceneYaml, EnumValues) {
   expectError(kValid + "solver: {backend: gpu}\n", {"'solver.backend' has unknown value 'gpu'", "auto, cpu, cuda"});
   expectError(kValid + "solver: {velocity: fast}\n", {"'solver.velocity' has unknown value 'fast'"});

@@ -52,6 +52,9 @@ class KedadryCordonnier2024Cpu final : public Solver {
   /// The backward-Euler surface S* of a step dt [s], by Jacobi sweeps (docs/method.md), into sstar_.
   void relaxSurface(double dt);
   void cool(double dt);
+  /// Merges over-stacked particles in mutually nearest pairs (docs/method.md), at the positions and areas of the
+  /// last computeFields; an absorbed particle keeps volume 0 until removeOutflow drops it. Returns the merges.
+  std::size_t mergeOverStacked();
   NeighborGrid::Periodicity periodicity() const;
   void removeOutflow();
 
@@ -64,6 +67,8 @@ class KedadryCordonnier2024Cpu final : public Solver {
   std::vector<double> mob_;  ///< thermal only: c(T_i) times the Bingham plug factor [1/(m s)]
   std::vector<double> dif_;  ///< capped lubrication diffusivity D_i [m2/s]
   std::vector<double> sstar_, da_, db_;  ///< semi-implicit surface [m] and its Jacobi iterates of S* - S [m]
+  std::vector<std::uint32_t> partner_;   ///< merging: nearest over-stacked neighbour, or kNoPartner
+  std::vector<double> pdx_, pdy_;        ///< merging: position minus the partner's (minimum image) [m]
   /// The last stable step before any output time clipped it [s] (0: none yet): a semi-implicit step grows from
   /// it by at most kImplicitGrowth, so that the surface is relaxed for about the step that is then taken.
   double dt_prev_ = 0.0;

@@ -32,6 +32,9 @@ struct Numerics {
   double relaxation_floor = 0.0;
   double implicit_gain = 40.0;    ///< SolverOptions::implicit_gain; 1 = explicit [-]
   int implicit_sweeps = 16;       ///< [-]
+  /// Particles whose local spacing sqrt(V/h) is below this, and a neighbour as over-stacked within it, merge
+  /// in pairs (docs/method.md, "Merging over-stacked particles") [m]; 0 = off.
+  double merge_spacing = 0.0;
   std::size_t max_particles = 2000000;
   int threads = 0;
 };
@@ -91,6 +94,17 @@ struct DiffusiveLimits {
     return implicit_step < grown ? implicit_step : grown;
   }
 };
+
+/// Merging over-stacked particles (docs/method.md): a particle of area V/h [m2] below merge_spacing^2 packs
+/// closer than its thickness kernel's floor support resolves.
+LAVA_HD bool overStacked(double area, double merge_spacing) { return area < merge_spacing * merge_spacing; }
+/// The preferred partner of two at squared distances r2 < best_r2 [m2], or as near and of lower index.
+LAVA_HD bool nearerPartner(double r2, unsigned j, double best_r2, unsigned best) {
+  return r2 < best_r2 || (r2 == best_r2 && j < best);
+}
+/// Volume-weighted mean of a and b carried by volumes vi and vj [m3]: the merged particle's position offset,
+/// velocity and temperature, so that its momentum and heat are the pair's.
+LAVA_HD double volumeMean(double vi, double a, double vj, double b) { return (vi * a + vj * b) / (vi + vj); }
 
 class Terrain;
 /// Derives the numerics of a scene on a terrain: the particle spacing follows the DEM cell and a lubrication

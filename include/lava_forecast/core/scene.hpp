@@ -70,6 +70,10 @@ struct SolverOptions {
   /// (1 = explicit everywhere) [-].
   double implicit_gain = 40.0;
   int implicit_sweeps = 16;         ///< Jacobi sweeps of the backward-Euler surface per step [-]
+  /// Over-stacked particles merge in pairs where their local spacing sqrt(V/h) falls below this fraction of dx_p
+  /// (docs/method.md, "Merging over-stacked particles"): 0.35, under 1/(2 sqrt 2), keeps a merged particle's
+  /// area under the (dx_p / 2)^2 at which its thickness support leaves the floor; 0 = off [-].
+  double merge_ratio = 0.35;
   std::size_t max_particles = 2000000;
   int threads = 0;                  ///< CPU threads; 0 = all cores
 };
