@@ -178,7 +178,7 @@ EnsembleResult runEnsemble(const ForecastDriver& base, double t_end,
   // solver on its own stream (docs/benchmarks/gpu.md, "Ensembles").
   const bool gpu = o.backend == Backend::Cuda ||
                    (o.backend == Backend::Auto && std::string(base.solver().name()) == "cuda");
-  if (!batch && gpu && o.batch && n > 1) batch = makeSolverBatch(n, base.solver().numerics(), *base.dem());
+  if (!batch && gpu && o.batch && n > 1) batch = makeSolverBatch(n, base.solver().numerics(), *base.dem(), nullptr, o.gpus);
   if (batch && batch->members() != n)
     throw std::invalid_argument("runEnsemble: a batch of " + std::to_string(batch->members()) + " for " +
                                 std::to_string(n) + " members");

@@ -412,7 +412,40 @@ class TiledBatch final : public SolverBatch {
   int n_;
 };
 
+/// Member k of a spread batch is member k - first[g] of batch g.
+class SpreadBatch final : public SolverBatch {
+ public:
+  SpreadBatch(int members, int groups, const BatchMaker& make) : n_(members) {
+    for (int g = 0, first = 0; g < groups; ++g) {
+      const int size = members / groups + (g < members % groups ? 1 : 0);
+      first_.push_back(first);
+      groups_.push_back(make(g, size));
+      if (!groups_.back() || groups_.back()->members() != size)
+        throw std::invalid_argument("makeSpreadBatch: batch " + std::to_string(g) + " must hold " + std::to_string(size));
+      first += size;
+    }
+  }
+  std::unique_ptr<Solver> member(int k, const Numerics& num, std::shared_ptr<const Terrain> terrain) override {
+    if (k < 0 || k >= n_) throw std::out_of_range("SpreadBatch: no member " + std::to_string(k));
+    const int g = static_cast<int>(std::upper_bound(first_.begin(), first_.end(), k) - first_.begin()) - 1;
+    return groups_[g]->member(k - first_[g], num, std::move(terrain));
+  }
+  int members() const override { return n_; }
+
+ private:
+  int n_;
+  std::vector<int> first_;
+  std::vector<std::shared_ptr<SolverBatch>> groups_;
+};
+
 }  // namespace
+
+std::shared_ptr<SolverBatch> makeSpreadBatch(int members, int groups, const BatchMaker& make) {
+  if (members < 1 || groups < 1 || groups > members)
+    throw std::invalid_argument("makeSpreadBatch: 1 <= groups <= members");
+  if (groups == 1) return make(0, members);
+  return std::make_shared<SpreadBatch>(members, groups, make);
+}
 
 std::shared_ptr<SolverBatch> makeTiledBatch(int members, const Numerics& num, TiledSolverMaker make,
                                             const std::string& backend) {

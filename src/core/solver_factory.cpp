@@ -1,4 +1,5 @@
 // The one place a backend is chosen.
+#include <algorithm>
 #include <memory>
 #include <stdexcept>
 
@@ -44,19 +45,24 @@ std::unique_ptr<Solver> makeSolver(Backend backend, const Numerics& num, std::sh
 }
 
 std::shared_ptr<SolverBatch> makeSolverBatch(int members, const Numerics& num, const Terrain& terrain,
-                                             std::string* why) {
+                                             std::string* why, int gpus) {
   if (terrain.periodicX() || terrain.periodicY()) {
     if (why) *why = "a periodic terrain cannot be tiled";
     return nullptr;
   }
   if (!cudaAvailable(why)) return nullptr;
 #ifdef LAVA_HAVE_CUDA
-  return makeTiledBatch(members, num, [](const Numerics& n, std::shared_ptr<const Terrain> t) {
-    return std::make_unique<KedadryCordonnier2024Cuda>(n, std::move(t));
-  }, "cuda");
+  const int usable = cudaDeviceCount();
+  const int groups = std::max(1, std::min({gpus > 0 ? gpus : usable, usable, members}));
+  return makeSpreadBatch(members, groups, [&num](int device, int size) {
+    return makeTiledBatch(size, num, [device](const Numerics& n, std::shared_ptr<const Terrain> t) {
+      return std::make_unique<KedadryCordonnier2024Cuda>(n, std::move(t), device);
+    }, "cuda");
+  });
 #else
   (void)members;
   (void)num;
+  (void)gpus;
   return nullptr;
 #endif
 }

@@ -66,6 +66,25 @@ namespace lava {
 
 namespace {
 
+/// Makes `device` current for a scope and restores the caller's: every public call of a solver runs on the
+/// solver's own GPU, whichever thread makes it (ensemble members spread over GPUs, core/solver_batch.hpp).
+class DeviceScope {
+ public:
+  explicit DeviceScope(int device) {
+    LAVA_CUDA_CHECK(cudaGetDevice(&caller_));
+    if (caller_ == device) caller_ = -1;
+    else LAVA_CUDA_CHECK(cudaSetDevice(device));
+  }
+  ~DeviceScope() {
+    if (caller_ >= 0) cudaSetDevice(caller_);
+  }
+  DeviceScope(const DeviceScope&) = delete;
+  DeviceScope& operator=(const DeviceScope&) = delete;
+
+ private:
+  int caller_ = -1;
+};
+
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr int kMinNeighbours = 7;  // as the CPU
 constexpr int kBlock = 128;
@@ -879,6 +898,7 @@ struct KedadryCordonnier2024Cuda::Impl {
   // CUDA graph (the legacy default stream cannot be captured). Non-blocking, and nothing here touches the
   // legacy stream: solvers driven from other threads (ensemble members) then share the device without
   // implicit dependencies, which would invalidate one another's graph captures.
+  int device = 0;
   cudaStream_t stream = nullptr;
   bool use_graphs = true;
   cudaGraphExec_t graph = nullptr;
@@ -891,7 +911,7 @@ struct KedadryCordonnier2024Cuda::Impl {
   cudaEvent_t ev[kPhaseCount + 1]{};
   unsigned long long h_pairs = 0;
 
-  Impl() {
+  explicit Impl(int dev) : device(dev) {  // constructed, used and destroyed with `dev` current (DeviceScope)
     LAVA_CUDA_CHECK(cudaStreamCreateWithFlags(&stream, cudaStreamNonBlocking));
     d_bbox.reserve(4, stream);
     d_dtmin.reserve(3, stream);
@@ -1288,16 +1308,29 @@ std::unique_ptr<Solver> makeCudaSolver(const Numerics& num, std::shared_ptr<cons
   return std::make_unique<KedadryCordonnier2024Cuda>(num, std::move(terrain));
 }
 
-KedadryCordonnier2024Cuda::KedadryCordonnier2024Cuda(const Numerics& num, std::shared_ptr<const Terrain> terrain)
-    : TiledSolver(num), d_(std::make_unique<Impl>()), terrain_(std::move(terrain)) {
+int cudaDeviceCount() {
+  int count = 0;
+  if (!cudaDeviceUsable(nullptr) || cudaGetDeviceCount(&count) != cudaSuccess) return 0;
+  return count;
+}
+
+KedadryCordonnier2024Cuda::KedadryCordonnier2024Cuda(const Numerics& num, std::shared_ptr<const Terrain> terrain,
+                                                     int device)
+    : TiledSolver(num), terrain_(std::move(terrain)) {
   if (!terrain_) throw std::invalid_argument("KedadryCordonnier2024Cuda: no terrain");
+  const DeviceScope scope(device);
+  d_ = std::make_unique<Impl>(device);
   d_->setNumerics(num);
   d_->uploadTerrain(*terrain_);
 }
 
-KedadryCordonnier2024Cuda::~KedadryCordonnier2024Cuda() = default;
+KedadryCordonnier2024Cuda::~KedadryCordonnier2024Cuda() {
+  const DeviceScope scope(d_->device);  // the buffers and stream are freed on their own device
+  d_.reset();
+}
 
 void KedadryCordonnier2024Cuda::setTerrain(std::shared_ptr<const Terrain> terrain) {
+  const DeviceScope scope(d_->device);
   terrain_ = std::move(terrain);
   d_->uploadTerrain(*terrain_);
   d_->removeOutflow();
@@ -1305,6 +1338,7 @@ void KedadryCordonnier2024Cuda::setTerrain(std::shared_ptr<const Terrain> terrai
 
 void KedadryCordonnier2024Cuda::addParticles(const std::vector<Vec2>& pos, const std::vector<double>& vol,
                                              double temperature) {
+  const DeviceScope scope(d_->device);
   const std::size_t add = std::min(pos.size(), vol.size());
   if (add == 0) return;
   Impl& d = *d_;
@@ -1328,6 +1362,7 @@ void KedadryCordonnier2024Cuda::addParticles(const std::vector<Vec2>& pos, const
 }
 
 void KedadryCordonnier2024Cuda::setParticles(const ParticleSet& ps) {
+  const DeviceScope scope(d_->device);
   Impl& d = *d_;
   const std::size_t m = ps.x.size();
   d.n = 0;
@@ -1351,6 +1386,7 @@ void KedadryCordonnier2024Cuda::setParticles(const ParticleSet& ps) {
 }
 
 ParticleSet KedadryCordonnier2024Cuda::particles() const {
+  const DeviceScope scope(d_->device);
   Impl& d = *d_;
   ParticleSet ps;
   if (d.thermal()) ps.T.resize(d.n);
@@ -1375,6 +1411,7 @@ double KedadryCordonnier2024Cuda::outflowVolume() const { return d_->h_outflow; 
 void KedadryCordonnier2024Cuda::setOutflowVolume(double v) { d_->h_outflow = v; }
 
 double KedadryCordonnier2024Cuda::residentVolume() const {
+  const DeviceScope scope(d_->device);
   Impl& d = *d_;
   if (d.n == 0) return 0.0;
   d.reserveScratch(d.n);
@@ -1387,6 +1424,7 @@ double KedadryCordonnier2024Cuda::residentVolume() const {
 }
 
 double KedadryCordonnier2024Cuda::computeFields() {
+  const DeviceScope scope(d_->device);
   Impl& d = *d_;
   if (d.n == 0) return kInf;
   d.reserveScratch(d.n);
@@ -1407,6 +1445,7 @@ double KedadryCordonnier2024Cuda::computeFields() {
 }
 
 StepStats KedadryCordonnier2024Cuda::advance(double t_target) {
+  const DeviceScope scope(d_->device);
   Impl& d = *d_;
   StepStats st;
   st.dt_min = kInf;
@@ -1463,6 +1502,7 @@ StepStats KedadryCordonnier2024Cuda::advance(double t_target) {
 }
 
 std::vector<double> KedadryCordonnier2024Cuda::clearance(const std::vector<Vec2>& points, double radius) const {
+  const DeviceScope scope(d_->device);
   // Brute force on the device over all particles for the few query points (vent sites): no grid to build, and
   // only the answers cross the bus. Same distances as the CPU's grid query (minimum image on periodic axes).
   std::vector<double> out(points.size(), kInf);
@@ -1498,12 +1538,14 @@ std::vector<double> KedadryCordonnier2024Cuda::clearance(const std::vector<Vec2>
 }
 
 void KedadryCordonnier2024Cuda::depositVolume(const RasterGeometry& geo, std::vector<double>& cell_volume) const {
+  const DeviceScope scope(d_->device);
   // Once per output, on the host with the CPU backend's rule: the copy is a few arrays, and the scatter done in
   // order makes CPU and GPU rasters of the same particles agree to the bit.
   depositParticles(particles(), num_.support, *terrain_, geo, cell_volume);
 }
 
 void KedadryCordonnier2024Cuda::setMembers(int members, double x0, double stride) {
+  const DeviceScope scope(d_->device);
   if (members < 1 || (members > 1 && !(stride > 0)))
     throw std::invalid_argument("KedadryCordonnier2024Cuda::setMembers: members >= 1 and stride > 0");
   if (members > 1 && (terrain_->periodicX() || terrain_->periodicY()))
@@ -1521,6 +1563,7 @@ void KedadryCordonnier2024Cuda::setMembers(int members, double x0, double stride
 }
 
 void KedadryCordonnier2024Cuda::setMemberMobility(const std::vector<double>& factor) {
+  const DeviceScope scope(d_->device);
   Impl& d = *d_;
   if (factor.size() != static_cast<std::size_t>(d.tiles.members))
     throw std::invalid_argument("KedadryCordonnier2024Cuda::setMemberMobility: one factor per member");
@@ -1528,6 +1571,7 @@ void KedadryCordonnier2024Cuda::setMemberMobility(const std::vector<double>& fac
 }
 
 KedadryCordonnier2024Cuda::MemberTotals KedadryCordonnier2024Cuda::memberTotals() const {
+  const DeviceScope scope(d_->device);
   Impl& d = *d_;
   const std::size_t m = static_cast<std::size_t>(d.tiles.members);
   MemberTotals t;
@@ -1556,6 +1600,7 @@ KedadryCordonnier2024Cuda::MemberTotals KedadryCordonnier2024Cuda::memberTotals(
 }
 
 void KedadryCordonnier2024Cuda::dropMember(int member) {
+  const DeviceScope scope(d_->device);
   Impl& d = *d_;
   if (d.n == 0) return;
   dropMemberDevice<<<blocksFor(d.n), kBlock, 0, d.stream>>>(d.n, d.d_p.arrays(), d.tiles, member);
@@ -1570,7 +1615,10 @@ const char* KedadryCordonnier2024Cuda::phaseName(int phase) {
 }
 
 void KedadryCordonnier2024Cuda::setProfiling(bool on) { d_->profiling = on; }
-void KedadryCordonnier2024Cuda::numericsChanged() { d_->setNumerics(num_); }
+void KedadryCordonnier2024Cuda::numericsChanged() {
+  const DeviceScope scope(d_->device);
+  d_->setNumerics(num_);
+}
 void KedadryCordonnier2024Cuda::setGraphs(bool on) { d_->use_graphs = on; }
 
 std::array<double, KedadryCordonnier2024Cuda::kPhaseCount> KedadryCordonnier2024Cuda::phaseMilliseconds() const {
@@ -1578,21 +1626,21 @@ std::array<double, KedadryCordonnier2024Cuda::kPhaseCount> KedadryCordonnier2024
 }
 
 std::uint64_t KedadryCordonnier2024Cuda::pairInteractions() const {
+  const DeviceScope scope(d_->device);
   unsigned long long v = 0;
   d_->toHost(&v, d_->d_pairs.p, 1);
   return v;
 }
 
 void KedadryCordonnier2024Cuda::resetProfile() {
+  const DeviceScope scope(d_->device);
   d_->ms.fill(0.0);
   d_->zero(d_->d_pairs.p, 1);
 }
 
 std::string KedadryCordonnier2024Cuda::deviceName() const {
   cudaDeviceProp prop{};
-  int dev = 0;
-  LAVA_CUDA_CHECK(cudaGetDevice(&dev));
-  LAVA_CUDA_CHECK(cudaGetDeviceProperties(&prop, dev));
+  LAVA_CUDA_CHECK(cudaGetDeviceProperties(&prop, d_->device));
   return prop.name;
 }
 

@@ -257,6 +257,7 @@ class ForecastNode {
     e.seed = static_cast<std::uint64_t>(seed);
     e.threads = pnh_.param("ensemble/threads", e.threads);
     e.batch = pnh_.param("ensemble/batch", e.batch);
+    e.gpus = pnh_.param("ensemble/gpus", e.gpus);
     e.vent_position_stddev = pnh_.param("ensemble/vent_position_stddev", e.vent_position_stddev);
     e.viscosity_log10_stddev = pnh_.param("ensemble/viscosity_log10_stddev", e.viscosity_log10_stddev);
     e.dem_noise_amplitude = pnh_.param("ensemble/dem_noise/amplitude", e.dem_noise_amplitude);

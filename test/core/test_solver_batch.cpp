@@ -170,6 +170,32 @@ TEST(SolverBatch, OneMemberBatchIsTheMemberAlone) {
   EXPECT_EQ(alone.members[0].thickness.data, batch.members[0].thickness.data);
 }
 
+TEST(SolverBatch, SpreadBatchDealsMembersInBlocks) {
+  // Five members over two batches: blocks of 3 and 2. Each batch steps on its own, so members spread one to a
+  // batch are each the member alone, to the bit (as OneMemberBatchIsTheMemberAlone).
+  const auto terrain = summitCone();
+  const ForecastDriver base(terrain, coneScene(5));
+  std::vector<int> sizes;
+  auto maker = [&](int group, int size) {
+    EXPECT_EQ(group, static_cast<int>(sizes.size()));
+    sizes.push_back(size);
+    return makeTiledBatch(size, base.solver().numerics(), [](const Numerics& n, std::shared_ptr<const Terrain> t) {
+      return std::make_unique<CpuTiles>(n, std::move(t), -1);
+    }, "cpu-tiles");
+  };
+  EXPECT_EQ(makeSpreadBatch(5, 2, maker)->members(), 5);
+  EXPECT_EQ(sizes, (std::vector<int>{3, 2}));
+  EXPECT_THROW(makeSpreadBatch(2, 3, maker), std::invalid_argument);
+  sizes.clear();
+  const EnsembleResult alone = runWithin(base, nullptr), spread = runWithin(base, makeSpreadBatch(5, 5, maker));
+  ASSERT_TRUE(spread.batched);
+  EXPECT_EQ(sizes, (std::vector<int>{1, 1, 1, 1, 1}));
+  for (int k = 0; k < 5; ++k) {
+    EXPECT_EQ(alone.summaries[k].steps, spread.summaries[k].steps) << "member " << k;
+    EXPECT_EQ(alone.members[k].thickness.data, spread.members[k].thickness.data) << "member " << k;
+  }
+}
+
 TEST(SolverBatch, ASolverFailureReachesEveryMemberAndNothingHangs) {
   const auto terrain = summitCone();
   const ForecastDriver base(terrain, coneScene(4));

@@ -8,6 +8,7 @@
 
 #include "../core/test_worlds.hpp"
 #include "lava_forecast/core/ensemble.hpp"
+#include "lava_forecast/cuda/cuda_solver.hpp"
 #include "require_gpu.hpp"
 
 using namespace lava;
@@ -35,6 +36,26 @@ double maxDiff(const Grid<float>& a, const Grid<float>& b) {
     if (!std::isnan(x)) m = std::max(m, std::abs(double(x) - double(y)));
   }
   return m;
+}
+
+/// What a batch of members may change from their runs alone (CudaEnsemble.BatchedMembersAgreeWithMembersRunAlone):
+/// the shared step, bounded by each member's time-stepping error, the change from halving its own step.
+void expectBatchAgreesWithAlone(const EnsembleResult& alone, const EnsembleResult& fine, const EnsembleResult& batch) {
+  ASSERT_FALSE(alone.batched);
+  ASSERT_TRUE(batch.batched);
+  std::size_t most_steps = 0;
+  for (const ForecastSummary& m : alone.summaries) most_steps = std::max(most_steps, m.steps);
+  for (std::size_t k = 0; k < alone.summaries.size(); ++k) {
+    const ForecastSummary &a = alone.summaries[k], &b = batch.summaries[k];
+    EXPECT_NEAR(b.budget.erupted, a.budget.erupted, 1e-9 * a.budget.erupted) << "member " << k;
+    EXPECT_LT(b.budget.relativeError(), 1e-12) << "member " << k;
+    const double step_error = relativeL1(alone.members[k].max_thickness, fine.members[k].max_thickness);
+    const double batch_error = relativeL1(alone.members[k].max_thickness, batch.members[k].max_thickness);
+    std::printf("member %zu: L1 from the run alone %.4f, from halving the step %.4f; area %.0f / %.0f m2\n", k,
+                batch_error, step_error, b.inundated_area, a.inundated_area);
+    EXPECT_LT(batch_error, 2.0 * step_error + 0.02) << "member " << k;
+    EXPECT_NEAR(b.inundated_area, a.inundated_area, 0.1 * a.inundated_area) << "member " << k;
+  }
 }
 
 }  // namespace
@@ -103,23 +124,35 @@ TEST(CudaEnsemble, BatchedMembersAgreeWithMembersRunAlone) {
   const ForecastDriver fine_base(terrain, s);
   const EnsembleResult alone = runEnsemble(alone_base, 120), fine = runEnsemble(fine_base, 120);
   const EnsembleResult batch = runEnsemble(batch_base, 120);
-  ASSERT_FALSE(alone.batched);
-  ASSERT_TRUE(batch.batched);
   EXPECT_EQ(batch.threads, n);
+  expectBatchAgreesWithAlone(alone, fine, batch);
   std::size_t most_steps = 0;
   for (const ForecastSummary& m : alone.summaries) most_steps = std::max(most_steps, m.steps);
-  for (int k = 0; k < n; ++k) {
-    const ForecastSummary &a = alone.summaries[k], &b = batch.summaries[k];
-    EXPECT_NEAR(b.budget.erupted, a.budget.erupted, 1e-9 * a.budget.erupted) << "member " << k;
-    EXPECT_LT(b.budget.relativeError(), 1e-12) << "member " << k;
-    EXPECT_GE(b.steps, most_steps) << "member " << k;
-    const double step_error = relativeL1(alone.members[k].max_thickness, fine.members[k].max_thickness);
-    const double batch_error = relativeL1(alone.members[k].max_thickness, batch.members[k].max_thickness);
-    std::printf("member %d: L1 from the run alone %.4f, from halving the step %.4f; area %.0f / %.0f m2\n", k,
-                batch_error, step_error, b.inundated_area, a.inundated_area);
-    EXPECT_LT(batch_error, 2.0 * step_error + 0.02) << "member " << k;
-    EXPECT_NEAR(b.inundated_area, a.inundated_area, 0.1 * a.inundated_area) << "member " << k;
-  }
+  for (int k = 0; k < n; ++k) EXPECT_GE(batch.summaries[k].steps, most_steps) << "member " << k;
+}
+
+TEST(CudaEnsemble, BatchesSpreadOverDevicesAgreeWithMembersRunAlone) {
+  // makeSolverBatch's spreading over GPUs (docs/method.md, "Ensembles"), with both blocks of members on device 0:
+  // six members in blocks of 3, each block its own solver stepping on its own.
+  REQUIRE_GPU();
+  const auto terrain = summitCone();
+  const int n = 6;
+  Scene s = coneScene(Backend::Cuda, n, 4, false);
+  s.solver.cfl = s.solver.diffusion_number = 0.05;
+  const ForecastDriver base(terrain, s);
+  s.solver.cfl = s.solver.diffusion_number = 0.025;
+  const ForecastDriver fine_base(terrain, s);
+  int blocks = 0;
+  auto spread = makeSpreadBatch(n, 2, [&](int, int size) {
+    ++blocks;
+    return makeTiledBatch(size, base.solver().numerics(), [](const Numerics& num, std::shared_ptr<const Terrain> t) {
+      return std::make_unique<KedadryCordonnier2024Cuda>(num, std::move(t), 0);
+    }, "cuda");
+  });
+  EXPECT_EQ(blocks, 2);
+  const EnsembleResult alone = runEnsemble(base, 120), fine = runEnsemble(fine_base, 120);
+  const EnsembleResult batch = runEnsemble(base, 120, {}, {}, spread);
+  expectBatchAgreesWithAlone(alone, fine, batch);
 }
 
 TEST(CudaEnsemble, BatchedRunsTwiceGiveTheSameForecast) {

@@ -301,6 +301,9 @@ TEST_F(SceneYaml, EnsembleBlockAndRateSpread) {
   EXPECT_EQ(parse(kValid + "ensemble: {members: 2, backend: cpu}\n").ensemble.backend, lava::Backend::Cpu);
   EXPECT_TRUE(s.ensemble.batch);
   EXPECT_FALSE(parse(kValid + "ensemble: {members: 2, batch: false}\n").ensemble.batch);
+  EXPECT_EQ(s.ensemble.gpus, 0);
+  EXPECT_EQ(parse(kValid + "ensemble: {members: 2, gpus: 4}\n").ensemble.gpus, 4);
+  expectError(kValid + "ensemble: {gpus: -1}\n", {"ensemble.gpus"});
   expectError(kValid + "ensemble: {batch: maybe}\n", {"ensemble.batch"});
   expectError(kValid + "ensemble: {backend: gpu}\n", {"ensemble.backend", "cuda"});
   expectError(kValid + "ensemble: {members: -1}\n", {"ensemble.members"});

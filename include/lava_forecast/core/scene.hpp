@@ -116,6 +116,8 @@ struct EnsembleOptions {
   /// CUDA members step together, as one batch of tiles in one solver (core/solver_batch.hpp); false: each member
   /// its own solver and stream, `threads` at once. Periodic terrains are never batched.
   bool batch = true;
+  /// GPUs a batch spreads its members over, in contiguous blocks, one batch per GPU; 0 = every usable one.
+  int gpus = 0;
   /// Where members run: Auto = the forecast's own backend; Cpu = CPU threads even beside a GPU forecast (faster for
   /// scenes of a few hundred particles, which leave a GPU launch-bound: docs/benchmarks/gpu.md, "Ensembles").
   Backend backend = Backend::Auto;

@@ -52,8 +52,15 @@ class SolverBatch {
 std::shared_ptr<SolverBatch> makeTiledBatch(int members, const Numerics& num, TiledSolverMaker make,
                                             const std::string& backend);
 
-/// The CUDA batch: null where no GPU is usable or the terrain is periodic (`why` says which).
+/// `members` members spread over `groups` batches in contiguous blocks (sizes differing by at most one), batch g
+/// made by make(g, its size): e.g. one TiledSolver per GPU. Each batch steps on its own, with the smallest
+/// stable step among its own members.
+using BatchMaker = std::function<std::shared_ptr<SolverBatch>(int group, int members)>;
+std::shared_ptr<SolverBatch> makeSpreadBatch(int members, int groups, const BatchMaker& make);
+
+/// The CUDA batch, spread over min(gpus, usable GPUs, members) GPUs (gpus 0: all of them), one tiled batch on
+/// each: null where no GPU is usable or the terrain is periodic (`why` says which).
 std::shared_ptr<SolverBatch> makeSolverBatch(int members, const Numerics& num, const Terrain& terrain,
-                                             std::string* why = nullptr);
+                                             std::string* why = nullptr, int gpus = 0);
 
 }  // namespace lava

@@ -17,6 +17,9 @@ namespace lava {
 /// fails, e.g. error 35) or no device it returns false and says why in `why`.
 bool cudaDeviceUsable(std::string* why);
 
+/// Usable CUDA devices (0 where cudaDeviceUsable is false): an ensemble batch spreads its members over them.
+int cudaDeviceCount();
+
 /// The factory's seam (core/solver_factory.cpp): a KedadryCordonnier2024Cuda on device 0.
 std::unique_ptr<Solver> makeCudaSolver(const Numerics& num, std::shared_ptr<const Terrain> terrain);
 
@@ -26,7 +29,8 @@ std::unique_ptr<Solver> makeCudaSolver(const Numerics& num, std::shared_ptr<cons
 /// convolution; double volumes.
 class KedadryCordonnier2024Cuda final : public TiledSolver {
  public:
-  KedadryCordonnier2024Cuda(const Numerics& num, std::shared_ptr<const Terrain> terrain);
+  /// On CUDA device `device`: every call runs there, whichever device the calling thread had current.
+  KedadryCordonnier2024Cuda(const Numerics& num, std::shared_ptr<const Terrain> terrain, int device = 0);
   ~KedadryCordonnier2024Cuda() override;
   KedadryCordonnier2024Cuda(const KedadryCordonnier2024Cuda&) = delete;
   KedadryCordonnier2024Cuda& operator=(const KedadryCordonnier2024Cuda&) = delete;
