@@ -38,6 +38,22 @@ double maxDiff(const Grid<float>& a, const Grid<float>& b) {
   return m;
 }
 
+/// n members of the cone run alone (one solver each, on streams) at cfl = diffusion number = 0.05, and at half
+/// that step: the reference a batch is held to.
+struct AloneAndHalfStep {
+  ForecastDriver base;
+  EnsembleResult alone, fine;
+  AloneAndHalfStep(std::shared_ptr<Terrain> terrain, int n) : base(terrain, scene(n, 0.05)) {
+    alone = runEnsemble(base, 120);
+    fine = runEnsemble(ForecastDriver(terrain, scene(n, 0.025)), 120);
+  }
+  static Scene scene(int n, double step) {
+    Scene s = coneScene(Backend::Cuda, n, 4, false);
+    s.solver.cfl = s.solver.diffusion_number = step;
+    return s;
+  }
+};
+
 /// What a batch of members may change from their runs alone (CudaEnsemble.BatchedMembersAgreeWithMembersRunAlone):
 /// the shared step, bounded by each member's time-stepping error, the change from halving its own step.
 void expectBatchAgreesWithAlone(const EnsembleResult& alone, const EnsembleResult& fine, const EnsembleResult& batch) {
@@ -114,18 +130,13 @@ TEST(CudaEnsemble, BatchedMembersAgreeWithMembersRunAlone) {
   REQUIRE_GPU();
   const auto terrain = summitCone();
   const int n = 8;
-  Scene s = coneScene(Backend::Cuda, n, 4, false);
-  s.solver.cfl = s.solver.diffusion_number = 0.05;
-  const ForecastDriver alone_base(terrain, s);
+  const AloneAndHalfStep ref(terrain, n);
+  Scene s = ref.base.scene();
   s.ensemble.batch = true;
-  const ForecastDriver batch_base(terrain, s);
-  s.ensemble.batch = false;
-  s.solver.cfl = s.solver.diffusion_number = 0.025;
-  const ForecastDriver fine_base(terrain, s);
-  const EnsembleResult alone = runEnsemble(alone_base, 120), fine = runEnsemble(fine_base, 120);
-  const EnsembleResult batch = runEnsemble(batch_base, 120);
+  const EnsembleResult batch = runEnsemble(ForecastDriver(terrain, s), 120);
   EXPECT_EQ(batch.threads, n);
-  expectBatchAgreesWithAlone(alone, fine, batch);
+  expectBatchAgreesWithAlone(ref.alone, ref.fine, batch);
+  const EnsembleResult& alone = ref.alone;
   std::size_t most_steps = 0;
   for (const ForecastSummary& m : alone.summaries) most_steps = std::max(most_steps, m.steps);
   for (int k = 0; k < n; ++k) EXPECT_GE(batch.summaries[k].steps, most_steps) << "member " << k;
@@ -137,22 +148,16 @@ TEST(CudaEnsemble, BatchesSpreadOverDevicesAgreeWithMembersRunAlone) {
   REQUIRE_GPU();
   const auto terrain = summitCone();
   const int n = 6;
-  Scene s = coneScene(Backend::Cuda, n, 4, false);
-  s.solver.cfl = s.solver.diffusion_number = 0.05;
-  const ForecastDriver base(terrain, s);
-  s.solver.cfl = s.solver.diffusion_number = 0.025;
-  const ForecastDriver fine_base(terrain, s);
+  const AloneAndHalfStep ref(terrain, n);
   int blocks = 0;
   auto spread = makeSpreadBatch(n, 2, [&](int, int size) {
     ++blocks;
-    return makeTiledBatch(size, base.solver().numerics(), [](const Numerics& num, std::shared_ptr<const Terrain> t) {
+    return makeTiledBatch(size, ref.base.solver().numerics(), [](const Numerics& num, std::shared_ptr<const Terrain> t) {
       return std::make_unique<KedadryCordonnier2024Cuda>(num, std::move(t), 0);
     }, "cuda");
   });
   EXPECT_EQ(blocks, 2);
-  const EnsembleResult alone = runEnsemble(base, 120), fine = runEnsemble(fine_base, 120);
-  const EnsembleResult batch = runEnsemble(base, 120, {}, {}, spread);
-  expectBatchAgreesWithAlone(alone, fine, batch);
+  expectBatchAgreesWithAlone(ref.alone, ref.fine, runEnsemble(ref.base, 120, {}, {}, spread));
 }
 
 TEST(CudaEnsemble, BatchedRunsTwiceGiveTheSameForecast) {
