@@ -9,6 +9,8 @@
 //   gradient    gradientDevice    corrected surface gradient, fallback, spiky concentration gradient, q0, u0
 //   convolution velocityDevice    Green-kernel Shepard flux, velocity cap, per-particle stable dt
 //               -> cub::DeviceReduce::Min into device memory -> stepControlDevice (dt, t, stats on the device)
+//   merging     mergeFindDevice, mergeApplyDevice   over-stacked particles merge in mutually nearest pairs; the
+//                                 absorbed one dies without outflow (solver.merge_ratio; 0 launches none)
 //   advection   advectDevice      forward Euler + shifting, wrap, nodata/off-map particles flagged dead and their
 //                                 volume added to the device outflow (double)
 // Dead particles keep their last valid position and get the key past the last cell, so they sort to the end and

@@ -6,11 +6,12 @@
 
 namespace lava {
 
-/// Depth-averaged lava particles. A particle carries a fixed volume; its thickness is recomputed from its
-/// neighbours every step, so the area it covers is volume / thickness.
+/// Depth-averaged lava particles. A particle carries a volume, which changes only when it absorbs another
+/// (merging of over-stacked particles, docs/method.md); its thickness is recomputed from its neighbours every
+/// step, so the area it covers is volume / thickness.
 struct ParticleSet {
   std::vector<double> x, y;    ///< position [m]
-  std::vector<double> volume;  ///< lava volume [m3], constant for the particle's life
+  std::vector<double> volume;  ///< lava volume [m3]; grows only by merging
   std::vector<double> h;       ///< thickness at the last step [m]
   std::vector<double> ux, uy;  ///< depth-averaged velocity at the last step [m/s]
   std::vector<double> support; ///< thickness-kernel support radius R_i [m]; 0 = not yet set (nominal)
