@@ -166,20 +166,14 @@ double KedadryCordonnier2024Cpu::fields(double horizon) {
       }
       ux = qx / (sum * h);
       uy = qy / (sum * h);
-      const double u = std::hypot(ux, uy);
-      if (u > umax) {
-        ux *= umax / u;
-        uy *= umax / u;
-      }
+      capSpeed(ux, uy, umax);
     } else {
       ux = q0x_[i] / h;
       uy = q0y_[i] / h;
     }
     p_.ux[i] = ux;
     p_.uy[i] = uy;
-    // Advection by a fraction of the local spacing.
-    const double u = std::hypot(ux, uy);
-    dt_adv = std::min(dt_adv, u > 0 ? num_.cfl * std::sqrt(area_[i]) / u : kInf);
+    dt_adv = std::min(dt_adv, advectionStep(num_.cfl, area_[i], std::hypot(ux, uy)));
   }
   if (implicit) dt_prev_ = std::min(dt_free, dt_adv);
   return std::min(solve ? dt_solve : dt_diff, dt_adv);
@@ -198,7 +192,7 @@ DiffusiveLimits KedadryCordonnier2024Cpu::gradients(const double* S, bool first)
   const double c = num_.lava.mobility();
   const double sqa = std::sqrt(num_.alpha);
   const bool green = num_.velocity == VelocityModel::Green, series = num_.kernel == KernelKind::Series;
-  const double floor = num_.relaxation_floor, raised = num_.implicit_gain * floor;
+  const double floor = num_.relaxation_floor;
   double dt_explicit = kInf, dt_implicit = kInf;
 #pragma omp parallel for schedule(static) reduction(min : dt_explicit, dt_implicit)
   for (std::ptrdiff_t i = 0; i < static_cast<std::ptrdiff_t>(n); ++i) {
@@ -269,8 +263,9 @@ DiffusiveLimits KedadryCordonnier2024Cpu::gradients(const double* S, bool first)
       const double hk = std::max(h, num_.min_thickness);
       const double l_eff = greenSmoothingLength(green, hk, sqa, num_.kernel_extent, num_.max_green_radius, series);
       const double Dk = (kThermal ? mob_[i] : c) * hk * hk * hk;
-      dt_explicit = std::min(dt_explicit, diffusiveStep(num_.diffusion_number, R, l_eff, cappedDiffusivity(Dk, R, floor)));
-      dt_implicit = std::min(dt_implicit, diffusiveStep(num_.diffusion_number, R, l_eff, cappedDiffusivity(Dk, R, raised)));
+      const DiffusiveLimits li = particleDiffusiveLimits(num_.diffusion_number, R, l_eff, Dk, floor, num_.implicit_gain);
+      dt_explicit = std::min(dt_explicit, li.explicit_step);
+      dt_implicit = std::min(dt_implicit, li.implicit_step);
     }
     // 0-th order lubrication flux q0 = -D grad S and speed |ubar0| = D/h |grad S| (PHYSICS.md A).
     const double D = dif_[i];
@@ -315,10 +310,10 @@ void KedadryCordonnier2024Cpu::relaxSurface(double dt) {
   for (std::size_t i = 0; i < n; ++i) sstar_[i] = s_[i] + da_[i];
 }
 
-std::size_t KedadryCordonnier2024Cpu::mergeOverStacked() {
+void KedadryCordonnier2024Cpu::mergeOverStacked() {
   const std::size_t n = p_.size();
   const double m = num_.merge_spacing;
-  if (!(m > 0) || n < 2) return 0;
+  if (!(m > 0) || n < 2) return;
   constexpr std::uint32_t kNoPartner = ~std::uint32_t{0};
   const double* X = p_.x.data();
   const double* Y = p_.y.data();
@@ -341,8 +336,7 @@ std::size_t KedadryCordonnier2024Cpu::mergeOverStacked() {
   }
   // Mutual nearest pairs are disjoint, so each is merged by its lower index without a race.
   const double eta = num_.support / num_.spacing;
-  std::size_t merged = 0;
-#pragma omp parallel for schedule(static) reduction(+ : merged)
+#pragma omp parallel for schedule(static)
   for (std::ptrdiff_t i = 0; i < static_cast<std::ptrdiff_t>(n); ++i) {
     const std::uint32_t j = partner_[i];
     if (j == kNoPartner || j <= static_cast<std::uint32_t>(i) || partner_[j] != static_cast<std::uint32_t>(i)) continue;
@@ -356,9 +350,7 @@ std::size_t KedadryCordonnier2024Cpu::mergeOverStacked() {
     p_.support[i] = std::clamp(eta * std::sqrt(area_[i] + area_[j]), num_.min_support, num_.max_support);
     p_.volume[i] = vi + vj;
     p_.volume[j] = 0.0;
-    ++merged;
   }
-  return merged;
 }
 
 void KedadryCordonnier2024Cpu::removeOutflow() {

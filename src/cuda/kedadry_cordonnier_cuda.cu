@@ -548,9 +548,10 @@ __global__ void gradientDevice(std::size_t n, Arrays p, Scratch f, const GridPar
     const double l_eff = greenSmoothingLength(np.green, hk, np.sqa, np.kernel_extent, np.max_green_radius,
                                               np.kernel == KernelKind::Series);
     const double Dk = ci * hk * hk * hk;
-    f.dtp[i] = diffusiveStep(np.diffusion_number, R, l_eff, cappedDiffusivity(Dk, R, np.relaxation_floor));
-    f.dti[i] = diffusiveStep(np.diffusion_number, R, l_eff,
-                             cappedDiffusivity(Dk, R, np.implicit_gain * np.relaxation_floor));
+    const DiffusiveLimits li = particleDiffusiveLimits(np.diffusion_number, R, l_eff, Dk, np.relaxation_floor,
+                                                       np.implicit_gain);
+    f.dtp[i] = li.explicit_step;
+    f.dti[i] = li.implicit_step;
   }
   const double D = f.dif[i];
   const double u0 = h > 0 ? D / h * hypot(sx, sy) : 0.0;
@@ -664,19 +665,14 @@ __global__ void LAVA_VELOCITY_BOUNDS velocityDevice(std::size_t n, Arrays p, Scr
     }
     ux = static_cast<double>(qx) / (static_cast<double>(sum) * h);
     uy = static_cast<double>(qy) / (static_cast<double>(sum) * h);
-    const double u = hypot(ux, uy);
-    if (u > umax) {
-      ux *= umax / u;
-      uy *= umax / u;
-    }
+    capSpeed(ux, uy, umax);
   } else {
     ux = QX[i] / h;
     uy = QY[i] / h;
   }
   p.ux[i] = ux;
   p.uy[i] = uy;
-  const double u = hypot(ux, uy);
-  f.dtp[i] = u > 0 ? np.cfl * sqrt(A[i]) / u : CUDART_INF;  // advection; the diffusive limits came before
+  f.dtp[i] = advectionStep(np.cfl, A[i], hypot(ux, uy));  // the diffusive limits came before
   addPairs(pairs, visited);
 }
 

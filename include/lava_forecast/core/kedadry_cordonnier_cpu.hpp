@@ -53,8 +53,8 @@ class KedadryCordonnier2024Cpu final : public Solver {
   void relaxSurface(double dt);
   void cool(double dt);
   /// Merges over-stacked particles in mutually nearest pairs (docs/method.md), at the positions and areas of the
-  /// last computeFields; an absorbed particle keeps volume 0 until removeOutflow drops it. Returns the merges.
-  std::size_t mergeOverStacked();
+  /// last computeFields; an absorbed particle keeps volume 0 until removeOutflow drops it.
+  void mergeOverStacked();
   NeighborGrid::Periodicity periodicity() const;
   void removeOutflow();
 

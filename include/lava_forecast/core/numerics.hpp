@@ -95,6 +95,28 @@ struct DiffusiveLimits {
   }
 };
 
+/// One particle's DiffusiveLimits [s] at diffusivity D = c h^3 [m2/s]: diffusiveStep with D capped by the
+/// relaxation floor `floor_s` [s], and with it capped by that floor raised `gain` times.
+LAVA_HD DiffusiveLimits particleDiffusiveLimits(double diffusion_number, double R, double l, double D, double floor_s,
+                                                double gain) {
+  DiffusiveLimits lim;
+  lim.explicit_step = diffusiveStep(diffusion_number, R, l, cappedDiffusivity(D, R, floor_s));
+  lim.implicit_step = diffusiveStep(diffusion_number, R, l, cappedDiffusivity(D, R, gain * floor_s));
+  return lim;
+}
+
+/// Bounds the depth-averaged velocity (ux, uy) [m/s] to the speed umax [m/s], keeping its direction.
+LAVA_HD void capSpeed(double& ux, double& uy, double umax) {
+  const double u = hypot(ux, uy);
+  if (u > umax) {
+    ux *= umax / u;
+    uy *= umax / u;
+  }
+}
+
+/// Advective step limit [s]: `cfl` local spacings sqrt(area) [m2] per step at speed u [m/s]; infinite at rest.
+LAVA_HD double advectionStep(double cfl, double area, double u) { return u > 0 ? cfl * sqrt(area) / u : HUGE_VAL; }
+
 /// Merging over-stacked particles (docs/method.md): a particle of area V/h [m2] below merge_spacing^2 packs
 /// closer than its thickness kernel's floor support resolves.
 LAVA_HD bool overStacked(double area, double merge_spacing) { return area < merge_spacing * merge_spacing; }
