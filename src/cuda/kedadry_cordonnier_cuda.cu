@@ -30,6 +30,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <stdexcept>
@@ -92,6 +93,17 @@ constexpr int kMinNeighbours = 7;  // as the CPU
 constexpr int kBlock = 128;
 
 inline unsigned blocksFor(std::size_t n) { return static_cast<unsigned>((n + kBlock - 1) / kBlock); }
+
+/// LAVA_CUDA_LANES fixes the threads per particle of the neighbour loops (for benchmarks and tests: the results
+/// agree to rounding whatever the count); unset or empty, the solver chooses.
+inline unsigned lanesFromEnvironment() {
+  const char* v = std::getenv("LAVA_CUDA_LANES");
+  if (!v || !*v) return 0;
+  const std::string s(v);
+  for (unsigned l = 1; l <= 32; l *= 2)
+    if (s == std::to_string(l)) return l;
+  throw std::invalid_argument("LAVA_CUDA_LANES must be 1, 2, 4, 8, 16 or 32, not '" + s + "'");
+}
 
 // ------------------------------------------------------------------ small device helpers (std:: semantics) --
 __device__ __forceinline__ double dmin(double a, double b) { return b < a ? b : a; }  // std::min
@@ -232,12 +244,42 @@ __device__ __forceinline__ int cellIndex(double u, double origin, double width, 
 __device__ __forceinline__ int cellX(const GridParams& g, double x) { return cellIndex(x, g.x0, g.wx, g.nx, g.px); }
 __device__ __forceinline__ int cellY(const GridParams& g, double y) { return cellIndex(y, g.y0, g.wy, g.ny, g.py); }
 
-/// NeighborGrid::forEach over sorted arrays: f(j, dx, dy, r2) with j the sorted index.
+/// The threads that share one particle's neighbour loops: `size` consecutive threads of a warp (a power of two,
+/// at most 32; kBlock is a multiple of 32, so a group never straddles a warp), `rank` this thread's place among
+/// them, `mask` the group's lanes for the shuffles. Few particles with many neighbours (a deep pond, a batch of
+/// small ensemble members) leave most of the device idle at one thread each; several threads per particle fill
+/// it. lanesPerParticle() chooses the size.
+struct Lane {
+  unsigned rank = 0, size = 1, mask = 0xffffffffu;
+};
+/// This thread's particle (may be >= n) and its place in the particle's group.
+__device__ __forceinline__ std::size_t particleOf(unsigned lanes, Lane& lane) {
+  const std::size_t t = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
+  lane.size = lanes;
+  lane.rank = static_cast<unsigned>(t) & (lanes - 1u);
+  const unsigned first = (threadIdx.x & 31u) & ~(lanes - 1u);
+  lane.mask = lanes == 32u ? 0xffffffffu : ((1u << lanes) - 1u) << first;
+  return t / lanes;
+}
+/// The sum over the group, the same in every lane: a butterfly adds the same pairs in every lane (a + b = b + a),
+/// so the lanes never disagree on a branch taken from the result.
+template <class T>
+__device__ __forceinline__ T groupSum(const Lane& lane, T v) {
+  for (unsigned o = lane.size >> 1; o; o >>= 1) v += __shfl_xor_sync(lane.mask, v, o);
+  return v;
+}
+__device__ __forceinline__ float groupMax(const Lane& lane, float v) {
+  for (unsigned o = lane.size >> 1; o; o >>= 1) v = fmaxf(v, __shfl_xor_sync(lane.mask, v, o));
+  return v;
+}
+
+/// NeighborGrid::forEach over sorted arrays: f(j, dx, dy, r2) with j the sorted index. With a group of lanes,
+/// each lane visits every size-th particle of each cell, so the group visits each neighbour exactly once.
 template <class F>
 __device__ __forceinline__ void forEachNeighbour(const GridParams& g, const unsigned* __restrict__ cstart,
                                                  const unsigned* __restrict__ cend, const double* __restrict__ X,
                                                  const double* __restrict__ Y, double px, double py, double radius,
-                                                 F&& f) {
+                                                 F&& f, Lane lane = Lane{}) {
   const int rx = static_cast<int>(ceil(radius / g.wx)), ry = static_cast<int>(ceil(radius / g.wy));
   const int member = memberOf(g.tiles, px);
   const std::size_t base = static_cast<std::size_t>(member) * g.nx * g.ny;
@@ -254,7 +296,7 @@ __device__ __forceinline__ void forEachNeighbour(const GridParams& g, const unsi
       if (i < 0) continue;
       const std::size_t c = base + static_cast<std::size_t>(j) * g.nx + i;
       const unsigned s1 = cend[c];
-      for (unsigned s = cstart[c]; s < s1; ++s) {
+      for (unsigned s = cstart[c] + lane.rank; s < s1; s += lane.size) {
         double dx = px - X[s], dy = py - Y[s];
         if (g.px) dx -= g.lx * rint(dx / g.lx);  // std::round rounds half away from zero; see below
         if (g.py) dy -= g.ly * rint(dy / g.ly);
@@ -439,8 +481,10 @@ __global__ void cellRangesDevice(std::size_t n, const unsigned* __restrict__ key
 /// 1. Thickness and the next support radius.
 __global__ void thicknessDevice(std::size_t n, Arrays p, Scratch f, const GridParams* gp,
                                 const unsigned* __restrict__ cstart, const unsigned* __restrict__ cend,
-                                DevTerrain terrain, NumParams np, const StepState* st, unsigned long long* pairs) {
-  const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
+                                DevTerrain terrain, NumParams np, const StepState* st, unsigned long long* pairs,
+                                unsigned lanes) {
+  Lane lane;
+  const std::size_t i = particleOf(lanes, lane);
   if (i >= n || finished(st) || !p.alive[i]) return;
   const GridParams g = *gp;
   const double xi = p.x[i], yi = p.y[i];
@@ -454,7 +498,12 @@ __global__ void thicknessDevice(std::size_t n, Arrays p, Scratch f, const GridPa
     acc += fixedpoint::toFixed(V[j] * wendland::value(sqrt(r2), R));
     count += (r2 > distinct2 || j == static_cast<unsigned>(i)) ? 1 : 0;
     ++visited;
-  });
+  }, lane);
+  addPairs(pairs, visited);
+  // Fixed point: the sum is exact, so the thickness does not depend on how the lanes split the neighbours.
+  acc = static_cast<std::int64_t>(groupSum(lane, static_cast<long long>(acc)));
+  count = groupSum(lane, count);
+  if (lane.rank) return;
   const double h = fixedpoint::toDouble(acc) / np.quadrature;
   p.h[i] = h;
   f.rsu[i] = R;
@@ -464,7 +513,6 @@ __global__ void thicknessDevice(std::size_t n, Arrays p, Scratch f, const GridPa
   double next = np.eta * sqrt(area);
   if (count < kMinNeighbours) next = dmax(next, 1.3 * R);
   p.rs[i] = dclamp(next, np.min_support, np.max_support);
-  addPairs(pairs, visited);
 }
 
 /// 2. Corrected surface gradient (with the CPU's fallback), concentration gradient, 0-th order flux and speed.
@@ -474,12 +522,13 @@ template <bool kThermal>
 __global__ void gradientDevice(std::size_t n, Arrays p, Scratch f, const GridParams* gp,
                                const unsigned* __restrict__ cstart, const unsigned* __restrict__ cend,
                                DevTerrain terrain, NumParams np, const StepState* st, const double* __restrict__ dS,
-                               unsigned long long* pairs) {
-  const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
+                               unsigned long long* pairs, unsigned lanes) {
+  Lane lane;
+  const std::size_t i = particleOf(lanes, lane);
   const bool first = dS == nullptr;
   if (i >= n || finished(st) || (!first && !st->solve)) return;
   if (!p.alive[i]) {
-    if (first) f.dtp[i] = f.dti[i] = CUDART_INF;
+    if (first && !lane.rank) f.dtp[i] = f.dti[i] = CUDART_INF;
     return;
   }
   const GridParams g = *gp;
@@ -508,7 +557,11 @@ __global__ void gradientDevice(std::size_t n, Arrays p, Scratch f, const GridPar
       const double wc = A[j] * 9.549296585513721 / (R * R * R);
       cx -= wc * cos(ang); cy -= wc * sin(ang);
     }
-  });
+  }, lane);
+  addPairs(pairs, visited);
+  m00 = groupSum(lane, m00); m01 = groupSum(lane, m01); m11 = groupSum(lane, m11);
+  gx = groupSum(lane, gx); gy = groupSum(lane, gy);
+  if (first) { cx = groupSum(lane, cx); cy = groupSum(lane, cy); }
   const double tr = 0.5 * (m00 + m11);
   const double det = m00 * m11 - m01 * m01;
   const double lmin = tr - sqrt(dmax(0.0, tr * tr - det));
@@ -518,20 +571,23 @@ __global__ void gradientDevice(std::size_t n, Arrays p, Scratch f, const GridPar
     sx = (m11 * gx - m01 * gy) / det;
     sy = (m00 * gy - m01 * gx) / det;
   } else {
-    double ghx, ghy;
-    smoothedBedGradient(terrain, xi, yi, 0.5 * R, ghx, ghy);
+    double ghx = 0.0, ghy = 0.0;
+    if (!lane.rank) smoothedBedGradient(terrain, xi, yi, 0.5 * R, ghx, ghy);  // the bed once per group
     const double* __restrict__ V = p.vol;
     forEachNeighbour(g, cstart, cend, p.x, p.y, xi, yi, R, [&](unsigned j, double dx, double dy, double r2) {
       const double w = V[j] * wendland::derivOverR(sqrt(r2), R);
       ghx += w * dx;
       ghy += w * dy;
-    });
+    }, lane);
+    ghx = groupSum(lane, ghx);
+    ghy = groupSum(lane, ghy);
     const double a = m00 + (tau - lmin), b = m01, d = m11 + (tau - lmin);
     const double rx = gx - (m00 * ghx + m01 * ghy), ry = gy - (m01 * ghx + m11 * ghy);
     const double dd = a * d - b * b;
     sx = ghx + (d * rx - b * ry) / dd;
     sy = ghy + (a * ry - b * rx) / dd;
   }
+  if (lane.rank) return;
   f.gsx[i] = sx;
   f.gsy[i] = sy;
   const double h = p.h[i];
@@ -559,7 +615,6 @@ __global__ void gradientDevice(std::size_t n, Arrays p, Scratch f, const GridPar
   f.q0y[i] = -D * sy;
   f.conv[i] = make_float4(static_cast<float>(A[i]), static_cast<float>(-D * sx), static_cast<float>(-D * sy),
                           static_cast<float>(u0));
-  addPairs(pairs, visited);
 }
 
 /// The step controller's semi-implicit part, on one thread, from the reduced explicit and raised-floor limits
@@ -580,8 +635,9 @@ __global__ void implicitControlDevice(const double* dt_explicit_p, const double*
 __global__ void relaxDevice(std::size_t n, Arrays p, Scratch f, const GridParams* gp,
                             const unsigned* __restrict__ cstart, const unsigned* __restrict__ cend,
                             const StepState* st, const double* __restrict__ d_in, double* __restrict__ d_out,
-                            unsigned long long* pairs) {
-  const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
+                            unsigned long long* pairs, unsigned lanes) {
+  Lane lane;
+  const std::size_t i = particleOf(lanes, lane);
   if (i >= n || finished(st) || !st->solve || !p.alive[i]) return;
   const GridParams g = *gp;
   const double* __restrict__ A = f.area;
@@ -599,9 +655,11 @@ __global__ void relaxDevice(std::size_t n, Arrays p, Scratch f, const GridParams
     const double a = surfaceCoupling(A[j], Di, D[j], wendland::derivOverR(sqrt(r2), Rm));
     diag += a;
     sum += a * (S[j] + (d_in ? d_in[j] : 0.0) - si);
-  });
-  d_out[i] = dt * sum / (1.0 + dt * diag);
+  }, lane);
   addPairs(pairs, visited);
+  diag = groupSum(lane, diag);
+  sum = groupSum(lane, sum);
+  if (!lane.rank) d_out[i] = dt * sum / (1.0 + dt * diag);
 }
 
 // Minimum resident blocks per SM asked of the compiler for the Green convolution (0: no bound). The register
@@ -619,12 +677,13 @@ __global__ void relaxDevice(std::size_t n, Arrays p, Scratch f, const GridParams
 template <bool kThermal>
 __global__ void LAVA_VELOCITY_BOUNDS velocityDevice(std::size_t n, Arrays p, Scratch f, const GridParams* gp,
                                const unsigned* __restrict__ cstart, const unsigned* __restrict__ cend, NumParams np,
-                               const StepState* st, unsigned long long* pairs) {
-  const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
+                               const StepState* st, unsigned long long* pairs, unsigned lanes) {
+  Lane lane;
+  const std::size_t i = particleOf(lanes, lane);
   if (i >= n) return;
   if (finished(st)) return;
   if (!p.alive[i]) {
-    f.dtp[i] = CUDART_INF;
+    if (!lane.rank) f.dtp[i] = CUDART_INF;
     return;
   }
   const GridParams g = *gp;
@@ -644,7 +703,7 @@ __global__ void LAVA_VELOCITY_BOUNDS velocityDevice(std::size_t n, Arrays p, Scr
     // from double positions (map coordinates of 5e6 m have a float spacing of 0.5 m).
     const green::TruncatedWeights<float> w(static_cast<float>(k), static_cast<float>(Rg), np.kernel);
     const float4 ci = C[i];
-    float sum = w.self(ci.x);
+    float sum = lane.rank ? 0.0f : w.self(ci.x);  // the self-term once per group
     float qx = sum * ci.y, qy = sum * ci.z;
     float umax = ci.w;
     forEachNeighbour(g, cstart, cend, p.x, p.y, p.x[i], p.y[i], Rg, [&](unsigned j, double, double, double r2) {
@@ -657,7 +716,11 @@ __global__ void LAVA_VELOCITY_BOUNDS velocityDevice(std::size_t n, Arrays p, Scr
       qx += wij * cj.y;
       qy += wij * cj.z;
       umax = fmaxf(umax, cj.w);
-    });
+    }, lane);
+    sum = groupSum(lane, sum);
+    qx = groupSum(lane, qx);
+    qy = groupSum(lane, qy);
+    umax = groupMax(lane, umax);
     if (!(sum > 0.0f)) {
       sum = 1.0f;
       qx = ci.y;
@@ -670,10 +733,11 @@ __global__ void LAVA_VELOCITY_BOUNDS velocityDevice(std::size_t n, Arrays p, Scr
     ux = QX[i] / h;
     uy = QY[i] / h;
   }
+  addPairs(pairs, visited);
+  if (lane.rank) return;
   p.ux[i] = ux;
   p.uy[i] = uy;
   f.dtp[i] = advectionStep(np.cfl, A[i], hypot(ux, uy));  // the diffusive limits came before
-  addPairs(pairs, visited);
 }
 
 /// The CPU's step logic, on one thread: dt from the reduced stable step, time, statistics, error flag.
@@ -904,12 +968,16 @@ struct KedadryCordonnier2024Cuda::Impl {
   unsigned terrain_generation = 0;
   unsigned numerics_generation = 0;  // NumParams are baked into the graph's launches too
 
+  int multiprocessors = 1;
+  unsigned lanes_override = 0;  // LAVA_CUDA_LANES; 0: lanesPerParticle() chooses
+
   bool profiling = false;
   std::array<double, kPhaseCount> ms{};
   cudaEvent_t ev[kPhaseCount + 1]{};
   unsigned long long h_pairs = 0;
 
-  explicit Impl(int dev) : device(dev) {  // constructed, used and destroyed with `dev` current (DeviceScope)
+  explicit Impl(int dev) : device(dev), lanes_override(lanesFromEnvironment()) {  // with `dev` current (DeviceScope)
+    LAVA_CUDA_CHECK(cudaDeviceGetAttribute(&multiprocessors, cudaDevAttrMultiProcessorCount, dev));
     LAVA_CUDA_CHECK(cudaStreamCreateWithFlags(&stream, cudaStreamNonBlocking));
     d_bbox.reserve(4, stream);
     d_dtmin.reserve(3, stream);
@@ -982,6 +1050,18 @@ struct KedadryCordonnier2024Cuda::Impl {
     np.member_outflow = batch ? d_member_outflow.p : nullptr;
   }
   bool thermal() const { return num.thermal.enabled; }
+
+  /// Threads per particle in the neighbour loops (Lane): the fewest, a power of two up to a warp, that give every
+  /// multiprocessor kThreadsPerSm threads. A million particles get one each, as before; the deep crater pond's
+  /// few hundred, or a batch of 100 small members, get 8 to 32. n is in the graph key, so a captured graph keeps
+  /// the lanes it was captured with.
+  unsigned lanesPerParticle() const {
+    if (lanes_override) return lanes_override;
+    constexpr std::size_t kThreadsPerSm = 1024;
+    unsigned lanes = 1;
+    while (lanes < 32 && n * lanes < static_cast<std::size_t>(multiprocessors) * kThreadsPerSm) lanes *= 2;
+    return lanes;
+  }
 
   void uploadTerrain(const Terrain& t) {
     const RasterGeometry& g = t.geometry();
@@ -1125,12 +1205,14 @@ struct KedadryCordonnier2024Cuda::Impl {
     sortStep<kThermal>();
     mark(kThickness);
     const Scratch f = scratch();
-    thicknessDevice<<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.arrays(), f, d_grid.p, d_cstart.p, d_cend.p,
-                                                         dterrain, np, st, pairsPtr());
+    const unsigned lanes = lanesPerParticle();
+    const unsigned grid = blocksFor(n * lanes);
+    thicknessDevice<<<grid, kBlock, 0, stream>>>(n, d_p.arrays(), f, d_grid.p, d_cstart.p, d_cend.p, dterrain, np, st,
+                                                 pairsPtr(), lanes);
     LAVA_CUDA_LAUNCH_CHECK();
     mark(kGradient);
-    gradientDevice<kThermal><<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.arrays(), f, d_grid.p, d_cstart.p,
-                                                                  d_cend.p, dterrain, np, st, nullptr, pairsPtr());
+    gradientDevice<kThermal><<<grid, kBlock, 0, stream>>>(n, d_p.arrays(), f, d_grid.p, d_cstart.p, d_cend.p,
+                                                          dterrain, np, st, nullptr, pairsPtr(), lanes);
     LAVA_CUDA_LAUNCH_CHECK();
     reduceMin(d_dtp.p, kExplicitLimit);
     reduceMin(d_dti.p, kImplicitLimit);
@@ -1141,18 +1223,18 @@ struct KedadryCordonnier2024Cuda::Impl {
       const double* in = nullptr;
       for (int k = 0; k < num.implicit_sweeps; ++k) {
         double* out = d_relax[k % 2].p;
-        relaxDevice<<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.arrays(), f, d_grid.p, d_cstart.p, d_cend.p, st, in,
-                                                         out, pairsPtr());
+        relaxDevice<<<grid, kBlock, 0, stream>>>(n, d_p.arrays(), f, d_grid.p, d_cstart.p, d_cend.p, st, in, out,
+                                                 pairsPtr(), lanes);
         LAVA_CUDA_LAUNCH_CHECK();
         in = out;
       }
-      gradientDevice<kThermal><<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.arrays(), f, d_grid.p, d_cstart.p,
-                                                                    d_cend.p, dterrain, np, st, in, pairsPtr());
+      gradientDevice<kThermal><<<grid, kBlock, 0, stream>>>(n, d_p.arrays(), f, d_grid.p, d_cstart.p, d_cend.p,
+                                                            dterrain, np, st, in, pairsPtr(), lanes);
       LAVA_CUDA_LAUNCH_CHECK();
     }
     mark(kConvolution);
-    velocityDevice<kThermal><<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.arrays(), f, d_grid.p, d_cstart.p,
-                                                                  d_cend.p, np, st, pairsPtr());
+    velocityDevice<kThermal><<<grid, kBlock, 0, stream>>>(n, d_p.arrays(), f, d_grid.p, d_cstart.p, d_cend.p, np,
+                                                          st, pairsPtr(), lanes);
     LAVA_CUDA_LAUNCH_CHECK();
     reduceMin(d_dtp.p, kAdvectionLimit);
   }

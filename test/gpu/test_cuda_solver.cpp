@@ -4,7 +4,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <random>
+#include <stdexcept>
+#include <string>
 
 #include "../core/test_worlds.hpp"
 #include "lava_forecast/core/forecast_driver.hpp"
@@ -35,6 +38,48 @@ ParticleSet huppertDisc(const Numerics& num, const std::shared_ptr<Terrain>& t, 
   for (double& v : p.volume) v *= scale;
   return p;
 }
+
+/// A jittered lattice on a tilted plane with a free edge: interior (corrected gradient) and edge particles (the
+/// fallback prior) both occur. Three evaluations on both backends (adaptive supports evolve identically), then
+/// the fields compared particle by particle. Thickness is fixed point on both sides; gradients are double
+/// arithmetic summed in another order (and with FMA on the GPU), so they agree to round-off; the GPU's Green
+/// weights are float32 (PHYSICS.md B approximations, about 1e-6 relative), so velocities agree to 2e-5 of the
+/// largest.
+void expectOneEvaluationAsOnTheCpu(VelocityModel model) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> jitter(-0.25, 0.25);
+  auto t = makeTerrain(60, 60, 1.0, 0.0, 0.0, [](double x, double y) { return 0.05 * x + 0.02 * y; });
+  const Numerics num = makeNumerics(1.0, 1.0, model);
+  KedadryCordonnier2024Cpu cpu(num, t);
+  KedadryCordonnier2024Cuda gpu(num, t);
+  std::vector<Vec2> pos;
+  std::vector<double> vol;
+  for (int j = 0; j < 40; ++j)
+    for (int i = 0; i < 40; ++i)
+      if ((i - 20) * (i - 20) + (j - 20) * (j - 20) < 380) {
+        pos.push_back({10 + i + 0.5 + jitter(rng), 10 + j + 0.5 + jitter(rng)});
+        vol.push_back(0.5 + 0.01 * ((i * 7 + j * 3) % 50));
+      }
+  cpu.addParticles(pos, vol);
+  gpu.addParticles(pos, vol);
+  double dt_c = 0, dt_g = 0;
+  for (int k = 0; k < 3; ++k) {
+    dt_c = cpu.computeFields();
+    dt_g = gpu.computeFields();
+  }
+  const double utol = model == VelocityModel::Green ? 2e-5 : 1e-8;
+  EXPECT_NEAR(dt_g / dt_c, 1.0, utol);
+  expectSameFields(cpu.particles(), gpu.particles(), utol);
+}
+
+/// Sets LAVA_CUDA_LANES for one scope.
+class LanesOverride {
+ public:
+  explicit LanesOverride(const std::string& v) { setenv("LAVA_CUDA_LANES", v.c_str(), 1); }
+  ~LanesOverride() { unsetenv("LAVA_CUDA_LANES"); }
+  LanesOverride(const LanesOverride&) = delete;
+  LanesOverride& operator=(const LanesOverride&) = delete;
+};
 
 }  // namespace
 
@@ -80,35 +125,30 @@ TEST_P(CudaBothModels, FlatPeriodicLatticeGivesExactlyZeroVelocity) {
 }
 
 TEST_P(CudaBothModels, OneEvaluationMatchesTheCpuParticleByParticle) {
-  // A jittered lattice on a tilted plane with a free edge: interior (corrected gradient) and edge particles
-  // (the fallback prior) both occur. Thickness is fixed point on both sides; gradients are double arithmetic
-  // summed in another order (and with FMA on the GPU), so they agree to round-off; the GPU's Green weights are
-  // float32 (PHYSICS.md B approximations, about 1e-6 relative), so velocities agree to 2e-5 of the largest.
   REQUIRE_GPU();
-  std::mt19937 rng(7);
-  std::uniform_real_distribution<double> jitter(-0.25, 0.25);
-  auto t = makeTerrain(60, 60, 1.0, 0.0, 0.0, [](double x, double y) { return 0.05 * x + 0.02 * y; });
-  const Numerics num = makeNumerics(1.0, 1.0, GetParam());
-  KedadryCordonnier2024Cpu cpu(num, t);
-  KedadryCordonnier2024Cuda gpu(num, t);
-  std::vector<Vec2> pos;
-  std::vector<double> vol;
-  for (int j = 0; j < 40; ++j)
-    for (int i = 0; i < 40; ++i)
-      if ((i - 20) * (i - 20) + (j - 20) * (j - 20) < 380) {
-        pos.push_back({10 + i + 0.5 + jitter(rng), 10 + j + 0.5 + jitter(rng)});
-        vol.push_back(0.5 + 0.01 * ((i * 7 + j * 3) % 50));
-      }
-  cpu.addParticles(pos, vol);
-  gpu.addParticles(pos, vol);
-  double dt_c = 0, dt_g = 0;
-  for (int k = 0; k < 3; ++k) {  // adaptive supports evolve identically
-    dt_c = cpu.computeFields();
-    dt_g = gpu.computeFields();
+  expectOneEvaluationAsOnTheCpu(GetParam());  // 1200 particles: the solver gives each a group of lanes
+}
+
+TEST_P(CudaBothModels, EveryLaneCountMatchesTheCpu) {
+  // The neighbour loops split over 1 to 32 threads per particle: the same fields, to the same tolerance.
+  REQUIRE_GPU();
+  for (const char* lanes : {"1", "2", "8", "32"}) {
+    SCOPED_TRACE(std::string("LAVA_CUDA_LANES=") + lanes);
+    LanesOverride fixed(lanes);
+    expectOneEvaluationAsOnTheCpu(GetParam());
   }
-  const double utol = GetParam() == VelocityModel::Green ? 2e-5 : 1e-8;
-  EXPECT_NEAR(dt_g / dt_c, 1.0, utol);
-  expectSameFields(cpu.particles(), gpu.particles(), utol);
+}
+
+TEST(CudaSolver, LaneCountThatIsNotAPowerOfTwoIsRefusedByName) {
+  REQUIRE_GPU();
+  auto t = makeTerrain(10, 10, 1.0, 0.0, 0.0, [](double, double) { return 0.0; });
+  LanesOverride bad("3");
+  try {
+    KedadryCordonnier2024Cuda s(makeNumerics(1.0, 1.0), t);
+    FAIL() << "a lane count of 3 was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("LAVA_CUDA_LANES"), std::string::npos) << e.what();
+  }
 }
 
 TEST_P(CudaBothModels, HuppertDiscAgreesWithTheCpu) {
