@@ -54,11 +54,8 @@ std::shared_ptr<SolverBatch> makeSolverBatch(int members, const Numerics& num, c
 #ifdef LAVA_HAVE_CUDA
   const int usable = cudaDeviceCount();
   const int groups = std::max(1, std::min({gpus > 0 ? gpus : usable, usable, members}));
-  return makeSpreadBatch(members, groups, [&num](int device, int size) {
-    return makeTiledBatch(size, num, [device](const Numerics& n, std::shared_ptr<const Terrain> t) {
-      return std::make_unique<KedadryCordonnier2024Cuda>(n, std::move(t), device);
-    }, "cuda");
-  });
+  return makeSpreadBatch(members, groups,
+                         [&num](int device, int size) { return makeCudaTiledBatch(size, num, device); });
 #else
   (void)members;
   (void)num;

@@ -1388,6 +1388,12 @@ std::unique_ptr<Solver> makeCudaSolver(const Numerics& num, std::shared_ptr<cons
   return std::make_unique<KedadryCordonnier2024Cuda>(num, std::move(terrain));
 }
 
+std::shared_ptr<SolverBatch> makeCudaTiledBatch(int members, const Numerics& num, int device) {
+  return makeTiledBatch(members, num, [device](const Numerics& n, std::shared_ptr<const Terrain> t) {
+    return std::make_unique<KedadryCordonnier2024Cuda>(n, std::move(t), device);
+  }, "cuda");
+}
+
 int cudaDeviceCount() {
   int count = 0;
   if (!cudaDeviceUsable(nullptr) || cudaGetDeviceCount(&count) != cudaSuccess) return 0;

@@ -152,9 +152,7 @@ TEST(CudaEnsemble, BatchesSpreadOverDevicesAgreeWithMembersRunAlone) {
   int blocks = 0;
   auto spread = makeSpreadBatch(n, 2, [&](int, int size) {
     ++blocks;
-    return makeTiledBatch(size, ref.base.solver().numerics(), [](const Numerics& num, std::shared_ptr<const Terrain> t) {
-      return std::make_unique<KedadryCordonnier2024Cuda>(num, std::move(t), 0);
-    }, "cuda");
+    return makeCudaTiledBatch(size, ref.base.solver().numerics(), 0);
   });
   EXPECT_EQ(blocks, 2);
   expectBatchAgreesWithAlone(ref.alone, ref.fine, runEnsemble(ref.base, 120, {}, {}, spread));

@@ -23,6 +23,10 @@ int cudaDeviceCount();
 /// The factory's seam (core/solver_factory.cpp): a KedadryCordonnier2024Cuda on device 0.
 std::unique_ptr<Solver> makeCudaSolver(const Numerics& num, std::shared_ptr<const Terrain> terrain);
 
+/// `members` side-by-side tiles of one KedadryCordonnier2024Cuda on device `device` (makeTiledBatch): one launch
+/// per kernel for all of them.
+std::shared_ptr<SolverBatch> makeCudaTiledBatch(int members, const Numerics& num, int device);
+
 /// Same physics as KedadryCordonnier2024Cpu (computeFields/advance), thermal terms included (as template
 /// parameters of the kernels, so an isothermal scene runs none of them), with the state kept on the GPU.
 /// Precision: double positions, thickness (int64 fixed point) and gradients; float32 Green-kernel weights in the
