@@ -9,10 +9,14 @@
   <arg name="forecast_period" default="600.0"/>
   <arg name="use_sim_time" default="false"/>
   <arg name="threads" default="0"/>            <!-- solver/threads: 0 = all cores -->
+  <!-- OpenMP threads that wait sleep (passive) rather than spin: the node shares its cores with rviz, drivers and
+       the vent observer, and a spinning thread there costs a time slice per fork (docs/method.md). -->
+  <arg name="omp_wait_policy" default="passive"/>
   <arg name="particle_spacing" default="0.0"/> <!-- solver/particle_spacing [m]: 0 = derived -->
   <arg name="output_dir" default=""/>          <!-- write each forecast's GeoTIFFs + summary.json here ("" = no) -->
   <param name="/use_sim_time" value="$(arg use_sim_time)"/>
   <node pkg="lava_forecast" type="forecast_node" name="forecast_node" output="screen">
+    <env name="OMP_WAIT_POLICY" value="$(arg omp_wait_policy)"/>
     <rosparam command="load" file="$(find lava_forecast)/config/forecast_node.yaml"/>
     <param name="dem_file" value="$(arg dem_file)"/>
     <param name="backend" value="$(arg backend)"/>

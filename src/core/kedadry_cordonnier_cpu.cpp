@@ -18,6 +18,10 @@ namespace lava {
 
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// A step's loops fork OpenMP threads only when its pair work outweighs a fork and join. Below it (small flows,
+// ponds of a few hundred particles that take 1e5 steps) each fork costs more than it saves, and ruinously more
+// when other processes share the cores, as a spinning OpenMP thread then takes a whole time slice to wake.
+constexpr std::size_t kMinPairsToFork = 8000;
 constexpr int kMinNeighbours = 7;  // self included; a well-spread interior particle has about pi eta^2 = 20
 
 /// Central-difference bed slope over +-d [m]; one-sided or the point slope where the stencil leaves the data.
@@ -59,6 +63,7 @@ void KedadryCordonnier2024Cpu::addParticles(const std::vector<Vec2>& pos, const 
 void KedadryCordonnier2024Cpu::setParticles(const ParticleSet& particles) {
   p_ = particles;
   dt_prev_ = 0.0;
+  pairs_ = 0;
   p_.resize(p_.x.size());  // diagnostics missing from the caller's set start at zero
   if (!num_.thermal.enabled) p_.T.clear();
   else if (p_.T.size() != p_.x.size()) p_.T.resize(p_.x.size(), num_.thermal.eruption_temperature);
@@ -100,7 +105,9 @@ double KedadryCordonnier2024Cpu::fields(double horizon) {
   //    itself ever thicker and run away (docs/method.md, "Supports").
   double* RS = p_.support.data();
   const double eta = num_.support / num_.spacing;
-#pragma omp parallel for schedule(static)
+  fork_ = (pairs_ > 0 ? pairs_ : n * 20) >= kMinPairsToFork;  // before the first pass: pi eta^2 each
+  std::size_t pairs = 0;
+#pragma omp parallel for schedule(static) if (fork_) reduction(+ : pairs)
   for (std::ptrdiff_t i = 0; i < static_cast<std::ptrdiff_t>(n); ++i) {
     const double R = RS[i] > 0 ? RS[i] : num_.support;
     std::int64_t acc = 0;
@@ -109,6 +116,7 @@ double KedadryCordonnier2024Cpu::fields(double horizon) {
     grid_.forEach(X[i], Y[i], R, [&](std::uint32_t j, double, double, double r2) {
       acc += fixedpoint::toFixed(V[j] * wendland::value(std::sqrt(r2), R));
       count += (r2 > distinct2 || j == static_cast<std::uint32_t>(i)) ? 1 : 0;
+      ++pairs;
     });
     const double h = fixedpoint::toDouble(acc) / num_.thickness_quadrature;
     H[i] = h;
@@ -139,7 +147,7 @@ double KedadryCordonnier2024Cpu::fields(double horizon) {
   const double hmin = num_.min_thickness;
   const double sqa = std::sqrt(num_.alpha);
   double dt_adv = kInf;
-#pragma omp parallel for schedule(static) reduction(min : dt_adv)
+#pragma omp parallel for schedule(static) if (fork_) reduction(min : dt_adv) reduction(+ : pairs)
   for (std::ptrdiff_t i = 0; i < static_cast<std::ptrdiff_t>(n); ++i) {
     const double h = std::max(H[i], hmin);
     double ux, uy;
@@ -151,6 +159,7 @@ double KedadryCordonnier2024Cpu::fields(double horizon) {
       double sum = w.self(area_[i]);
       double qx = sum * q0x_[i], qy = sum * q0y_[i], umax = u0_[i];
       grid_.forEach(X[i], Y[i], Rg, [&](std::uint32_t j, double, double, double r2) {
+        ++pairs;
         if (j == static_cast<std::uint32_t>(i)) return;
         const double wij = w.neighbour(std::sqrt(r2), area_[j]);
         if (wij <= 0) return;
@@ -175,6 +184,7 @@ double KedadryCordonnier2024Cpu::fields(double horizon) {
     p_.uy[i] = uy;
     dt_adv = std::min(dt_adv, advectionStep(num_.cfl, area_[i], std::hypot(ux, uy)));
   }
+  pairs_ = pairs;
   if (implicit) dt_prev_ = std::min(dt_free, dt_adv);
   return std::min(solve ? dt_solve : dt_diff, dt_adv);
 }
@@ -194,7 +204,7 @@ DiffusiveLimits KedadryCordonnier2024Cpu::gradients(const double* S, bool first)
   const bool green = num_.velocity == VelocityModel::Green, series = num_.kernel == KernelKind::Series;
   const double floor = num_.relaxation_floor;
   double dt_explicit = kInf, dt_implicit = kInf;
-#pragma omp parallel for schedule(static) reduction(min : dt_explicit, dt_implicit)
+#pragma omp parallel for schedule(static) if (fork_) reduction(min : dt_explicit, dt_implicit)
   for (std::ptrdiff_t i = 0; i < static_cast<std::ptrdiff_t>(n); ++i) {
     double m00 = 0, m01 = 0, m11 = 0, gx = 0, gy = 0, cx = 0, cy = 0;
     const double si = S[i], R = rs_[i];
@@ -292,7 +302,7 @@ void KedadryCordonnier2024Cpu::relaxSurface(double dt) {
   for (int sweep = 0; sweep < num_.implicit_sweeps; ++sweep) {
     const double* d_in = da_.data();
     double* d_out = db_.data();
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (fork_)
     for (std::ptrdiff_t i = 0; i < static_cast<std::ptrdiff_t>(n); ++i) {
       const double si = s_[i], Ri = rs_[i], Di = dif_[i];
       double diag = 0.0, sum = 0.0;
@@ -320,7 +330,7 @@ void KedadryCordonnier2024Cpu::mergeOverStacked() {
   partner_.assign(n, kNoPartner);
   pdx_.resize(n);
   pdy_.resize(n);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (fork_)
   for (std::ptrdiff_t i = 0; i < static_cast<std::ptrdiff_t>(n); ++i) {
     if (!overStacked(area_[i], m)) continue;
     std::uint32_t best = kNoPartner;
@@ -336,7 +346,7 @@ void KedadryCordonnier2024Cpu::mergeOverStacked() {
   }
   // Mutual nearest pairs are disjoint, so each is merged by its lower index without a race.
   const double eta = num_.support / num_.spacing;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (fork_)
   for (std::ptrdiff_t i = 0; i < static_cast<std::ptrdiff_t>(n); ++i) {
     const std::uint32_t j = partner_[i];
     if (j == kNoPartner || j <= static_cast<std::uint32_t>(i) || partner_[j] != static_cast<std::uint32_t>(i)) continue;
@@ -384,7 +394,7 @@ StepStats KedadryCordonnier2024Cpu::advance(double t_target) {
     const double cs = num_.shifting;
     const double u0_max = observer_ && n > 0 ? *std::max_element(u0_.begin(), u0_.begin() + n) : 0.0;
     const double total_before = observer_ ? p_.totalVolume() + outflow_ : 0.0;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (fork_)
     for (std::ptrdiff_t i = 0; i < static_cast<std::ptrdiff_t>(n); ++i) {
       // Shifting scales with the step's own displacement, so resting lava is never shifted.
       double sx, sy;
@@ -411,7 +421,7 @@ void KedadryCordonnier2024Cpu::cool(double dt) {
   // A film at the front, thinner than min_thickness, cools as that thickness.
   const rheology::CoolingModel& m = num_.thermal.cooling;
   const double rho = num_.lava.density, hmin = num_.min_thickness;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (fork_)
   for (std::ptrdiff_t i = 0; i < static_cast<std::ptrdiff_t>(p_.size()); ++i)
     p_.T[i] = m.cooled(p_.T[i], std::max(p_.h[i], hmin), rho, dt);
 }

@@ -39,6 +39,8 @@ class KedadryCordonnier2024Cpu final : public Solver {
   const std::vector<double>& surfaceGradientX() const { return gsx_; }
   const std::vector<double>& surfaceGradientY() const { return gsy_; }
   const std::vector<double>& surface() const { return s_; }
+  /// Whether the last step's loops forked OpenMP threads (docs/method.md, "Threads on the CPU").
+  bool forked() const { return fork_; }
 
  private:
   /// computeFields with the thermal terms compiled in or out (ThermalOptions::enabled), so an isothermal scene
@@ -72,6 +74,10 @@ class KedadryCordonnier2024Cpu final : public Solver {
   /// The last stable step before any output time clipped it [s] (0: none yet): a semi-implicit step grows from
   /// it by at most kImplicitGrowth, so that the surface is relaxed for about the step that is then taken.
   double dt_prev_ = 0.0;
+  /// Neighbour pairs the last thickness and convolution passes visited; below kMinPairsToFork the next step runs
+  /// on one thread (docs/method.md, "Threads on the CPU").
+  std::size_t pairs_ = 0;
+  bool fork_ = true;
   StepObserver observer_;
 };
 
