@@ -12,28 +12,18 @@ using namespace lava;
 using namespace lava::testing_worlds;
 
 namespace {
-/// The particles after `seconds` [s] of a jittered sheet of cols x rows particles (1 m apart, 1 m thick) on a
-/// 10% incline, run with `threads` threads.
-ParticleSet sheetAfter(int cols, int rows, double seconds, int threads, bool* forked = nullptr) {
-  auto t = makeTerrain(cols + 40, rows + 20, 1.0, 0.0, 0.0, [](double x, double) { return 0.1 * x; });
+/// The particles after 2 s of a jittered sheet of 50 x 30 particles (1 m apart, 1 m thick) on a 10% incline, run
+/// with `threads` threads.
+ParticleSet sheetAfter(int threads, bool* forked = nullptr) {
+  auto t = makeTerrain(90, 50, 1.0, 0.0, 0.0, [](double x, double) { return 0.1 * x; });
   Numerics num = makeNumerics(1.0, 1.0);
   num.threads = threads;
   KedadryCordonnier2024Cpu s(num, t);
-  fillJitteredLattice(s, 30, 30 + cols, 10, 10 + rows, 1.0, 1.0, 0.2, 7);
-  const StepStats st = s.advance(seconds);
+  fillJitteredLattice(s, 30, 80, 10, 40, 1.0, 1.0, 0.2, 7);
+  const StepStats st = s.advance(2.0);
   EXPECT_GT(st.steps, 5u);
   if (forked) *forked = s.forked();
   return s.particles();
-}
-
-void expectBitIdentical(const ParticleSet& a, const ParticleSet& b) {
-  ASSERT_EQ(a.size(), b.size());
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    ASSERT_EQ(a.x[i], b.x[i]) << "particle " << i;
-    ASSERT_EQ(a.y[i], b.y[i]) << "particle " << i;
-    ASSERT_EQ(a.h[i], b.h[i]) << "particle " << i;
-    ASSERT_EQ(a.ux[i], b.ux[i]) << "particle " << i;
-  }
 }
 }  // namespace
 
@@ -43,14 +33,13 @@ TEST(CpuThreads, ThreadCountChangesNoBitOfAForkedStep) {
   const int saved = omp_get_max_threads();
 #endif
   bool forked = false;
-  const ParticleSet one = sheetAfter(50, 30, 2.0, 1), two = sheetAfter(50, 30, 2.0, 2, &forked),
-                    three = sheetAfter(50, 30, 2.0, 3);
+  const ParticleSet one = sheetAfter(1), two = sheetAfter(2, &forked), three = sheetAfter(3);
 #ifdef _OPENMP
   omp_set_num_threads(saved);
 #endif
   ASSERT_TRUE(forked) << "the sheet must be large enough to fork";
-  expectBitIdentical(one, two);
-  expectBitIdentical(one, three);
+  expectSameParticles(one, two);
+  expectSameParticles(one, three);
 }
 
 TEST(CpuThreads, ASmallPondStaysOnOneThread) {

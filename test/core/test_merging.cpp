@@ -81,12 +81,7 @@ TEST(Merging, LeavesLavaThatIsNotOverStackedUntouched) {
   fillLattice(a, 40, 60, 10, 30, 1.0, 1.0);
   fillLattice(b, 40, 60, 10, 30, 1.0, 1.0);
   EXPECT_EQ(a.advance(5.0).steps, b.advance(5.0).steps);
-  const ParticleSet pa = a.particles(), pb = b.particles();
-  ASSERT_EQ(pa.size(), pb.size());
-  for (std::size_t i = 0; i < pa.size(); ++i) {
-    ASSERT_EQ(pa.x[i], pb.x[i]) << "particle " << i;
-    ASSERT_EQ(pa.y[i], pb.y[i]) << "particle " << i;
-  }
+  expectSameParticles(a.particles(), b.particles());
 }
 
 TEST(Merging, FedPondForecastsWhatItDoesUnmerged) {

@@ -25,15 +25,8 @@ TEST(RelaxationFloor, ThinFlowIsUntouched) {
   const StepStats sa = a.advance(5.0), sb = b.advance(5.0), sc = c.advance(5.0);
   EXPECT_EQ(sa.steps, sb.steps);
   EXPECT_EQ(sa.steps, sc.steps);
-  const ParticleSet pa = a.particles(), pb = b.particles(), pc = c.particles();
-  ASSERT_EQ(pa.size(), pb.size());
-  ASSERT_EQ(pa.size(), pc.size());
-  for (std::size_t i = 0; i < pa.size(); ++i) {
-    ASSERT_EQ(pa.x[i], pb.x[i]) << "particle " << i;
-    ASSERT_EQ(pa.y[i], pb.y[i]) << "particle " << i;
-    ASSERT_EQ(pa.x[i], pc.x[i]) << "particle " << i;
-    ASSERT_EQ(pa.y[i], pc.y[i]) << "particle " << i;
-  }
+  expectSameParticles(a.particles(), b.particles());
+  expectSameParticles(a.particles(), c.particles());
 }
 
 TEST(RelaxationFloor, DeepPondLevelsToTheSameLakeInFewerSteps) {

@@ -157,6 +157,18 @@ inline OutflowWorld outflowWorld(Backend backend) {
   return w;
 }
 
+/// Two runs that must agree to the bit: positions, thickness and velocity of every particle.
+inline void expectSameParticles(const ParticleSet& a, const ParticleSet& b) {
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(a.x[i], b.x[i]) << "particle " << i;
+    ASSERT_EQ(a.y[i], b.y[i]) << "particle " << i;
+    ASSERT_EQ(a.h[i], b.h[i]) << "particle " << i;
+    ASSERT_EQ(a.ux[i], b.ux[i]) << "particle " << i;
+    ASSERT_EQ(a.uy[i], b.uy[i]) << "particle " << i;
+  }
+}
+
 /// The end state of an outflow-world run: the exact erupted volume, real outflow, and a splat that holds
 /// exactly the resident volume.
 inline void expectOutflowWorldEnd(const ForecastDriver& d, const OutflowWorld& w) {
