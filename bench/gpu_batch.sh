@@ -13,6 +13,9 @@
 #   ensemble   lava_scene_bench --backends cuda --ensemble-only ENSEMBLE_ARGS once per thread count in
 #              ENSEMBLE_THREADS (e.g. 1,4,16), each under ENSEMBLE_TIMEOUT, to OUTDIR/ensemble.log
 #   validate   the CUDA validation sweep, VALIDATE_ARGS, to OUTDIR/validation_cuda.csv (VALIDATE_TIMEOUT)
+#   terrain    the real-terrain ladders of docs/benchmarks/terrain_accuracy.md on the GPU: TERRAIN_CASES (flank),
+#              TERRAIN_SPACINGS (30,15,7.5,3.75), under TERRAIN_TIMEOUT each; rasters and runs.csv packed into
+#              OUTDIR/terrain_runs.tgz for scripts/terrain_accuracy to score beside the CPU's
 #   overhead   the isothermal cost against an older tree in BASELINE_SRC (e.g. `git archive` of the commit before
 #              a change, carried under build/): lava_bench (GPU at OVERHEAD_SIZES, CPU at 1e5) and the default
 #              scene for OVERHEAD_SCENE_S seconds on the GPU, alternated OVERHEAD_ROUNDS times; then lava_bench
@@ -31,7 +34,8 @@ configure() {  # build dir, extra CUDA flags[, source dir]
 {
   date -u; nvidia-smi --query-gpu=name,memory.total,driver_version,clocks.sm,clocks.max.sm --format=csv; nproc
   configure $B "" || exit 1
-  cmake --build $B -j16 --target lava_gpu_tests lava_core_tests lava_bench lava_scene_bench lava_validate || exit 1
+  cmake --build $B -j16 --target lava_gpu_tests lava_core_tests lava_bench lava_scene_bench lava_validate \
+    lava_terrain_accuracy || exit 1
 } > "$OUT/build.log" 2>&1 || { tail -50 "$OUT/build.log"; exit 1; }
 tail -2 "$OUT/build.log"
 inb() { (cd "$B" && timeout "$@" 2>&1); }
@@ -75,6 +79,14 @@ stage_validate() {
   [ -n "${VALIDATE_ARGS:-}" ] || return 0
   inb ${VALIDATE_TIMEOUT:-120} ./lava_validate $VALIDATE_ARGS --csv "$OUT/validation_cuda.csv" > "$OUT/validate.log"
   tail -4 "$OUT/validate.log"
+}
+stage_terrain() {
+  local card; card="$(nvidia-smi --query-gpu=name --format=csv,noheader | head -1)"
+  for c in ${TERRAIN_CASES:-flank}; do
+    LAVA_CARD="$card" inb ${TERRAIN_TIMEOUT:-300} ./lava_terrain_accuracy run --case $c --backend cuda \
+      --spacings ${TERRAIN_SPACINGS:-30,15,7.5,3.75} --out "$B/terrain" | tail -6
+  done
+  tar -czf "$OUT/terrain_runs.tgz" -C "$B" terrain
 }
 stage_overhead() {
   [ -d "${BASELINE_SRC:-}" ] || { echo "no BASELINE_SRC"; return 0; }

@@ -40,6 +40,12 @@ float64 outflow_volume
 float64 solidified_volume
 # Particles at the end of the forecast.
 uint32 particles
+# Thickness that counts as inundated [m] (arrival_time, inundation_probability).
+float64 arrival_threshold
+# Particle spacing the forecast ran at [m] (~solver/wall_budget chooses it), and the L1 thickness error expected
+# at that spacing against the converged forecast [-] (docs/benchmarks/terrain_accuracy.md, "Error model").
+float64 particle_spacing
+float64 expected_error
 # Wall-clock time the forecast took [s], and horizon / wall_time [-].
 float64 wall_time
 float64 speedup

@@ -1,6 +1,6 @@
 // lava_sim: the offline forecast. Scene YAML in, GeoTIFF layers and a JSON summary out.
 //
-//   lava_sim --scene FILE.yaml --out DIR [--backend auto|cpu|cuda] [--quiet]
+//   lava_sim --scene FILE.yaml --out DIR [--backend auto|cpu|cuda] [--wall-budget S] [--quiet]
 //
 // Exit status: 0 done; 2 unusable input (scene, terrain, vents, output folder) or bad usage; 1 anything else.
 
@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <exception>
 #include <filesystem>
@@ -21,6 +22,7 @@
 
 #include "lava_forecast/core/ensemble.hpp"
 #include "lava_forecast/core/forecast_driver.hpp"
+#include "lava_forecast/core/resolution.hpp"
 #include "lava_forecast/core/summary_json.hpp"
 #include "lava_forecast/core/types.hpp"
 #include "lava_forecast/io/gdal_raster.hpp"
@@ -32,13 +34,16 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr const char* kUsage =
-    "usage: lava_sim --scene FILE.yaml --out DIR [--backend auto|cpu|cuda] [--quiet]\n"
+    "usage: lava_sim --scene FILE.yaml --out DIR [--backend auto|cpu|cuda] [--wall-budget S] [--quiet]\n"
     "  --scene FILE   scene to simulate (terrain, vents, lava, duration, solver, output)\n"
     "  --out DIR      folder for thickness.tif, max_thickness.tif, arrival_time.tif, forecast.png, summary.json\n"
     "                 (created; a thermal scene adds surface_temperature.tif [K], solidified_thickness.tif [m];\n"
     "                 an ensemble adds inundation_probability, arrival_time_p10/p50/p90, thickness_mean/p90 .tif\n"
     "                 and inundation_probability.png)\n"
     "  --backend B    overrides the scene's solver.backend\n"
+    "  --wall-budget S  overrides the scene's solver.wall_budget: the finest particle spacing that finishes in\n"
+    "                 about S seconds of wall time (probe runs included; the spacing and its expected error go to\n"
+    "                 summary.json)\n"
     "  --quiet        print errors only\n";
 
 struct UsageError : std::runtime_error {
@@ -48,6 +53,7 @@ struct UsageError : std::runtime_error {
 struct Args {
   std::string scene, out;
   std::optional<lava::Backend> backend;
+  std::optional<double> wall_budget;
   bool quiet = false;
   bool help = false;
 };
@@ -72,6 +78,13 @@ Args parseArgs(int argc, char** argv) {
       a.scene = takeValue();
     } else if (arg == "--out") {
       a.out = takeValue();
+    } else if (arg == "--wall-budget") {
+      const std::string v = takeValue();
+      char* end = nullptr;
+      const double b = std::strtod(v.c_str(), &end);
+      if (v.empty() || *end != '\0' || !std::isfinite(b) || b < 0)
+        throw UsageError("--wall-budget needs a number of seconds >= 0 (got '" + v + "')");
+      a.wall_budget = b;
     } else if (arg == "--backend") {
       const std::string b = takeValue();
       if (b == "auto") a.backend = lava::Backend::Auto;
@@ -137,12 +150,24 @@ void writeText(const fs::path& path, const std::string& text) {
 int run(const Args& a) {
   lava::Scene scene = lava::loadScene(a.scene);
   if (a.backend) scene.solver.backend = *a.backend;
+  if (a.wall_budget) scene.solver.wall_budget = *a.wall_budget;
   auto terrain = std::make_shared<const lava::Terrain>(lava::loadTerrain(scene.terrain_file));
   const lava::RasterGeometry& geo = terrain->geometry();
   if (!a.quiet)
     std::cout << "[lava_sim] terrain " << scene.terrain_file << ": " << geo.cols << " x " << geo.rows << " cells of "
               << geo.dx << " m, " << scene.vents.size() << " vent(s), " << scene.duration << " s to simulate\n";
 
+  // A wall budget picks the spacing before the driver derives its numerics from it.
+  std::optional<lava::ResolutionChoice> resolution;
+  if (scene.solver.wall_budget > 0) {
+    lava::validateScene(scene);
+    if (!a.quiet) std::cout << "[lava_sim] probing the cost of this forecast for a " << scene.solver.wall_budget
+                            << " s wall budget" << std::endl;
+    resolution = lava::chooseResolution(scene, terrain, scene.solver.wall_budget);
+    scene.solver.particle_spacing = resolution->spacing;
+    scene.solver.wall_budget = 0.0;
+    if (!a.quiet) std::cout << "[lava_sim] " << resolution->describe() << "\n";
+  }
   std::string log;
   lava::ForecastDriver driver(terrain, scene, &log);
   if (!a.quiet) printLog(log);
@@ -208,7 +233,8 @@ int run(const Args& a) {
     written += "inundation_probability.png, ";
   }
   const lava::ForecastSummary summary = driver.summary();
-  writeText(out / "summary.json", lava::summaryJson(summary, ensemble ? &*ensemble : nullptr));
+  writeText(out / "summary.json", lava::summaryJson(summary, ensemble ? &*ensemble : nullptr,
+                                                             resolution ? &*resolution : nullptr));
 
   if (!a.quiet) {
     const lava::VolumeBudget& b = summary.budget;

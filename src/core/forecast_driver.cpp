@@ -55,16 +55,16 @@ ForecastDriver::ForecastDriver(std::shared_ptr<const Terrain> terrain, const Sce
   num_ = deriveNumerics(scene_, *terrain_);
   solver_ = makeSolver(scene_.solver.backend, num_, terrain_, log);
   for (const Vent& v : scene_.vents) vents_.push_back({v, 0.0, seedingSites(v.position, num_.spacing, 1.5 * num_.spacing, *terrain_)});
-  monitor_interval_ = scene_.output.monitor_interval > 0 ? scene_.output.monitor_interval
-                                                         : std::max(1.0, scene_.duration / 1000.0);
+  monitor_interval_ = scene_.output.monitor_interval > 0 ? scene_.output.monitor_interval : kAutoMonitorInterval;
   resetOutputs();
 }
 
 ForecastDriver::ForecastDriver(const ForecastDriver& o, const SolverMaker& make)
     : terrain_(o.terrain_), base_terrain_(o.base_terrain_), deposit_(o.deposit_), solidified_(o.solidified_),
       scene_(o.scene_), num_(o.num_), vents_(o.vents_), erupted_(o.erupted_),
-      start_time_(o.start_time_), monitor_interval_(o.monitor_interval_), next_sample_(o.next_sample_),
-      max_thickness_(o.max_thickness_), arrival_time_(o.arrival_time_), steps_(o.steps_), dt_min_(o.dt_min_),
+      start_time_(o.start_time_), monitor_interval_(o.monitor_interval_), samples_(o.samples_),
+      next_sample_(o.next_sample_), max_thickness_(o.max_thickness_), arrival_time_(o.arrival_time_),
+      last_sample_(o.last_sample_), last_sample_since_(o.last_sample_since_), steps_(o.steps_), dt_min_(o.dt_min_),
       dt_max_(o.dt_max_) {
   solver_ = make(num_, terrain_);
   solver_->setParticles(o.solver_->particles());
@@ -99,9 +99,12 @@ VolumeBudget ForecastDriver::budget() const {
 
 void ForecastDriver::resetOutputs() {
   start_time_ = solver_->time();
+  samples_ = 0;
   next_sample_ = start_time_;
   max_thickness_ = Grid<float>(terrain_->geometry(), 0.0f);
   arrival_time_ = Grid<float>::filledNaN(terrain_->geometry());
+  last_sample_ = Grid<float>();
+  last_sample_since_ = 0.0;
   steps_ = 0;
   dt_min_ = dt_max_ = 0.0;
   wall_time_ = 0.0;
@@ -219,15 +222,31 @@ double ForecastDriver::nextEvent(double t, double t_end) const {
 }
 
 void ForecastDriver::sampleOutputs() {
-  const Grid<float> th = thicknessNow();
+  Grid<float> th = thicknessNow();
   const float thr = static_cast<float>(scene_.output.arrival_threshold);
   const float since = static_cast<float>(solver_->time() - start_time_);
+  const bool bracket = last_sample_.geo.sameGrid(th.geo) && since > last_sample_since_;
   for (std::size_t i = 0; i < th.data.size(); ++i) {
     const float h = th.data[i];
     if (!(h > 0)) continue;
     max_thickness_.data[i] = std::max(max_thickness_.data[i], h);
-    if (h >= thr && std::isnan(arrival_time_.data[i])) arrival_time_.data[i] = since;
+    if (h >= thr && std::isnan(arrival_time_.data[i])) {
+      // The crossing lies between the last sample and this one: interpolated, the arrival time is as precise as
+      // the thickness, not as the sampling interval.
+      const float h0 = bracket && last_sample_.data[i] > 0 ? last_sample_.data[i] : 0.0f;
+      const float f = bracket && h > h0 ? (thr - h0) / (h - h0) : 1.0f;
+      arrival_time_.data[i] = bracket ? last_sample_since_ + std::clamp(f, 0.0f, 1.0f) * (since - last_sample_since_)
+                                      : since;
+    }
   }
+  last_sample_ = std::move(th);
+  last_sample_since_ = since;
+}
+
+void ForecastDriver::scheduleNextSample() {
+  // Samples fall on start + k interval whatever the horizon, so a forecast and a longer one share them.
+  const double t = solver_->time();
+  while (next_sample_ <= t) next_sample_ = start_time_ + static_cast<double>(++samples_) * monitor_interval_;
 }
 
 void ForecastDriver::rebuildBed() {
@@ -285,7 +304,7 @@ void ForecastDriver::run(double t_end, const std::function<void(const Progress&)
   };
   if (solver_->time() >= next_sample_) {
     sampleOutputs();
-    next_sample_ = solver_->time() + monitor_interval_;
+    scheduleNextSample();
   }
   while (solver_->time() < t_end) {
     const double t0 = solver_->time();
@@ -300,7 +319,7 @@ void ForecastDriver::run(double t_end, const std::function<void(const Progress&)
     if (solver_->time() >= next_sample_ || solver_->time() >= t_end) {
       solidify();
       sampleOutputs();
-      next_sample_ = solver_->time() + monitor_interval_;
+      scheduleNextSample();
     }
     if (std::chrono::duration<double>(Clock::now() - last_report).count() >= period) {
       last_report = Clock::now();

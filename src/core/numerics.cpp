@@ -19,6 +19,11 @@ double kernelExtentForTail(double tail) {
   return 0.5 * (lo + hi);
 }
 
+double autoRelaxationFloor(double support, double c, double h_ref) {
+  const double h_deep = kFloorDepthRatio * h_ref;
+  return support * support / (c * h_deep * h_deep * h_deep);
+}
+
 Numerics deriveNumerics(const Scene& scene, const Terrain& terrain) {
   const SolverOptions& o = scene.solver;
   Numerics n;
@@ -36,27 +41,22 @@ Numerics deriveNumerics(const Scene& scene, const Terrain& terrain) {
   n.max_particles = o.max_particles;
   n.threads = o.threads;
 
-  double volume = 0.0, qmax = 0.0;
-  for (const Vent& v : scene.vents) {
-    volume += v.rate.volume(0.0, scene.duration);
-    qmax = std::max(qmax, v.rate.maxRate());
-  }
-  // Thickness scale of a flow fed at qmax on a flat bed (Huppert's constant-flux current, PHYSICS.md C1):
+  // Nothing here depends on the duration asked: the state at time t is the same whatever the horizon
+  // (docs/method.md, "Scale-aware defaults"). The schedule's peak rate is a property of the eruption.
+  double qmax = 0.0;
+  for (const Vent& v : scene.vents) qmax = std::max(qmax, v.rate.maxRate());
+  // Thickness scale of a flow fed at qmax on a flat bed (Huppert's constant-flux current, docs/physics.md C1):
   // the mean of (Q/c)^(1/4) Phi over the current is about 0.8 (Q/c)^(1/4). Steeper beds give thinner flows.
   const double c = scene.lava.mobility();
   double h_ref = o.reference_thickness;
   if (h_ref <= 0) h_ref = qmax > 0 ? std::clamp(0.8 * std::pow(qmax / c, 0.25), 0.05, 50.0) : 1.0;
 
-  // Spacing: about 1e3 particles for the whole erupted volume, but no coarser than two DEM cells and no finer
-  // than half of one. Explicit steps are bounded by the diffusive limit ~ R^2/(c h^3) (docs/method.md), so
-  // the cost grows as the fourth power of the resolution: this default keeps CPU forecasts affordable.
+  // Spacing: one DEM cell, the scale the terrain is known at, or finer (down to half a cell) where a vent at its
+  // peak rate would otherwise take more than kMaxReleaseInterval to fill one particle, so that a trickle still
+  // moves. A wall budget (solver.wall_budget) refines it before the numerics are derived.
   const double cell = std::min(terrain.geometry().dx, terrain.geometry().dy);
   double dx = o.particle_spacing;
-  if (dx <= 0) {
-    const double target = 1e3;
-    dx = volume > 0 ? std::sqrt(volume / (h_ref * target)) : cell;
-    dx = std::clamp(dx, cell / 2.0, 2.0 * cell);
-  }
+  if (dx <= 0) dx = qmax > 0 ? std::clamp(std::sqrt(qmax * kMaxReleaseInterval / h_ref), cell / 2.0, cell) : cell;
   n.spacing = dx;
   n.particle_volume = h_ref * dx * dx;
   n.support = o.smoothing_ratio * dx;
@@ -66,7 +66,7 @@ Numerics deriveNumerics(const Scene& scene, const Terrain& terrain) {
   n.kernel_extent = kernelExtentForTail(o.kernel_tail);
   n.max_green_radius = o.max_kernel_ratio * n.support;
   n.merge_spacing = o.merge_ratio * dx;
-  n.relaxation_floor = o.relaxation_floor < 0 ? 1e-5 * scene.duration : o.relaxation_floor;
+  n.relaxation_floor = o.relaxation_floor < 0 ? autoRelaxationFloor(n.support, c, h_ref) : o.relaxation_floor;
   return n;
 }
 

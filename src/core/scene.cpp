@@ -112,6 +112,9 @@ void validateScene(const Scene& s) {
   require(o.merge_ratio >= 0 && o.merge_ratio <= 1, "solver.merge_ratio must lie in [0, 1] (0 = no merging)");
   require(o.max_particles >= 1, "solver.max_particles must be at least 1");
   require(o.threads >= 0, "solver.threads must be >= 0");
+  require(o.wall_budget >= 0 && std::isfinite(o.wall_budget), "solver.wall_budget must be >= 0 [s] (0 = off)");
+  require(o.wall_budget == 0 || o.particle_spacing <= 0,
+          "solver.wall_budget chooses the particle spacing: leave solver.particle_spacing at auto");
   if (s.thermal.enabled) {
     const ThermalOptions& th = s.thermal;
     const rheology::CoolingModel& c = th.cooling;

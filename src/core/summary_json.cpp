@@ -91,7 +91,7 @@ class JsonObject {
 
 }  // namespace
 
-std::string summaryJson(const ForecastSummary& s, const EnsembleResult* e) {
+std::string summaryJson(const ForecastSummary& s, const EnsembleResult* e, const ResolutionChoice* r) {
   std::string out;
   JsonObject o(out, 0);
   o.number("erupted_volume_m3", s.budget.erupted);
@@ -151,6 +151,27 @@ std::string summaryJson(const ForecastSummary& s, const EnsembleResult* e) {
     en.array("member_viscosity_factors", viscosity);
     en.array("member_erupted_volumes_m3", erupted);
     en.close();
+  }
+  if (r) {
+    JsonObject res = o.object("resolution");
+    res.number("wall_budget_s", r->budget);
+    res.number("particle_spacing_m", r->spacing);
+    res.number("dem_cell_m", r->dem_cell);
+    res.number("predicted_wall_time_s", r->predicted_wall);
+    res.number("probe_wall_time_s", r->probe_wall);
+    res.number("cost_exponent", r->cost_exponent);
+    res.number("expected_l1_thickness_error", r->expected_error);
+    res.boolean("over_budget", r->over_budget);
+    std::vector<std::string> spacing, wall, particles;
+    for (const ResolutionProbe& p : r->probes) {
+      spacing.push_back(JsonObject::numberText(p.spacing));
+      wall.push_back(JsonObject::numberText(p.wall_time));
+      particles.push_back(std::to_string(p.particles));
+    }
+    res.array("probe_spacings_m", spacing);
+    res.array("probe_wall_times_s", wall);
+    res.array("probe_particles", particles);
+    res.close();
   }
   o.close();
   out += '\n';

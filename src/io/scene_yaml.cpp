@@ -277,7 +277,7 @@ class SceneParser {
                                 {"backend", "velocity", "kernel", "alpha", "particle_spacing", "reference_thickness",
                                  "smoothing_ratio", "kernel_tail", "max_kernel_ratio", "cfl", "diffusion_number",
                                  "min_thickness", "shifting", "relaxation_floor", "implicit_gain", "implicit_sweeps",
-                                 "merge_ratio", "max_particles", "threads"});
+                                 "merge_ratio", "max_particles", "threads", "wall_budget"});
     if (const YAML::Node* v = find(c, "backend")) o.backend = backend(*v, "solver.backend");
     if (const YAML::Node* v = find(c, "velocity"))
       o.velocity = choice<VelocityModel>(*v, "solver.velocity",
@@ -304,6 +304,7 @@ class SceneParser {
       o.particle_spacing = numberOrAuto(*v, "solver.particle_spacing");
     if (const YAML::Node* v = find(c, "reference_thickness"))
       o.reference_thickness = numberOrAuto(*v, "solver.reference_thickness");
+    if (const YAML::Node* v = find(c, "wall_budget")) o.wall_budget = numberOrAuto(*v, "solver.wall_budget");
     if (const YAML::Node* v = find(c, "max_particles"))
       o.max_particles = static_cast<std::size_t>(
           integer(*v, "solver.max_particles", 1, std::numeric_limits<long long>::max()));

@@ -40,6 +40,7 @@
 
 #include "lava_forecast/core/ensemble.hpp"
 #include "lava_forecast/core/forecast_driver.hpp"
+#include "lava_forecast/core/resolution.hpp"
 #include "lava_forecast/core/scene.hpp"
 #include "lava_forecast/core/summary_json.hpp"
 #include "lava_forecast/io/gdal_raster.hpp"
@@ -203,6 +204,8 @@ class ForecastNode {
     o.max_kernel_ratio = pnh_.param("solver/max_kernel_ratio", o.max_kernel_ratio);
     o.max_particles = static_cast<std::size_t>(pnh_.param("solver/max_particles", static_cast<int>(o.max_particles)));
     o.threads = pnh_.param("solver/threads", o.threads);
+    // The forecast period is the natural deadline: each forecast should be ready before the next is due.
+    o.wall_budget = pnh_.param("solver/wall_budget", o.particle_spacing > 0 ? 0.0 : forecast_period_);
     scene_.output.arrival_threshold = pnh_.param("arrival_threshold", scene_.output.arrival_threshold);
     scene_.output.monitor_interval = pnh_.param("monitor_interval", scene_.output.monitor_interval);
     if (!(std::isfinite(horizon_) && horizon_ > 0)) throw lava::InputError("~horizon must be positive [s]");
@@ -524,6 +527,15 @@ class ForecastNode {
     epoch_ = t;
     lava::Scene s = scene_;
     s.vents = driverVents(worker_vents_);
+    s.solver.wall_budget = 0.0;
+    bool erupting = false;
+    for (const lava::Vent& v : s.vents) erupting = erupting || v.rate.maxRate() > 0;
+    if (scene_.solver.wall_budget > 0 && erupting) {
+      // The spacing is chosen once, when the first lava is about to erupt: later forecasts fork this nowcast.
+      const lava::ResolutionChoice c = lava::chooseResolution(s, worker_terrain_, scene_.solver.wall_budget);
+      s.solver.particle_spacing = c.spacing;
+      ROS_INFO("forecast_node: %s", c.describe().c_str());
+    }
     std::string log;
     nowcast_ = std::make_unique<lava::ForecastDriver>(worker_terrain_, s, &log);
     if (!log.empty() && log != last_build_log_) ROS_INFO("forecast_node: %s", log.c_str());

@@ -1,5 +1,7 @@
 #include "ros_conversions.hpp"
 
+#include "lava_forecast/core/resolution.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -241,6 +243,9 @@ lava_forecast::FlowForecast forecastToMsg(const ForecastFields& f, const Forecas
   m.solidified_volume = s.budget.solidified;
   if (f.solidified_thickness.geo.size() > 0) m.solidified_thickness = toRosOrder(f.solidified_thickness);
   m.particles = static_cast<uint32_t>(s.particles);
+  m.arrival_threshold = threshold;
+  m.particle_spacing = s.numerics.spacing;
+  m.expected_error = expectedThicknessError(s.numerics.spacing, std::min(f.thickness.geo.dx, f.thickness.geo.dy));
   m.wall_time = s.wall_time;
   m.speedup = s.wall_time > 0 ? s.sim_time / s.wall_time : 0.0;
   return m;

@@ -50,6 +50,10 @@ Scene scene(const Variant& v, double density, double viscosity, double spacing, 
   if (v.kernel_cap > 0) s.solver.max_kernel_ratio = v.kernel_cap;
   s.solver.cfl *= v.step_scale;
   s.solver.diffusion_number *= v.step_scale;
+  // The cases' figures (docs/benchmarks/accuracy.md) were measured with the driver's events every duration/1000.
+  // The particles' noise depends on where steps are clipped (case 4's profile NRMSE moves from 1.5% to 3% with
+  // 10 s events), so the cases keep that interval, which is theirs to choose: they read particles, not rasters.
+  s.output.monitor_interval = std::max(1.0, duration / 1000.0);
   return s;
 }
 

@@ -128,7 +128,9 @@ TEST(Ensemble, PercentilesAreOrderedAndFiniteWhereEnoughMembersArrived) {
 TEST(Ensemble, SymmetricSceneGivesASymmetricProbabilityMap) {
   // Cone, central vent, isotropic spreads (rate and viscosity: every member is itself radially symmetric). The
   // map must look the same mirrored east-west, north-south and across the diagonal, up to the particles'
-  // lattice: cells differing by more than one member's share are rare.
+  // lattice: cells differing by more than one member's share are rare. The rasters' rim follows the particles
+  // (core/deposit.hpp), so rim cells show the lattice: 54 of 966 comparisons, where a lobe missing from one
+  // side would differ in a quarter of them. The probability-weighted centroid stays on the vent.
   Cone w;
   w.spread(5, 0.4, 0.3);
   ForecastDriver base(w.terrain, w.scene);
@@ -142,7 +144,15 @@ TEST(Ensemble, SymmetricSceneGivesASymmetricProbabilityMap) {
       for (float m : {p.at(n - 1 - c, r), p.at(c, n - 1 - r), p.at(r, c)}) off += std::abs(v - m) > 0.21f ? 1 : 0;
     }
   EXPECT_GT(wet, 50u);
-  EXPECT_LT(off, 3 * wet / 20) << off << " of " << 3 * wet << " mirrored comparisons differ";
+  EXPECT_LT(off, 3 * wet * 8 / 100) << off << " of " << 3 * wet << " mirrored comparisons differ";
+  double sp = 0, sx = 0, sy = 0;
+  for (int r = 0; r < n; ++r)
+    for (int c = 0; c < n; ++c) {
+      sp += p.at(c, r);
+      sx += p.at(c, r) * p.geo.cellCentreX(c);
+      sy += p.at(c, r) * p.geo.cellCentreY(r);
+    }
+  EXPECT_LT(std::hypot(sx / sp, sy / sp), 0.5 * p.geo.dx) << "the probability map's centroid left the vent";
 }
 
 TEST(Ensemble, TheSeedFixesTheResultWhateverTheThreads) {

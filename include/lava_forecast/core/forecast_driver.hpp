@@ -129,6 +129,7 @@ class ForecastDriver {
   ForecastDriver(const ForecastDriver& other, const SolverMaker& make);  // used by fork()
   void releaseVentVolume(double t0, double t1);
   void sampleOutputs();
+  void scheduleNextSample();
   /// Thermal scenes: particles at rest below the solidus become part of the bed.
   void solidify();
   void rebuildBed();
@@ -144,9 +145,12 @@ class ForecastDriver {
   std::vector<VentState> vents_;
   double erupted_ = 0.0;
   double start_time_ = 0.0;
-  double monitor_interval_ = 60.0;
+  double monitor_interval_ = kAutoMonitorInterval;
+  std::uint64_t samples_ = 0;  ///< samples taken since start_time_, which sets next_sample_
   double next_sample_ = 0.0;
   Grid<float> max_thickness_, arrival_time_;
+  Grid<float> last_sample_;         ///< thickness [m] at the last sample, for the arrival-time interpolation
+  float last_sample_since_ = 0.0f;  ///< its time since start_time_ [s]
   std::size_t steps_ = 0;
   double dt_min_ = 0.0, dt_max_ = 0.0;
   double wall_time_ = 0.0;

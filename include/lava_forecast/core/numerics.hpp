@@ -133,6 +133,16 @@ class Terrain;
 /// estimate of the flow thickness, unless the scene sets them.
 Numerics deriveNumerics(const Scene& scene, const Terrain& terrain);
 
+/// Longest time a vent at its peak rate takes to fill one particle at the automatic spacing [s].
+constexpr double kMaxReleaseInterval = 60.0;
+/// Lava this many reference thicknesses deep is the thinnest the automatic relaxation floor slows [-].
+constexpr double kFloorDepthRatio = 10.0;
+/// The automatic relaxation floor [s] (docs/method.md, "Relaxation floor"): the relaxation time R^2 / (c h^3) of a
+/// wave of the nominal support R [m] in lava kFloorDepthRatio times the reference thickness h_ref [m] deep, for
+/// mobility c [1/(m s)]. Set by the lava and the resolution, never by the horizon: flows up to ten times their
+/// vent-fed thickness keep their own diffusivity, and only deeper ponds relax at that pace.
+double autoRelaxationFloor(double support, double c, double h_ref);
+
 /// Solves kR K1(kR) = tail for kR (the truncation radius in units of 1/k).
 double kernelExtentForTail(double tail);
 

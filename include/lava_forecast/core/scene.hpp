@@ -76,12 +76,19 @@ struct SolverOptions {
   double merge_ratio = 0.35;
   std::size_t max_particles = 2000000;
   int threads = 0;                  ///< CPU threads; 0 = all cores
+  /// Wall-clock budget of the forecast [s]: with particle_spacing auto, the spacing is the finest the backend is
+  /// predicted to finish within it (core/resolution.hpp); 0 = off, the automatic spacing.
+  double wall_budget = 0.0;
 };
+
+/// Sampling interval of max thickness and arrival time when OutputOptions::monitor_interval is auto [s]: fixed, so
+/// that a forecast samples at the same times whatever its horizon (docs/method.md, "Outputs").
+constexpr double kAutoMonitorInterval = 10.0;
 
 /// Outputs and their sampling.
 struct OutputOptions {
   double arrival_threshold = 0.1;  ///< thickness that counts as inundated [m]
-  double monitor_interval = 0.0;   ///< sampling of max thickness and arrival time [s]; 0 = auto
+  double monitor_interval = 0.0;   ///< sampling of max thickness and arrival time [s]; 0 = kAutoMonitorInterval
 };
 
 /// Which thermal physics runs (issue 8). Off (the default): isothermal and Newtonian at LavaProperties::viscosity,

@@ -6,6 +6,7 @@
 
 #include "lava_forecast/core/ensemble.hpp"
 #include "lava_forecast/core/forecast_driver.hpp"
+#include "lava_forecast/core/resolution.hpp"
 
 namespace lava {
 
@@ -14,7 +15,9 @@ namespace lava {
 /// [s], backend, and a nested "numerics" object with the resolved numerical settings. Keys carry their unit
 /// as a suffix (_m3, _s, ...). Numbers are written with the shortest text that parses back to the same double;
 /// NaN and infinities become null. With an ensemble, a nested "ensemble" object: members, seed, threads, wall
-/// time, and each member's seed, viscosity factor and erupted volume.
-std::string summaryJson(const ForecastSummary& s, const EnsembleResult* ensemble = nullptr);
+/// time, and each member's seed, viscosity factor and erupted volume. With a wall budget, a nested "resolution"
+/// object: the budget, the spacing chosen, its predicted wall time, the expected L1 thickness error, the probes.
+std::string summaryJson(const ForecastSummary& s, const EnsembleResult* ensemble = nullptr,
+                        const ResolutionChoice* resolution = nullptr);
 
 }  // namespace lava
