@@ -14,8 +14,8 @@
 #              ENSEMBLE_THREADS (e.g. 1,4,16), each under ENSEMBLE_TIMEOUT, to OUTDIR/ensemble.log
 #   validate   the CUDA validation sweep, VALIDATE_ARGS, to OUTDIR/validation_cuda.csv (VALIDATE_TIMEOUT)
 #   terrain    the real-terrain ladders of docs/benchmarks/terrain_accuracy.md on the GPU: TERRAIN_CASES (flank),
-#              TERRAIN_SPACINGS (30,15,7.5,3.75), under TERRAIN_TIMEOUT each; rasters and runs.csv packed into
-#              OUTDIR/terrain_runs.tgz for scripts/terrain_accuracy to score beside the CPU's
+#              TERRAIN_SPACINGS (30,15,7.5,3.75), under TERRAIN_TIMEOUT each, scored against the GPU's finest
+#              level into OUTDIR/scores_gpu.csv (docs/benchmarks/terrain_accuracy/ takes it for the report)
 #   overhead   the isothermal cost against an older tree in BASELINE_SRC (e.g. `git archive` of the commit before
 #              a change, carried under build/): lava_bench (GPU at OVERHEAD_SIZES, CPU at 1e5) and the default
 #              scene for OVERHEAD_SCENE_S seconds on the GPU, alternated OVERHEAD_ROUNDS times; then lava_bench
@@ -86,7 +86,7 @@ stage_terrain() {
     LAVA_CARD="$card" inb ${TERRAIN_TIMEOUT:-300} ./lava_terrain_accuracy run --case $c --backend cuda \
       --spacings ${TERRAIN_SPACINGS:-30,15,7.5,3.75} --out "$B/terrain" | tail -6
   done
-  tar -czf "$OUT/terrain_runs.tgz" -C "$B" terrain
+  inb 120 ./lava_terrain_accuracy score --out "$B/terrain" && cp "$B/terrain/scores.csv" "$OUT/scores_gpu.csv"
 }
 stage_overhead() {
   [ -d "${BASELINE_SRC:-}" ] || { echo "no BASELINE_SRC"; return 0; }

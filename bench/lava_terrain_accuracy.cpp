@@ -3,7 +3,7 @@
 // the bundled ESRI ASCII DEM, so it needs neither GDAL nor ROS. A benchmark: it measures and asserts nothing.
 //
 //   lava_terrain_accuracy run --case ID --spacings 60,30,15 [--backend cpu|cuda] [--velocity green|local]
-//                             [--duration S] --out DIR
+//                             [--duration S] [--relaxation-floor S] --out DIR
 //   lava_terrain_accuracy reference --case ID --refine 1,2,4 [--duration S] --out DIR
 //   lava_terrain_accuracy score --out DIR     (scores.csv: every run against its case's reference)
 //
@@ -131,16 +131,22 @@ int reference(const std::string& id, const std::vector<double>& refines, double 
   return 0;
 }
 
+/// --relaxation-floor F (>= 0) runs the solver with that floor instead of the automatic one and labels the
+/// model "<model>-floorF", for measuring what the floor changes where it binds.
 int run(const std::string& id, const std::vector<double>& spacings, Backend backend, VelocityModel velocity,
-        double duration, const fs::path& out) {
+        double duration, double floor, const fs::path& out) {
   const auto dem = bundledDem();
   std::ofstream runs = openRuns(out);
-  const std::string model = velocity == VelocityModel::Green ? "green" : "local";
+  char label[64];
+  std::snprintf(label, sizeof label, floor >= 0 ? "%s-floor%g" : "%s", velocity == VelocityModel::Green ? "green" : "local",
+                floor);
+  const std::string model = label;
   for (double dx : spacings) {
     TerrainCase c = terrainCase(id, duration);
     c.scene.solver.backend = backend;
     c.scene.solver.velocity = velocity;
     c.scene.solver.particle_spacing = dx;
+    if (floor >= 0) c.scene.solver.relaxation_floor = floor;
     ForecastDriver d(dem, c.scene);
     d.run(c.scene.duration);
     const ForecastSummary s = d.summary();
@@ -170,6 +176,19 @@ FlowMaps readMaps(const fs::path& dir, const std::string& name) {
   return m;
 }
 
+/// One scores.csv row: run `r` (labelled `model`) against the rasters named `ref_name`.
+void writeScore(std::ostream& csv, const fs::path& out, const Run& r, const std::string& model,
+                const std::string& ref_name) {
+  const FlowScore s = scoreFlow(readMaps(out, stem(r.id, r.model, r.backend, r.spacing)), readMaps(out, ref_name),
+                                terrainCase(r.id).scene.vents);
+  csv << r.id << ',' << model << ',' << r.backend << ',' << r.spacing << ',' << r.particles << ',' << r.steps << ','
+      << r.wall << ',' << r.volume_error << ',' << r.where << ',' << ref_name << ',' << s.jaccard_01 << ','
+      << s.jaccard_1 << ',' << s.l1 << ',' << s.runout << ',' << s.runout_ref;
+  for (double e : s.arrival_error) csv << ',' << e;
+  for (double a : s.arrival_ref) csv << ',' << a;
+  csv << '\n';
+}
+
 int score(const fs::path& out) {
   const std::vector<Run> runs = readRuns(out / "runs.csv");
   // The finest Green run of each case, and its finest grid run.
@@ -184,20 +203,25 @@ int score(const fs::path& out) {
          "arrival_ref_q3_s\n";
   std::size_t scored = 0;
   for (const Run& r : runs) {
-    const std::map<std::string, const Run*>& by = r.model != "green" && grid.count(r.id) ? grid : green;
+    const bool zeroth_order = r.model == "local" || r.model == "grid";
+    const std::map<std::string, const Run*>& by = zeroth_order && grid.count(r.id) ? grid : green;
     if (!by.count(r.id)) continue;
     const Run& ref = *by.at(r.id);
     ++scored;
     const std::string ref_name = stem(ref.id, ref.model, ref.backend, ref.spacing);
-    const FlowScore s = scoreFlow(readMaps(out, stem(r.id, r.model, r.backend, r.spacing)), readMaps(out, ref_name),
-                                  terrainCase(r.id).scene.vents);
-    csv << r.id << ',' << r.model << ',' << r.backend << ',' << r.spacing << ',' << r.particles << ',' << r.steps << ','
-        << r.wall << ',' << r.volume_error << ',' << r.where << ',' << ref_name << ',' << s.jaccard_01 << ','
-        << s.jaccard_1 << ',' << s.l1 << ',' << s.runout << ',' << s.runout_ref;
-    for (double e : s.arrival_error) csv << ',' << e;
-    for (double a : s.arrival_ref) csv << ',' << a;
-    csv << '\n';
+    writeScore(csv, out, r, r.model, ref_name);
   }
+  // Pairs at the same spacing: what the paper's horizontal viscosity changes (Green against local), and what the
+  // relaxation floor changes where it binds (no floor against the automatic one).
+  const struct { const char *model, *against, *label; } pairs[] = {{"green", "local", "green_vs_local"},
+                                                                   {"green-floor0", "green", "floor0_vs_auto"}};
+  for (const auto& pair : pairs)
+    for (const Run& a : runs) {
+      if (a.model != pair.model) continue;
+      for (const Run& b : runs)
+        if (b.model == pair.against && b.id == a.id && b.spacing == a.spacing && b.backend == a.backend)
+          writeScore(csv, out, a, pair.label, stem(b.id, b.model, b.backend, b.spacing));
+    }
   std::printf("scored %zu of %zu runs: %s\n", scored, runs.size(), (out / "scores.csv").c_str());
   return 0;
 }
@@ -216,7 +240,7 @@ int main(int argc, char** argv) {
   std::vector<double> spacings = {60, 30}, refines = {1, 2};
   Backend backend = Backend::Cpu;
   VelocityModel velocity = VelocityModel::Green;
-  double duration = 0.0;
+  double duration = 0.0, floor = -1.0;
   for (int i = 2; i < argc; ++i) {
     const bool more = i + 1 < argc;
     if (!std::strcmp(argv[i], "--case") && more) id = argv[++i];
@@ -226,6 +250,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--velocity") && more)
       velocity = !std::strcmp(argv[++i], "local") ? VelocityModel::Local : VelocityModel::Green;
     else if (!std::strcmp(argv[i], "--duration") && more) duration = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--relaxation-floor") && more) floor = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--out") && more) out = argv[++i];
     else {
       std::fprintf(stderr, "unknown argument '%s'\n", argv[i]);
@@ -236,7 +261,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "--out DIR is required\n");
     return 2;
   }
-  if (mode == "run") return run(id, spacings, backend, velocity, duration, out);
+  if (mode == "run") return run(id, spacings, backend, velocity, duration, floor, out);
   if (mode == "score") return score(out);
   if (mode == "reference") return reference(id, refines, duration, out);
   std::fprintf(stderr, "unknown mode '%s' (run, reference or score)\n", mode.c_str());

@@ -82,7 +82,10 @@ def main():
           '']
     fit = []
     for case in [c for c in TITLES if c in by_case] + [c for c in by_case if c not in TITLES]:
-        rs = sorted(by_case[case], key=lambda r: (r['model'], r['backend'], -r['spacing_m']))
+        pairs = sorted([r for r in by_case[case] if r['model'] == 'green_vs_local'], key=lambda r: -r['spacing_m'])
+        floors = sorted([r for r in by_case[case] if r['model'] == 'floor0_vs_auto'], key=lambda r: -r['spacing_m'])
+        rs = sorted([r for r in by_case[case] if not r['model'].endswith(('_vs_local', '_vs_auto'))],
+                    key=lambda r: (r['model'], r['backend'], -r['spacing_m']))
         md += ['## ' + TITLES.get(case, case), '',
                '| model | backend | spacing [m] | particles | wall [s] | where | Jaccard 0.1 m | Jaccard 1 m | L1 |'
                ' run-out [m] (ref) | arrival error 1/4, 1/2, 3/4 [s] | volume error |',
@@ -106,10 +109,24 @@ def main():
             if rich:
                 md.append('Richardson, Green %s from the three finest levels: order %.2f, converged %.0f m.' %
                           (what, rich[0], rich[1]))
-        local = [r for r in rs if r['model'] == 'local']
-        if local and levels:
-            md.append('The paper\'s horizontal viscosity (Green against local at the finest common spacing): see '
-                      'the local rows\' L1 against the grid solver beside the Green rows\' against their own finest.')
+        if pairs:
+            md += ['', 'What the paper\'s horizontal viscosity changes: the Green model against the local model at '
+                   'the same spacing (the local model is the 0-th order equation the paper corrects):', '',
+                   '| spacing [m] | Jaccard 0.1 m | Jaccard 1 m | L1 | run-out Green / local [m] |',
+                   '|---:|---:|---:|---:|---:|']
+            for r in pairs:
+                md.append('| %g | %s | %s | %s | %s / %s |' % (r['spacing_m'], fmt(r['jaccard_01']), fmt(r['jaccard_1']),
+                                                         fmt(r['l1']), fmt(r['runout_m'], '.0f'),
+                                                         fmt(r['runout_ref_m'], '.0f')))
+        if floors:
+            md += ['', 'What the relaxation floor changes where it binds: the run without a floor against the run '
+                   'with the automatic one (docs/method.md, "Relaxation floor"):', '',
+                   '| spacing [m] | Jaccard 0.1 m | L1 | run-out no floor / auto [m] | wall no floor [s] |',
+                   '|---:|---:|---:|---:|---:|']
+            for r in floors:
+                md.append('| %g | %s | %s | %s / %s | %s |' % (r['spacing_m'], fmt(r['jaccard_01']), fmt(r['l1']),
+                                                            fmt(r['runout_m'], '.0f'), fmt(r['runout_ref_m'], '.0f'),
+                                                            fmt(r['wall_s'], '.1f')))
         md.append('')
         fig, ax = plt.subplots(figsize=(6.4, 4.0))
         for (model, backend, where), group in sorted(defaultdict(list, {

@@ -5,5 +5,5 @@ vents:
   - {id: crater_floor, x: 562650.0, y: 5116370.0, rate: 50.0, start: 0.0, end: 21600.0}  # m, m, m3/s, s, s
 lava: {density: 2600.0, viscosity: 1000.0}   # kg/m3, Pa s: fluid, crystal-bearing basalt
 duration: 21600.0                             # 6 h
-solver: {backend: auto, velocity: green, kernel: exact}
+solver: {backend: auto, velocity: green, kernel: exact, wall_budget: 120}  # the finest spacing ready in ~2 min
 output: {arrival_threshold: 0.1}

@@ -51,12 +51,13 @@ Numerics deriveNumerics(const Scene& scene, const Terrain& terrain) {
   double h_ref = o.reference_thickness;
   if (h_ref <= 0) h_ref = qmax > 0 ? std::clamp(0.8 * std::pow(qmax / c, 0.25), 0.05, 50.0) : 1.0;
 
-  // Spacing: one DEM cell, the scale the terrain is known at, or finer (down to half a cell) where a vent at its
-  // peak rate would otherwise take more than kMaxReleaseInterval to fill one particle, so that a trickle still
-  // moves. A wall budget (solver.wall_budget) refines it before the numerics are derived.
+  // Spacing: half a DEM cell, so that the thickness kernel (2.5 spacings) resolves the terrain's own cell, or
+  // finer (down to a quarter) where a vent at its peak rate would otherwise take more than kMaxReleaseInterval to
+  // fill one particle, so that a trickle still moves. A wall budget (solver.wall_budget) chooses it instead.
   const double cell = std::min(terrain.geometry().dx, terrain.geometry().dy);
   double dx = o.particle_spacing;
-  if (dx <= 0) dx = qmax > 0 ? std::clamp(std::sqrt(qmax * kMaxReleaseInterval / h_ref), cell / 2.0, cell) : cell;
+  if (dx <= 0)
+    dx = qmax > 0 ? std::clamp(std::sqrt(qmax * kMaxReleaseInterval / h_ref), cell / 4.0, cell / 2.0) : cell / 2.0;
   n.spacing = dx;
   n.particle_volume = h_ref * dx * dx;
   n.support = o.smoothing_ratio * dx;

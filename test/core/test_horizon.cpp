@@ -41,8 +41,8 @@ void expectSameRaster(const Grid<float>& a, const Grid<float>& b, const char* wh
 }  // namespace
 
 TEST(Horizon, StateAtHalfAnHourIsTheSameWhateverTheHorizon) {
-  // Before: the spacing was sized on the volume erupted over the duration, the relaxation floor was duration x 1e-5
-  // and the outputs were sampled every duration / 1000, so a 30 min and a 2 h forecast differed at 30 min.
+  // No setting is sized on the duration (spacing, relaxation floor, output sampling), so a 30 min and a 2 h
+  // forecast of the same eruption agree at 30 min to the bit.
   const auto dem = stHelens();
   ForecastDriver short_run(dem, flankScene(1800.0)), long_run(dem, flankScene(7200.0));
   EXPECT_EQ(short_run.summary().numerics.spacing, long_run.summary().numerics.spacing);
@@ -65,7 +65,7 @@ TEST(Horizon, AutomaticSettingsFollowTheTerrainAndTheLavaNotTheDuration) {
   const Terrain flat(g);
   Scene s = flankScene(600.0);
   const Numerics n = deriveNumerics(s, flat);
-  EXPECT_EQ(n.spacing, 30.0);  // one DEM cell: a particle holds under a minute of the 50 m3/s vent
+  EXPECT_EQ(n.spacing, 15.0);  // half a DEM cell: a particle holds under a minute of the 50 m3/s vent
   // The floor is the relaxation time of a support-scale wave in lava ten reference thicknesses deep.
   const double c = s.lava.mobility(), h_deep = kFloorDepthRatio * 0.8 * std::pow(50.0 / c, 0.25);
   EXPECT_NEAR(n.relaxation_floor, n.support * n.support / (c * h_deep * h_deep * h_deep), 1e-12);
@@ -101,8 +101,8 @@ TEST(Horizon, ArrivalTimesAreInterpolatedBetweenSamples) {
 TEST(SharpOutputs, FlatPlaneFootprintMatchesHuppertsRadius) {
   // 2e4 m3 released at 200 m3/s for 100 s onto a flat plane of 5 m cells, default numerics, 6 h: the cells whose
   // thickness raster reads over 5 mm cover Huppert's constant-volume disc (docs/physics.md C1) to within 2% in
-  // radius. The raster's splat used to spread each particle over its thickness support (2.5 local spacings) and
-  // put the footprint 5.7% beyond the front.
+  // radius. Spread over the whole thickness support (2.5 local spacings) instead of the covered cells, the
+  // footprint would lie 8% beyond the front.
   auto t = makeTerrain(160, 160, 5.0, -400.0, -400.0, [](double, double) { return 0.0; });
   Scene s;
   s.duration = 21600.0;

@@ -35,9 +35,9 @@ class Nominal(NodeTest):
         self.assertGreater(f.particles, 0)
         self.assertGreater(f.wall_time, 0)
         self.assertGreater(f.speedup, 0)
-        # What it ran with: the threshold, the spacing (half a DEM cell to one by default) and the error expected there.
+        # What it ran with: the threshold, the spacing (a quarter to half a DEM cell by default) and the error expected there.
         self.assertAlmostEqual(f.arrival_threshold, 0.1)
-        self.assertTrue(f.info.resolution / 2 <= f.particle_spacing <= f.info.resolution, f.particle_spacing)
+        self.assertTrue(f.info.resolution / 4 <= f.particle_spacing <= f.info.resolution / 2, f.particle_spacing)
         self.assertGreater(f.expected_error, 0)
         # The layers are in ROS order (row 0 = south): the lava sits around the vent's cell.
         res = f.info.resolution
