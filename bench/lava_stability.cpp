@@ -1,6 +1,6 @@
 // Stability map (issue 6): the largest stable time step of the explicit solver, as a multiple of the step the
 // default controller takes, of the CFL step dx/ubar and of the 5-point diffusive step 3 mu dx^2 / (4 rho g h^3)
-// (PHYSICS.md D), for both velocity models over thickness, viscosity, particle spacing and slope.
+// (docs/physics.md D), for both velocity models over thickness, viscosity, particle spacing and slope.
 // A benchmark: it measures and prints CSV, it asserts nothing.
 //   lava_stability [--quick] [--cfl C] [--csv FILE]   (--cfl: the controller's advective factor, default 0.25)
 //
@@ -178,7 +178,7 @@ int main(int argc, char** argv) {
     for (double h : hs)
       for (double dx : dxs)
         for (double th : slopes) configs.push_back({m, h, 1e3, dx, th});
-    // Every step scales with mu (PHYSICS.md D): check it at the ends of the lava range.
+    // Every step scales with mu (docs/physics.md D): check it at the ends of the lava range.
     for (double mu : {10.0, 1e9}) configs.push_back({m, 2, mu, 5, 10});
   }
   std::ofstream csv;

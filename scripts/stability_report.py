@@ -4,7 +4,7 @@
 usage: stability_report.py stability_map.csv OUT.png
 Left: the controller's margin (largest stable fixed step / the controller's step) against thickness, one panel per
 velocity model and particle spacing, one line per slope. Right: the largest stable step in units of the 5-point
-diffusive step against k dx, with PHYSICS.md D's lattice gains of the Green kernel.
+diffusive step against k dx, with docs/physics.md D's lattice gains of the Green kernel.
 """
 import csv
 import sys
@@ -15,7 +15,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-# PHYSICS.md D: measured gain of the discrete Green kernel over FTCS, by k dx.
+# docs/physics.md D: measured gain of the discrete Green kernel over FTCS, by k dx.
 SHEET_GAIN = [(0.1, 846), (0.3, 104), (0.5, 41), (1, 12.5), (2, 3.5), (3, 1.8), (5, 1.15)]
 
 
@@ -57,7 +57,7 @@ def main():
     for m, mark in zip(models, "os"):
         rs = [r for r in rows if r["model"] == m]
         ax.loglog([r["k_dx"] for r in rs], [r["x_diff"] for r in rs], mark, alpha=0.6, label=f"{m} (measured)")
-    ax.loglog([g[0] for g in SHEET_GAIN], [g[1] for g in SHEET_GAIN], "k--", label="Green lattice gain, PHYSICS D")
+    ax.loglog([g[0] for g in SHEET_GAIN], [g[1] for g in SHEET_GAIN], "k--", label="Green lattice gain, docs/physics.md D")
     ax.set_xlabel("k dx = sqrt(alpha) dx / h")
     ax.set_ylabel("largest stable step / (3 mu dx^2 / (4 rho g h^3))")
     ax.grid(True, which="both", alpha=0.3)

@@ -257,7 +257,7 @@ DiffusiveLimits KedadryCordonnier2024Cpu::gradients(const double* S, bool first)
     if (first) {
       cgx_[i] = cx;
       cgy_[i] = cy;
-      // Thermal: the mobility at the particle's temperature, times the Bingham plug factor (PHYSICS.md E4). With
+      // Thermal: the mobility at the particle's temperature, times the Bingham plug factor (docs/physics.md E4). With
       // a constant law and no yield strength this is c times 1.0, bit-identical to the isothermal one.
       double ci = c;
       if constexpr (kThermal) {
@@ -277,7 +277,7 @@ DiffusiveLimits KedadryCordonnier2024Cpu::gradients(const double* S, bool first)
       dt_explicit = std::min(dt_explicit, li.explicit_step);
       dt_implicit = std::min(dt_implicit, li.implicit_step);
     }
-    // 0-th order lubrication flux q0 = -D grad S and speed |ubar0| = D/h |grad S| (PHYSICS.md A).
+    // 0-th order lubrication flux q0 = -D grad S and speed |ubar0| = D/h |grad S| (docs/physics.md A).
     const double D = dif_[i];
     q0x_[i] = -D * sx;
     q0y_[i] = -D * sy;

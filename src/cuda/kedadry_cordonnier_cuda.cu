@@ -698,7 +698,7 @@ __global__ void LAVA_VELOCITY_BOUNDS velocityDevice(std::size_t n, Arrays p, Scr
   if (np.green) {
     const double k = np.sqa / h;
     const double Rg = greenSupportRadius(k, np.kernel_extent, np.max_green_radius, np.kernel == KernelKind::Series);
-    // float32 weights (PHYSICS.md B: A&S polynomials, the disc series below ka = 0.5): the Bessel functions are
+    // float32 weights (docs/physics.md B: A&S polynomials, the disc series below ka = 0.5): the Bessel functions are
     // most of this kernel's arithmetic, and a Shepard ratio needs no more than float's 1e-7. Distances come
     // from double positions (map coordinates of 5e6 m have a float spacing of 0.5 m).
     const green::TruncatedWeights<float> w(static_cast<float>(k), static_cast<float>(Rg), np.kernel);

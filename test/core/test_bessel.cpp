@@ -26,11 +26,11 @@ TEST(Bessel, FloatVersionNearItsRoundingFloor) {
     worst = std::max(worst, std::abs(double(k0(x)) / std::cyl_bessel_k(0.0, double(x)) - 1));
     worst = std::max(worst, std::abs(double(k1(x)) / std::cyl_bessel_k(1.0, double(x)) - 1));
   }
-  EXPECT_LT(worst, 5e-6);  // PHYSICS.md B measured 1.3e-6
+  EXPECT_LT(worst, 5e-6);  // docs/physics.md B measured 1.3e-6
 }
 
 TEST(Bessel, PaperSeriesErrorTableAndZero) {
-  // PHYSICS.md B: relative error -2.5e-3 at x = 0.5, -6.2e-2 at 1, zero at 1.7158.
+  // docs/physics.md B: relative error -2.5e-3 at x = 0.5, -6.2e-2 at 1, zero at 1.7158.
   EXPECT_NEAR(k0PaperSeries(0.5) / std::cyl_bessel_k(0.0, 0.5) - 1, -2.5e-3, 1e-4);
   EXPECT_NEAR(k0PaperSeries(1.0) / std::cyl_bessel_k(0.0, 1.0) - 1, -6.2e-2, 1e-3);
   EXPECT_NEAR(k0PaperSeries(kPaperSeriesZero), 0.0, 1e-4);

@@ -133,7 +133,7 @@ TEST(ExtremeCases, PitFillsAndLevels) {
     ss2 += p.volume[i] * S * S;
   }
   const double mean = ss / sv, sd = std::sqrt(std::max(0.0, ss2 / sv - mean * mean));
-  // Exact lake: V = pi S^3 / (3 * 0.6^2) for the cone H = 0.6 r (PHYSICS.md C5).
+  // Exact lake: V = pi S^3 / (3 * 0.6^2) for the cone H = 0.6 r (docs/physics.md C5).
   const double S_exact = std::cbrt(3 * 0.36 * 600.0 / M_PI);
   EXPECT_NEAR(mean, S_exact, 0.05 * S_exact);
   EXPECT_LT(sd, 0.05 * S_exact) << "the surface is not level";

@@ -1,4 +1,4 @@
-// Properties of the Green kernel against the closed forms of PHYSICS.md B.
+// Properties of the Green kernel against the closed forms of docs/physics.md B.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -28,7 +28,7 @@ TEST(GreenKernel, DiscMassMatchesQuadrature) {
 }
 
 TEST(GreenKernel, SelfTermSeriesJoinsClosedFormAtHalf) {
-  // PHYSICS.md B: the three-term series is 3.4e-6 relative off at ka = 0.5.
+  // docs/physics.md B: the three-term series is 3.4e-6 relative off at ka = 0.5.
   const double series = green::discMass(0.4999999, KernelKind::Exact);
   const double closed = 1.0 - 0.5 * std::cyl_bessel_k(1.0, 0.5);
   EXPECT_NEAR(series / closed - 1.0, 0.0, 5e-6);
@@ -61,7 +61,7 @@ TEST(GreenKernel, PositiveAndDecreasing) {
 }
 
 TEST(GreenKernel, PartitionOfUnityOnLattice) {
-  // Point-sampled neighbours plus the disc self term, truncated at a 1e-6 tail (PHYSICS.md B table).
+  // Point-sampled neighbours plus the disc self term, truncated at a 1e-6 tail (docs/physics.md B table).
   const double kdx[] = {0.1, 0.3, 0.6, 1.0, 2.0, 4.0};
   const double expect[] = {0.9996, 0.997, 0.988, 0.971, 0.926, 0.908};
   const double xR = kernelExtentForTail(1e-6);

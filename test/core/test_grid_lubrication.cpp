@@ -1,5 +1,5 @@
 // The finite-volume reference on the DEM grid (validation/grid_lubrication) against the closed forms of
-// PHYSICS.md C: Huppert's currents, a lake at rest to the bit, a filling bowl, and a volume budget with outflow.
+// docs/physics.md C: Huppert's currents, a lake at rest to the bit, a filling bowl, and a volume budget with outflow.
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -54,7 +54,7 @@ double volume(const Grid<double>& h) {
 }  // namespace
 
 TEST(GridLubrication, HuppertConstantVolumeFrontConvergesUnderRefinement) {
-  // 1000 m3 released on Huppert's similarity profile (PHYSICS.md C1) at r_N = 20 m, spread to r_N = 30 m on a
+  // 1000 m3 released on Huppert's similarity profile (docs/physics.md C1) at r_N = 20 m, spread to r_N = 30 m on a
   // flat 120 m square of 4 m DEM cells, refined 1, 2 and 4 times.
   const LavaProperties lava;
   const double c = lava.mobility(), V = 1000;
@@ -104,7 +104,7 @@ TEST(GridLubrication, HuppertConstantVolumeFrontConvergesUnderRefinement) {
 }
 
 TEST(GridLubrication, ConstantFluxCurrentFollowsHuppertFrontAndArrival) {
-  // Q = 1 m3/s into a 1.5 m disc on a flat plane: r_N = 0.715 (c Q^3)^(1/8) t^(1/2) (PHYSICS.md C1, a = 1).
+  // Q = 1 m3/s into a 1.5 m disc on a flat plane: r_N = 0.715 (c Q^3)^(1/8) t^(1/2) (docs/physics.md C1, a = 1).
   const LavaProperties lava;
   const double c = lava.mobility(), Q = 1.0, T = 300;
   const SimilarityCurrent ref(Geometry::Axisymmetric, 1.0);
@@ -136,7 +136,7 @@ TEST(GridLubrication, ConstantFluxCurrentFollowsHuppertFrontAndArrival) {
 
 TEST(GridLubrication, DownAnInclineTheNearSourceBodyApproachesSmiths) {
   // 1 m3/s into a 6 m disc on a 20% incline: 40 m downslope of the vent the centreline thickness tends to
-  // Smith's steady body (PHYSICS.md C4) as 8 m DEM cells are refined to 4 and 2 m.
+  // Smith's steady body (docs/physics.md C4) as 8 m DEM cells are refined to 4 and 2 m.
   const LavaProperties lava;
   const ListerCurrent smith{lava.mobility(), 1.0, 0.2};
   auto dem = analyticTerrain(60, 20, 8.0, 0, -80, [](double x, double) { return -0.2 * x; });
@@ -225,7 +225,7 @@ TEST(GridLubrication, LakeAtRestInAParaboloidStaysToTheBit) {
 
 TEST(GridLubrication, VentFillsParaboloidToTheLakeLevel) {
   // 628 m3 erupted in 0.5 s into H = r^2 / 100 (R_c = 50 m) sampled on 2 m DEM cells: the lake settles where its
-  // volume fills the solver's own bed, which tends to S = sqrt(V / (pi R_c)) = 2 m (PHYSICS.md C5) as the DEM is
+  // volume fills the solver's own bed, which tends to S = sqrt(V / (pi R_c)) = 2 m (docs/physics.md C5) as the DEM is
   // refined. Low viscosity (100 Pa s) makes the lake relax in seconds.
   LavaProperties lava;
   lava.viscosity = 100;

@@ -1,4 +1,4 @@
-// The validation suite's references (PHYSICS.md C) against the sheet's own numbers: a wrong reference would
+// The validation suite's references (docs/physics.md C) against the sheet's own numbers: a wrong reference would
 // make every accuracy figure wrong.
 #include <gtest/gtest.h>
 
@@ -9,7 +9,7 @@
 using namespace lava::validation;
 
 TEST(SimilarityCurrent, FrontCoefficientsMatchPhysicsSheet) {
-  // eta from the ODEs [PHYSICS.md C1, C2: 0.893914, 0.715016, 1.411245, 1.00101].
+  // eta from the ODEs [docs/physics.md C1, C2: 0.893914, 0.715016, 1.411245, 1.00101].
   EXPECT_NEAR(SimilarityCurrent(Geometry::Axisymmetric, 0).eta(), 0.893914, 2e-6);
   EXPECT_NEAR(SimilarityCurrent(Geometry::Axisymmetric, 1).eta(), 0.715016, 2e-5);
   EXPECT_NEAR(SimilarityCurrent(Geometry::Planar, 0).eta(), 1.411245, 2e-6);
@@ -29,7 +29,7 @@ TEST(SimilarityCurrent, ConstantVolumeProfilesAreTheClosedForms) {
 }
 
 TEST(SimilarityCurrent, ConstantFluxProfileMatchesTable) {
-  // Phi(s) of PHYSICS.md C1 with f = Phi (h = (Q/c)^(1/4) Phi when c a0^3 = b0^2).
+  // Phi(s) of docs/physics.md C1 with f = Phi (h = (Q/c)^(1/4) Phi when c a0^3 = b0^2).
   const SimilarityCurrent s(Geometry::Axisymmetric, 1);
   const double c = 8.5, Q = 2, t = 300, rN = s.front(c, Q, t), scale = std::pow(Q / c, 0.25);
   const double xi[] = {0.05, 0.2, 0.5, 0.8, 0.95}, phi[] = {1.1601, 0.9820, 0.7728, 0.5456, 0.3387};
@@ -57,7 +57,7 @@ TEST(ClosedForms, RelaxationNusseltLakeLister) {
   EXPECT_NEAR(relaxationRate(2.0, 1.0, 1.0, INFINITY), 2.0, 1e-12);
   EXPECT_NEAR(nusseltThickness(2.0, 0.5, 0.25), 1.0, 1e-12);
   EXPECT_NEAR(paraboloidLakeLevel(M_PI * 50 * 4, 50), 2.0, 1e-12);  // V = pi Rc S^2
-  // Smith's body carries the source flux: int c_s h^3 dy over a cross-section = Q (PHYSICS.md C4).
+  // Smith's body carries the source flux: int c_s h^3 dy over a cross-section = Q (docs/physics.md C4).
   const ListerCurrent l{8.5, 1.0, 0.1};
   const double x = 20;
   double q = 0, y = 0;

@@ -1,4 +1,4 @@
-// The rheology and cooling laws of PHYSICS.md E against its tables, closed forms and a quadrature (issue 8).
+// The rheology and cooling laws of docs/physics.md E against its tables, closed forms and a quadrature (issue 8).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -25,7 +25,7 @@ double timeToCool(const CoolingModel& m, double T0, double until, double h, doub
 }  // namespace
 
 TEST(Rheology, VftMatchesTheMaunaUluTable) {
-  const ViscosityModel mu{ViscosityLaw::Vft};  // A, B, C default to Mauna Ulu 1974 (PHYSICS.md E1)
+  const ViscosityModel mu{ViscosityLaw::Vft};  // A, B, C default to Mauna Ulu 1974 (docs/physics.md E1)
   const double table[][2] = {{1200, 31}, {1165, 55}, {1150, 73}, {1100, 192}, {1050, 578}, {1000, 2050}, {950, 8900}};
   for (const auto& row : table) EXPECT_NEAR(mu.viscosity(row[0] + kC), row[1], 0.015 * row[1]) << row[0] << " C";
   ViscosityModel morb{ViscosityLaw::Vft};  // GRD 2008, dry N-MORB
@@ -90,7 +90,7 @@ TEST(Rheology, PlugFactorIsTheBinghamFluxRatio) {
 }
 
 TEST(Cooling, RadiationAloneFollowsTheClosedForm) {
-  // PHYSICS.md E3: h = 1 m, T0 = 1150 C, T_a = 300 K, eps = 0.95, rho 2600, c_p 1150: 1100 / 1000 / 900 C at
+  // docs/physics.md E3: h = 1 m, T0 = 1150 C, T_a = 300 K, eps = 0.95, rho 2600, c_p 1150: 1100 / 1000 / 900 C at
   // 729 / 2553 / 5056 s; with h_c = 10 W/m2/K, 1100 and 1000 C at 692 and 2409 s.
   CoolingModel m;
   m.convection = 0;
@@ -111,7 +111,7 @@ TEST(Cooling, RadiationAloneFollowsTheClosedForm) {
 TEST(Cooling, CrustAndGroundChangeTheLossAsTheyShould) {
   CoolingModel bare;
   const double T = 1150 + kC;
-  EXPECT_NEAR(bare.heatLoss(T), 2.2e5 + 1.1e4, 0.01 * 2.3e5);  // PHYSICS.md E3: radiation + convection at h_c 10
+  EXPECT_NEAR(bare.heatLoss(T), 2.2e5 + 1.1e4, 0.01 * 2.3e5);  // docs/physics.md E3: radiation + convection at h_c 10
   CoolingModel crusted = bare;
   crusted.crust_fraction = 0.9;
   // The crusted share loses what a bare surface at T_crust would, the rest what a bare one at T does.

@@ -1,4 +1,4 @@
-// The solver's fields at one instant: lake at rest, plane surfaces, uniform incline flow (PHYSICS.md C3).
+// The solver's fields at one instant: lake at rest, plane surfaces, uniform incline flow (docs/physics.md C3).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -74,7 +74,7 @@ TEST_P(BothModels, LinearSurfaceGradientIsExactOnDisorderedParticles) {
 }
 
 TEST_P(BothModels, UniformFlowDownAnInclineMatchesNusselt) {
-  // PHYSICS.md C3 in the solver's form: ubar = rho g h^2 tan(beta) / (3 mu), h vertical. Alpha-free.
+  // docs/physics.md C3 in the solver's form: ubar = rho g h^2 tan(beta) / (3 mu), h vertical. Alpha-free.
   const double tanb = 0.1, h0 = 2.0, a = 1.0;
   auto t = makeTerrain(120, 120, 1.0, 0.0, 0.0, [&](double x, double) { return -tanb * x; });
   KedadryCordonnier2024Cpu s(makeNumerics(a, h0, GetParam()), t);

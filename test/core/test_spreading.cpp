@@ -1,4 +1,4 @@
-// Spreading on a flat bed: Huppert's constant-volume current (PHYSICS.md C1) and isotropy of a point source.
+// Spreading on a flat bed: Huppert's constant-volume current (docs/physics.md C1) and isotropy of a point source.
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -1,5 +1,5 @@
 // The thermal terms in the CPU solver (issue 8): neutral settings change nothing to the bit, a static pond cools
-// as PHYSICS.md E3's closed form says, and a Bingham sheet stands below its critical thickness (E4).
+// as docs/physics.md E3's closed form says, and a Bingham sheet stands below its critical thickness (E4).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -44,7 +44,7 @@ TEST(Thermal, NeutralSettingsAreBitIdenticalToTheIsothermalRun) {
 }
 
 TEST(Thermal, StaticPondCoolsAsTheClosedFormSays) {
-  // PHYSICS.md E3: 1 m of lava at 1150 C radiating to 300 K (eps 0.95, no convection) reaches 1100 C after
+  // docs/physics.md E3: 1 m of lava at 1150 C radiating to 300 K (eps 0.95, no convection) reaches 1100 C after
   // 729 s and 1000 C after 2553 s. A flat periodic lattice does not move, so every particle is that column.
   const RadiatingPond pond;
   KedadryCordonnier2024Cpu s(pond.num, pond.terrain);
@@ -60,7 +60,7 @@ TEST(Thermal, StaticPondCoolsAsTheClosedFormSays) {
 }
 
 TEST(Thermal, BinghamSheetStandsBelowItsCriticalThickness) {
-  // PHYSICS.md E4 on a 10% incline: a 1 m sheet with h_c = 2 m stays where it is; with h_c = 0.5 m it flows at
+  // docs/physics.md E4 on a 10% incline: a 1 m sheet with h_c = 2 m stays where it is; with h_c = 0.5 m it flows at
   // about the plug factor (2 - 3/2 + 1/8)/2 = 0.31 of the Newtonian sheet.
   const double S = 0.1;
   auto t = makeTerrain(160, 16, 1.0, 0.0, 0.0, [&](double x, double) { return -S * x; });
@@ -85,7 +85,7 @@ TEST(Thermal, BinghamSheetStandsBelowItsCriticalThickness) {
 }
 
 TEST(Thermal, BinghamPileOnAFlatBedStopsAtItsStaticShape) {
-  // PHYSICS.md C5: on a flat bed a Bingham pile stops where rho g h |grad h| = tau_y, h = lambda (R - r)^(1/2),
+  // docs/physics.md C5: on a flat bed a Bingham pile stops where rho g h |grad h| = tau_y, h = lambda (R - r)^(1/2),
   // lambda = (2 tau_y / (rho g))^(1/2), R = (15 V / (8 pi lambda))^(2/5). Its volume-weighted <r^2> is
   // R^2 B(4, 3/2) / B(2, 3/2) = (8/21) R^2. A 1.5 m cylinder of 500 m3 with tau_y = 200 Pa spreads to R = 22.4 m.
   auto t = makeTerrain(80, 80, 1.0, -40.0, -40.0, [](double, double) { return 0.0; });

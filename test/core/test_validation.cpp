@@ -37,7 +37,7 @@ TEST_P(ValidationSubset, ErrorsWithinMeasuredTolerance) {
 }
 
 TEST(ValidationSubset, RelaxationSeparatesGreenFromLocal) {
-  // kappa h0 = 1 (PHYSICS.md C6): the Green model decays 1.4x slower than the local one. With its kernel
+  // kappa h0 = 1 (docs/physics.md C6): the Green model decays 1.4x slower than the local one. With its kernel
   // resolved (full support) the Green model is within a few per cent; the local model is off by tens of per cent.
   Variant green, local;
   green.kernel_cap = Variant::kFullKernel;

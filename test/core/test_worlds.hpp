@@ -106,7 +106,7 @@ inline double volumeMean(const ParticleSet& p, const std::vector<double>& field)
   return m / v;
 }
 
-/// PHYSICS.md E3's pond: a flat, doubly periodic 20 m map and numerics for 1 m of lava at 1e5 Pa s (it does not
+/// docs/physics.md E3's pond: a flat, doubly periodic 20 m map and numerics for 1 m of lava at 1e5 Pa s (it does not
 /// move), radiating with eps 0.95 to 300 K and no convection. Fill it with fillLattice(s, 0, 20, 0, 20, 1, 1).
 struct RadiatingPond {
   std::shared_ptr<Terrain> terrain = makeTerrain(20, 20, 1.0, 0.0, 0.0, [](double, double) { return 0.0; });

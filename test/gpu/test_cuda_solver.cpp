@@ -28,7 +28,7 @@ double maxAbsDiff(const std::vector<double>& a, const std::vector<double>& b) {
   return m;
 }
 
-/// The Huppert disc of test_spreading.cpp (PHYSICS.md C1): V = 1000 m3 released as a disc of radius 12 m.
+/// The Huppert disc of test_spreading.cpp (docs/physics.md C1): V = 1000 m3 released as a disc of radius 12 m.
 ParticleSet huppertDisc(const Numerics& num, const std::shared_ptr<Terrain>& t, double V) {
   KedadryCordonnier2024Cpu s(num, t);
   const double r0 = 12.0, h0 = V / (M_PI * r0 * r0);
@@ -43,7 +43,7 @@ ParticleSet huppertDisc(const Numerics& num, const std::shared_ptr<Terrain>& t, 
 /// fallback prior) both occur. Three evaluations on both backends (adaptive supports evolve identically), then
 /// the fields compared particle by particle. Thickness is fixed point on both sides; gradients are double
 /// arithmetic summed in another order (and with FMA on the GPU), so they agree to round-off; the GPU's Green
-/// weights are float32 (PHYSICS.md B approximations, about 1e-6 relative), so velocities agree to 2e-5 of the
+/// weights are float32 (docs/physics.md B approximations, about 1e-6 relative), so velocities agree to 2e-5 of the
 /// largest.
 void expectOneEvaluationAsOnTheCpu(VelocityModel model) {
   std::mt19937 rng(7);
@@ -152,7 +152,7 @@ TEST(CudaSolver, LaneCountThatIsNotAPowerOfTwoIsRefusedByName) {
 }
 
 TEST_P(CudaBothModels, HuppertDiscAgreesWithTheCpu) {
-  // PHYSICS.md C1 on a flat plane; both backends from the same state to the same times.
+  // docs/physics.md C1 on a flat plane; both backends from the same state to the same times.
   REQUIRE_GPU();
   const double V = 1000.0, mu = 1000.0;
   auto t = makeTerrain(100, 100, 2.0, -100.0, -100.0, [](double, double) { return 0.0; });
@@ -191,7 +191,7 @@ TEST_P(CudaBothModels, HuppertDiscAgreesWithTheCpu) {
 }
 
 TEST_P(CudaBothModels, UniformSheetOnAnInclineAgreesWithTheCpu) {
-  // A uniform sheet on a 10% incline (PHYSICS.md C3), periodic across the slope, running off the low edge.
+  // A uniform sheet on a 10% incline (docs/physics.md C3), periodic across the slope, running off the low edge.
   REQUIRE_GPU();
   const double tanb = 0.1, h0 = 1.0, a = 1.0, mu = 1000.0;
   auto t = makeTerrain(120, 40, 1.0, 0.0, 0.0, [&](double x, double) { return -tanb * x; });

@@ -1,4 +1,4 @@
-// The CUDA backend's thermal kernels against the CPU's and PHYSICS.md E (issue 8). Skips where no GPU is usable.
+// The CUDA backend's thermal kernels against the CPU's and docs/physics.md E (issue 8). Skips where no GPU is usable.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -45,7 +45,7 @@ TEST(CudaThermal, IsothermalStateHasNoTemperatureAndThermalStateKeepsIt) {
 }
 
 TEST(CudaThermal, StaticPondCoolsAsTheClosedFormSays) {
-  // PHYSICS.md E3, as Thermal.StaticPondCoolsAsTheClosedFormSays on the CPU: 1 m at 1150 C radiating to 300 K
+  // docs/physics.md E3, as Thermal.StaticPondCoolsAsTheClosedFormSays on the CPU: 1 m at 1150 C radiating to 300 K
   // reaches 1100 C after 729 s.
   REQUIRE_GPU();
   const RadiatingPond pond;

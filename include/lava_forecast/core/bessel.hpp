@@ -1,5 +1,5 @@
 // Modified Bessel functions for the Green kernel, usable on host and device (float or double).
-// Abramowitz & Stegun 9.8.1-9.8.8 polynomials (PHYSICS.md B): relative error below 2e-7 in double,
+// Abramowitz & Stegun 9.8.1-9.8.8 polynomials (docs/physics.md B): relative error below 2e-7 in double,
 // about 1.3e-6 in float, for 0 < x <= 20 and beyond.
 #pragma once
 

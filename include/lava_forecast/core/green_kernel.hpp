@@ -1,4 +1,4 @@
-// The Green kernel of Kedadry & Cordonnier (2024) as an SPH smoothing kernel (PHYSICS.md B).
+// The Green kernel of Kedadry & Cordonnier (2024) as an SPH smoothing kernel (docs/physics.md B).
 // W_k(r) = k^2 K0(kr) / (2 pi) = -k^2 G_k(r), with G_k = -K0(kr)/(2 pi) the Green function of (Laplacian - k^2).
 // The plane integral of W is 1, so the Green velocity is a smoothed 0-th order flux (docs/method.md).
 #pragma once

@@ -1,4 +1,4 @@
-// Rheology and cooling laws of basaltic lava (PHYSICS.md E; issue 8). Pure functions of temperature, shared by
+// Rheology and cooling laws of basaltic lava (docs/physics.md E; issue 8). Pure functions of temperature, shared by
 // the CPU and CUDA backends (LAVA_HD). Temperatures in kelvin throughout: [K].
 #pragma once
 
@@ -61,7 +61,7 @@ struct YieldModel {
 };
 
 /// Plug fraction zeta = tau_y / (rho g h |grad S|) [-] of a Bingham layer of thickness h [m] under the surface
-/// slope |grad S| [-] (PHYSICS.md E4). rho_g = rho g [Pa/m].
+/// slope |grad S| [-] (docs/physics.md E4). rho_g = rho g [Pa/m].
 LAVA_HD double plugFraction(double tau_y, double rho_g, double h, double slope) {
   const double drive = rho_g * h * slope;
   return drive > 0 ? tau_y / drive : (tau_y > 0 ? INFINITY : 0.0);
@@ -69,18 +69,18 @@ LAVA_HD double plugFraction(double tau_y, double rho_g, double h, double slope) 
 
 /// Flux of a Bingham layer over the Newtonian flux c h^3 |grad S| (the same ratio for the mean velocity): the
 /// plug factor (2 - 3 zeta + zeta^3) / 2 for zeta < 1, 0 from the critical thickness h_c = tau_y/(rho g |grad S|)
-/// down (PHYSICS.md E4). The Green model scales q0 by it.
+/// down (docs/physics.md E4). The Green model scales q0 by it.
 LAVA_HD double plugFactor(double zeta) { return zeta < 1.0 ? 0.5 * (2.0 - 3.0 * zeta + zeta * zeta * zeta) : 0.0; }
 
 /// The lubrication mobility rho g / (3 mu(T)) times the Bingham plug factor of tau_y(T) [1/(m s)], of a layer of
 /// thickness h [m] under the surface slope |grad S| [-]; rho_g = rho g [Pa/m]. What both backends put in place of
-/// the isothermal mobility c (PHYSICS.md A, E4).
+/// the isothermal mobility c (docs/physics.md A, E4).
 LAVA_HD double binghamMobility(const ViscosityModel& v, const YieldModel& y, double rho_g, double T, double h,
                                double slope) {
   return rho_g / (3.0 * v.viscosity(T)) * plugFactor(plugFraction(y.yieldStrength(T), rho_g, h, slope));
 }
 
-/// What cools a column of lava (PHYSICS.md E3).
+/// What cools a column of lava (docs/physics.md E3).
 struct CoolingModel {
   double emissivity = 0.95;         ///< eps [-] (PyFLOWGO default)
   double ambient = 300.0;           ///< T_a, air and far-field ground [K]
@@ -119,7 +119,7 @@ struct CoolingModel {
     return h > 0 ? -heatLoss(T) / (rho * heat_capacity * h) : 0.0;
   }
   /// T [K] after an explicit step dt [s] of a column h [m], never below the ambient. Explicit is enough: the
-  /// cooling time of a column (thousands of seconds for a metre, PHYSICS.md E3) is far longer than any stable
+  /// cooling time of a column (thousands of seconds for a metre, docs/physics.md E3) is far longer than any stable
   /// step of the flow.
   LAVA_HD double cooled(double T, double h, double rho, double dt) const {
     const double next = T + dt * coolingRate(T, h, rho);
@@ -127,7 +127,7 @@ struct CoolingModel {
   }
 };
 
-/// Closed form of radiative cooling alone (PHYSICS.md E3): the time [s] a column takes from T0 to T [K] when
+/// Closed form of radiative cooling alone (docs/physics.md E3): the time [s] a column takes from T0 to T [K] when
 /// rho c_p h dT/dt = -eps sigma (T^4 - T_a^4), with a = eps sigma / (rho c_p h) [1/(K3 s)].
 /// t(T) = [F(T0) - F(T)] / a, F(T) = [ln((T - T_a)/(T + T_a)) - 2 atan(T / T_a)] / (4 T_a^3); for T_a -> 0,
 /// T = T0 (1 + 3 a T0^3 t)^(-1/3).

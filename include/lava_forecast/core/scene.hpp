@@ -17,7 +17,7 @@ struct LavaProperties {
   double density = 2600.0;    ///< rho [kg/m3]
   double viscosity = 1000.0;  ///< mu [Pa s]
   double gravity = 9.81;      ///< g [m/s2]
-  /// c = rho g / (3 mu) [1/(m s)], the lubrication mobility of PHYSICS.md A.
+  /// c = rho g / (3 mu) [1/(m s)], the lubrication mobility of docs/physics.md A.
   double mobility() const { return density * gravity / (3.0 * viscosity); }
 };
 
@@ -103,7 +103,7 @@ struct ThermalOptions {
   rheology::CoolingModel cooling;
   /// Lava at rest below this temperature is rock [K]: the driver deposits it onto the terrain (the bed later
   /// lava flows over) and counts its volume as solidified. 0 = never solidifies. Default 1000 C, the upper end of
-  /// the basaltic solidus range in PHYSICS.md E.
+  /// the basaltic solidus range in docs/physics.md E.
   double solidus = 1273.15;
   /// "At rest" [m/s]: a particle slower than this may solidify (0.36 m/h; a Bingham plug is exactly 0).
   double stop_speed = 1e-4;

@@ -1,4 +1,4 @@
-// The validation suite (issue 5): the analytic cases of PHYSICS.md C run through the product's solvers at a
+// The validation suite (issue 5): the analytic cases of docs/physics.md C run through the product's solvers at a
 // ladder of resolutions, each returning its errors against the reference and its wall time.
 #pragma once
 

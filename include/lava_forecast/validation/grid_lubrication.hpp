@@ -1,5 +1,5 @@
 // An independent reference for the particle solver on real terrain: a finite-volume solution of the 0-th order
-// lubrication equation h_t = div(c h^3 grad S) + sources, S = H + h (PHYSICS.md C), on the DEM's cells refined
+// lubrication equation h_t = div(c h^3 grad S) + sources, S = H + h (docs/physics.md C), on the DEM's cells refined
 // `refine` times (docs/method.md, "Reference solver on the DEM grid (validation/grid_lubrication)").
 #pragma once
 

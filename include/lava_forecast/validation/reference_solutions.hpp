@@ -1,4 +1,4 @@
-// Reference solutions of the lubrication equation h_t = div(c h^3 grad S) (PHYSICS.md C) for the validation
+// Reference solutions of the lubrication equation h_t = div(c h^3 grad S) (docs/physics.md C) for the validation
 // suite: similarity currents from their ODEs, a 1-D finite-volume solution for the dam break, closed forms.
 #pragma once
 
@@ -11,7 +11,7 @@ namespace validation {
 enum class Geometry { Planar, Axisymmetric };
 
 /// Similarity current of volume Q t^a [m3, or m2 per width]: h = a0 t^beta f(xi), xi = r / r_N,
-/// r_N = eta (c Q^3)^(1/n) t^delta with n = 8 (axisymmetric) or 5 (planar) (PHYSICS.md C1, C2).
+/// r_N = eta (c Q^3)^(1/n) t^delta with n = 8 (axisymmetric) or 5 (planar) (docs/physics.md C1, C2).
 /// f is integrated backward from the front f ~ (3 delta (1 - xi))^(1/3) with RK4 on a grid refined there.
 class SimilarityCurrent {
  public:
@@ -57,7 +57,7 @@ class PlanarDamBreak1d {
 
 /// Lister (1992) current from a point source Q [m3/s] on a bed of slope tan_beta: its long-time front
 /// x_N = eta_L (c_s^5 Q^4 / c_c^2)^(1/9) t^(7/9) and half-width Y = zeta_L (Q t / tan_beta)^(1/3), and
-/// Smith's (1973) steady near-source body (PHYSICS.md C4), in the solver's horizontal form c_s = c tan_beta,
+/// Smith's (1973) steady near-source body (docs/physics.md C4), in the solver's horizontal form c_s = c tan_beta,
 /// c_c = c. eta_L = 0.81 and zeta_L = 1.0 carry the sheet's stated +-2%.
 struct ListerCurrent {
   double c, Q, tan_beta;
@@ -67,15 +67,15 @@ struct ListerCurrent {
   double smithThickness(double x, double y) const;  ///< [m], x downslope of the vent (> 0)
 };
 
-/// Decay rate [1/s] of a surface wave h0 + eps cos(kappa x) on a flat bed (PHYSICS.md C6):
+/// Decay rate [1/s] of a surface wave h0 + eps cos(kappa x) on a flat bed (docs/physics.md C6):
 /// sigma = c kappa^2 h0^3 / (1 + (kappa h0)^2 / alpha); alpha = +inf gives the local model's rate.
 double relaxationRate(double c, double h0, double kappa, double alpha);
 
 /// Nusselt thickness [m] of a uniform flow of flux q [m2/s] down a bed of slope tan_beta in the solver's
-/// vertical-thickness form h = (q / (c tan_beta))^(1/3) (PHYSICS.md C3).
+/// vertical-thickness form h = (q / (c tan_beta))^(1/3) (docs/physics.md C3).
 double nusseltThickness(double c, double q, double tan_beta);
 
-/// Free-surface level [m] of a lake of volume V [m3] at rest in the paraboloid H = r^2 / (2 Rc) (PHYSICS.md C5).
+/// Free-surface level [m] of a lake of volume V [m3] at rest in the paraboloid H = r^2 / (2 Rc) (docs/physics.md C5).
 double paraboloidLakeLevel(double V, double Rc);
 
 }  // namespace validation
