@@ -1,8 +1,12 @@
 cmake_minimum_required(VERSION 3.16)
 project(lava_forecast VERSION 0.1.0 LANGUAGES CXX)
 
-# One package, three layers: the ROS-free core (Eigen only, optional CUDA backend), GDAL/YAML I/O with the CLI,
-# and the roscpp node. Without catkin or GDAL (the GPU machine) only the core, its tests and the benchmark build.
+# One package in layers, each library linking only those below it (docs/method.md, "Layers"):
+#   lava_core (model, CPU backend) <- lava_cuda (CUDA backend) <- lava_backends (backend choice)
+#   <- lava_driver (forecasts, ensembles) <- lava_formats (.asc, summary.json) and lava_validation
+#   <- lava_io (GDAL, YAML, maps) <- lava_sim, lava_ros <- forecast_node.
+# Without catkin or GDAL (the GPU machine) everything up to lava_formats and lava_validation builds, with the
+# tests and benchmarks that use only those.
 set(CMAKE_CXX_STANDARD 17)  # C++20 breaks the generated ROS message headers
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 if(NOT CMAKE_BUILD_TYPE)
@@ -26,16 +30,6 @@ if(LAVA_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
-find_package(Eigen3 3.3 QUIET NO_MODULE)
-if(NOT TARGET Eigen3::Eigen)
-  # Machines without Eigen's CMake package (the GPU machine): headers copied into .eigen/eigen3.
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/.eigen/eigen3/Eigen/Core)
-    add_library(Eigen3::Eigen INTERFACE IMPORTED)
-    set_target_properties(Eigen3::Eigen PROPERTIES INTERFACE_INCLUDE_DIRECTORIES ${CMAKE_CURRENT_SOURCE_DIR}/.eigen/eigen3)
-  else()
-    message(FATAL_ERROR "Eigen3 not found (install libeigen3-dev or copy its headers into .eigen/eigen3)")
-  endif()
-endif()
 find_package(OpenMP)
 find_package(Threads REQUIRED)
 
@@ -69,39 +63,50 @@ if(LAVA_HAVE_ROS)
   include(cmake/ros.cmake)
 endif()
 
-# ---------------------------------------------------------------- core ---------------------------------------
-file(GLOB LAVA_CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp)
-add_library(lava_core STATIC ${LAVA_CORE_SOURCES})
-target_include_directories(lava_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(lava_core PUBLIC Eigen3::Eigen Threads::Threads)
+# A library of the sources in src/<dir>, linking `deps` publicly.
+function(lava_add_library name dir)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${dir}/*.cpp)
+  add_library(${name} STATIC ${sources})
+  target_include_directories(${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(${name} PUBLIC ${ARGN})
+  target_compile_options(${name} PRIVATE -Wall -Wextra)
+  set_target_properties(${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endfunction()
+
+# ---------------------------------------------------------------- core and backends --------------------------
+# The model and its CPU backend: no CUDA, no files, no ROS.
+lava_add_library(lava_core core Threads::Threads)
 if(OpenMP_CXX_FOUND)
   target_link_libraries(lava_core PUBLIC OpenMP::OpenMP_CXX)
 endif()
-target_compile_options(lava_core PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra>)
-set_target_properties(lava_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
+set(LAVA_BACKEND_LIBS lava_core)
 if(LAVA_HAVE_CUDA)
   file(GLOB LAVA_CUDA_SOURCES CONFIGURE_DEPENDS src/cuda/*.cu)
   if(LAVA_CUDA_SOURCES)
     add_library(lava_cuda STATIC ${LAVA_CUDA_SOURCES})
-    target_include_directories(lava_cuda PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-    target_link_libraries(lava_cuda PUBLIC Eigen3::Eigen)
+    target_link_libraries(lava_cuda PUBLIC lava_core)
     target_compile_options(lava_cuda PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:--expt-relaxed-constexpr -diag-suppress 20012 -lineinfo>)
     set_target_properties(lava_cuda PROPERTIES POSITION_INDEPENDENT_CODE ON CUDA_SEPARABLE_COMPILATION OFF)
-    target_compile_definitions(lava_core PUBLIC LAVA_HAVE_CUDA=1)
-    target_link_libraries(lava_core PUBLIC lava_cuda)
-    target_link_libraries(lava_cuda PUBLIC lava_core)
+    list(APPEND LAVA_BACKEND_LIBS lava_cuda)
   endif()
 endif()
 
-# ---------------------------------------------------------------- validation suite (issue 5) ----------------
-file(GLOB LAVA_VALIDATION_SOURCES CONFIGURE_DEPENDS src/validation/*.cpp)
-add_library(lava_validation STATIC ${LAVA_VALIDATION_SOURCES})
-target_link_libraries(lava_validation PUBLIC lava_core)
-target_compile_options(lava_validation PRIVATE -Wall -Wextra)
+# The choice of backend (makeSolver, cudaAvailable, makeSolverBatch): the one library that knows every backend.
+lava_add_library(lava_backends backends ${LAVA_BACKEND_LIBS})
+if(TARGET lava_cuda)
+  target_compile_definitions(lava_backends PUBLIC LAVA_HAVE_CUDA=1)
+endif()
+
+# Forecasts over a chosen backend: the driver, ensembles, resolution by deadline.
+lava_add_library(lava_driver driver lava_backends)
+# File formats without GDAL: ESRI ASCII grids and summary.json (the GPU machine reads .asc through it).
+lava_add_library(lava_formats formats lava_driver)
+# The validation suite: analytic and real-terrain cases run through the driver.
+lava_add_library(lava_validation validation lava_driver)
 
 # ---------------------------------------------------------------- I/O and CLI --------------------------------
-# A fuzz target of a decoder of outside data (test/fuzz/fuzz_NAME.cpp, issue 10), linked to the given libraries.
+# A fuzz target of a decoder of outside data (test/fuzz/fuzz_NAME.cpp), linked to the given libraries.
 # The ordinary build replays its seed corpus through the same entry point (ctest label "fuzz"); LAVA_FUZZ also
 # builds the libFuzzer binary fuzz_NAME.
 function(lava_add_fuzz_target name)
@@ -134,25 +139,21 @@ if(LAVA_WITH_GDAL)
 endif()
 message(STATUS "lava_forecast: GDAL/YAML/cairo I/O and CLI ${LAVA_HAVE_IO}, ROS node ${LAVA_HAVE_ROS}")
 if(LAVA_HAVE_IO)
-  file(GLOB LAVA_IO_SOURCES CONFIGURE_DEPENDS src/io/*.cpp)
-  add_library(lava_io STATIC ${LAVA_IO_SOURCES})
-  target_include_directories(lava_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
   if(TARGET GDAL::GDAL)
-    target_link_libraries(lava_io PUBLIC lava_core GDAL::GDAL yaml-cpp)
+    lava_add_library(lava_io io lava_driver GDAL::GDAL yaml-cpp)
   else()
+    lava_add_library(lava_io io lava_driver ${GDAL_LIBRARIES} yaml-cpp)
     target_include_directories(lava_io PUBLIC ${GDAL_INCLUDE_DIRS})
-    target_link_libraries(lava_io PUBLIC lava_core ${GDAL_LIBRARIES} yaml-cpp)
   endif()
   target_link_libraries(lava_io PRIVATE PkgConfig::CAIRO)
-  target_compile_options(lava_io PRIVATE -Wall -Wextra)
-  set_target_properties(lava_io PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
   add_executable(lava_sim src/cli/lava_sim.cpp)
-  target_link_libraries(lava_sim PRIVATE lava_io)
+  target_link_libraries(lava_sim PRIVATE lava_io lava_formats)
 
-  foreach(t scene_yaml ascii_grid raster)
+  foreach(t scene_yaml raster)
     lava_add_fuzz_target(${t} lava_io)
   endforeach()
+  lava_add_fuzz_target(ascii_grid lava_formats)
 endif()
 
 # ---------------------------------------------------------------- benchmark ----------------------------------
@@ -160,7 +161,7 @@ file(GLOB LAVA_BENCH_SOURCES CONFIGURE_DEPENDS bench/*.cpp)
 foreach(src ${LAVA_BENCH_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE lava_core lava_validation)
+  target_link_libraries(${name} PRIVATE lava_validation lava_formats)
   target_compile_definitions(${name} PRIVATE LAVA_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 endforeach()
 
@@ -178,7 +179,7 @@ if(LAVA_BUILD_TESTS)
     set(LAVA_TEST_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/test/data)
     file(GLOB LAVA_CORE_TESTS CONFIGURE_DEPENDS test/core/*.cpp)
     add_executable(lava_core_tests ${LAVA_CORE_TESTS})
-    target_link_libraries(lava_core_tests PRIVATE lava_core lava_validation GTest::gtest_main)
+    target_link_libraries(lava_core_tests PRIVATE lava_validation lava_formats GTest::gtest_main)
     target_compile_definitions(lava_core_tests PRIVATE LAVA_TEST_DATA_DIR="${LAVA_TEST_DATA_DIR}"
                                LAVA_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
     gtest_discover_tests(lava_core_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS core)
@@ -186,7 +187,7 @@ if(LAVA_BUILD_TESTS)
       file(GLOB LAVA_GPU_TESTS CONFIGURE_DEPENDS test/gpu/*.cpp)
       if(LAVA_GPU_TESTS)
         add_executable(lava_gpu_tests ${LAVA_GPU_TESTS})
-        target_link_libraries(lava_gpu_tests PRIVATE lava_core lava_validation GTest::gtest_main)
+        target_link_libraries(lava_gpu_tests PRIVATE lava_validation lava_formats GTest::gtest_main)
         target_compile_definitions(lava_gpu_tests PRIVATE LAVA_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
         gtest_discover_tests(lava_gpu_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS gpu)
       endif()
@@ -194,7 +195,7 @@ if(LAVA_BUILD_TESTS)
     if(LAVA_HAVE_IO)
       file(GLOB LAVA_IO_TESTS CONFIGURE_DEPENDS test/io/*.cpp)
       add_executable(lava_io_tests ${LAVA_IO_TESTS})
-      target_link_libraries(lava_io_tests PRIVATE lava_io PkgConfig::CAIRO GTest::gtest_main)
+      target_link_libraries(lava_io_tests PRIVATE lava_io lava_formats PkgConfig::CAIRO GTest::gtest_main)
       target_compile_definitions(lava_io_tests PRIVATE LAVA_TEST_DATA_DIR="${LAVA_TEST_DATA_DIR}"
                                  LAVA_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
                                  LAVA_SIM_EXE="$<TARGET_FILE:lava_sim>")

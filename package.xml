@@ -22,7 +22,6 @@
   <depend>diagnostic_updater</depend>
   <build_depend>message_generation</build_depend>
   <exec_depend>message_runtime</exec_depend>
-  <depend>eigen</depend>
   <depend>gdal</depend>
   <depend>yaml-cpp</depend>
   <test_depend>rostest</test_depend>

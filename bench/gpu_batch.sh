@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# One complete GPU batch for the device machine (issues 4 and 5), as a plain CMake build (no catkin, no GDAL there).
-# Usage (from the repository root, with .gtest/ and .eigen/ carried): bench/gpu_batch.sh OUTDIR [lava_bench args]
+# One complete GPU batch for the device machine, as a plain CMake build (no catkin, no GDAL there).
+# Usage (from the repository root, with .gtest/ carried): bench/gpu_batch.sh OUTDIR [lava_bench args]
 # STAGES lists what runs, in that order (default: all, as below). Logs go straight to OUTDIR, so a run cut short
 # by its time limit still returns what it finished; put the stages that matter most first.
 #   tests      the GPU suite without the default scene (GPU_TEST_TIMEOUT)
@@ -90,7 +90,8 @@ stage_terrain() {
 }
 stage_overhead() {
   [ -d "${BASELINE_SRC:-}" ] || { echo "no BASELINE_SRC"; return 0; }
-  [ -e "$BASELINE_SRC/.eigen" ] || ln -s "$PWD/.eigen" "$BASELINE_SRC/.eigen"
+  # A baseline from before the build dropped Eigen still asks for its headers: lend them where they were carried.
+  [ -e "$PWD/.eigen" ] && [ ! -e "$BASELINE_SRC/.eigen" ] && ln -s "$PWD/.eigen" "$BASELINE_SRC/.eigen"
   { configure $B-baseline "" "$BASELINE_SRC" && cmake --build $B-baseline -j16 --target lava_bench lava_scene_bench; } \
     > "$OUT/baseline_build.log" 2>&1 || { tail -20 "$OUT/baseline_build.log"; return 0; }
   cmake --build $B -j16 --target lava_bench lava_scene_bench > /dev/null

@@ -1,4 +1,4 @@
-// Throughput of the solver backends (issue 4): particle-steps per second on a flat plane and on a steep cone,
+// Throughput of the solver backends: particle-steps per second on a flat plane and on a steep cone,
 // GPU and CPU in the same run, with the GPU's time per step split by phase (cudaEvents, in a separate profiled
 // pass so the timed pass carries no extra synchronisation). A benchmark, not a test: prints a markdown table.
 //
@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "lava_forecast/backends/solver_factory.hpp"
 #include "lava_forecast/core/kedadry_cordonnier_cpu.hpp"
 #include "lava_forecast/core/numerics.hpp"
 #include "lava_forecast/core/solver.hpp"

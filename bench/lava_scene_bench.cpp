@@ -23,11 +23,12 @@
 #include <string>
 #include <vector>
 
-#include "lava_forecast/core/ascii_grid.hpp"
-#include "lava_forecast/core/ensemble.hpp"
-#include "lava_forecast/core/forecast_driver.hpp"
+#include "lava_forecast/backends/solver_factory.hpp"
 #include "lava_forecast/core/solver.hpp"
 #include "lava_forecast/core/terrain.hpp"
+#include "lava_forecast/driver/ensemble.hpp"
+#include "lava_forecast/driver/forecast_driver.hpp"
+#include "lava_forecast/formats/ascii_grid.hpp"
 
 using namespace lava;
 

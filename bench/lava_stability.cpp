@@ -1,4 +1,4 @@
-// Stability map (issue 6): the largest stable time step of the explicit solver, as a multiple of the step the
+// Stability map: the largest stable time step of the explicit solver, as a multiple of the step the
 // default controller takes, of the CFL step dx/ubar and of the 5-point diffusive step 3 mu dx^2 / (4 rho g h^3)
 // (docs/physics.md D), for both velocity models over thickness, viscosity, particle spacing and slope.
 // A benchmark: it measures and prints CSV, it asserts nothing.

@@ -29,9 +29,9 @@
 #include <unistd.h>
 #include <vector>
 
-#include "lava_forecast/core/ascii_grid.hpp"
-#include "lava_forecast/core/forecast_driver.hpp"
 #include "lava_forecast/core/solver.hpp"
+#include "lava_forecast/driver/forecast_driver.hpp"
+#include "lava_forecast/formats/ascii_grid.hpp"
 #include "lava_forecast/validation/grid_lubrication.hpp"
 #include "lava_forecast/validation/terrain_cases.hpp"
 

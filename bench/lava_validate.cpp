@@ -1,4 +1,4 @@
-// The validation sweep (issue 5): every case x level x variant, one CSV row each. A benchmark, not a test:
+// The validation sweep: every case x level x variant, one CSV row each. A benchmark, not a test:
 // it asserts nothing (the CI subset with tolerances is test/core/test_validation.cpp).
 //   lava_validate [--cases 1,2,...|all] [--levels 0,1,2,3,4] [--variants green-exact-cpu,...] [--csv FILE]
 //                 [--max-wall S]
@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "lava_forecast/backends/solver_factory.hpp"
 #include "lava_forecast/core/solver.hpp"
 #include "lava_forecast/validation/cases.hpp"
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Writes docs/benchmarks/accuracy.md and its PNG plots from the validation sweep's CSV files (issue 5).
+"""Writes docs/benchmarks/accuracy.md and its PNG plots from the validation sweep's CSV files.
 
 usage: accuracy_report.py OUTDIR CSV[=MACHINE] [CSV[=MACHINE] ...]
 Each CSV comes from bench/lava_validate; MACHINE names the computer that ran it (shown in the tables).
@@ -72,7 +72,7 @@ def main():
           "Cases, references and error definitions: [validation.md](../validation.md). Machines:", ""]
     for v in variants:
         md.append(f"- `{v}`: {machines[v]}")
-    md += ["", f"Acceptance (issue 5): every case under {GOOD:.0%} at the default level {DEFAULT_LEVEL} "
+    md += ["", f"Acceptance: every case under {GOOD:.0%} at the default level {DEFAULT_LEVEL} "
            f"(about 1000 particles, what the product picks by itself), cases 1-5 under {FINE:.0%} at the finest level.",
            ""]
     summary = ["| case | variant | default: front / profile | finest (level): front / profile | order front / profile | verdict |",

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Plots the stability map measured by bench/lava_stability (issue 6).
+"""Plots the stability map measured by bench/lava_stability.
 
 usage: stability_report.py stability_map.csv OUT.png
 Left: the controller's margin (largest stable fixed step / the controller's step) against thickness, one panel per

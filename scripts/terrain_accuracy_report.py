@@ -7,7 +7,7 @@ Each SCORES.csv is what `lava_terrain_accuracy score` wrote (one per machine: th
 name the machine or card that ran them. Per case: a table of every run against the case's reference (its finest
 Green run; for the local model and the grid solver, the grid solver's finest level), Richardson's estimate of the
 converged run-out and inundated area from the three finest Green levels, and a plot of error against wall time
-with CPU and GPU points on one plot. The error model of core/resolution.cpp is fitted here (L1 against spacing
+with CPU and GPU points on one plot. The error model of driver/resolution.cpp is fitted here (L1 against spacing
 over DEM cell, Green runs, every case) and printed for the record.
 """
 import csv
@@ -134,7 +134,7 @@ def main():
         q = sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / max(sum((x - mx) ** 2 for x in xs), 1e-12)
         c = math.exp(my - q * mx)
         md += ['## Error model', '',
-               'core/resolution.cpp states the L1 error a spacing is expected to give against the converged answer',
+               'driver/resolution.cpp states the L1 error a spacing is expected to give against the converged answer',
                'as C (spacing / DEM cell)^q, fitted here over every Green run that is not its ladder\'s reference:',
                'C = %.3f, q = %.2f from %d runs. The finest level stands in for the converged answer, so the fit' %
                (c, q, len(fit)),

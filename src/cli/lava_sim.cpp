@@ -20,11 +20,12 @@
 #include <sstream>
 #include <string>
 
-#include "lava_forecast/core/ensemble.hpp"
-#include "lava_forecast/core/forecast_driver.hpp"
-#include "lava_forecast/core/resolution.hpp"
-#include "lava_forecast/core/summary_json.hpp"
+#include "lava_forecast/core/log.hpp"
 #include "lava_forecast/core/types.hpp"
+#include "lava_forecast/driver/ensemble.hpp"
+#include "lava_forecast/driver/forecast_driver.hpp"
+#include "lava_forecast/driver/resolution.hpp"
+#include "lava_forecast/formats/summary_json.hpp"
 #include "lava_forecast/io/gdal_raster.hpp"
 #include "lava_forecast/io/map_image.hpp"
 #include "lava_forecast/io/scene_yaml.hpp"
@@ -255,6 +256,10 @@ int run(const Args& a) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // The core's messages (e.g. a full particle budget) on stderr, under the CLI's prefix like its own errors.
+  lava::setLogSink([](lava::LogLevel level, const std::string& m) {
+    std::cerr << (level == lava::LogLevel::Info ? "lava_sim: " : "lava_sim: warning: ") << m << "\n";
+  });
   Args args;
   try {
     args = parseArgs(argc, argv);

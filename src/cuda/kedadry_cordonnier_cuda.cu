@@ -450,8 +450,8 @@ __global__ void iotaDevice(std::size_t n, unsigned* v) {
   if (i < n) v[i] = static_cast<unsigned>(i);
 }
 
-// Kernels that differ between isothermal and thermal scenes take kThermal: the isothermal instantiation is the
-// code as it was before temperature existed, so it costs an isothermal scene nothing (issue 8).
+// Kernels that differ between isothermal and thermal scenes take kThermal: the isothermal instantiation compiles
+// without the thermal terms, so it costs an isothermal scene nothing.
 template <bool kThermal>
 __global__ void gatherDevice(std::size_t n, const unsigned* __restrict__ order, Arrays src, Arrays dst) {
   const std::size_t s = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;

@@ -1,4 +1,4 @@
-// The forecast as rviz markers (issue 7): the terrain as a shaded mesh; the lava surface coloured by thickness,
+// The forecast as rviz markers: the terrain as a shaded mesh; the lava surface coloured by thickness,
 // with its legend; vents with labels; arrival-time isochrones at round intervals with labels; the front at the
 // horizon. Pure conversions from core types, so they are tested without a ROS master.
 #pragma once
@@ -9,8 +9,8 @@
 #include <ros/time.h>
 #include <visualization_msgs/MarkerArray.h>
 
-#include "lava_forecast/core/forecast_driver.hpp"
 #include "lava_forecast/core/terrain.hpp"
+#include "lava_forecast/driver/forecast_driver.hpp"
 
 namespace lava {
 namespace rosviz {

@@ -38,11 +38,12 @@
 #include <tf2_ros/transform_listener.h>
 #include <visualization_msgs/MarkerArray.h>
 
-#include "lava_forecast/core/ensemble.hpp"
-#include "lava_forecast/core/forecast_driver.hpp"
-#include "lava_forecast/core/resolution.hpp"
+#include "lava_forecast/core/log.hpp"
 #include "lava_forecast/core/scene.hpp"
-#include "lava_forecast/core/summary_json.hpp"
+#include "lava_forecast/driver/ensemble.hpp"
+#include "lava_forecast/driver/forecast_driver.hpp"
+#include "lava_forecast/driver/resolution.hpp"
+#include "lava_forecast/formats/summary_json.hpp"
 #include "lava_forecast/io/gdal_raster.hpp"
 #include "lava_forecast/io/map_image.hpp"
 #include "lava_forecast/ros/topics.hpp"
@@ -116,6 +117,12 @@ std::string num(double v) {
 class ForecastNode {
  public:
   ForecastNode() : pnh_("~"), tf_listener_(tf_buffer_), updater_(nh_, pnh_) {
+    // The core's messages (e.g. a full particle budget) go to rosconsole, like the node's own.
+    lava::setLogSink([](lava::LogLevel level, const std::string& m) {
+      if (level == lava::LogLevel::Info) ROS_INFO("forecast_node: %s", m.c_str());
+      else if (level == lava::LogLevel::Warn) ROS_WARN("forecast_node: %s", m.c_str());
+      else ROS_ERROR("forecast_node: %s", m.c_str());
+    });
     readParams();
     std::string dem = pnh_.param<std::string>("dem_file", "");
     if (dem.empty()) {

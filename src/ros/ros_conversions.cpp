@@ -1,6 +1,6 @@
 #include "ros_conversions.hpp"
 
-#include "lava_forecast/core/resolution.hpp"
+#include "lava_forecast/driver/resolution.hpp"
 
 #include <algorithm>
 #include <cmath>

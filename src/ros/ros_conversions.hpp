@@ -18,10 +18,10 @@
 #include <ros/time.h>
 #include <tf2/LinearMath/Transform.h>
 
-#include "lava_forecast/core/ensemble.hpp"
-#include "lava_forecast/core/forecast_driver.hpp"
 #include "lava_forecast/core/raster.hpp"
 #include "lava_forecast/core/terrain.hpp"
+#include "lava_forecast/driver/ensemble.hpp"
+#include "lava_forecast/driver/forecast_driver.hpp"
 
 namespace lava::rosconv {
 

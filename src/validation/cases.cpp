@@ -14,10 +14,11 @@
 #include <memory>
 #include <stdexcept>
 
-#include "lava_forecast/core/forecast_driver.hpp"
+#include "lava_forecast/backends/solver_factory.hpp"
 #include "lava_forecast/core/numerics.hpp"
 #include "lava_forecast/core/solver.hpp"
 #include "lava_forecast/core/terrain.hpp"
+#include "lava_forecast/driver/forecast_driver.hpp"
 #include "lava_forecast/validation/reference_solutions.hpp"
 
 namespace lava {

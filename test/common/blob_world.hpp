@@ -7,8 +7,8 @@
 #include <functional>
 #include <memory>
 
-#include "lava_forecast/core/forecast_driver.hpp"
 #include "lava_forecast/core/terrain.hpp"
+#include "lava_forecast/driver/forecast_driver.hpp"
 
 namespace lava_test {
 

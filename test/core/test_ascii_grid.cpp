@@ -9,8 +9,8 @@
 
 #include <unistd.h>
 
-#include "lava_forecast/core/ascii_grid.hpp"
 #include "lava_forecast/core/types.hpp"
+#include "lava_forecast/formats/ascii_grid.hpp"
 
 namespace fs = std::filesystem;
 using lava::Grid;

@@ -1,4 +1,4 @@
-// Ensembles (issue 9): one member without spread is the deterministic run; probabilities and percentiles are
+// Ensembles: one member without spread is the deterministic run; probabilities and percentiles are
 // what they claim; a symmetric scene gives a symmetric map; the seed fixes the result; the draws and the DEM
 // noise have the stated statistics.
 #include <gtest/gtest.h>
@@ -6,7 +6,8 @@
 #include <cmath>
 #include <numeric>
 
-#include "lava_forecast/core/ensemble.hpp"
+#include "lava_forecast/backends/solver_factory.hpp"
+#include "lava_forecast/driver/ensemble.hpp"
 #include "test_worlds.hpp"
 
 using namespace lava;

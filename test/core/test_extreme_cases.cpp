@@ -1,4 +1,4 @@
-// Extreme cases (issue 6, parts 3 and 4): hostile terrain, rates and lava through the ForecastDriver, with the
+// Extreme cases: hostile terrain, rates and lava through the ForecastDriver, with the
 // invariants checked after every solver step (the CPU backend's step observer):
 //   every value finite, thickness never negative, no particle off the map or on nodata;
 //   a step creates and loses no volume: resident + outflow after it equals resident + outflow before it to 1e-12
@@ -11,7 +11,11 @@
 #include <cmath>
 #include <random>
 #include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
 
+#include "lava_forecast/core/log.hpp"
 #include "test_worlds.hpp"
 
 using namespace lava;
@@ -192,6 +196,23 @@ TEST(ExtremeCases, ParticleBudgetReachedHoldsLavaAtTheVentAndSaysSo) {
   const VolumeBudget b = d->budget();
   EXPECT_NEAR(b.erupted, 1200.0, 1e-9);
   EXPECT_GT(b.resident - d->solver().residentVolume(), 0.0) << "the held lava must be counted at the vent";
+}
+
+TEST(ExtremeCases, ParticleBudgetWarningGoesToTheLogSinkOnce) {
+  // A front end's sink (the node's rosconsole, the CLI's prefix) receives the core's messages instead of stderr.
+  auto t = makeTerrain(40, 40, 5.0, 0.0, 0.0, [](double x, double) { return 0.1 * x; });
+  Scene s = sceneWith(2.0, 600.0, {150.0, 100.0});
+  s.solver.max_particles = 40;
+  std::vector<std::pair<LogLevel, std::string>> got;
+  setLogSink([&got](LogLevel level, const std::string& m) { got.emplace_back(level, m); });
+  ::testing::internal::CaptureStderr();
+  runChecked(t, s);
+  const std::string err = ::testing::internal::GetCapturedStderr();
+  setLogSink({});
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_EQ(got[0].first, LogLevel::Warn);
+  EXPECT_NE(got[0].second.find("particle budget of 40 reached: vent 'v'"), std::string::npos) << got[0].second;
+  EXPECT_EQ(err.find("particle budget"), std::string::npos) << "the sink replaces stderr";
 }
 
 TEST(ExtremeCases, TinyAndHugeMaps) {

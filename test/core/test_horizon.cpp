@@ -7,7 +7,7 @@
 #include <cstdio>
 #include <memory>
 
-#include "lava_forecast/core/ascii_grid.hpp"
+#include "lava_forecast/formats/ascii_grid.hpp"
 #include "lava_forecast/validation/reference_solutions.hpp"
 #include "test_worlds.hpp"
 
@@ -101,8 +101,8 @@ TEST(Horizon, ArrivalTimesAreInterpolatedBetweenSamples) {
 TEST(SharpOutputs, FlatPlaneFootprintMatchesHuppertsRadius) {
   // 2e4 m3 released at 200 m3/s for 100 s onto a flat plane of 5 m cells, default numerics, 6 h: the cells whose
   // thickness raster reads over 5 mm cover Huppert's constant-volume disc (docs/physics.md C1) to within 2% in
-  // radius. The raster's splat used to spread each particle over its thickness support (2.5 local spacings) and
-  // put the footprint 5.7% beyond the front.
+  // radius. A splat over each particle's whole thickness support (2.5 local spacings) would put the footprint
+  // 5.7% beyond the front.
   auto t = makeTerrain(160, 160, 5.0, -400.0, -400.0, [](double, double) { return 0.0; });
   Scene s;
   s.duration = 21600.0;

@@ -1,11 +1,11 @@
-// Resolution by deadline (core/resolution.hpp): a larger wall budget buys a finer spacing, and the forecast at the
+// Resolution by deadline (driver/resolution.hpp): a larger wall budget buys a finer spacing, and the forecast at the
 // chosen spacing, probes included, finishes within the budget up to the stated margin.
 #include <gtest/gtest.h>
 
 #include <chrono>
 #include <cstdio>
 
-#include "lava_forecast/core/resolution.hpp"
+#include "lava_forecast/driver/resolution.hpp"
 #include "test_worlds.hpp"
 
 using namespace lava;

@@ -1,4 +1,4 @@
-// The rheology and cooling laws of docs/physics.md E against its tables, closed forms and a quadrature (issue 8).
+// The rheology and cooling laws of docs/physics.md E against its tables, closed forms and a quadrature.
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -1,4 +1,4 @@
-// The ensemble batch's coordination (core/solver_batch.hpp, issue 9) on the CPU: a TiledSolver stand-in over the
+// The ensemble batch's coordination (core/solver_batch.hpp) on the CPU: a TiledSolver stand-in over the
 // CPU backend, so that what the GPU batch relies on (rounds, release, leaving, failures, tiles) runs in CI.
 #include <gtest/gtest.h>
 
@@ -8,8 +8,8 @@
 #include <stdexcept>
 #include <thread>
 
-#include "lava_forecast/core/ensemble.hpp"
 #include "lava_forecast/core/kedadry_cordonnier_cpu.hpp"
+#include "lava_forecast/driver/ensemble.hpp"
 #include "test_worlds.hpp"
 
 using namespace lava;

@@ -3,7 +3,7 @@
 
 #include <cmath>
 
-#include "lava_forecast/core/forecast_driver.hpp"
+#include "lava_forecast/driver/forecast_driver.hpp"
 #include "test_worlds.hpp"
 
 using namespace lava;

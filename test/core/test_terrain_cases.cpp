@@ -7,7 +7,7 @@
 #include <cstdio>
 #include <memory>
 
-#include "lava_forecast/core/ascii_grid.hpp"
+#include "lava_forecast/formats/ascii_grid.hpp"
 #include "lava_forecast/validation/grid_lubrication.hpp"
 #include "lava_forecast/validation/terrain_cases.hpp"
 #include "test_worlds.hpp"

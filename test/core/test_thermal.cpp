@@ -1,12 +1,12 @@
-// The thermal terms in the CPU solver (issue 8): neutral settings change nothing to the bit, a static pond cools
+// The thermal terms in the CPU solver: neutral settings change nothing to the bit, a static pond cools
 // as docs/physics.md E3's closed form says, and a Bingham sheet stands below its critical thickness (E4).
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "lava_forecast/core/forecast_driver.hpp"
 #include "lava_forecast/core/kedadry_cordonnier_cpu.hpp"
 #include "lava_forecast/core/solver.hpp"
+#include "lava_forecast/driver/forecast_driver.hpp"
 #include "test_worlds.hpp"
 
 using namespace lava;

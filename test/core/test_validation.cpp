@@ -1,4 +1,4 @@
-// The CI subset of the validation suite (issue 5): each analytic case once, at a coarse level, on the CPU with
+// The CI subset of the validation suite: each analytic case once, at a coarse level, on the CPU with
 // the product's default variant, against tolerances measured by the full sweep (docs/benchmarks/accuracy.md)
 // with a margin. The full sweep (all levels and variants) is the benchmark bench/lava_validate.
 #include <gtest/gtest.h>

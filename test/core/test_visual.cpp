@@ -1,4 +1,4 @@
-// The shared pictures' building blocks: lava palette, hillshade and the decimated meshes (issue 7).
+// The shared pictures' building blocks: lava palette, hillshade and the decimated meshes.
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -10,11 +10,11 @@
 
 #include <gtest/gtest.h>
 
-#include "lava_forecast/core/forecast_driver.hpp"
 #include "lava_forecast/core/kedadry_cordonnier_cpu.hpp"
 #include "lava_forecast/core/numerics.hpp"
 #include "lava_forecast/core/scene.hpp"
 #include "lava_forecast/core/terrain.hpp"
+#include "lava_forecast/driver/forecast_driver.hpp"
 #include "lava_forecast/validation/cases.hpp"
 
 namespace lava {

@@ -7,8 +7,8 @@
 #include <string>
 
 #include "fuzz_contract.hpp"
-#include "lava_forecast/core/ascii_grid.hpp"
 #include "lava_forecast/core/terrain.hpp"
+#include "lava_forecast/formats/ascii_grid.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static const std::string path = "/tmp/lava_fuzz_ascii_" + std::to_string(::getpid()) + ".asc";

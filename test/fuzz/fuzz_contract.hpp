@@ -1,4 +1,4 @@
-// The contract every decoder of outside data keeps under fuzzing (issue 10): it returns, or throws
+// The contract every decoder of outside data keeps under fuzzing: it returns, or throws
 // lava::InputError naming the problem. Anything else (another exception, a crash, a sanitizer report, a hang) is
 // a bug. Each target is a libFuzzer entry point; replay_main.cpp runs the same entry point over the seed corpus
 // in the ordinary build, so ./scripts/test replays it without clang.

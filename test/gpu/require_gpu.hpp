@@ -5,6 +5,7 @@
 
 #include <string>
 
+#include "lava_forecast/backends/solver_factory.hpp"
 #include "lava_forecast/core/solver.hpp"
 
 #define REQUIRE_GPU()                                                          \

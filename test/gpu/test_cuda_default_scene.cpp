@@ -5,8 +5,8 @@
 #include <cmath>
 #include <memory>
 
-#include "lava_forecast/core/ascii_grid.hpp"
-#include "lava_forecast/core/forecast_driver.hpp"
+#include "lava_forecast/driver/forecast_driver.hpp"
+#include "lava_forecast/formats/ascii_grid.hpp"
 #include "require_gpu.hpp"
 
 using namespace lava;

@@ -1,4 +1,4 @@
-// CUDA ensemble members (issue 9): batched (one solver over tiles), or sharing the device from threads, each
+// CUDA ensemble members: batched (one solver over tiles), or sharing the device from threads, each
 // solver on its own stream. Skips where no GPU is usable.
 #include <gtest/gtest.h>
 
@@ -7,8 +7,8 @@
 #include <cstdio>
 
 #include "../core/test_worlds.hpp"
-#include "lava_forecast/core/ensemble.hpp"
 #include "lava_forecast/cuda/cuda_solver.hpp"
+#include "lava_forecast/driver/ensemble.hpp"
 #include "require_gpu.hpp"
 
 using namespace lava;

@@ -1,4 +1,4 @@
-// The CUDA backend against the CPU backend on the analytic worlds (issue 4). Every test skips where no GPU is
+// The CUDA backend against the CPU backend on the analytic worlds. Every test skips where no GPU is
 // usable (the CPU-only CI machine), so this suite is safe to run anywhere.
 #include <gtest/gtest.h>
 
@@ -10,8 +10,9 @@
 #include <string>
 
 #include "../core/test_worlds.hpp"
-#include "lava_forecast/core/forecast_driver.hpp"
+#include "lava_forecast/backends/solver_factory.hpp"
 #include "lava_forecast/cuda/cuda_solver.hpp"
+#include "lava_forecast/driver/forecast_driver.hpp"
 #include "field_agreement.hpp"
 #include "require_gpu.hpp"
 

@@ -1,13 +1,13 @@
-// The CUDA backend's thermal kernels against the CPU's and docs/physics.md E (issue 8). Skips where no GPU is usable.
+// The CUDA backend's thermal kernels against the CPU's and docs/physics.md E. Skips where no GPU is usable.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 
 #include "../core/test_worlds.hpp"
-#include "lava_forecast/core/forecast_driver.hpp"
 #include "lava_forecast/core/rheology.hpp"
 #include "lava_forecast/cuda/cuda_solver.hpp"
+#include "lava_forecast/driver/forecast_driver.hpp"
 #include "require_gpu.hpp"
 
 using namespace lava;

@@ -8,8 +8,8 @@
 #include <gdal_priv.h>
 #include <ogr_spatialref.h>
 
-#include "lava_forecast/core/ascii_grid.hpp"
 #include "lava_forecast/core/types.hpp"
+#include "lava_forecast/formats/ascii_grid.hpp"
 #include "lava_forecast/io/gdal_raster.hpp"
 #include "test_support.hpp"
 

@@ -7,7 +7,7 @@
 #include <filesystem>
 #include <string>
 
-#include "lava_forecast/core/ascii_grid.hpp"
+#include "lava_forecast/formats/ascii_grid.hpp"
 #include "lava_forecast/io/gdal_raster.hpp"
 #include "test_support.hpp"
 

@@ -1,4 +1,4 @@
-// The PNG map (issue 7): written, readable, and showing lava pixels where the flow is and nowhere else.
+// The PNG map: written, readable, and showing lava pixels where the flow is and nowhere else.
 #include <gtest/gtest.h>
 
 #include <cairo.h>

@@ -5,7 +5,7 @@
 #include <limits>
 #include <string>
 
-#include "lava_forecast/core/summary_json.hpp"
+#include "lava_forecast/formats/summary_json.hpp"
 #include "test_support.hpp"
 
 using lava_test::jsonNumber;

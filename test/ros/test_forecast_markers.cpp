@@ -1,4 +1,4 @@
-// The rviz markers of a forecast (issue 7), from an analytic lava blob on a slope; no ROS master needed.
+// The rviz markers of a forecast, from an analytic lava blob on a slope; no ROS master needed.
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""rviz on Xvfb with config/rviz/forecast.rviz, judged from its pixels (issue 7).
+"""rviz on Xvfb with config/rviz/forecast.rviz, judged from its pixels.
 
 The shipped view looks straight down on the crater floor (Orbit, 4500 m above z = 1900 m, 45 degree field of
 view). In its 1240 x 900 window, laid out by rviz 1.14 / Qt 5.15 on Debian 12, the 3-D panel's centre, where the

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Soak of forecast_node under sim time (issue 10): a scripted eruption for ~sim_hours simulated hours.
+"""Soak of forecast_node under sim time: a scripted eruption for ~sim_hours simulated hours.
 
 - The frozen /clock steps ahead ~speed simulated seconds per wall second.
 - The crater vent's rate is updated at 10 Hz, wall time: 20 m3/s +- 20%, stamped with the sim clock.

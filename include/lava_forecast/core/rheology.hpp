@@ -1,4 +1,4 @@
-// Rheology and cooling laws of basaltic lava (docs/physics.md E; issue 8). Pure functions of temperature, shared by
+// Rheology and cooling laws of basaltic lava (docs/physics.md E). Pure functions of temperature, shared by
 // the CPU and CUDA backends (LAVA_HD). Temperatures in kelvin throughout: [K].
 #pragma once
 

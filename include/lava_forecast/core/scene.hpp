@@ -77,7 +77,7 @@ struct SolverOptions {
   std::size_t max_particles = 2000000;
   int threads = 0;                  ///< CPU threads; 0 = all cores
   /// Wall-clock budget of the forecast [s]: with particle_spacing auto, the spacing is the finest the backend is
-  /// predicted to finish within it (core/resolution.hpp); 0 = off, the automatic spacing.
+  /// predicted to finish within it (driver/resolution.hpp); 0 = off, the automatic spacing.
   double wall_budget = 0.0;
 };
 
@@ -91,7 +91,7 @@ struct OutputOptions {
   double monitor_interval = 0.0;   ///< sampling of max thickness and arrival time [s]; 0 = kAutoMonitorInterval
 };
 
-/// Which thermal physics runs (issue 8). Off (the default): isothermal and Newtonian at LavaProperties::viscosity,
+/// Which thermal physics runs. Off (the default): isothermal and Newtonian at LavaProperties::viscosity,
 /// and no particle carries a temperature. On: every particle carries one from the vent's eruption temperature,
 /// cools by `cooling`, and moves with viscosity(T) and the Bingham plug factor of yield(T) (docs/method.md,
 /// "Rheology and cooling laws"). LavaProperties::viscosity still sets the numerics' estimates.
@@ -109,8 +109,8 @@ struct ThermalOptions {
   double stop_speed = 1e-4;
 };
 
-/// A probabilistic forecast (issue 9): `members` runs that perturb what is uncertain, summarised as inundation
-/// probability, arrival-time percentiles and thickness statistics (core/ensemble.hpp, docs/method.md
+/// A probabilistic forecast: `members` runs that perturb what is uncertain, summarised as inundation
+/// probability, arrival-time percentiles and thickness statistics (driver/ensemble.hpp, docs/method.md
 /// "Ensembles"). members = 0: the deterministic forecast alone.
 struct EnsembleOptions {
   int members = 0;

@@ -1,4 +1,4 @@
-// The one interface every backend implements, and the one place a backend is chosen.
+// The one interface every backend implements; backends/solver_factory.hpp chooses one.
 #pragma once
 
 #include <functional>
@@ -91,13 +91,5 @@ class Solver {
 };
 
 using SolverMaker = std::function<std::unique_ptr<Solver>(const Numerics&, std::shared_ptr<const Terrain>)>;
-
-/// True when a CUDA device is usable by this build (false in builds without CUDA, or with no driver / GPU).
-bool cudaAvailable(std::string* why = nullptr);
-
-/// Builds the solver for `backend`. Auto picks CUDA when cudaAvailable(), else the CPU, and says so in `log`.
-/// Throws InputError when `Cuda` is asked for and none is usable.
-std::unique_ptr<Solver> makeSolver(Backend backend, const Numerics& num, std::shared_ptr<const Terrain> terrain,
-                                   std::string* log = nullptr);
 
 }  // namespace lava

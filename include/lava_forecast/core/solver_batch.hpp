@@ -1,4 +1,4 @@
-// Ensemble members stepped together by one solver (issue 9): one particle set, one launch per kernel for all
+// Ensemble members stepped together by one solver: one particle set, one launch per kernel for all
 // members on the GPU. ROS-free and backend-agnostic: the backend supplies a TiledSolver.
 #pragma once
 
@@ -57,10 +57,5 @@ std::shared_ptr<SolverBatch> makeTiledBatch(int members, const Numerics& num, Ti
 /// stable step among its own members.
 using BatchMaker = std::function<std::shared_ptr<SolverBatch>(int group, int members)>;
 std::shared_ptr<SolverBatch> makeSpreadBatch(int members, int groups, const BatchMaker& make);
-
-/// The CUDA batch, spread over min(gpus, usable GPUs, members) GPUs (gpus 0: all of them), one tiled batch on
-/// each: null where no GPU is usable or the terrain is periodic (`why` says which).
-std::shared_ptr<SolverBatch> makeSolverBatch(int members, const Numerics& num, const Terrain& terrain,
-                                             std::string* why = nullptr, int gpus = 0);
 
 }  // namespace lava

@@ -1,5 +1,5 @@
-// CUDA backend of the Green-kernel lava model (issue 4). Plain C++: no CUDA types cross this header, so the core,
-// the tests and the benchmark include it with the host compiler. The device state lives behind `Impl`
+// CUDA backend of the Green-kernel lava model. Plain C++: no CUDA types cross this header, so the backend
+// choice (backends/solver_factory.cpp), the tests and the benchmark include it with the host compiler. The device state lives behind `Impl`
 // (src/cuda/kedadry_cordonnier_cuda.cu).
 #pragma once
 
@@ -20,7 +20,7 @@ bool cudaDeviceUsable(std::string* why);
 /// Usable CUDA devices (0 where cudaDeviceUsable is false): an ensemble batch spreads its members over them.
 int cudaDeviceCount();
 
-/// The factory's seam (core/solver_factory.cpp): a KedadryCordonnier2024Cuda on device 0.
+/// The factory's seam (backends/solver_factory.cpp): a KedadryCordonnier2024Cuda on device 0.
 std::unique_ptr<Solver> makeCudaSolver(const Numerics& num, std::shared_ptr<const Terrain> terrain);
 
 /// `members` side-by-side tiles of one KedadryCordonnier2024Cuda on device `device` (makeTiledBatch): one launch

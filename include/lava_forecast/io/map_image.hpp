@@ -1,4 +1,4 @@
-// The forecast as a PNG map (issue 7), drawn with cairo: hillshaded terrain, lava thickness in the shared
+// The forecast as a PNG map, drawn with cairo: hillshaded terrain, lava thickness in the shared
 // palette (core/colour_map.hpp), arrival-time isochrones at round intervals, the vents, a colour bar, a scale
 // bar and a north arrow. Written beside the GeoTIFFs by lava_sim and by the node's ~output_dir.
 #pragma once
@@ -6,10 +6,10 @@
 #include <string>
 #include <vector>
 
-#include "lava_forecast/core/ensemble.hpp"
-#include "lava_forecast/core/forecast_driver.hpp"
 #include "lava_forecast/core/scene.hpp"
 #include "lava_forecast/core/terrain.hpp"
+#include "lava_forecast/driver/ensemble.hpp"
+#include "lava_forecast/driver/forecast_driver.hpp"
 
 namespace lava {
 
@@ -45,7 +45,7 @@ struct MapLayout {
 MapLayout writeMapPng(const std::string& path, const Terrain& terrain, const ForecastFields& fields,
                       const std::vector<Vent>& vents, const MapImageOptions& options);
 
-/// The ensemble's map (issue 9): the inundation probability in the same palette, on a 0-1 bar, with cells below
+/// The ensemble's map: the inundation probability in the same palette, on a 0-1 bar, with cells below
 /// 5% left bare, and isochrones of the median arrival (P50).
 MapLayout writeProbabilityPng(const std::string& path, const Terrain& terrain, const EnsembleFields& ensemble,
                               const std::vector<Vent>& vents, MapImageOptions options);

@@ -1,4 +1,4 @@
-// The validation suite (issue 5): the analytic cases of docs/physics.md C run through the product's solvers at a
+// The validation suite: the analytic cases of docs/physics.md C run through the product's solvers at a
 // ladder of resolutions, each returning its errors against the reference and its wall time.
 #pragma once
 
@@ -62,7 +62,7 @@ struct CaseInfo {
   std::string profile_metric;  ///< what profile_error measures
 };
 
-/// All cases, in issue order.
+/// All cases, in the order of their numbers.
 const std::vector<CaseInfo>& cases();
 const CaseInfo& caseInfo(const std::string& id);  ///< throws std::invalid_argument
 

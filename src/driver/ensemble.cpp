@@ -1,4 +1,4 @@
-#include "lava_forecast/core/ensemble.hpp"
+#include "lava_forecast/driver/ensemble.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -12,6 +12,8 @@
 
 #ifdef _OPENMP
 #include <omp.h>
+
+#include "lava_forecast/backends/solver_factory.hpp"
 #endif
 
 namespace lava {

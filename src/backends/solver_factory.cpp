@@ -1,21 +1,16 @@
-// The one place a backend is chosen.
+// The one place a backend is chosen (backends/solver_factory.hpp).
+#include "lava_forecast/backends/solver_factory.hpp"
+
 #include <algorithm>
 #include <memory>
-#include <stdexcept>
 
 #include "lava_forecast/core/kedadry_cordonnier_cpu.hpp"
-#include "lava_forecast/core/solver.hpp"
-#include "lava_forecast/core/solver_batch.hpp"
 
 #ifdef LAVA_HAVE_CUDA
 #include "lava_forecast/cuda/cuda_solver.hpp"
 #endif
 
 namespace lava {
-
-void Solver::setStepObserver(StepObserver observer) {
-  if (observer) throw std::logic_error(std::string(name()) + " backend: no step observer (its state stays on the device)");
-}
 
 bool cudaAvailable(std::string* why) {
 #ifdef LAVA_HAVE_CUDA

@@ -1,12 +1,14 @@
-#include "lava_forecast/core/forecast_driver.hpp"
+#include "lava_forecast/driver/forecast_driver.hpp"
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <iostream>
 #include <limits>
+#include <string>
 
+#include "lava_forecast/backends/solver_factory.hpp"
 #include "lava_forecast/core/deposit.hpp"
+#include "lava_forecast/core/log.hpp"
 
 namespace lava {
 
@@ -184,8 +186,8 @@ void ForecastDriver::releaseVentVolume(double t0, double t1) {
     std::size_t want = count + (tail ? 1 : 0);
     if (want > room) {
       if (!v.warned_budget)
-        std::cerr << "lava_forecast: particle budget of " << num_.max_particles << " reached: vent '" << v.vent.id
-                  << "' holds its lava at the vent (counted as resident) until particles leave\n";
+        logMessage(LogLevel::Warn, "particle budget of " + std::to_string(num_.max_particles) + " reached: vent '" +
+                                       v.vent.id + "' holds its lava at the vent (counted as resident) until particles leave");
       v.warned_budget = true;
       want = room;
     }

@@ -1,4 +1,4 @@
-// Probabilistic forecasts (issue 9): members that perturb what is uncertain, and the statistics over them.
+// Probabilistic forecasts: members that perturb what is uncertain, and the statistics over them.
 // Each member is a fork of a driver at the forecast's start, with its vents, viscosity and DEM perturbed from
 // then on (EnsembleOptions; docs/method.md, "Ensembles"). ROS-free, backend-agnostic.
 #pragma once
@@ -10,10 +10,10 @@
 #include <utility>
 #include <vector>
 
-#include "lava_forecast/core/forecast_driver.hpp"
 #include "lava_forecast/core/raster.hpp"
 #include "lava_forecast/core/scene.hpp"
 #include "lava_forecast/core/solver_batch.hpp"
+#include "lava_forecast/driver/forecast_driver.hpp"
 
 namespace lava {
 

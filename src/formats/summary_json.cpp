@@ -1,4 +1,4 @@
-#include "lava_forecast/core/summary_json.hpp"
+#include "lava_forecast/formats/summary_json.hpp"
 
 #include <charconv>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "lava_forecast/core/ascii_grid.hpp"
+#include "lava_forecast/formats/ascii_grid.hpp"
 
 #include <cctype>
 #include <charconv>

@@ -1,12 +1,12 @@
-// The run summary as JSON, for the CLI's summary.json and the ROS node's status. No JSON library: the core
-// builds on machines that only have Eigen.
+// The run summary as JSON, for the CLI's summary.json and the ROS node's status. No JSON library: the formats
+// build on machines without GDAL or ROS (the GPU machine).
 #pragma once
 
 #include <string>
 
-#include "lava_forecast/core/ensemble.hpp"
-#include "lava_forecast/core/forecast_driver.hpp"
-#include "lava_forecast/core/resolution.hpp"
+#include "lava_forecast/driver/ensemble.hpp"
+#include "lava_forecast/driver/forecast_driver.hpp"
+#include "lava_forecast/driver/resolution.hpp"
 
 namespace lava {
 

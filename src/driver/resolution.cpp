@@ -1,12 +1,12 @@
-#include "lava_forecast/core/resolution.hpp"
+#include "lava_forecast/driver/resolution.hpp"
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 
-#include "lava_forecast/core/forecast_driver.hpp"
 #include "lava_forecast/core/numerics.hpp"
+#include "lava_forecast/driver/forecast_driver.hpp"
 
 namespace lava {
 

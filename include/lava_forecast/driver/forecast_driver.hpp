@@ -101,7 +101,7 @@ class ForecastDriver {
   /// changes nothing) for a non-positive or non-finite density or viscosity.
   void setLava(const LavaProperties& lava);
   /// Multiplies the viscosity by `factor` from now on: the isothermal one and, in thermal scenes, the law's (mu0,
-  /// and A of VFT by log10 factor). For ensemble members (core/ensemble.hpp).
+  /// and A of VFT by log10 factor). For ensemble members (driver/ensemble.hpp).
   void scaleViscosity(double factor);
   /// Calls `observer` after every solver step (CPU backend only: see Solver::setStepObserver).
   void setStepObserver(StepObserver observer) { solver_->setStepObserver(std::move(observer)); }
