@@ -12,7 +12,8 @@ enum class LogLevel { Info, Warn, Error };
 
 using LogSink = std::function<void(LogLevel, const std::string&)>;
 
-/// Replaces the sink for every later message (an empty one restores the default). Thread-safe.
+/// Replaces the sink for every later message (an empty one restores the default). Thread-safe. The sink runs
+/// under the lock that keeps messages whole, so it must not call logMessage or setLogSink itself.
 void setLogSink(LogSink sink);
 
 /// Hands `message` (one line, no trailing newline) to the sink. Thread-safe: ensemble members log from their own
