@@ -450,8 +450,8 @@ __global__ void iotaDevice(std::size_t n, unsigned* v) {
   if (i < n) v[i] = static_cast<unsigned>(i);
 }
 
-// Kernels that differ between isothermal and thermal scenes take kThermal: the isothermal instantiation is the
-// code as it was before temperature existed, so it costs an isothermal scene nothing (issue 8).
+// Kernels that differ between isothermal and thermal scenes take kThermal: the isothermal instantiation compiles
+// without the thermal terms, so it costs an isothermal scene nothing.
 template <bool kThermal>
 __global__ void gatherDevice(std::size_t n, const unsigned* __restrict__ order, Arrays src, Arrays dst) {
   const std::size_t s = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
@@ -698,7 +698,7 @@ __global__ void LAVA_VELOCITY_BOUNDS velocityDevice(std::size_t n, Arrays p, Scr
   if (np.green) {
     const double k = np.sqa / h;
     const double Rg = greenSupportRadius(k, np.kernel_extent, np.max_green_radius, np.kernel == KernelKind::Series);
-    // float32 weights (PHYSICS.md B: A&S polynomials, the disc series below ka = 0.5): the Bessel functions are
+    // float32 weights (docs/physics.md B: A&S polynomials, the disc series below ka = 0.5): the Bessel functions are
     // most of this kernel's arithmetic, and a Shepard ratio needs no more than float's 1e-7. Distances come
     // from double positions (map coordinates of 5e6 m have a float spacing of 0.5 m).
     const green::TruncatedWeights<float> w(static_cast<float>(k), static_cast<float>(Rg), np.kernel);

@@ -1,9 +1,9 @@
-// Spreading on a flat bed: Huppert's constant-volume current (PHYSICS.md C1) and isotropy of a point source.
+// Spreading on a flat bed: Huppert's constant-volume current (docs/physics.md C1) and isotropy of a point source.
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "lava_forecast/core/forecast_driver.hpp"
+#include "lava_forecast/driver/forecast_driver.hpp"
 #include "test_worlds.hpp"
 
 using namespace lava;

@@ -1,4 +1,4 @@
-// The CI subset of the validation suite (issue 5): each analytic case once, at a coarse level, on the CPU with
+// The CI subset of the validation suite: each analytic case once, at a coarse level, on the CPU with
 // the product's default variant, against tolerances measured by the full sweep (docs/benchmarks/accuracy.md)
 // with a margin. The full sweep (all levels and variants) is the benchmark bench/lava_validate.
 #include <gtest/gtest.h>
@@ -37,7 +37,7 @@ TEST_P(ValidationSubset, ErrorsWithinMeasuredTolerance) {
 }
 
 TEST(ValidationSubset, RelaxationSeparatesGreenFromLocal) {
-  // kappa h0 = 1 (PHYSICS.md C6): the Green model decays 1.4x slower than the local one. With its kernel
+  // kappa h0 = 1 (docs/physics.md C6): the Green model decays 1.4x slower than the local one. With its kernel
   // resolved (full support) the Green model is within a few per cent; the local model is off by tens of per cent.
   Variant green, local;
   green.kernel_cap = Variant::kFullKernel;

@@ -10,11 +10,11 @@
 
 #include <gtest/gtest.h>
 
-#include "lava_forecast/core/forecast_driver.hpp"
 #include "lava_forecast/core/kedadry_cordonnier_cpu.hpp"
 #include "lava_forecast/core/numerics.hpp"
 #include "lava_forecast/core/scene.hpp"
 #include "lava_forecast/core/terrain.hpp"
+#include "lava_forecast/driver/forecast_driver.hpp"
 #include "lava_forecast/validation/cases.hpp"
 
 namespace lava {
@@ -106,7 +106,7 @@ inline double volumeMean(const ParticleSet& p, const std::vector<double>& field)
   return m / v;
 }
 
-/// PHYSICS.md E3's pond: a flat, doubly periodic 20 m map and numerics for 1 m of lava at 1e5 Pa s (it does not
+/// docs/physics.md E3's pond: a flat, doubly periodic 20 m map and numerics for 1 m of lava at 1e5 Pa s (it does not
 /// move), radiating with eps 0.95 to 300 K and no convection. Fill it with fillLattice(s, 0, 20, 0, 20, 1, 1).
 struct RadiatingPond {
   std::shared_ptr<Terrain> terrain = makeTerrain(20, 20, 1.0, 0.0, 0.0, [](double, double) { return 0.0; });
