@@ -28,7 +28,7 @@ function(_lava_ros_targets)
   target_compile_options(lava_ros PRIVATE -Wall -Wextra)
   add_dependencies(lava_ros ${PROJECT_NAME}_generate_messages_cpp)
 
-  add_executable(forecast_node src/ros/forecast_node.cpp)
+  add_executable(forecast_node src/ros/forecast_node.cpp src/ros/node_params.cpp src/ros/forecast_outputs.cpp)
   target_link_libraries(forecast_node PRIVATE lava_ros lava_io ${catkin_LIBRARIES})
   target_compile_options(forecast_node PRIVATE -Wall -Wextra)
   target_compile_definitions(forecast_node PRIVATE LAVA_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
@@ -39,8 +39,10 @@ function(_lava_ros_targets)
   endforeach()
 
   if(TARGET GTest::gtest_main)
-    add_executable(lava_ros_tests test/ros/test_ros_conversions.cpp test/ros/test_forecast_markers.cpp)
-    target_link_libraries(lava_ros_tests PRIVATE lava_ros GTest::gtest_main)
+    add_executable(lava_ros_tests test/ros/test_ros_conversions.cpp test/ros/test_forecast_markers.cpp
+                   test/ros/test_node_params.cpp src/ros/node_params.cpp)
+    target_link_libraries(lava_ros_tests PRIVATE lava_ros lava_io GTest::gtest_main)
+    target_compile_definitions(lava_ros_tests PRIVATE LAVA_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
     gtest_discover_tests(lava_ros_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS rosconv)
   endif()
 

@@ -26,7 +26,7 @@
 #include "lava_forecast/core/summary_json.hpp"
 #include "lava_forecast/core/types.hpp"
 #include "lava_forecast/io/gdal_raster.hpp"
-#include "lava_forecast/io/map_image.hpp"
+#include "lava_forecast/io/forecast_products.hpp"
 #include "lava_forecast/io/scene_yaml.hpp"
 
 namespace fs = std::filesystem;
@@ -140,13 +140,6 @@ void printLog(const std::string& log) {
     if (!line.empty()) std::cout << "[lava_sim] " << line << "\n";
 }
 
-void writeText(const fs::path& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary);
-  out << text;
-  out.close();
-  if (!out) throw lava::InputError("cannot write '" + path.string() + "': " + std::strerror(errno));
-}
-
 int run(const Args& a) {
   lava::Scene scene = lava::loadScene(a.scene);
   if (a.backend) scene.solver.backend = *a.backend;
@@ -210,35 +203,27 @@ int run(const Args& a) {
   }
 
   const lava::ForecastFields fields = driver.fields();
-  std::string written;
-  const auto writeLayers = [&](const lava::NamedLayers& layers) {
-    for (const auto& [name, grid] : layers) {
-      lava::writeGeoTiff((out / (std::string(name) + ".tif")).string(), *grid);
-      written += std::string(name) + ".tif, ";
-    }
-  };
-  writeLayers(fields.layers());
-  lava::MapImageOptions map;
-  map.threshold = scene.output.arrival_threshold;
-  map.horizon = scene.duration;
-  map.title = fs::path(a.scene).stem().string() + ": lava thickness after " + clock(scene.duration) +
-              ", isochrones of arrival";
-  lava::writeMapPng((out / "forecast.png").string(), *terrain, fields, scene.vents, map);
-  if (ensemble) {
-    writeLayers(ensemble->fields.layers());
-    map.title = fs::path(a.scene).stem().string() + ": probability of inundation within " + clock(scene.duration) +
-                " (" + std::to_string(scene.ensemble.members) + " members), isochrones of median arrival";
-    lava::writeProbabilityPng((out / "inundation_probability.png").string(), *terrain, ensemble->fields,
-                              scene.vents, map);
-    written += "inundation_probability.png, ";
-  }
   const lava::ForecastSummary summary = driver.summary();
-  writeText(out / "summary.json", lava::summaryJson(summary, ensemble ? &*ensemble : nullptr,
-                                                             resolution ? &*resolution : nullptr));
+  lava::ForecastProducts products;
+  products.terrain = terrain.get();
+  products.fields = &fields;
+  products.ensemble = ensemble ? &*ensemble : nullptr;
+  products.vents = scene.vents;
+  products.map.threshold = scene.output.arrival_threshold;
+  products.map.horizon = scene.duration;
+  products.map.title = fs::path(a.scene).stem().string() + ": lava thickness after " + clock(scene.duration) +
+                       ", isochrones of arrival";
+  products.probability_title = fs::path(a.scene).stem().string() + ": probability of inundation within " +
+                               clock(scene.duration) + " (" + std::to_string(scene.ensemble.members) +
+                               " members), isochrones of median arrival";
+  products.summary_json = lava::summaryJson(summary, products.ensemble, resolution ? &*resolution : nullptr);
+  std::string written;
+  for (const std::string& name : lava::writeForecastProducts(out.string(), products))
+    written += (written.empty() ? "" : ", ") + name;
 
   if (!a.quiet) {
     const lava::VolumeBudget& b = summary.budget;
-    std::cout << "[lava_sim] wrote " << written << "forecast.png, summary.json to " << out.string() << "\n";
+    std::cout << "[lava_sim] wrote " << written << " to " << out.string() << "\n";
     char buf[320];
     std::snprintf(buf, sizeof buf,
                   "[lava_sim] volume: erupted %.6g m3 = resident %.6g m3 + outflow %.6g m3 + solidified %.6g m3 "

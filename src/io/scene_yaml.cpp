@@ -22,7 +22,8 @@ namespace fs = std::filesystem;
 /// and, where yaml-cpp knows it, the line.
 class SceneParser {
  public:
-  SceneParser(std::string base_dir, std::string source) : base_dir_(std::move(base_dir)), source_(std::move(source)) {}
+  SceneParser(std::string base_dir, std::string source, std::vector<std::string>* unknown = nullptr)
+      : base_dir_(std::move(base_dir)), source_(std::move(source)), unknown_(unknown) {}
 
   Scene parse(const std::string& text) {
     YAML::Node root;
@@ -53,6 +54,17 @@ class SceneParser {
     return s;
   }
 
+  /// The option sections alone, onto `s`, not validated.
+  void options(const YAML::Node& root, Scene& s) {
+    if (root.IsNull()) return;
+    const Children top = children(root, "", {"lava", "thermal", "solver", "output", "ensemble"});
+    if (const YAML::Node* n = find(top, "lava")) lava(*n, s.lava);
+    if (const YAML::Node* n = find(top, "thermal")) thermal(*n, s.thermal);
+    if (const YAML::Node* n = find(top, "solver")) solver(*n, s.solver);
+    if (const YAML::Node* n = find(top, "output")) output(*n, s.output);
+    if (const YAML::Node* n = find(top, "ensemble")) ensemble(*n, s.ensemble);
+  }
+
  private:
   using Children = std::map<std::string, YAML::Node>;
 
@@ -72,7 +84,8 @@ class SceneParser {
     throw InputError(problem + where(at.Mark(), hint));
   }
 
-  /// The entries of a map, refusing non-maps, duplicate keys and keys not in `known`.
+  /// The entries of a map, refusing non-maps, duplicate keys and keys not in `known` (or, with unknown_, listing
+  /// those there and skipping them).
   Children children(const YAML::Node& n, const std::string& path, std::initializer_list<const char*> known) const {
     if (!n.IsMap()) fail((path.empty() ? std::string("the scene") : "'" + path + "'") + " must be a mapping", n);
     Children out;
@@ -81,6 +94,10 @@ class SceneParser {
       const std::string key = kv.first.Scalar();
       bool ok = false;
       for (const char* k : known) ok = ok || key == k;
+      if (!ok && unknown_) {
+        unknown_->push_back(join(path, key));
+        continue;
+      }
       if (!ok) {
         std::string list;
         for (const char* k : known) list += (list.empty() ? "" : ", ") + std::string(k);
@@ -342,12 +359,18 @@ class SceneParser {
 
   std::string base_dir_;
   std::string source_;
+  std::vector<std::string>* unknown_;
 };
 
 }  // namespace
 
 Scene parseScene(const std::string& yaml_text, const std::string& base_dir, const std::string& source) {
   return SceneParser(base_dir, source).parse(yaml_text);
+}
+
+void parseSceneOptions(const YAML::Node& sections, Scene& s, const std::string& source,
+                       std::vector<std::string>* unknown) {
+  SceneParser(std::string(), source, unknown).options(sections, s);
 }
 
 Scene loadScene(const std::string& path) {

@@ -5,7 +5,6 @@
 // lower-left (south-west) corner, row 0 = southern row. Every converter here flips the rows.
 #pragma once
 
-#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -20,6 +19,7 @@
 
 #include "lava_forecast/core/ensemble.hpp"
 #include "lava_forecast/core/forecast_driver.hpp"
+#include "lava_forecast/core/nowcaster.hpp"
 #include "lava_forecast/core/raster.hpp"
 #include "lava_forecast/core/terrain.hpp"
 
@@ -45,41 +45,10 @@ Grid<double> elevationFromMsg(const lava_forecast::TerrainMap& m);
 Terrain terrainFromMsg(const lava_forecast::TerrainMap& m);
 lava_forecast::TerrainMap terrainToMsg(const Terrain& t, const std::string& frame, const ros::Time& stamp);
 
-/// What a TerrainMap, already in the map frame, makes of the current terrain: a patch merged into it (patchGrid)
-/// where the map overlaps it without covering it, else a replacement, which inherits the current CRS when it
-/// names none. Throws InputError as elevationFromMsg does. `what` says which, for the log.
-struct TerrainUpdate {
-  std::shared_ptr<const Terrain> terrain;
-  std::string what;
-};
-TerrainUpdate terrainAfter(const Terrain& current, const lava_forecast::TerrainMap& m);
-/// The same from an elevation grid already checked by elevationFromMsg.
-TerrainUpdate terrainAfter(const Terrain& current, Grid<double> z);
-
-/// One vent observation, checked and moved into the map frame.
-struct VentReading {
-  std::string id;
-  double x = 0, y = 0;  ///< position in the map frame [m]
-  double rate = 0;      ///< effusion rate [m3/s]; 0 for an inactive vent
-  bool active = true;
-  double temperature = std::numeric_limits<double>::quiet_NaN();  ///< [K]; NaN: not observed (the message's 0)
-  double rate_stddev = 0;  ///< one-sigma of the rate [m3/s] (ensembles)
-};
-/// Throws InputError naming the problem: an empty vent_id, a position that is not finite in the map frame, an
-/// active vent's effusion rate or its stddev that is not finite and >= 0, or a temperature that is neither 0 (not observed) nor
-/// finite and positive. Whether the vent lies on the map, and above the ambient temperature, is validateScene's
-/// and validateVents'.
-VentReading ventFromMsg(const lava_forecast::VentObservation& m, const tf2::Transform& to_map);
-
-/// Positive-area intersection of the two extents / `outer` covers `inner` entirely.
-bool overlaps(const RasterGeometry& a, const RasterGeometry& b);
-bool covers(const RasterGeometry& outer, const RasterGeometry& inner);
-
-/// `base` with the cells whose centres lie inside `patch`'s extent replaced by the patch resampled bilinearly
-/// between its cell centres (clamped to the nearest centre within half a cell of the patch's edge). NaN patch
-/// cells do not count: the bilinear weights are renormalised over the finite corners, and a cell with no
-/// finite corner of positive weight keeps its base value. `changed` (optional) receives the number of cells written.
-Grid<double> patchGrid(const Grid<double>& base, const Grid<double>& patch, std::size_t* changed = nullptr);
+/// One vent observation in the map frame, at `time` [s]: the message's temperature 0 (not observed) becomes NaN.
+/// Throws InputError only for an active vent's temperature of NaN, which the message cannot mean (0 is "not observed"); the
+/// values are checked by the nowcast's inputs (core/nowcaster.hpp, checkObservation), once.
+VentObservation ventFromMsg(const lava_forecast::VentObservation& m, const tf2::Transform& to_map, double time);
 
 /// The forecast layers and budget as a message. inundation_probability is the ensemble's when one is given, else
 /// 1 where max_thickness >= threshold and 0 elsewhere (one deterministic run); NaN on no data. The ensemble's

@@ -7,6 +7,7 @@
 
 #include "fuzz_contract.hpp"
 #include "lava_forecast/core/scene.hpp"
+#include "lava_forecast/core/terrain_update.hpp"
 #include "ros_conversions.hpp"
 #include "ros_msg_world.hpp"
 
@@ -25,7 +26,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   };
   if (!lava_fuzz::deserialize(data, size, m, bounded)) return 0;
   return lava_fuzz::expectInputErrorOnly([&] {
-    const lava::rosconv::TerrainUpdate u = lava::rosconv::terrainAfter(world, m);
+    const lava::TerrainUpdate u = lava::terrainAfter(world, lava::rosconv::elevationFromMsg(m));
     lava::Scene s;
     s.vents = {{"crater", {160.0, 160.0}, lava::RateSchedule::constant(1.0)}};
     lava::validateVents(s, *u.terrain);

@@ -106,7 +106,7 @@ TEST(RosConversions, TerrainAfterPatchesOrReplaces) {
   patch.info.width = patch.info.height = 1;
   patch.info.origin.position.x = 110.0;  // over the middle southern cell
   patch.elevation = {50};
-  const rc::TerrainUpdate p = rc::terrainAfter(base, patch);
+  const lava::TerrainUpdate p = lava::terrainAfter(base, rc::elevationFromMsg(patch));
   EXPECT_EQ(p.terrain->geometry().cols, 3);
   EXPECT_DOUBLE_EQ(p.terrain->elevation().at(1, 1), 50.0);
   EXPECT_DOUBLE_EQ(p.terrain->elevation().at(0, 1), 1.0);
@@ -117,54 +117,44 @@ TEST(RosConversions, TerrainAfterPatchesOrReplaces) {
   wide.info.width = 20;
   wide.elevation.assign(40, 7.0f);
   wide.crs.clear();
-  const rc::TerrainUpdate r = rc::terrainAfter(base, wide);
+  const lava::TerrainUpdate r = lava::terrainAfter(base, rc::elevationFromMsg(wide));
   EXPECT_EQ(r.terrain->geometry().cols, 20);
   EXPECT_EQ(r.terrain->geometry().crs, "EPSG:26710");
   EXPECT_NE(r.what.find("replaced"), std::string::npos) << r.what;
 }
 
-TEST(RosConversions, VentReadingsAreCheckedAndMovedIntoTheMapFrame) {
+TEST(RosConversions, VentObservationsAreMovedIntoTheMapFrame) {
   lava_forecast::VentObservation v;
   v.vent_id = "crater";
   v.position.x = 1.0;
   v.position.y = 2.0;
   v.effusion_rate = 20.0;
+  v.effusion_rate_stddev = 4.0;
   v.active = true;
   const tf2::Transform shift(tf2::Quaternion::getIdentity(), tf2::Vector3(100.0, 200.0, 0.0));
-  const rc::VentReading r = rc::ventFromMsg(v, shift);
-  EXPECT_DOUBLE_EQ(r.x, 101.0);
-  EXPECT_DOUBLE_EQ(r.y, 202.0);
-  EXPECT_DOUBLE_EQ(r.rate, 20.0);
+  const lava::VentObservation r = rc::ventFromMsg(v, shift, 7.0);
+  EXPECT_EQ(r.vent.id, "crater");
+  EXPECT_DOUBLE_EQ(r.vent.position.x, 101.0);
+  EXPECT_DOUBLE_EQ(r.vent.position.y, 202.0);
+  EXPECT_DOUBLE_EQ(r.rate(), 20.0);
+  EXPECT_DOUBLE_EQ(r.vent.rate_stddev, 4.0);
+  EXPECT_DOUBLE_EQ(r.time, 7.0);
+  EXPECT_TRUE(r.active);
+  EXPECT_NO_THROW(lava::checkObservation(r));
+  // Temperature: the message's default 0 means not observed (NaN in the core); NaN itself means nothing.
+  EXPECT_TRUE(std::isnan(r.vent.temperature));
   const tf2::Transform id = tf2::Transform::getIdentity();
-  for (double bad : {-1.0, std::nan(""), std::numeric_limits<double>::infinity()}) {
-    lava_forecast::VentObservation b = v;
-    b.effusion_rate = bad;
-    EXPECT_THROW(rc::ventFromMsg(b, id), lava::InputError) << bad;
-    b.active = false;  // a stopped vent's rate is not read
-    EXPECT_FALSE(rc::ventFromMsg(b, id).active);
-  }
   lava_forecast::VentObservation b = v;
-  b.vent_id.clear();
-  EXPECT_THROW(rc::ventFromMsg(b, id), lava::InputError);
-  b = v;
-  b.position.y = std::nan("");
-  EXPECT_THROW(rc::ventFromMsg(b, id), lava::InputError);
-  // Temperature: the message's default 0 means not observed; otherwise finite and positive [K].
-  EXPECT_TRUE(std::isnan(r.temperature));
-  b = v;
   b.temperature = 1400.0;
-  EXPECT_DOUBLE_EQ(rc::ventFromMsg(b, id).temperature, 1400.0);
-  for (double bad : {-5.0, std::nan(""), std::numeric_limits<double>::infinity()}) {
-    b.temperature = bad;
-    EXPECT_THROW(rc::ventFromMsg(b, id), lava::InputError) << bad;
-  }
+  EXPECT_DOUBLE_EQ(rc::ventFromMsg(b, id, 0.0).vent.temperature, 1400.0);
+  b.temperature = std::nan("");
+  EXPECT_THROW(rc::ventFromMsg(b, id, 0.0), lava::InputError);
+  b.active = false;  // a stopped vent's temperature is not read
+  EXPECT_FALSE(rc::ventFromMsg(b, id, 0.0).active);
+  // The values are the core's to check (test/core/test_nowcaster.cpp), once.
   b = v;
-  b.effusion_rate_stddev = 4.0;
-  EXPECT_DOUBLE_EQ(rc::ventFromMsg(b, id).rate_stddev, 4.0);
-  for (double bad : {-1.0, std::nan("")}) {
-    b.effusion_rate_stddev = bad;
-    EXPECT_THROW(rc::ventFromMsg(b, id), lava::InputError) << bad;
-  }
+  b.effusion_rate = -1.0;
+  EXPECT_THROW(lava::checkObservation(rc::ventFromMsg(b, id, 0.0)), lava::InputError);
 }
 
 TEST(RosConversions, OccupancyFromThickness) {
@@ -180,40 +170,6 @@ TEST(RosConversions, OccupancyFromThickness) {
   EXPECT_EQ(g.data[2], 100);  // north-west
   EXPECT_EQ(g.data[3], -1);   // north-east, no data
   EXPECT_DOUBLE_EQ(g.info.origin.position.y, 0.0);
-}
-
-TEST(RosConversions, PatchResamplesBilinearlyOntoTheBaseGrid) {
-  Grid<double> base(geo(10, 10, 0.0, 100.0, 10.0), 1.0);
-  // A 20 m patch over x 20..60, y 40..80, elevation = x (bilinear reproduces linear fields exactly).
-  Grid<double> patch(geo(2, 2, 20.0, 80.0, 20.0));
-  for (int r = 0; r < 2; ++r)
-    for (int c = 0; c < 2; ++c) patch.at(c, r) = patch.geo.cellCentreX(c);
-  std::size_t changed = 0;
-  const Grid<double> out = rc::patchGrid(base, patch, &changed);
-  EXPECT_EQ(changed, 16u);
-  for (int r = 0; r < 10; ++r) {
-    for (int c = 0; c < 10; ++c) {
-      const double x = base.geo.cellCentreX(c), y = base.geo.cellCentreY(r);
-      if (x > 20 && x < 60 && y > 40 && y < 80)
-        EXPECT_DOUBLE_EQ(out.at(c, r), std::clamp(x, 30.0, 50.0)) << c << " " << r;
-      else
-        EXPECT_DOUBLE_EQ(out.at(c, r), 1.0) << c << " " << r;
-    }
-  }
-  EXPECT_TRUE(rc::overlaps(base.geo, patch.geo));
-  EXPECT_FALSE(rc::covers(patch.geo, base.geo));
-  EXPECT_FALSE(rc::overlaps(base.geo, geo(2, 2, 200.0, 80.0, 20.0)));
-}
-
-TEST(RosConversions, PatchSkipsNoData) {
-  Grid<double> base(geo(2, 1, 0.0, 10.0, 10.0), 7.0);
-  Grid<double> patch = Grid<double>::filledNaN(geo(2, 1, 0.0, 10.0, 10.0));
-  patch.at(1, 0) = 3.0;
-  std::size_t changed = 0;
-  const Grid<double> out = rc::patchGrid(base, patch, &changed);
-  EXPECT_EQ(changed, 1u);
-  EXPECT_DOUBLE_EQ(out.at(0, 0), 7.0);
-  EXPECT_DOUBLE_EQ(out.at(1, 0), 3.0);
 }
 
 TEST(RosConversions, ForecastLayersAndBudget) {

@@ -14,8 +14,13 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "lava_forecast/core/scene.hpp"
+
+namespace YAML {
+class Node;
+}
 
 namespace lava {
 
@@ -26,5 +31,12 @@ Scene loadScene(const std::string& path);
 /// As loadScene, from YAML text: relative terrain paths are resolved against `base_dir` (the current
 /// directory when empty), and messages say "in <source>".
 Scene parseScene(const std::string& yaml_text, const std::string& base_dir, const std::string& source = "scene");
+
+/// The option sections of a scene (lava, thermal, solver, output, ensemble; nothing else) from a YAML mapping,
+/// onto `s`, with parseScene's keys, values and messages: what the ROS node reads from its parameters. A key no
+/// section knows is refused as parseScene refuses it or, with `unknown`, listed there by its path
+/// ('solver.cfll') and skipped. The scene is not validated (validateScene).
+void parseSceneOptions(const YAML::Node& sections, Scene& s, const std::string& source,
+                       std::vector<std::string>* unknown = nullptr);
 
 }  // namespace lava

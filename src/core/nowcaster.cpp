@@ -1,0 +1,209 @@
+#include "lava_forecast/core/nowcaster.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <utility>
+
+#include "lava_forecast/core/resolution.hpp"
+
+namespace lava {
+
+namespace {
+std::string num(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+bool sameValue(double a, double b) { return a == b || (std::isnan(a) && std::isnan(b)); }
+
+bool sameVent(const VentObservation& a, const VentObservation& b) {
+  return a.vent.position.x == b.vent.position.x && a.vent.position.y == b.vent.position.y && a.rate() == b.rate() &&
+         sameValue(a.vent.temperature, b.vent.temperature) && a.vent.rate_stddev == b.vent.rate_stddev;
+}
+}  // namespace
+
+void checkObservation(const VentObservation& o) {
+  const Vent& v = o.vent;
+  if (v.id.empty()) throw InputError("vent_id is empty");
+  if (!std::isfinite(v.position.x) || !std::isfinite(v.position.y)) throw InputError("position is not finite");
+  if (!o.active) return;
+  const double q = o.rate();
+  if (v.rate.points.size() != 1 || !std::isfinite(q) || q < 0)
+    throw InputError("effusion rate must be finite and >= 0 m3/s (got " + num(q) + ")");
+  if (!std::isfinite(v.rate_stddev) || v.rate_stddev < 0)
+    throw InputError("effusion rate stddev must be finite and >= 0 m3/s (got " + num(v.rate_stddev) + ")");
+  if (!std::isnan(v.temperature) && !(std::isfinite(v.temperature) && v.temperature >= 0))
+    throw InputError("temperature must be finite and positive [K], or 0 when not observed (got " +
+                     num(v.temperature) + ")");
+}
+
+// ------------------------------------------------------------------------------------------ NowcastInputs --
+
+NowcastInputs::NowcastInputs(std::shared_ptr<const Terrain> terrain, Scene settings)
+    : terrain_(std::move(terrain)), settings_(std::move(settings)) {
+  settings_.vents.clear();
+}
+
+std::vector<VentObservation> NowcastInputs::activeVents() const {
+  std::vector<VentObservation> out;
+  for (const auto& kv : vents_) out.push_back(kv.second);
+  return out;
+}
+
+VentChange NowcastInputs::observe(VentObservation o, NowcastEvent* event) {
+  checkObservation(o);
+  if (!settings_.thermal.enabled) o.vent.temperature = std::numeric_limits<double>::quiet_NaN();  // informational
+  auto it = vents_.find(o.vent.id);
+  if (!o.active) {
+    if (it == vents_.end()) return VentChange::NotErupting;
+    vents_.erase(it);
+  } else {
+    Scene s = settings_;
+    s.vents = {o.vent};
+    validateScene(s);             // a temperature at or below the ambient: InputError
+    validateVents(s, *terrain_);  // off the map or on nodata: InputError
+    if (it != vents_.end() && sameVent(it->second, o)) return VentChange::Unchanged;
+    vents_[o.vent.id] = o;
+  }
+  if (event) *event = NowcastEvent{NowcastEvent::Vents, o.time, activeVents(), nullptr};
+  return o.active ? VentChange::Started : VentChange::Stopped;
+}
+
+TerrainUpdate NowcastInputs::updateTerrain(double time, Grid<double> map, NowcastEvent* event) {
+  auto patch = std::make_shared<const Grid<double>>(std::move(map));
+  TerrainUpdate u = terrainAfter(*terrain_, *patch);
+  Scene s = settings_;  // active vents must stay on the map
+  for (const auto& kv : vents_) s.vents.push_back(kv.second.vent);
+  validateVents(s, *u.terrain);
+  terrain_ = u.terrain;
+  if (event) *event = NowcastEvent{NowcastEvent::Terrain, time, {}, std::move(patch)};
+  return u;
+}
+
+NowcastEvent NowcastInputs::reset(double time) {
+  vents_.clear();
+  return NowcastEvent{NowcastEvent::Reset, time, {}, nullptr};
+}
+
+// ---------------------------------------------------------------------------------------------- Nowcaster --
+
+Nowcaster::Nowcaster(std::shared_ptr<const Terrain> terrain, Scene settings, NowcastLog log)
+    : settings_(std::move(settings)), log_(std::move(log)), terrain_(std::move(terrain)) {
+  settings_.vents.clear();
+}
+
+Nowcaster::~Nowcaster() = default;
+
+double Nowcaster::time() const { return epoch_ + (nowcast_ ? nowcast_->time() : 0.0); }
+
+bool Nowcaster::pristine() const {
+  if (!nowcast_) return true;
+  const VolumeBudget b = nowcast_->budget();
+  if (b.erupted > 0 || b.resident > 0) return false;
+  for (const VentObservation& v : vents_)
+    if (v.rate() > 0) return false;
+  return true;
+}
+
+std::vector<Vent> Nowcaster::driverVents(const std::vector<VentObservation>& vents, double epoch) const {
+  std::vector<Vent> out;
+  for (const VentObservation& o : vents) {
+    Vent v = o.vent;
+    v.rate = RateSchedule::constant(o.rate(), std::max(0.0, o.time - epoch));
+    out.push_back(std::move(v));
+  }
+  return out;
+}
+
+std::vector<Vent> Nowcaster::driverVents() const { return driverVents(vents_, epoch_); }
+
+void Nowcaster::rebuild(double t, const std::vector<VentObservation>& vents, std::shared_ptr<const Terrain> terrain) {
+  Scene s = settings_;
+  s.vents = driverVents(vents, t);
+  s.solver.wall_budget = 0.0;
+  bool erupting = false;
+  for (const Vent& v : s.vents) erupting = erupting || v.rate.maxRate() > 0;
+  if (settings_.solver.wall_budget > 0 && erupting) {
+    // The spacing is chosen once, when the first lava is about to erupt: later forecasts fork this nowcast.
+    const ResolutionChoice c = chooseResolution(s, terrain, settings_.solver.wall_budget);
+    s.solver.particle_spacing = c.spacing;
+    if (log_) log_(c.describe());
+  }
+  std::string log;
+  auto nowcast = std::make_unique<ForecastDriver>(terrain, s, &log);
+  if (log_ && !log.empty() && log != last_build_log_) log_(log);
+  last_build_log_ = log;
+  nowcast_ = std::move(nowcast);
+  epoch_ = t;
+  vents_ = vents;
+  terrain_ = std::move(terrain);
+}
+
+void Nowcaster::advanceTo(double t, const NowcastProgress& progress) {
+  if (pristine()) {
+    if (!nowcast_ || t > epoch_) rebuild(t, vents_, terrain_);
+    return;
+  }
+  const double rel = t - epoch_;
+  if (rel > nowcast_->time()) nowcast_->run(rel, progress, 0.5);
+}
+
+void Nowcaster::catchUp(double t, const NowcastProgress& progress) { advanceTo(t, progress); }
+
+void Nowcaster::apply(const NowcastEvent& e, const NowcastProgress& progress) {
+  advanceTo(e.time, progress);
+  const double t = std::max(e.time, time());
+  switch (e.kind) {
+    case NowcastEvent::Reset:
+      rebuild(t, {}, terrain_);
+      break;
+    case NowcastEvent::Terrain: {
+      TerrainUpdate u = terrainAfter(*terrain_, *e.map);
+      Scene s = settings_;
+      s.vents = driverVents();
+      validateVents(s, *u.terrain);
+      if (pristine()) {
+        rebuild(t, vents_, u.terrain);
+      } else {
+        nowcast_->setTerrain(u.terrain);
+        terrain_ = u.terrain;
+      }
+      break;
+    }
+    case NowcastEvent::Vents:
+      if (pristine()) {
+        rebuild(t, e.vents, terrain_);  // numerics from the new vents
+      } else {
+        nowcast_->setVents(driverVents(e.vents, epoch_));  // changes nothing when it throws
+        vents_ = e.vents;
+      }
+      break;
+  }
+}
+
+const ForecastDriver& Nowcaster::driver() {
+  if (!nowcast_) rebuild(epoch_, vents_, terrain_);
+  return *nowcast_;
+}
+
+NowcastForecast Nowcaster::forecast(const NowcastProgress& progress) {
+  NowcastForecast f;
+  f.driver = driver().fork();
+  f.driver->resetOutputs();
+  const double t0 = f.driver->time();
+  const double horizon = settings_.duration;
+  // The ensemble's members fork the forecast's start: from the same nowcast, each with its perturbations.
+  if (settings_.ensemble.members > 0) f.ensemble = runEnsemble(*f.driver, t0 + horizon, {}, progress);
+  f.driver->run(t0 + horizon, progress, 0.5);
+  f.fields = f.driver->fields();
+  f.summary = f.driver->summary();
+  f.start = epoch_ + t0;
+  f.terrain = terrain_;
+  f.vents = driverVents();
+  return f;
+}
+
+}  // namespace lava

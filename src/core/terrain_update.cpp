@@ -1,0 +1,72 @@
+#include "lava_forecast/core/terrain_update.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+namespace lava {
+
+bool overlaps(const RasterGeometry& a, const RasterGeometry& b) {
+  return std::min(a.xMax(), b.xMax()) > std::max(a.x_min, b.x_min) &&
+         std::min(a.y_max, b.y_max) > std::max(a.yMin(), b.yMin());
+}
+
+bool covers(const RasterGeometry& o, const RasterGeometry& i) {
+  return o.x_min <= i.x_min && o.xMax() >= i.xMax() && o.yMin() <= i.yMin() && o.y_max >= i.y_max;
+}
+
+Grid<double> patchGrid(const Grid<double>& base, const Grid<double>& patch, std::size_t* changed) {
+  Grid<double> out = base;
+  const RasterGeometry& b = base.geo;
+  const RasterGeometry& p = patch.geo;
+  std::size_t n = 0;
+  for (int r = 0; r < b.rows; ++r) {
+    const double y = b.cellCentreY(r);
+    if (!(y > p.yMin() && y < p.y_max)) continue;
+    // Fractional row in the patch, measured between cell centres, clamped at the edges.
+    const double fr = std::clamp((p.y_max - y) / p.dy - 0.5, 0.0, p.rows - 1.0);
+    const int r0 = std::min(static_cast<int>(std::floor(fr)), p.rows - 1), r1 = std::min(r0 + 1, p.rows - 1);
+    const double wy = fr - r0;
+    for (int c = 0; c < b.cols; ++c) {
+      const double x = b.cellCentreX(c);
+      if (!(x > p.x_min && x < p.xMax())) continue;
+      const double fc = std::clamp((x - p.x_min) / p.dx - 0.5, 0.0, p.cols - 1.0);
+      const int c0 = std::min(static_cast<int>(std::floor(fc)), p.cols - 1), c1 = std::min(c0 + 1, p.cols - 1);
+      const double wx = fc - c0;
+      const double v[4] = {patch.at(c0, r0), patch.at(c1, r0), patch.at(c0, r1), patch.at(c1, r1)};
+      const double w[4] = {(1 - wx) * (1 - wy), wx * (1 - wy), (1 - wx) * wy, wx * wy};
+      double sum = 0, wsum = 0;
+      for (int k = 0; k < 4; ++k) {
+        if (std::isnan(v[k]) || w[k] <= 0) continue;
+        sum += w[k] * v[k];
+        wsum += w[k];
+      }
+      if (wsum <= 0) continue;  // no finite patch value with weight here: the base value stays
+      out.at(c, r) = sum / wsum;
+      ++n;
+    }
+  }
+  if (changed) *changed = n;
+  return out;
+}
+
+TerrainUpdate terrainAfter(const Terrain& current, Grid<double> z) {
+  const RasterGeometry& cur = current.geometry();
+  TerrainUpdate u;
+  if (overlaps(cur, z.geo) && !covers(z.geo, cur)) {
+    std::size_t changed = 0;
+    u.terrain = std::make_shared<const Terrain>(patchGrid(current.elevation(), z, &changed));
+    u.what = "patch of " + std::to_string(z.geo.cols) + " x " + std::to_string(z.geo.rows) + " cells updated " +
+             std::to_string(changed) + " cells";
+  } else {
+    if (z.geo.crs.empty()) z.geo.crs = cur.crs;
+    u.terrain = std::make_shared<const Terrain>(std::move(z));
+    const RasterGeometry& g = u.terrain->geometry();
+    std::ostringstream dx;
+    dx << g.dx;
+    u.what = "replaced by a " + std::to_string(g.cols) + " x " + std::to_string(g.rows) + " grid of " + dx.str() + " m";
+  }
+  return u;
+}
+
+}  // namespace lava

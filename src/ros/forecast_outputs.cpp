@@ -1,0 +1,71 @@
+#include "forecast_outputs.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+#include <sensor_msgs/point_cloud2_iterator.h>
+
+#include "lava_forecast/core/summary_json.hpp"
+#include "lava_forecast/io/forecast_products.hpp"
+
+namespace lava::rosnode {
+
+sensor_msgs::PointCloud2 particleCloud(const ForecastDriver& d, const std::string& frame, const ros::Time& stamp) {
+  const ParticleSet p = d.particles();
+  sensor_msgs::PointCloud2 cloud;
+  cloud.header.frame_id = frame;
+  cloud.header.stamp = stamp;
+  sensor_msgs::PointCloud2Modifier mod(cloud);
+  // Thermal lava carries a sixth field, its core temperature [K]; isothermal lava has none to show.
+  const bool thermal = !p.T.empty();
+  using sensor_msgs::PointField;
+  if (thermal)
+    mod.setPointCloud2Fields(6, "x", 1, PointField::FLOAT32, "y", 1, PointField::FLOAT32, "z", 1, PointField::FLOAT32,
+                             "thickness", 1, PointField::FLOAT32, "speed", 1, PointField::FLOAT32,
+                             "temperature", 1, PointField::FLOAT32);
+  else
+    mod.setPointCloud2Fields(5, "x", 1, PointField::FLOAT32, "y", 1, PointField::FLOAT32, "z", 1, PointField::FLOAT32,
+                             "thickness", 1, PointField::FLOAT32, "speed", 1, PointField::FLOAT32);
+  mod.resize(p.size());
+  sensor_msgs::PointCloud2Iterator<float> x(cloud, "x"), y(cloud, "y"), z(cloud, "z"), h(cloud, "thickness"),
+      s(cloud, "speed");
+  if (thermal) {
+    sensor_msgs::PointCloud2Iterator<float> T(cloud, "temperature");
+    for (std::size_t i = 0; i < p.size(); ++i, ++T) *T = static_cast<float>(p.T[i]);
+  }
+  const Terrain& t = d.terrain();
+  for (std::size_t i = 0; i < p.size(); ++i, ++x, ++y, ++z, ++h, ++s) {
+    const double bed = t.valid(p.x[i], p.y[i]) ? t.height(p.x[i], p.y[i]) : 0.0;
+    *x = static_cast<float>(p.x[i]);
+    *y = static_cast<float>(p.y[i]);
+    *z = static_cast<float>(bed + p.h[i]);
+    *h = static_cast<float>(p.h[i]);
+    *s = static_cast<float>(std::hypot(p.ux[i], p.uy[i]));
+  }
+  return cloud;
+}
+
+void writeForecastFiles(const std::string& dir, const NowcastForecast& f, double threshold, double horizon) {
+  const EnsembleResult* ensemble = f.ensemble ? &*f.ensemble : nullptr;
+  ForecastProducts p;
+  p.terrain = f.terrain.get();
+  p.fields = &f.fields;
+  p.ensemble = ensemble;
+  p.vents = f.vents;  // the vents this forecast ran with, not the newest ones
+  p.map.threshold = threshold;
+  p.map.horizon = horizon;
+  const double stamp = ros::Time(f.start).toSec();  // as the message's header.stamp
+  char title[128];
+  std::snprintf(title, sizeof title, "lava forecast from t = %.0f s (ROS time), %g min ahead", stamp, horizon / 60);
+  p.map.title = title;
+  p.summary_json = summaryJson(f.summary, ensemble);
+  // The ROS side of the forecast: its start (ROS time) and horizon, ahead of the solver's summary.
+  std::ostringstream head;
+  head.precision(17);
+  head << "\n  \"stamp_s\": " << stamp << ",\n  \"horizon_s\": " << horizon << ",";
+  p.summary_json.insert(p.summary_json.find('{') + 1, head.str());
+  writeForecastProducts(dir, p);
+}
+
+}  // namespace lava::rosnode

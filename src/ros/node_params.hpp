@@ -1,0 +1,39 @@
+// The forecast node's private parameters: one list of the node's own (frames, horizon, inputs, outputs), and the
+// scene's option sections (lava, thermal, solver, output, ensemble) read by the scene YAML parser
+// (io/scene_yaml.hpp), so that keys, defaults, ranges and messages are the CLI's.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <xmlrpcpp/XmlRpcValue.h>
+
+#include "lava_forecast/core/scene.hpp"
+
+namespace lava::rosnode {
+
+struct NodeParams {
+  /// The options of every forecast; duration = horizon, no vents.
+  Scene scene;
+  std::string dem_file;        ///< empty: the bundled DEM
+  std::string map_frame = "map";
+  std::string output_dir;      ///< empty: no files
+  double horizon = 21600.0;          ///< [s]
+  double forecast_period = 600.0;    ///< [s]; 0 = only on changes
+  double max_future_stamp = 5.0;     ///< [s]
+  double max_vent_rate = 100.0;      ///< [1/s]; <= 0 = no limit
+  double max_terrain_rate = 10.0;    ///< [1/s]; <= 0 = no limit
+  /// Parameters that neither list knows, as the node names them ("~solver/cfll"): ignored, to be warned about.
+  std::vector<std::string> unknown;
+};
+
+/// The parameters from the node's private namespace as one XmlRpc struct (ros::param::get of the namespace; an
+/// invalid value reads as no parameters). Node-only parameters keep their defaults; ~backend, ~arrival_threshold
+/// and ~monitor_interval are the scene's solver.backend, output.arrival_threshold and output.monitor_interval;
+/// ~lava, ~thermal, ~solver and ~ensemble are the scene's sections, with the node's own defaults where they
+/// differ (thermal off unless ~thermal/enabled, thermal mu0 = ~lava/viscosity, reference temperature = eruption
+/// temperature, ~solver/wall_budget = ~forecast_period unless ~solver/particle_spacing is set). Throws
+/// InputError naming the parameter ('~solver/cfl') and `source`.
+NodeParams nodeParams(const XmlRpc::XmlRpcValue& tree, const std::string& source);
+
+}  // namespace lava::rosnode

@@ -1,0 +1,78 @@
+// core/terrain_update: patches resampled onto the current DEM, overlap and cover, patch or replacement.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "lava_forecast/core/terrain_update.hpp"
+
+namespace {
+
+using lava::Grid;
+using lava::RasterGeometry;
+
+RasterGeometry geo(int cols, int rows, double x0, double y_max, double d) {
+  RasterGeometry g;
+  g.cols = cols;
+  g.rows = rows;
+  g.x_min = x0;
+  g.y_max = y_max;
+  g.dx = g.dy = d;
+  return g;
+}
+
+TEST(TerrainUpdate, TerrainAfterPatchesOrReplaces) {
+  Grid<double> z(geo(3, 2, 100.0, 220.0, 10.0), 1.0);
+  z.geo.crs = "EPSG:26710";
+  const lava::Terrain base(z);
+  Grid<double> patch(geo(1, 1, 110.0, 210.0, 10.0), 50.0);  // over the middle southern cell
+  const lava::TerrainUpdate p = lava::terrainAfter(base, patch);
+  EXPECT_EQ(p.terrain->geometry().cols, 3);
+  EXPECT_DOUBLE_EQ(p.terrain->elevation().at(1, 1), 50.0);
+  EXPECT_DOUBLE_EQ(p.terrain->elevation().at(0, 1), 1.0);
+  EXPECT_NE(p.what.find("updated 1 cells"), std::string::npos) << p.what;
+
+  Grid<double> wide(geo(20, 2, 0.0, 220.0, 10.0), 7.0);  // covers the base: a replacement, which keeps its CRS
+  const lava::TerrainUpdate r = lava::terrainAfter(base, wide);
+  EXPECT_EQ(r.terrain->geometry().cols, 20);
+  EXPECT_EQ(r.terrain->geometry().crs, "EPSG:26710");
+  EXPECT_NE(r.what.find("replaced"), std::string::npos) << r.what;
+  Grid<double> away(geo(2, 2, 500.0, 220.0, 10.0), 3.0);  // no overlap: a replacement too
+  EXPECT_EQ(lava::terrainAfter(base, away).terrain->geometry().x_min, 500.0);
+}
+
+TEST(TerrainUpdate, PatchResamplesBilinearlyOntoTheBaseGrid) {
+  Grid<double> base(geo(10, 10, 0.0, 100.0, 10.0), 1.0);
+  // A 20 m patch over x 20..60, y 40..80, elevation = x (bilinear reproduces linear fields exactly).
+  Grid<double> patch(geo(2, 2, 20.0, 80.0, 20.0));
+  for (int r = 0; r < 2; ++r)
+    for (int c = 0; c < 2; ++c) patch.at(c, r) = patch.geo.cellCentreX(c);
+  std::size_t changed = 0;
+  const Grid<double> out = lava::patchGrid(base, patch, &changed);
+  EXPECT_EQ(changed, 16u);
+  for (int r = 0; r < 10; ++r) {
+    for (int c = 0; c < 10; ++c) {
+      const double x = base.geo.cellCentreX(c), y = base.geo.cellCentreY(r);
+      if (x > 20 && x < 60 && y > 40 && y < 80)
+        EXPECT_DOUBLE_EQ(out.at(c, r), std::clamp(x, 30.0, 50.0)) << c << " " << r;
+      else
+        EXPECT_DOUBLE_EQ(out.at(c, r), 1.0) << c << " " << r;
+    }
+  }
+  EXPECT_TRUE(lava::overlaps(base.geo, patch.geo));
+  EXPECT_FALSE(lava::covers(patch.geo, base.geo));
+  EXPECT_FALSE(lava::overlaps(base.geo, geo(2, 2, 200.0, 80.0, 20.0)));
+}
+
+TEST(TerrainUpdate, PatchSkipsNoData) {
+  Grid<double> base(geo(2, 1, 0.0, 10.0, 10.0), 7.0);
+  Grid<double> patch = Grid<double>::filledNaN(geo(2, 1, 0.0, 10.0, 10.0));
+  patch.at(1, 0) = 3.0;
+  std::size_t changed = 0;
+  const Grid<double> out = lava::patchGrid(base, patch, &changed);
+  EXPECT_EQ(changed, 1u);
+  EXPECT_DOUBLE_EQ(out.at(0, 0), 7.0);
+  EXPECT_DOUBLE_EQ(out.at(1, 0), 3.0);
+}
+
+}  // namespace
