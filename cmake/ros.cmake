@@ -28,7 +28,8 @@ function(_lava_ros_targets)
   target_compile_options(lava_ros PRIVATE -Wall -Wextra)
   add_dependencies(lava_ros ${PROJECT_NAME}_generate_messages_cpp)
 
-  add_executable(forecast_node src/ros/forecast_node.cpp src/ros/node_params.cpp src/ros/forecast_outputs.cpp)
+  add_executable(forecast_node src/ros/forecast_node.cpp src/ros/node_params.cpp src/ros/node_status.cpp
+                 src/ros/forecast_outputs.cpp)
   target_link_libraries(forecast_node PRIVATE lava_ros lava_io ${catkin_LIBRARIES})
   target_compile_options(forecast_node PRIVATE -Wall -Wextra)
   target_compile_definitions(forecast_node PRIVATE LAVA_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")

@@ -39,6 +39,7 @@
 #include "forecast_markers.hpp"
 #include "forecast_outputs.hpp"
 #include "node_params.hpp"
+#include "node_status.hpp"
 #include "ros_conversions.hpp"
 
 namespace {
@@ -78,9 +79,11 @@ class ForecastNode {
  public:
   ForecastNode()
       : pnh_("~"), tf_listener_(tf_buffer_), updater_(nh_, pnh_), p_(readParams(pnh_)),
-        vent_gate_(p_.max_vent_rate), terrain_gate_(p_.max_terrain_rate),
+        status_(p_.horizon, p_.scene.ensemble.members, p_.scene.ensemble.seed), vent_gate_(p_.max_vent_rate),
+        terrain_gate_(p_.max_terrain_rate),
         inputs_(std::make_shared<const lava::Terrain>(lava::loadTerrain(p_.dem_file)), p_.scene),
-        nowcaster_(inputs_.terrain(), p_.scene, [](const std::string& s) { ROS_INFO("forecast_node: %s", s.c_str()); }) {
+        nowcaster_(inputs_.terrain(), p_.scene,
+                   [](const std::string& line) { ROS_INFO("forecast_node: %s", line.c_str()); }) {
     const lava::RasterGeometry& g = inputs_.terrain()->geometry();
     ROS_INFO("forecast_node: terrain %s: %d x %d cells of %g m, x %.1f .. %.1f, y %.1f .. %.1f; frame '%s'",
              p_.dem_file.c_str(), g.cols, g.rows, g.dx, g.x_min, g.xMax(), g.yMin(), g.y_max, p_.map_frame.c_str());
@@ -105,8 +108,9 @@ class ForecastNode {
     terrain_pub_.publish(lava::rosconv::terrainToMsg(*inputs_.terrain(), p_.map_frame, ros::Time::now()));
 
     updater_.setHardwareID(std::string("lava_forecast/") + lava::toString(p_.scene.solver.backend));
-    updater_.add("forecast", this, &ForecastNode::diagnose);
-    diag_timer_ = nh_.createWallTimer(ros::WallDuration(1.0), [this](const ros::WallTimerEvent&) { updater_.force_update(); });
+    updater_.add("forecast", &status_, &lava::rosnode::NodeStatus::diagnose);
+    diag_timer_ =
+        nh_.createWallTimer(ros::WallDuration(1.0), [this](const ros::WallTimerEvent&) { updater_.force_update(); });
     if (p_.forecast_period > 0)
       period_timer_ = nh_.createTimer(ros::Duration(p_.forecast_period), [this](const ros::TimerEvent&) {
         request("period");
@@ -129,34 +133,8 @@ class ForecastNode {
   /// thread-safe, so the worker leaves the next diagnostics to the 1 Hz timer).
   void reject(const std::string& input, const std::string& why, bool spinner = true) {
     ROS_ERROR("forecast_node: %s rejected: %s", input.c_str(), why.c_str());
-    {
-      std::lock_guard<std::mutex> lk(stats_mutex_);
-      ++rejected_[input];
-      last_rejection_ = input + ": " + why;
-      last_rejection_wall_ = ros::WallTime::now();
-    }
+    status_.rejected(input, why);
     if (spinner) updater_.force_update();
-  }
-
-  /// Counts a message dropped by a flood gate. Logs one ROS_WARN a second at most (with the count since the last
-  /// one) and leaves diagnostics to the 1 Hz timer, so that a flood does not flood the log or /diagnostics.
-  void flooded(const std::string& input, const char* what, const FloodGate& gate, const char* param) {
-    const ros::WallTime now = ros::WallTime::now();
-    std::lock_guard<std::mutex> lk(stats_mutex_);
-    ++rejected_[input];
-    ++flood_dropped_[input];
-    const std::size_t n = ++flood_unlogged_[input];
-    last_rejection_ = input + ": message flood: more than ~" + param + " = " + num(gate.rate()) + " " + what +
-                      " a second";
-    last_rejection_wall_ = now;
-    ros::WallTime& last = flood_logged_[input];
-    if ((now - last).toSec() >= 1.0) {
-      ROS_WARN("forecast_node: %s rejected: message flood: %zu dropped since the last warning (%zu in all), more "
-               "than ~%s = %g a second",
-               what, n, flood_dropped_[input], param, gate.rate());
-      flood_unlogged_[input] = 0;
-      last = now;
-    }
   }
 
   /// The transform from `frame` into the map frame (identity for it or an empty frame); InputError otherwise.
@@ -178,14 +156,15 @@ class ForecastNode {
     const double now = ros::Time::now().toSec();
     const double t = stamp.isZero() ? now : stamp.toSec();
     if (t > now + p_.max_future_stamp)
-      throw lava::InputError("stamp " + num(t) + " is " + num(t - now) + " s in the future (limit ~max_future_stamp = " +
-                             num(p_.max_future_stamp) + " s)");
+      throw lava::InputError("stamp " + num(t) + " is " + num(t - now) +
+                             " s in the future (limit ~max_future_stamp = " + num(p_.max_future_stamp) + " s)");
     return t;
   }
 
   // ------------------------------------------------------------------------------------------- callbacks --
   void onTerrain(const lava_forecast::TerrainMap::ConstPtr& msg) {
-    if (!terrain_gate_.admit()) return flooded("terrain", "terrain maps", terrain_gate_, "max_terrain_rate");
+    if (!terrain_gate_.admit())
+      return status_.flooded("terrain", "terrain maps", terrain_gate_.rate(), "max_terrain_rate");
     try {
       const double t = stampTime(msg->header.stamp);
       const tf2::Transform tf = frameTransform(msg->header.frame_id);
@@ -203,7 +182,7 @@ class ForecastNode {
       ROS_INFO("forecast_node: terrain %s", u.what.c_str());
       terrain_pub_.publish(lava::rosconv::terrainToMsg(*inputs_.terrain(), p_.map_frame, ros::Time::now()));
       publishTerrainMarkers();
-      count(accepted_terrain_);
+      status_.accepted("terrain");
       push(std::move(e), "terrain");
     } catch (const lava::InputError& e) {
       reject("terrain", e.what());
@@ -211,7 +190,7 @@ class ForecastNode {
   }
 
   void onVent(const lava_forecast::VentObservation::ConstPtr& msg) {
-    if (!vent_gate_.admit()) return flooded("vent", "vent observations", vent_gate_, "max_vent_rate");
+    if (!vent_gate_.admit()) return status_.flooded("vent", "vent observations", vent_gate_.rate(), "max_vent_rate");
     const std::string who = "vent observation '" + msg->vent_id + "'";
     try {
       const double t = stampTime(msg->header.stamp);
@@ -232,7 +211,7 @@ class ForecastNode {
                    o.vent.position.x, o.vent.position.y, o.rate(), t);
           break;
       }
-      count(accepted_vents_);
+      status_.accepted("vent");
       setVizVents();
       push(std::move(e), "vent observation");
     } catch (const lava::InputError& e) {
@@ -253,11 +232,6 @@ class ForecastNode {
     res.success = true;
     res.message = "vents and lava dropped; the terrain is kept";
     return true;
-  }
-
-  void count(std::size_t& counter) {
-    std::lock_guard<std::mutex> lk(stats_mutex_);
-    ++counter;
   }
 
   /// Queues an event and asks for a forecast.
@@ -303,10 +277,7 @@ class ForecastNode {
         return;
       } catch (const std::exception& e) {
         ROS_ERROR("forecast_node: forecast failed: %s", e.what());
-        std::lock_guard<std::mutex> lk(stats_mutex_);
-        ++failed_;
-        last_failed_ = true;
-        last_failure_ = e.what();
+        status_.failed(e.what());
       }
       std::lock_guard<std::mutex> lk(mutex_);
       busy_ = false;
@@ -377,14 +348,7 @@ class ForecastNode {
     if (members)
       ROS_INFO("forecast_node: ensemble of %zu members (seed %llu, %d at a time): %.3g s wall", members->draws.size(),
                static_cast<unsigned long long>(members->seed), members->threads, members->wall_time);
-    std::lock_guard<std::mutex> lk(stats_mutex_);
-    last_ensemble_wall_ = members ? members->wall_time : 0.0;
-    ++forecasts_;
-    last_failed_ = false;
-    last_summary_ = summary;
-    last_latency_ = latency;
-    last_stamp_ = stamp.toSec();
-    nowcast_time_ = nowcaster_.time();
+    status_.forecast(summary, stamp.toSec(), nowcaster_.time(), latency, members ? members->wall_time : 0.0);
   }
 
   // ------------------------------------------------------------------------------------------ visualisation --
@@ -393,7 +357,7 @@ class ForecastNode {
     {
       std::lock_guard<std::mutex> lk(viz_mutex_);
       viz_vents_.clear();
-      for (const auto& kv : inputs_.vents()) viz_vents_.push_back({kv.first, kv.second.vent.position, kv.second.rate()});
+      for (const auto& [id, o] : inputs_.vents()) viz_vents_.push_back({id, o.vent.position, o.rate()});
     }
     // Vents may come at 10 Hz, and each rebuild copies the lava surface mesh: at most one rebuild a second from
     // here. Nothing is lost by skipping one: every accepted observation also asks for a forecast, whose markers
@@ -431,55 +395,12 @@ class ForecastNode {
     terrain_markers_pub_.publish(lava::rosviz::terrainMarkers(*inputs_.terrain(), p_.map_frame, ros::Time::now()));
   }
 
-  void diagnose(diagnostic_updater::DiagnosticStatusWrapper& st) {
-    std::lock_guard<std::mutex> lk(stats_mutex_);
-    std::size_t rejected = 0;
-    for (const auto& kv : rejected_) rejected += kv.second;
-    const bool recent_reject = rejected > 0 && (ros::WallTime::now() - last_rejection_wall_).toSec() < 10.0;
-    // How far the newest forecast still reaches beyond now [s]; negative once reality has overtaken it.
-    const double lead = last_stamp_ + p_.horizon - ros::Time::now().toSec();
-    if (last_failed_) st.summary(diagnostic_msgs::DiagnosticStatus::ERROR, "forecast failed: " + last_failure_);
-    else if (recent_reject) st.summary(diagnostic_msgs::DiagnosticStatus::ERROR, "input rejected: " + last_rejection_);
-    else if (forecasts_ == 0) st.summary(diagnostic_msgs::DiagnosticStatus::OK, "waiting for the first forecast");
-    else if (lead < 0)  // the newest forecast no longer looks ahead of the flow: the node cannot keep up
-      st.summary(diagnostic_msgs::DiagnosticStatus::WARN, "falling behind: the last forecast ended " + num(-lead) +
-                                                              " s ago (ROS time)");
-    else st.summary(diagnostic_msgs::DiagnosticStatus::OK, "forecasting");
-    const auto of = [](const std::map<std::string, std::size_t>& m, const char* k) { return m.count(k) ? m.at(k) : 0; };
-    st.add("forecasts", forecasts_);
-    st.add("failed forecasts", failed_);
-    st.add("accepted terrain maps", accepted_terrain_);
-    st.add("accepted vent observations", accepted_vents_);
-    st.add("rejected inputs", rejected);
-    st.add("rejected terrain maps", of(rejected_, "terrain"));
-    st.add("rejected vent observations", of(rejected_, "vent"));
-    st.add("vent observations dropped (flood)", of(flood_dropped_, "vent"));
-    st.add("terrain maps dropped (flood)", of(flood_dropped_, "terrain"));
-    st.add("last rejection", last_rejection_);
-    st.add("horizon [s]", p_.horizon);
-    if (forecasts_ == 0) return;
-    st.add("last forecast stamp [s]", last_stamp_);
-    st.add("nowcast time [s]", nowcast_time_);
-    st.add("backend", last_summary_.backend);
-    st.add("particles", last_summary_.particles);
-    st.add("forecast wall time [s]", last_summary_.wall_time);
-    if (p_.scene.ensemble.members > 0) {
-      st.add("ensemble members", p_.scene.ensemble.members);
-      st.add("ensemble seed", std::to_string(p_.scene.ensemble.seed));
-      st.add("ensemble wall time [s]", last_ensemble_wall_);
-    }
-    st.add("speedup [x real time]", last_summary_.wall_time > 0 ? last_summary_.sim_time / last_summary_.wall_time : 0.0);
-    st.add("latency [s]", last_latency_);
-    st.add("forecast lead [s]", lead);
-    st.add("erupted volume [m3]", last_summary_.budget.erupted);
-    st.add("volume budget relative error", last_summary_.budget.relativeError());
-  }
-
   ros::NodeHandle nh_, pnh_;
   tf2_ros::Buffer tf_buffer_;
   tf2_ros::TransformListener tf_listener_;
   diagnostic_updater::Updater updater_;
   const lava::rosnode::NodeParams p_;
+  lava::rosnode::NodeStatus status_;
   ros::Publisher forecast_pub_, inundation_pub_, terrain_pub_, markers_pub_, terrain_markers_pub_, particles_pub_;
   ros::Subscriber terrain_sub_, vents_sub_;
   ros::ServiceServer run_srv_, reset_srv_;
@@ -509,17 +430,6 @@ class ForecastNode {
   std::shared_ptr<const lava::Terrain> viz_terrain_;
   ros::Time viz_stamp_;
 
-  // Statistics (stats_mutex_).
-  std::mutex stats_mutex_;
-  std::map<std::string, std::size_t> rejected_, flood_dropped_, flood_unlogged_;
-  std::map<std::string, ros::WallTime> flood_logged_;
-  std::string last_rejection_, last_failure_;
-  ros::WallTime last_rejection_wall_;
-  bool last_failed_ = false;
-  std::size_t forecasts_ = 0, failed_ = 0, accepted_terrain_ = 0, accepted_vents_ = 0;
-  lava::ForecastSummary last_summary_;
-  double last_latency_ = 0.0, last_stamp_ = 0.0, nowcast_time_ = 0.0;
-  double last_ensemble_wall_ = 0.0;  ///< [s] of the last forecast's ensemble, 0 without one
 };
 
 }  // namespace

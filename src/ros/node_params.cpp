@@ -170,7 +170,8 @@ NodeParams nodeParams(const XmlRpcValue& tree_in, const std::string& source) {
   if (!has(tree, {"thermal", "viscosity", "reference_temperature"}))
     s.thermal.viscosity.t_ref = s.thermal.eruption_temperature;
   // The forecast period is the natural deadline: each forecast should be ready before the next is due.
-  if (!has(tree, {"solver", "wall_budget"})) s.solver.wall_budget = s.solver.particle_spacing > 0 ? 0.0 : p.forecast_period;
+  if (!has(tree, {"solver", "wall_budget"}))
+    s.solver.wall_budget = s.solver.particle_spacing > 0 ? 0.0 : p.forecast_period;
   if (!(std::isfinite(p.horizon) && p.horizon > 0)) throw InputError("~horizon must be positive [s]");
   if (!(std::isfinite(p.forecast_period) && p.forecast_period >= 0))
     throw InputError("~forecast_period must be >= 0 [s] (0 = off)");

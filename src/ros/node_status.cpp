@@ -7,14 +7,6 @@
 
 namespace lava::rosnode {
 
-namespace {
-std::string num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
-}  // namespace
-
 void NodeStatus::accepted(const std::string& input) {
   std::lock_guard<std::mutex> lk(mutex_);
   ++accepted_[input];
@@ -33,7 +25,9 @@ void NodeStatus::flooded(const std::string& input, const char* what, double rate
   ++rejected_[input];
   ++flood_dropped_[input];
   const std::size_t n = ++flood_unlogged_[input];
-  last_rejection_ = input + ": message flood: more than ~" + param + " = " + num(rate) + " " + what + " a second";
+  std::ostringstream why;
+  why << input << ": message flood: more than ~" << param << " = " << rate << " " << what << " a second";
+  last_rejection_ = why.str();
   last_rejection_wall_ = now;
   ros::WallTime& last = flood_logged_[input];
   if ((now - last).toSec() >= 1.0) {
@@ -80,9 +74,11 @@ void NodeStatus::diagnose(diagnostic_updater::DiagnosticStatusWrapper& st) {
   if (last_failed_) st.summary(DiagnosticStatus::ERROR, "forecast failed: " + last_failure_);
   else if (recent_reject) st.summary(DiagnosticStatus::ERROR, "input rejected: " + last_rejection_);
   else if (forecasts_ == 0) st.summary(DiagnosticStatus::OK, "waiting for the first forecast");
-  else if (lead < 0)  // the newest forecast no longer looks ahead of the flow: the node cannot keep up
-    st.summary(DiagnosticStatus::WARN, "falling behind: the last forecast ended " + num(-lead) + " s ago (ROS time)");
-  else st.summary(DiagnosticStatus::OK, "forecasting");
+  else if (lead < 0) {  // the newest forecast no longer looks ahead of the flow: the node cannot keep up
+    std::ostringstream m;
+    m << "falling behind: the last forecast ended " << -lead << " s ago (ROS time)";
+    st.summary(DiagnosticStatus::WARN, m.str());
+  } else st.summary(DiagnosticStatus::OK, "forecasting");
   st.add("forecasts", forecasts_);
   st.add("failed forecasts", failed_);
   st.add("accepted terrain maps", count(accepted_, "terrain"));

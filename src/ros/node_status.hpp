@@ -3,11 +3,12 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <map>
 #include <mutex>
 #include <string>
 
-#include <diagnostic_updater/diagnostic_status_wrapper.h>
+#include <diagnostic_updater/DiagnosticStatusWrapper.h>
 #include <ros/time.h>
 
 #include "lava_forecast/core/forecast_driver.hpp"

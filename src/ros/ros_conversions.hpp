@@ -46,8 +46,8 @@ Terrain terrainFromMsg(const lava_forecast::TerrainMap& m);
 lava_forecast::TerrainMap terrainToMsg(const Terrain& t, const std::string& frame, const ros::Time& stamp);
 
 /// One vent observation in the map frame, at `time` [s]: the message's temperature 0 (not observed) becomes NaN.
-/// Throws InputError only for an active vent's temperature of NaN, which the message cannot mean (0 is "not observed"); the
-/// values are checked by the nowcast's inputs (core/nowcaster.hpp, checkObservation), once.
+/// Throws InputError only for an active vent's temperature of NaN, which the message cannot mean (0 is "not
+/// observed"); the values are checked by the nowcast's inputs (core/nowcaster.hpp, checkObservation), once.
 VentObservation ventFromMsg(const lava_forecast::VentObservation& m, const tf2::Transform& to_map, double time);
 
 /// The forecast layers and budget as a message. inundation_probability is the ensemble's when one is given, else

@@ -5,21 +5,14 @@
 #include <cmath>
 
 #include "lava_forecast/core/terrain_update.hpp"
+#include "../common/raster_geometry.hpp"
 
 namespace {
 
 using lava::Grid;
 using lava::RasterGeometry;
 
-RasterGeometry geo(int cols, int rows, double x0, double y_max, double d) {
-  RasterGeometry g;
-  g.cols = cols;
-  g.rows = rows;
-  g.x_min = x0;
-  g.y_max = y_max;
-  g.dx = g.dy = d;
-  return g;
-}
+using lava_test::geo;
 
 TEST(TerrainUpdate, TerrainAfterPatchesOrReplaces) {
   Grid<double> z(geo(3, 2, 100.0, 220.0, 10.0), 1.0);

@@ -3,6 +3,9 @@
 
 #include <cmath>
 #include <string>
+#include <vector>
+
+#include <yaml-cpp/yaml.h>
 
 #include "lava_forecast/core/types.hpp"
 #include "lava_forecast/io/scene_yaml.hpp"
@@ -322,4 +325,25 @@ TEST(SceneFiles, TheBundledScenesLoad) {
   const Scene e = lava::loadScene(dir + "st_helens_ensemble.yaml");
   EXPECT_GT(e.ensemble.members, 1);
   EXPECT_GT(e.vents[0].rate_stddev, 0.0);
+}
+
+TEST(SceneOptions, TheOptionSectionsAloneWithUnknownKeysListedOrRefused) {
+  const YAML::Node sections = YAML::Load("{solver: {cfl: 0.3, cfll: 1}, thermal: {cooling: {ambiant: 290}}}");
+  Scene s;
+  std::vector<std::string> unknown;
+  lava::parseSceneOptions(sections, s, "params", &unknown);
+  EXPECT_DOUBLE_EQ(s.solver.cfl, 0.3);
+  EXPECT_TRUE(s.thermal.enabled);  // the block's presence, as in a scene file
+  ASSERT_EQ(unknown.size(), 2u);
+  EXPECT_EQ(unknown[0], "thermal.cooling.ambiant");
+  EXPECT_EQ(unknown[1], "solver.cfll");
+  Scene t;
+  try {
+    lava::parseSceneOptions(sections, t, "params");
+    ADD_FAILURE() << "an unknown key was taken";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("unknown key 'thermal.cooling.ambiant'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("in params"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(lava::parseSceneOptions(YAML::Load("{vents: []}"), t, "params"), InputError);  // options only
 }

@@ -7,6 +7,7 @@
 
 #include "lava_forecast/core/types.hpp"
 #include "ros_conversions.hpp"
+#include "../common/raster_geometry.hpp"
 
 namespace {
 
@@ -14,15 +15,7 @@ using lava::Grid;
 using lava::RasterGeometry;
 namespace rc = lava::rosconv;
 
-RasterGeometry geo(int cols, int rows, double x0, double y_max, double d) {
-  RasterGeometry g;
-  g.cols = cols;
-  g.rows = rows;
-  g.x_min = x0;
-  g.y_max = y_max;
-  g.dx = g.dy = d;
-  return g;
-}
+using lava_test::geo;
 
 lava_forecast::TerrainMap map3x2() {
   // ROS order, row 0 = south: south row 1 2 3, north row 4 5 6.
