@@ -2,8 +2,11 @@
 // in arrival order at their time or the nowcast's, epochs, catch-up, forecast forks and the volume budget.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <string>
+#include <vector>
 
 #include "lava_forecast/core/nowcaster.hpp"
 #include "test_worlds.hpp"
@@ -99,6 +102,30 @@ TEST(Nowcaster, PristineNowcastIsRebuiltAndAnEruptingOneChangesItsVents) {
   EXPECT_EQ(n.vents().size(), 3u);
   n.catchUp(110.0);
   EXPECT_NEAR(erupted(n), 2.0 * 20 + 1.0 * 10, 1e-9);
+}
+
+TEST(Nowcaster, WallBudgetChoosesTheSpacingWhenTheFirstLavaIsAboutToErupt) {
+  Scene s = settings();
+  s.solver.particle_spacing = 0.0;
+  s.solver.wall_budget = 1.0;
+  std::vector<std::string> log;
+  NowcastInputs in(incline(), s);
+  Nowcaster n(in.terrain(), s, [&](const std::string& line) { log.push_back(line); });
+  n.catchUp(5.0);
+  n.apply(observed(in, obs("idle", 5.0, 0.0)));  // nothing about to erupt: no probes
+  const auto resolutions = [&] {
+    return std::count_if(log.begin(), log.end(),
+                         [](const std::string& l) { return l.find("resolution for a") != std::string::npos; });
+  };
+  EXPECT_EQ(resolutions(), 0);
+  n.apply(observed(in, obs("a", 10.0, 2.0)));
+  EXPECT_EQ(resolutions(), 1) << (log.empty() ? "" : log.back());
+  const double spacing = n.driver().summary().numerics.spacing;
+  EXPECT_GT(spacing, 0.0);
+  n.catchUp(15.0);
+  n.apply(observed(in, obs("a", 15.0, 4.0)));  // later changes fork the same numerics
+  EXPECT_EQ(resolutions(), 1);
+  EXPECT_DOUBLE_EQ(n.driver().summary().numerics.spacing, spacing);
 }
 
 TEST(Nowcaster, ResetDropsVentsAndLavaAtTheNowcastsTime) {
