@@ -24,11 +24,15 @@ import matplotlib.pyplot as plt  # noqa: E402
 TITLES = {
     'flank': 'Channel flow down the north flank (50 m3/s, 2 h)',
     'crater': 'Crater pond of the default scene (50 m3/s, 2 h)',
-    'breach': 'Crater pond that fills and breaches (400 m3/s, 2 h)',
+    'pond400': 'Deep crater pond (400 m3/s, 2 h)',
+    'breach': 'Crater pond that fills and overflows (400 m3/s, 4 h)',
     'fissure': 'Fissure of five vents across the north flank (5 x 10 m3/s, 2 h)',
     'thermal': 'Cooling flow down the north flank (50 m3/s, VFT + Dragoni + solidus, 2 h)',
 }
 DEM_CELL = 30.0
+# The error model is fitted on the channel flows, the cases that converge slowest (ponds level to the same lake at
+# any spacing): the error it states is the one a flow towards a road or a village has.
+THIN = ('flank', 'fissure')
 
 
 def rows_of(paths):
@@ -61,6 +65,19 @@ def richardson(levels):
     return p, f3 + (f3 - f2) / (2 ** p - 1)
 
 
+def pair_table(rows, caption, runout_header):
+    """A table of one run against another at the same spacing, with the first one's wall time."""
+    if not rows:
+        return []
+    md = ['', caption, '', '| spacing [m] | Jaccard 0.1 m | Jaccard 1 m | L1 | %s | wall [s] |' % runout_header,
+          '|---:|---:|---:|---:|---:|---:|']
+    for r in rows:
+        md.append('| %g | %s | %s | %s | %s / %s | %s |' % (
+            r['spacing_m'], fmt(r['jaccard_01']), fmt(r['jaccard_1']), fmt(r['l1']), fmt(r['runout_m'], '.0f'),
+            fmt(r['runout_ref_m'], '.0f'), fmt(r['wall_s'], '.1f')))
+    return md
+
+
 def main():
     out, paths = sys.argv[1], sys.argv[2:]
     rows = rows_of(paths)
@@ -80,6 +97,10 @@ def main():
           'cells at 1/4, 1/2 and 3/4 of its run-out. The finest level of a ladder scores itself (Jaccard 1): it',
           'is the reference, not a measurement. Wall times name the machine or card.',
           '']
+    notes = os.path.join(out, 'terrain_accuracy', 'notes.md')
+    if os.path.exists(notes):  # what the run's machine was doing, written by whoever ran it
+        with open(notes) as f:
+            md += [f.read().strip(), '']
     fit = []
     for case in [c for c in TITLES if c in by_case] + [c for c in by_case if c not in TITLES]:
         pairs = sorted([r for r in by_case[case] if r['model'] == 'green_vs_local'], key=lambda r: -r['spacing_m'])
@@ -96,7 +117,8 @@ def main():
                 r['model'], r['backend'], r['spacing_m'], r['particles'], fmt(r['wall_s'], '.1f'), r['where'],
                 fmt(r['jaccard_01']), fmt(r['jaccard_1']), fmt(r['l1']), fmt(r['runout_m'], '.0f'),
                 fmt(r['runout_ref_m'], '.0f'), arr, r['volume_error']))
-            if r['model'] == 'green' and r['reference'].split('_')[-1] != ('%g' % r['spacing_m']) and r['l1'] > 0:
+            if (case in THIN and r['model'] == 'green' and r['l1'] > 0 and
+                    r['reference'].split('_')[-1] != ('%g' % r['spacing_m'])):
                 fit.append((r['spacing_m'] / DEM_CELL, r['l1']))
         md.append('')
         green = sorted([r for r in rs if r['model'] == 'green'], key=lambda r: -r['spacing_m'])
@@ -109,24 +131,12 @@ def main():
             if rich:
                 md.append('Richardson, Green %s from the three finest levels: order %.2f, converged %.0f m.' %
                           (what, rich[0], rich[1]))
-        if pairs:
-            md += ['', 'What the paper\'s horizontal viscosity changes: the Green model against the local model at '
-                   'the same spacing (the local model is the 0-th order equation the paper corrects):', '',
-                   '| spacing [m] | Jaccard 0.1 m | Jaccard 1 m | L1 | run-out Green / local [m] |',
-                   '|---:|---:|---:|---:|---:|']
-            for r in pairs:
-                md.append('| %g | %s | %s | %s | %s / %s |' % (r['spacing_m'], fmt(r['jaccard_01']), fmt(r['jaccard_1']),
-                                                         fmt(r['l1']), fmt(r['runout_m'], '.0f'),
-                                                         fmt(r['runout_ref_m'], '.0f')))
-        if floors:
-            md += ['', 'What the relaxation floor changes where it binds: the run without a floor against the run '
-                   'with the automatic one (docs/method.md, "Relaxation floor"):', '',
-                   '| spacing [m] | Jaccard 0.1 m | L1 | run-out no floor / auto [m] | wall no floor [s] |',
-                   '|---:|---:|---:|---:|---:|']
-            for r in floors:
-                md.append('| %g | %s | %s | %s / %s | %s |' % (r['spacing_m'], fmt(r['jaccard_01']), fmt(r['l1']),
-                                                            fmt(r['runout_m'], '.0f'), fmt(r['runout_ref_m'], '.0f'),
-                                                            fmt(r['wall_s'], '.1f')))
+        md += pair_table(pairs, 'What the paper\'s horizontal viscosity changes: the Green model against the local '
+                         'model at the same spacing (the local model is the 0-th order equation the paper corrects):',
+                         'run-out Green / local [m]')
+        md += pair_table(floors, 'What the relaxation floor changes where it binds: the run without a floor against '
+                         'the run with the automatic one (docs/method.md, "Relaxation floor"):',
+                         'run-out no floor / auto [m]')
         md.append('')
         fig, ax = plt.subplots(figsize=(6.4, 4.0))
         for (model, backend, where), group in sorted(defaultdict(list, {
@@ -152,7 +162,8 @@ def main():
         c = math.exp(my - q * mx)
         md += ['## Error model', '',
                'driver/resolution.cpp states the L1 error a spacing is expected to give against the converged answer',
-               'as C (spacing / DEM cell)^q, fitted here over every Green run that is not its ladder\'s reference:',
+               'as C (spacing / DEM cell)^q, fitted here over the Green runs of the channel flows (flank, fissure)',
+               'that are not their ladder\'s reference (ponds converge faster, so this is the conservative figure):',
                'C = %.3f, q = %.2f from %d runs. The finest level stands in for the converged answer, so the fit' %
                (c, q, len(fit)),
                'underestimates the error of the finest levels; the DEM\'s own 30 m resolution is a further error',

@@ -162,9 +162,14 @@ int run(const Args& a) {
     scene.solver.wall_budget = 0.0;
     if (!a.quiet) std::cout << "[lava_sim] " << resolution->describe() << "\n";
   }
+  // The finest probe's forecast, when the choice is its spacing and no ensemble needs the start, is the forecast.
+  const bool reuse = resolution && resolution->forecast && scene.ensemble.members == 0;
   std::string log;
-  lava::ForecastDriver driver(terrain, scene, &log);
+  const std::shared_ptr<lava::ForecastDriver> run_driver =
+      reuse ? resolution->forecast : std::make_shared<lava::ForecastDriver>(terrain, scene, &log);
+  lava::ForecastDriver& driver = *run_driver;
   if (!a.quiet) printLog(log);
+  if (reuse && !a.quiet) std::cout << "[lava_sim] the finest probe ran at the chosen spacing: it is the forecast\n";
 
   // Made before the run so that an unusable folder fails in seconds, not after the forecast.
   const fs::path out(a.out);
@@ -189,8 +194,8 @@ int run(const Args& a) {
   // An ensemble's members are forks of the driver before it runs: the deterministic run and the members share
   // the start.
   const std::unique_ptr<lava::ForecastDriver> start = scene.ensemble.members > 0 ? driver.fork() : nullptr;
-  const double t_end = driver.time() + scene.duration;
-  driver.run(t_end, progress, 1.0);
+  const double t_end = reuse ? driver.time() : driver.time() + scene.duration;
+  if (!reuse) driver.run(t_end, progress, 1.0);
   if (tty && progress_shown) std::fputc('\n', stderr);
   std::optional<lava::EnsembleResult> ensemble;
   if (start) {

@@ -14,30 +14,32 @@ namespace {
 
 /// Cost exponent p of wall ~ spacing^-p, bounds [-]: the particle count alone gives 2 (fixed costs make coarse
 /// probes read less, which would over-promise finer runs), the diffusive step 2 more, the Green support's
-/// neighbours up to 2 more. The first prediction assumes 4.
-constexpr double kMinExponent = 2.0, kMaxExponent = 6.0, kStartExponent = 4.0;
+/// neighbours up to 2 more. The first prediction assumes 3, particles and an advective step.
+constexpr double kMinExponent = 2.0, kMaxExponent = 6.0, kStartExponent = 3.0;
 /// Probes refine the spacing by this factor [-] and take at most this share of the budget [-].
-constexpr double kProbeStep = 1.4142135623730951, kProbeShare = 0.25;
+constexpr double kProbeStep = 1.4142135623730951, kProbeShare = 0.4;
 /// The chosen spacing is at most this factor finer than the finest probe [-].
 constexpr double kMaxExtrapolation = 2.0;
 
 /// expectedThicknessError's power law: the L1 error at one DEM cell and its order in the spacing
 /// (docs/benchmarks/terrain_accuracy.md, "Error model").
-constexpr double kErrorAtOneCell = 0.35, kErrorOrder = 1.0;
+constexpr double kErrorAtOneCell = 0.82, kErrorOrder = 1.0;
 
-ResolutionProbe probe(const Scene& scene, const std::shared_ptr<const Terrain>& terrain, double spacing) {
+/// Runs the whole forecast at `spacing` [m]; `finished` receives it.
+ResolutionProbe probe(const Scene& scene, const std::shared_ptr<const Terrain>& terrain, double spacing,
+                      std::shared_ptr<ForecastDriver>& finished) {
   Scene s = scene;
   s.solver.particle_spacing = spacing;
   s.solver.wall_budget = 0.0;
   s.ensemble.members = 0;
   const auto t0 = std::chrono::steady_clock::now();
-  ForecastDriver d(terrain, s);
-  d.run(d.time() + s.duration);
+  finished = std::make_shared<ForecastDriver>(terrain, s);
+  finished->run(finished->time() + s.duration);
   ResolutionProbe p;
   p.spacing = spacing;
   p.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  p.particles = d.summary().particles;
-  p.steps = d.summary().steps;
+  p.particles = finished->summary().particles;
+  p.steps = finished->summary().steps;
   return p;
 }
 
@@ -74,18 +76,19 @@ ResolutionChoice chooseResolution(const Scene& scene, std::shared_ptr<const Terr
   Scene base = scene;
   base.solver.wall_budget = 0.0;
   const double automatic = deriveNumerics(base, *terrain).spacing;
-  const double coarsest = 4.0 * automatic, finest = automatic / 32.0;
+  const double coarsest = 2.0 * automatic, finest = automatic / 32.0;
 
   // Probes refine by sqrt(2) from the coarsest spacing while the next one, predicted from the last two, keeps the
   // probes within kProbeShare of the budget: each prediction extrapolates one step only.
-  c.probes.push_back(probe(scene, terrain, coarsest));
+  std::shared_ptr<ForecastDriver> finest_run;
+  c.probes.push_back(probe(scene, terrain, coarsest, finest_run));
   c.probe_wall = c.probes.back().wall_time;
   double p = kStartExponent;
   while (c.probes.back().spacing > finest * kProbeStep) {
     const ResolutionProbe& last = c.probes.back();
     const double next_wall = last.wall_time * std::pow(kProbeStep, p);
     if (c.probe_wall + next_wall > kProbeShare * budget) break;
-    c.probes.push_back(probe(scene, terrain, last.spacing / kProbeStep));
+    c.probes.push_back(probe(scene, terrain, last.spacing / kProbeStep, finest_run));
     c.probe_wall += c.probes.back().wall_time;
     p = exponentBetween(c.probes[c.probes.size() - 2], c.probes.back());
   }
@@ -106,6 +109,10 @@ ResolutionChoice chooseResolution(const Scene& scene, std::shared_ptr<const Terr
   const double n0 = static_cast<double>(std::max<std::size_t>(c.probes.front().particles, 1));
   const double by_count = c.probes.front().spacing * std::sqrt(n0 / static_cast<double>(scene.solver.max_particles));
   c.spacing = std::clamp(c.spacing, std::max(finest, by_count), coarsest);
+  if (c.spacing * kReuseRatio >= fine.spacing && c.spacing <= fine.spacing) {
+    c.spacing = fine.spacing;
+    c.forecast = finest_run;
+  }
   c.predicted_wall = fine.wall_time * std::pow(fine.spacing / c.spacing, p);
   c.expected_error = expectedThicknessError(c.spacing, c.dem_cell);
   return c;

@@ -33,12 +33,13 @@ double nearestVent(double x, double y, const std::vector<Vent>& vents) {
 
 }  // namespace
 
-std::vector<std::string> terrainCaseIds() { return {"flank", "crater", "breach", "fissure", "thermal"}; }
+std::vector<std::string> terrainCaseIds() { return {"flank", "crater", "pond400", "breach", "fissure", "thermal"}; }
 
 TerrainCase terrainCase(const std::string& id, double duration) {
   TerrainCase c;
   c.id = id;
-  const double t = duration > 0 ? duration : 7200.0;
+  // 2 h, except the breach: the crater's closed depression holds 3.4e6 m3, which 400 m3/s fills in 2 h 22 min.
+  const double t = duration > 0 ? duration : id == "breach" ? 14400.0 : 7200.0;
   c.scene = baseScene(t);
   if (id == "flank") {
     c.title = "Channel flow down the north flank (50 m3/s)";
@@ -46,8 +47,11 @@ TerrainCase terrainCase(const std::string& id, double duration) {
   } else if (id == "crater") {
     c.title = "Crater pond of the default scene (50 m3/s)";
     c.scene.vents.push_back({"crater_floor", {562650.0, 5116370.0}, RateSchedule::constant(50.0)});
+  } else if (id == "pond400") {
+    c.title = "Deep crater pond (400 m3/s)";
+    c.scene.vents.push_back({"crater_floor", {562650.0, 5116370.0}, RateSchedule::constant(400.0)});
   } else if (id == "breach") {
-    c.title = "Crater pond that fills and breaches north (400 m3/s)";
+    c.title = "Crater pond that fills and overflows (400 m3/s for 4 h)";
     c.scene.vents.push_back({"crater_floor", {562650.0, 5116370.0}, RateSchedule::constant(400.0)});
   } else if (id == "fissure") {
     c.title = "Fissure of five vents across the north flank (5 x 10 m3/s)";

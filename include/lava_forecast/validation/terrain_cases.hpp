@@ -16,7 +16,7 @@ namespace validation {
 
 /// A scene on a real DEM and what it exercises.
 struct TerrainCase {
-  std::string id;     ///< flank, crater, breach, fissure, thermal
+  std::string id;     ///< flank, crater, pond400, breach, fissure, thermal
   std::string title;
   Scene scene;        ///< CPU backend, automatic numerics; the ladder sets the spacing and backend
 };
