@@ -55,11 +55,12 @@ def fmt(x, spec='.3f'):
 
 
 def richardson(levels):
-    """(order, extrapolated) from three (spacing, value) pairs with spacing halving, or None."""
+    """(order, extrapolated) from three (spacing, value) pairs with spacing halving, or None where the three do
+    not converge (differences that do not shrink)."""
     if len(levels) < 3:
         return None
     (h1, f1), (h2, f2), (h3, f3) = levels[-3:]
-    if not (abs(h1 / h2 - 2) < 1e-6 and abs(h2 / h3 - 2) < 1e-6) or (f2 - f3) == 0 or (f1 - f2) / (f2 - f3) <= 0:
+    if not (abs(h1 / h2 - 2) < 1e-6 and abs(h2 / h3 - 2) < 1e-6) or (f2 - f3) == 0 or (f1 - f2) / (f2 - f3) <= 1:
         return None
     p = math.log((f1 - f2) / (f2 - f3)) / math.log(2)
     return p, f3 + (f3 - f2) / (2 ** p - 1)
@@ -131,6 +132,8 @@ def main():
             if rich:
                 md.append('Richardson, Green %s from the three finest levels: order %.2f, converged %.0f m.' %
                           (what, rich[0], rich[1]))
+            elif len(levels) >= 3:
+                md.append('The three finest Green levels do not converge in %s yet: no Richardson estimate.' % what)
         md += pair_table(pairs, 'What the paper\'s horizontal viscosity changes: the Green model against the local '
                          'model at the same spacing (the local model is the 0-th order equation the paper corrects):',
                          'run-out Green / local [m]')
