@@ -132,6 +132,8 @@ def main():
             if rich:
                 md.append('Richardson, Green %s from the three finest levels: order %.2f, converged %.0f m.' %
                           (what, rich[0], rich[1]))
+            elif len(levels) >= 3 and levels[-1][key] == levels[-2][key]:
+                md.append('The two finest Green levels agree in %s: %.0f m.' % (what, levels[-1][key]))
             elif len(levels) >= 3:
                 md.append('The three finest Green levels do not converge in %s yet: no Richardson estimate.' % what)
         md += pair_table(pairs, 'What the paper\'s horizontal viscosity changes: the Green model against the local '
