@@ -57,6 +57,10 @@ function(_lava_ros_targets)
       # scripts/test can run them after the gtest suites, one at a time.
       set_tests_properties(_ctest_${PROJECT_NAME}_rostest_${_name} PROPERTIES LABELS ros TIMEOUT 300 RUN_SERIAL ON)
     endforeach()
+    # The README's rosrun and roslaunch lines, as a user types them after the README's build.
+    add_test(NAME readme_commands COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/ros/test_readme_commands.sh
+             ${CATKIN_DEVEL_PREFIX})
+    set_tests_properties(readme_commands PROPERTIES LABELS ros TIMEOUT 300 RUN_SERIAL ON)
   endif()
 endfunction()
 

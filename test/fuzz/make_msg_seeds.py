@@ -2,7 +2,7 @@
 # Writes the seed corpus of the ROS message fuzz targets (test/fuzz/corpus/{terrain_msg,vent_msg}) from a built
 # devel space: run from the repository root after ./scripts/test has built it.
 import io, math, sys
-sys.path.insert(0, 'build/release/devel/lib/python3/dist-packages')
+sys.path.insert(0, 'devel/lib/python3/dist-packages')
 from lava_forecast.msg import TerrainMap, VentObservation
 def save(path, m):
     b = io.BytesIO(); m.serialize(b); open(path, 'wb').write(b.getvalue())
