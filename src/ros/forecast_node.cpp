@@ -31,7 +31,6 @@
 #include <tf2_ros/transform_listener.h>
 #include <visualization_msgs/MarkerArray.h>
 
-#include "lava_forecast/core/log.hpp"
 #include "lava_forecast/driver/nowcaster.hpp"
 #include "lava_forecast/io/gdal_raster.hpp"
 #include "lava_forecast/ros/topics.hpp"
@@ -84,12 +83,7 @@ class ForecastNode {
         inputs_(std::make_shared<const lava::Terrain>(lava::loadTerrain(p_.dem_file)), p_.scene),
         nowcaster_(inputs_.terrain(), p_.scene,
                    [](const std::string& line) { ROS_INFO("forecast_node: %s", line.c_str()); }) {
-    // The core's messages (e.g. a full particle budget) go to rosconsole, like the node's own.
-    lava::setLogSink([](lava::LogLevel level, const std::string& m) {
-      if (level == lava::LogLevel::Info) ROS_INFO("forecast_node: %s", m.c_str());
-      else if (level == lava::LogLevel::Warn) ROS_WARN("forecast_node: %s", m.c_str());
-      else ROS_ERROR("forecast_node: %s", m.c_str());
-    });
+    lava::rosnode::logCoreToRosconsole();
     const lava::RasterGeometry& g = inputs_.terrain()->geometry();
     ROS_INFO("forecast_node: terrain %s: %d x %d cells of %g m, x %.1f .. %.1f, y %.1f .. %.1f; frame '%s'",
              p_.dem_file.c_str(), g.cols, g.rows, g.dx, g.x_min, g.xMax(), g.yMin(), g.y_max, p_.map_frame.c_str());

@@ -1,11 +1,21 @@
 #include "node_status.hpp"
 
+#include "lava_forecast/core/log.hpp"
+
 #include <sstream>
 
 #include <diagnostic_msgs/DiagnosticStatus.h>
 #include <ros/console.h>
 
 namespace lava::rosnode {
+
+void logCoreToRosconsole() {
+  setLogSink([](LogLevel level, const std::string& m) {
+    if (level == LogLevel::Info) ROS_INFO("forecast_node: %s", m.c_str());
+    else if (level == LogLevel::Warn) ROS_WARN("forecast_node: %s", m.c_str());
+    else ROS_ERROR("forecast_node: %s", m.c_str());
+  });
+}
 
 void NodeStatus::accepted(const std::string& input) {
   std::lock_guard<std::mutex> lk(mutex_);

@@ -15,6 +15,9 @@
 
 namespace lava::rosnode {
 
+/// Sends the core's log messages (e.g. a full particle budget) to rosconsole, like the node's own.
+void logCoreToRosconsole();
+
 class NodeStatus {
  public:
   /// `horizon` [s]; `members` and `seed`: the ensemble's, members 0 without one.
