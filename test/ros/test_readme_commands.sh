@@ -15,7 +15,10 @@ run_line() {  # the README's command line, without its trailing comment
   export ROS_MASTER_URI="http://localhost:$port"
   roscore -p "$port" >/dev/null 2>&1 &
   local core=$!
-  for _ in $(seq 50); do rostopic list >/dev/null 2>&1 && break; sleep 0.2; done
+  for _ in $(seq 100); do
+    /usr/bin/python3 -c "import rosgraph, sys; sys.exit(0 if rosgraph.is_master_online() else 1)" 2>/dev/null && break
+    sleep 0.2
+  done
   setsid bash -c "$line" >"$log" 2>&1 &
   local node=$!
   local ok=0
