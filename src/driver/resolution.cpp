@@ -18,8 +18,9 @@ namespace {
 constexpr double kMinExponent = 2.0, kMaxExponent = 6.0, kStartExponent = 3.0;
 /// Probes refine the spacing by this factor [-] and take at most this share of the budget [-].
 constexpr double kProbeStep = 1.4142135623730951, kProbeShare = 0.4;
-/// The chosen spacing is at most this factor finer than the finest probe [-].
-constexpr double kMaxExtrapolation = 2.0;
+/// The chosen spacing is at most this factor finer than the finest probe [-]: one probe step, so that an
+/// exponent off by 1 misses the time by 41% at most.
+constexpr double kMaxExtrapolation = kProbeStep;
 
 /// expectedThicknessError's power law: the L1 error at one DEM cell and its order in the spacing
 /// (docs/benchmarks/terrain_accuracy.md, "Error model").

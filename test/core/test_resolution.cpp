@@ -37,8 +37,9 @@ struct Slope {
 }  // namespace
 
 TEST(Resolution, LargerBudgetBuysAFinerSpacingWithinTheBudget) {
-  // Margin: the cost model extrapolates a power law from probes, and the tests share the cores, so the whole
-  // (probes and forecast) may run to 1.6 times the budget; it aims at kBudgetMargin (0.8) of it.
+  // Margin: the cost model extrapolates a power law one probe step, and ctest runs another test beside this one on
+  // the two cores, so the whole (probes and forecast) may run to 1.6 times the budget; it aims at kBudgetMargin
+  // (0.8) of it.
   const Slope w;
   const auto t0 = std::chrono::steady_clock::now();
   const ResolutionChoice small = chooseResolution(w.scene, w.terrain, 1.0);

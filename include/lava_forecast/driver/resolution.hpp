@@ -47,12 +47,12 @@ constexpr double kBudgetMargin = 0.8;
 /// A choice at most this factor finer than the finest probe takes the probe's spacing and its forecast [-].
 constexpr double kReuseRatio = 1.2;
 
-/// The finest spacing whose forecast of `scene` (its duration, vents and backend; no ensemble) is predicted to take
-/// at most kBudgetMargin times what the probes leave of `budget` [s]. Probes run the whole forecast from twice the
-/// automatic spacing down in steps of sqrt(2) while they stay within 40% of the budget; the cost exponent comes
-/// from the two finest, and the choice lies at most a factor 2 beyond the finest probe. The spacing stays within
-/// [1/32, 2] automatic spacings and within max_particles. Throws InputError for a non-positive budget or a scene
-/// that sets its spacing.
+/// The finest spacing whose forecast of `scene` (its duration, vents and backend; no ensemble) is predicted to
+/// take at most kBudgetMargin times what the probes leave of `budget` [s]. Probes run the whole forecast from
+/// twice the automatic spacing down in steps of sqrt(2) while they stay within 40% of the budget; the cost
+/// exponent comes from the two finest, and the choice lies at most one probe step (sqrt 2) beyond the finest
+/// probe. The spacing stays within [1/32, 2] automatic spacings and within max_particles. Throws InputError for a
+/// non-positive budget or a scene that sets its spacing.
 ResolutionChoice chooseResolution(const Scene& scene, std::shared_ptr<const Terrain> terrain, double budget);
 
 /// L1 thickness error [-] of a forecast at `spacing` [m] on a DEM of `dem_cell` [m] against its converged answer,
