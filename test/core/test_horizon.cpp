@@ -7,7 +7,6 @@
 #include <cstdio>
 #include <memory>
 
-#include "lava_forecast/formats/ascii_grid.hpp"
 #include "lava_forecast/validation/reference_solutions.hpp"
 #include "test_worlds.hpp"
 
@@ -25,11 +24,6 @@ Scene flankScene(double duration) {
   return s;
 }
 
-std::shared_ptr<const Terrain> stHelens() {
-  return std::make_shared<Terrain>(readAsciiGrid(std::string(LAVA_SOURCE_DIR) +
-                                   "/data/mount_st_helens_1980_30m/mount_st_helens_30m_crop_nodata_free.asc"));
-}
-
 void expectSameRaster(const Grid<float>& a, const Grid<float>& b, const char* what) {
   ASSERT_EQ(a.data.size(), b.data.size());
   std::size_t differ = 0;
@@ -43,7 +37,7 @@ void expectSameRaster(const Grid<float>& a, const Grid<float>& b, const char* wh
 TEST(Horizon, StateAtHalfAnHourIsTheSameWhateverTheHorizon) {
   // No setting is sized on the duration (spacing, relaxation floor, output sampling), so a 30 min and a 2 h
   // forecast of the same eruption agree at 30 min to the bit.
-  const auto dem = stHelens();
+  const auto dem = testing_worlds::bundledDem();
   ForecastDriver short_run(dem, flankScene(1800.0)), long_run(dem, flankScene(7200.0));
   EXPECT_EQ(short_run.summary().numerics.spacing, long_run.summary().numerics.spacing);
   EXPECT_EQ(short_run.summary().numerics.relaxation_floor, long_run.summary().numerics.relaxation_floor);

@@ -7,7 +7,6 @@
 #include <cstdio>
 #include <memory>
 
-#include "lava_forecast/formats/ascii_grid.hpp"
 #include "lava_forecast/validation/grid_lubrication.hpp"
 #include "lava_forecast/validation/terrain_cases.hpp"
 #include "test_worlds.hpp"
@@ -16,11 +15,6 @@ using namespace lava;
 using namespace lava::validation;
 
 namespace {
-
-std::shared_ptr<const Terrain> stHelens() {
-  return std::make_shared<Terrain>(readAsciiGrid(std::string(LAVA_SOURCE_DIR) +
-                                   "/data/mount_st_helens_1980_30m/mount_st_helens_30m_crop_nodata_free.asc"));
-}
 
 FlowMaps particleMaps(const std::shared_ptr<const Terrain>& dem, TerrainCase c, double spacing) {
   c.scene.solver.velocity = VelocityModel::Local;
@@ -61,7 +55,7 @@ TEST(TerrainCases, LocalModelConvergesToTheGridReferenceOnStHelens) {
   // what remains is numerical error, and halving the spacing must cut it. Measured: L1 1.74 -> 1.10 (the
   // vent's coarse particles, 90 s of lava each at 60 m, pile up its max thickness), Jaccard 0.17 -> 0.54, run-out
   // 365 -> 636 m against 824 m; the bounds leave most of that margin.
-  const auto dem = stHelens();
+  const auto dem = testing_worlds::bundledDem();
   TerrainCase c = terrainCase("flank", 1200.0);
   GridLubrication ref(dem, 2, c.scene.lava, gridVents(c), c.scene.output.arrival_threshold);
   ref.advance(c.scene.duration);

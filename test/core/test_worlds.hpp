@@ -14,11 +14,18 @@
 #include "lava_forecast/core/numerics.hpp"
 #include "lava_forecast/core/scene.hpp"
 #include "lava_forecast/core/terrain.hpp"
+#include "lava_forecast/formats/ascii_grid.hpp"
 #include "lava_forecast/driver/forecast_driver.hpp"
 #include "lava_forecast/validation/cases.hpp"
 
 namespace lava {
 namespace testing_worlds {
+
+/// The bundled Mount St Helens DEM (USGS, 30 m cells; data/README.md), from its ESRI ASCII copy.
+inline std::shared_ptr<const Terrain> bundledDem() {
+  return std::make_shared<Terrain>(readAsciiGrid(std::string(LAVA_SOURCE_DIR) +
+                                   "/data/mount_st_helens_1980_30m/mount_st_helens_30m_crop_nodata_free.asc"));
+}
 
 /// A terrain z = f(x, y) [m] on cols x rows cells of size dx [m], lower-left corner at (x0, y0).
 inline std::shared_ptr<Terrain> makeTerrain(int cols, int rows, double dx, double x0, double y0,
