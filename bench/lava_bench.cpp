@@ -98,6 +98,8 @@ struct Row {
   std::string scene, backend;
   std::size_t n = 0, steps = 0;
   double ms_per_step = 0, ms_per_step_launched = 0, psps = 0, pairs_per_step = 0;
+  double ms_per_step_graph = 0, ms_per_step_persistent = 0;  // GPU: each step loop forced
+  bool persistent = false;                                    // GPU: the loop the solver chose
   std::vector<double> phase_ms;  // per step
   std::string note;
 };
@@ -172,6 +174,15 @@ int main(int argc, char** argv) {
           g.steps = steps;
           g.ms_per_step = 1e3 * secs / std::max<std::size_t>(steps, 1);
           g.psps = static_cast<double>(g.n) * steps / secs;
+          g.persistent = s.lastAdvancePersistent();
+          auto forced = [&](std::size_t persistent_max) {  // the same steps on one loop
+            s.setPersistentMaxParticles(persistent_max);
+            const auto [fsteps, fsecs] = timeSteps(s, gpu_steps, dt_gpu, noSync);
+            return 1e3 * fsecs / std::max<std::size_t>(fsteps, 1);
+          };
+          g.ms_per_step_graph = forced(0);
+          g.ms_per_step_persistent = forced(~std::size_t(0));
+          s.setPersistentMaxParticles(0);
           s.setGraphs(false);  // the same steps launched one by one: what the CUDA graph saves
           const auto [lsteps, lsecs] = timeSteps(s, gpu_steps, dt_gpu, noSync);
           g.ms_per_step_launched = 1e3 * lsecs / std::max<std::size_t>(lsteps, 1);
@@ -225,18 +236,21 @@ int main(int argc, char** argv) {
     }
   }
 
-  std::printf("\n| scene | N | backend | steps | ms/step | ms/step no graph | particle-steps/s | interactions/step | interactions/s |"
+  std::printf("\n| scene | N | backend | steps | ms/step | ms/step graph | ms/step persistent | ms/step no graph | "
+              "particle-steps/s | interactions/step | interactions/s |"
               " sort | thickness | gradient | surface | convolution | advection | compaction | note |\n");
-  std::printf("|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n");
+  std::printf("|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n");
+  auto cell = [](double ms) { return ms > 0 ? std::to_string(ms).substr(0, 6) : std::string(); };
   for (const Row& r : rows) {
     if (r.steps == 0) {
-      std::printf("| %s | %zu | %s | skipped | | | | | | | | | | | | | %s |\n", r.scene.c_str(), r.n, r.backend.c_str(),
-                  r.note.c_str());
+      std::printf("| %s | %zu | %s | skipped | | | | | | | | | | | | | | | %s |\n", r.scene.c_str(), r.n,
+                  r.backend.c_str(), r.note.c_str());
       continue;
     }
-    std::printf("| %s | %zu | %s | %zu | %.3f | %s | %.3g | %.3g | %.3g |", r.scene.c_str(), r.n, r.backend.c_str(),
-                r.steps, r.ms_per_step,
-                r.ms_per_step_launched > 0 ? std::to_string(r.ms_per_step_launched).substr(0, 6).c_str() : "",
+    std::printf("| %s | %zu | %s | %zu | %.3f%s | %s | %s | %s | %.3g | %.3g | %.3g |", r.scene.c_str(), r.n,
+                r.backend.c_str(), r.steps, r.ms_per_step, r.backend == "cuda" ? (r.persistent ? " (p)" : " (g)") : "",
+                cell(r.ms_per_step_graph).c_str(), cell(r.ms_per_step_persistent).c_str(),
+                cell(r.ms_per_step_launched).c_str(),
                 r.psps, r.pairs_per_step,
                 r.pairs_per_step > 0 ? r.pairs_per_step / (r.ms_per_step * 1e-3) : 0.0);
     for (int k = 0; k < 7; ++k) {
@@ -245,7 +259,9 @@ int main(int argc, char** argv) {
     }
     std::printf(" %s |\n", r.note.c_str());
   }
-  std::printf("\nphase columns: GPU ms per step from cudaEvents in a separate profiled pass (sort = bbox + keys + "
+  std::printf("\nms/step: with the step loop the solver chose, (p) persistent or (g) graph replay; the graph and "
+              "persistent columns force one loop, no graph launches each pass (src/cuda/persistent_step.cuh).\n");
+  std::printf("phase columns: GPU ms per step from cudaEvents in a separate profiled pass (sort = bbox + keys + "
               "radix sort + gather + cell ranges; surface = the semi-implicit step's Jacobi sweeps and second gradient, "
               "empty launches on explicit steps; convolution includes the dt reduction and step control); "
               "interactions = neighbour pairs within the kernel radius visited by the thickness, gradient and "

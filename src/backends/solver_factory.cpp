@@ -2,7 +2,12 @@
 #include "lava_forecast/backends/solver_factory.hpp"
 
 #include <algorithm>
+#include <cstdio>
 #include <memory>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 #include "lava_forecast/core/kedadry_cordonnier_cpu.hpp"
 
@@ -11,6 +16,16 @@
 #endif
 
 namespace lava {
+
+namespace {
+int cpuThreads() {
+#ifdef _OPENMP
+  return omp_get_max_threads();
+#else
+  return 1;
+#endif
+}
+}  // namespace
 
 bool cudaAvailable(std::string* why) {
 #ifdef LAVA_HAVE_CUDA
@@ -21,20 +36,45 @@ bool cudaAvailable(std::string* why) {
 #endif
 }
 
+double BackendCosts::cpuStep(double particles, int threads) const {
+  return particles * cpu_particle_step / std::max(1, threads);
+}
+double BackendCosts::gpuStep(double particles) const { return gpu_step_floor + particles * gpu_particle_step; }
+
+Backend chooseBackend(const Workload& work, int cpu_threads, bool gpu_usable, std::string* why,
+                      const BackendCosts& costs) {
+  const double cpu = costs.cpuStep(work.particles, cpu_threads), gpu = costs.gpuStep(work.particles);
+  const Backend b = gpu_usable && gpu < cpu ? Backend::Cuda : Backend::Cpu;
+  if (why) {
+    char buf[200];
+    std::snprintf(buf, sizeof buf, "about %.0f particles: %.3g ms a step on %d CPU cores, %.3g ms on the GPU",
+                  work.particles, 1e3 * cpu, cpu_threads, 1e3 * gpu);
+    *why = gpu_usable ? buf : std::string(buf) + " (no usable GPU)";
+  }
+  return b;
+}
+
 std::unique_ptr<Solver> makeSolver(Backend backend, const Numerics& num, std::shared_ptr<const Terrain> terrain,
-                                   std::string* log) {
+                                   std::string* log, const Workload* work) {
   std::string why;
-  if (backend == Backend::Cuda || backend == Backend::Auto) {
-    if (cudaAvailable(&why)) {
-#ifdef LAVA_HAVE_CUDA
-      if (log) *log = "backend: cuda";
-      return makeCudaSolver(num, std::move(terrain));
-#endif
+  if (backend == Backend::Auto) {
+    const bool gpu = cudaAvailable(&why);
+    if (work) {
+      std::string cost;
+      backend = chooseBackend(*work, cpuThreads(), gpu, &cost);
+      if (log) *log = std::string("backend: ") + (backend == Backend::Cuda ? "cuda" : "cpu") + " (auto: " + cost + ")";
+    } else {
+      backend = gpu ? Backend::Cuda : Backend::Cpu;
+      if (log) *log = gpu ? "backend: cuda" : "backend: cpu (auto: no usable GPU, " + why + ")";
     }
-    if (backend == Backend::Cuda) throw InputError("backend 'cuda' asked for, but no GPU is usable: " + why);
-    if (log) *log = "backend: cpu (auto: no usable GPU, " + why + ")";
   } else if (log) {
-    *log = "backend: cpu";
+    *log = backend == Backend::Cuda ? "backend: cuda" : "backend: cpu";
+  }
+  if (backend == Backend::Cuda) {
+    if (!cudaAvailable(&why)) throw InputError("backend 'cuda' asked for, but no GPU is usable: " + why);
+#ifdef LAVA_HAVE_CUDA
+    return makeCudaSolver(num, std::move(terrain));
+#endif
   }
   return std::make_unique<KedadryCordonnier2024Cpu>(num, std::move(terrain));
 }

@@ -42,57 +42,21 @@
 #include <cub/device/device_select.cuh>
 
 #include "lava_forecast/core/deposit.hpp"
-#include "lava_forecast/core/fixed_point.hpp"
-#include "lava_forecast/core/green_kernel.hpp"
 #include "lava_forecast/core/neighbor_grid.hpp"
-#include "lava_forecast/core/sph_kernel.hpp"
 
-#define LAVA_CUDA_CHECK(expr)                                                                                    \
-  do {                                                                                                           \
-    const cudaError_t lava_err_ = (expr);                                                                        \
-    if (lava_err_ != cudaSuccess)                                                                                \
-      throw std::runtime_error(std::string(__FILE__) + ":" + std::to_string(__LINE__) + ": " #expr ": " +        \
-                               cudaGetErrorName(lava_err_) + " (" + cudaGetErrorString(lava_err_) + ")");        \
-  } while (0)
-/// After every kernel launch: configuration errors at once; LAVA_CUDA_SYNC_CHECK=1 builds also synchronise.
-#ifdef LAVA_CUDA_SYNC_CHECK
-#define LAVA_CUDA_LAUNCH_CHECK()                 \
-  do {                                           \
-    LAVA_CUDA_CHECK(cudaGetLastError());         \
-    LAVA_CUDA_CHECK(cudaDeviceSynchronize());    \
-  } while (0)
-#else
-#define LAVA_CUDA_LAUNCH_CHECK() LAVA_CUDA_CHECK(cudaGetLastError())
-#endif
+#include "cuda_check.cuh"
+#include "device_terrain.cuh"
+#include "integration_kernels.cuh"
+#include "interaction_kernels.cuh"
+#include "neighbour_search.cuh"
+#include "particle_buffers.cuh"
+#include "persistent_step.cuh"
+#include "sort_kernels.cuh"
+#include "step_state.cuh"
 
 namespace lava {
 
 namespace {
-
-/// Makes `device` current for a scope and restores the caller's: every public call of a solver runs on the
-/// solver's own GPU, whichever thread makes it (ensemble members spread over GPUs, core/solver_batch.hpp).
-class DeviceScope {
- public:
-  explicit DeviceScope(int device) {
-    LAVA_CUDA_CHECK(cudaGetDevice(&caller_));
-    if (caller_ == device) caller_ = -1;
-    else LAVA_CUDA_CHECK(cudaSetDevice(device));
-  }
-  ~DeviceScope() {
-    if (caller_ >= 0) cudaSetDevice(caller_);
-  }
-  DeviceScope(const DeviceScope&) = delete;
-  DeviceScope& operator=(const DeviceScope&) = delete;
-
- private:
-  int caller_ = -1;
-};
-
-constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr int kMinNeighbours = 7;  // as the CPU
-constexpr int kBlock = 128;
-
-inline unsigned blocksFor(std::size_t n) { return static_cast<unsigned>((n + kBlock - 1) / kBlock); }
 
 /// LAVA_CUDA_LANES fixes the threads per particle of the neighbour loops (for benchmarks and tests: the results
 /// agree to rounding whatever the count); unset or empty, the solver chooses.
@@ -105,818 +69,18 @@ inline unsigned lanesFromEnvironment() {
   throw std::invalid_argument("LAVA_CUDA_LANES must be 1, 2, 4, 8, 16 or 32, not '" + s + "'");
 }
 
-// ------------------------------------------------------------------ small device helpers (std:: semantics) --
-__device__ __forceinline__ double dmin(double a, double b) { return b < a ? b : a; }  // std::min
-__device__ __forceinline__ double dmax(double a, double b) { return a < b ? b : a; }  // std::max
-__device__ __forceinline__ double dclamp(double v, double lo, double hi) { return v < lo ? lo : (hi < v ? hi : v); }
-__device__ __forceinline__ int iclamp(int v, int lo, int hi) { return v < lo ? lo : (hi < v ? hi : v); }
-
-// ------------------------------------------------------------------ terrain (core/terrain.cpp on the device) --
-struct DevTerrain {
-  const double* z = nullptr;
-  int cols = 0, rows = 0;
-  double x_min = 0, y_max = 0, dx = 1, dy = 1;
-  bool px = false, py = false;
-
-  __device__ double xMax() const { return x_min + cols * dx; }
-  __device__ double yMin() const { return y_max - rows * dy; }
-  __device__ double at(int c, int r) const { return z[static_cast<std::size_t>(r) * cols + c]; }
-  __device__ int colOf(double x) const { return static_cast<int>(floor((x - x_min) / dx)); }
-  __device__ int rowOf(double y) const { return static_cast<int>(floor((y_max - y) / dy)); }
-
-  __device__ void wrap(double& x, double& y) const {
-    if (px) {
-      const double L = cols * dx;
-      x = x_min + (x - x_min) - L * floor((x - x_min) / L);
-    }
-    if (py) {
-      const double L = rows * dy;
-      const double ymin = yMin();
-      y = ymin + (y - ymin) - L * floor((y - ymin) / L);
-    }
-  }
-  __device__ bool valid(double x, double y) const {
-    wrap(x, y);
-    if (!(x >= x_min && x < xMax() && y > yMin() && y <= y_max)) return false;
-    const int c = min(colOf(x), cols - 1), r = min(rowOf(y), rows - 1);
-    return !isnan(at(c, r));
-  }
-  __device__ bool stencil(double x, double y, double v[4], double& tx, double& ty) const {
-    wrap(x, y);
-    if (!(x >= x_min && x < xMax() && y > yMin() && y <= y_max)) return false;
-    const int cc = min(colOf(x), cols - 1), cr = min(rowOf(y), rows - 1);
-    const double own = at(cc, cr);
-    if (isnan(own)) return false;
-    const double fx = (x - x_min) / dx - 0.5, fy = (y_max - y) / dy - 0.5;
-    int i0 = static_cast<int>(floor(fx)), j0 = static_cast<int>(floor(fy));
-    if (!px) i0 = iclamp(i0, 0, max(0, cols - 2));
-    if (!py) j0 = iclamp(j0, 0, max(0, rows - 2));
-    tx = cols > 1 || px ? fx - i0 : 0.0;
-    ty = rows > 1 || py ? fy - j0 : 0.0;
-    auto pick = [&](int i, int j) {
-      if (px) i = (i % cols + cols) % cols;
-      if (py) j = (j % rows + rows) % rows;
-      i = iclamp(i, 0, cols - 1);
-      j = iclamp(j, 0, rows - 1);
-      const double zz = at(i, j);
-      return isnan(zz) ? own : zz;
-    };
-    v[0] = pick(i0, j0);
-    v[1] = pick(i0 + 1, j0);
-    v[2] = pick(i0, j0 + 1);
-    v[3] = pick(i0 + 1, j0 + 1);
-    return true;
-  }
-  __device__ double height(double x, double y) const {
-    double v[4], tx, ty;
-    if (!stencil(x, y, v, tx, ty)) return CUDART_NAN;
-    return (v[0] * (1 - tx) + v[1] * tx) * (1 - ty) + (v[2] * (1 - tx) + v[3] * tx) * ty;
-  }
-  __device__ void gradient(double x, double y, double& gx, double& gy) const {
-    double v[4], tx, ty;
-    if (!stencil(x, y, v, tx, ty)) {
-      gx = gy = 0.0;
-      return;
-    }
-    gx = ((v[1] - v[0]) * (1 - ty) + (v[3] - v[2]) * ty) / dx;
-    gy = -(((v[2] - v[0]) * (1 - tx) + (v[3] - v[1]) * tx) / dy);
-  }
-};
-
-/// The CPU's smoothedBedGradient.
-__device__ void smoothedBedGradient(const DevTerrain& t, double x, double y, double d, double& ox, double& oy) {
-  const double h0 = t.height(x, y);
-  double gx, gy;
-  t.gradient(x, y, gx, gy);
-  auto axis = [&](double ax, double ay, double point) {
-    const double hp = t.height(x + ax * d, y + ay * d), hm = t.height(x - ax * d, y - ay * d);
-    if (!isnan(hp) && !isnan(hm)) return (hp - hm) / (2 * d);
-    if (!isnan(hp)) return (hp - h0) / d;
-    if (!isnan(hm)) return (h0 - hm) / d;
-    return point;
-  };
-  ox = axis(1, 0, gx);
-  oy = axis(0, 1, gy);
+/// LAVA_CUDA_PERSISTENT_MAX overrides the particle count up to which steps run in the persistent loop
+/// (benchmarks: 0 never, a large number always).
+inline std::size_t persistentMaxFromEnvironment(std::size_t fallback) {
+  const char* v = std::getenv("LAVA_CUDA_PERSISTENT_MAX");
+  if (!v || !*v) return fallback;
+  char* end = nullptr;
+  const double x = std::strtod(v, &end);
+  if (end == v || *end || !(x >= 0))
+    throw std::invalid_argument(std::string("LAVA_CUDA_PERSISTENT_MAX must be a particle count, not '") + v + "'");
+  return static_cast<std::size_t>(x);
 }
 
-// ------------------------------------------------------------------ ensemble tiles (core/solver_batch.hpp) ---
-/// Members of a batched ensemble lie side by side in x: member k's map is tile 0's shifted by k * stride [m].
-/// One member (stride 0) is the plain solver.
-struct Tiling {
-  double x0 = 0.0;      ///< left edge of tile 0 [m]
-  double stride = 0.0;  ///< [m]
-  int members = 1;
-};
-__device__ __forceinline__ int memberOf(const Tiling& t, double x) {
-  if (t.members <= 1) return 0;
-  const int m = static_cast<int>(floor((x - t.x0) / t.stride));
-  return m < 0 ? 0 : (m >= t.members ? t.members - 1 : m);
-}
-
-// ------------------------------------------------------------------ neighbour grid (core/neighbor_grid.cpp) --
-/// Cells of member m's own grid (in its tile's coordinates) are keyed m * nx * ny + cell, so that no neighbour
-/// loop crosses into another member.
-struct GridParams {
-  double x0, y0, wx, wy, lx, ly;
-  int nx, ny;
-  int px, py;
-  Tiling tiles;
-};
-
-__device__ __forceinline__ int clampIndex(double v, int n) {
-  if (!(v > 0)) return 0;
-  return v >= n - 1 ? n - 1 : static_cast<int>(v);
-}
-/// Cell index v along an axis of n cells: wrapped when periodic, -1 when off a bounded axis.
-__device__ __forceinline__ int wrapCell(int v, int n, bool periodic) {
-  if (periodic) {
-    v %= n;
-    return v < 0 ? v + n : v;
-  }
-  return v < 0 || v >= n ? -1 : v;
-}
-
-/// Cell of coordinate u along one axis: wrapped on a periodic axis, clamped otherwise.
-__device__ __forceinline__ int cellIndex(double u, double origin, double width, int n, bool periodic) {
-  const double v = floor((u - origin) / width);
-  return periodic ? wrapCell(static_cast<int>(v), n, true) : clampIndex(v, n);
-}
-__device__ __forceinline__ int cellX(const GridParams& g, double x) { return cellIndex(x, g.x0, g.wx, g.nx, g.px); }
-__device__ __forceinline__ int cellY(const GridParams& g, double y) { return cellIndex(y, g.y0, g.wy, g.ny, g.py); }
-
-/// The threads that share one particle's neighbour loops: `size` consecutive threads of a warp (a power of two,
-/// at most 32; kBlock is a multiple of 32, so a group never straddles a warp), `rank` this thread's place among
-/// them, `mask` the group's lanes for the shuffles. Few particles with many neighbours (a deep pond, a batch of
-/// small ensemble members) leave most of the device idle at one thread each; several threads per particle fill
-/// it. lanesPerParticle() chooses the size.
-struct Lane {
-  unsigned rank = 0, size = 1, mask = 0xffffffffu;
-};
-/// This thread's particle (may be >= n) and its place in the particle's group.
-__device__ __forceinline__ std::size_t particleOf(unsigned lanes, Lane& lane) {
-  const std::size_t t = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
-  lane.size = lanes;
-  lane.rank = static_cast<unsigned>(t) & (lanes - 1u);
-  const unsigned first = (threadIdx.x & 31u) & ~(lanes - 1u);
-  lane.mask = lanes == 32u ? 0xffffffffu : ((1u << lanes) - 1u) << first;
-  return t / lanes;
-}
-/// The sum over the group, the same in every lane: a butterfly adds the same pairs in every lane (a + b = b + a),
-/// so the lanes never disagree on a branch taken from the result.
-template <class T>
-__device__ __forceinline__ T groupSum(const Lane& lane, T v) {
-  for (unsigned o = lane.size >> 1; o; o >>= 1) v += __shfl_xor_sync(lane.mask, v, o);
-  return v;
-}
-__device__ __forceinline__ float groupMax(const Lane& lane, float v) {
-  for (unsigned o = lane.size >> 1; o; o >>= 1) v = fmaxf(v, __shfl_xor_sync(lane.mask, v, o));
-  return v;
-}
-
-/// NeighborGrid::forEach over sorted arrays: f(j, dx, dy, r2) with j the sorted index. With a group of lanes,
-/// each lane visits every size-th particle of each cell, so the group visits each neighbour exactly once.
-template <class F>
-__device__ __forceinline__ void forEachNeighbour(const GridParams& g, const unsigned* __restrict__ cstart,
-                                                 const unsigned* __restrict__ cend, const double* __restrict__ X,
-                                                 const double* __restrict__ Y, double px, double py, double radius,
-                                                 F&& f, Lane lane = Lane{}) {
-  const int rx = static_cast<int>(ceil(radius / g.wx)), ry = static_cast<int>(ceil(radius / g.wy));
-  const int member = memberOf(g.tiles, px);
-  const std::size_t base = static_cast<std::size_t>(member) * g.nx * g.ny;
-  const int ci = cellX(g, px - member * g.tiles.stride), cj = cellY(g, py);
-  const double r2max = radius * radius;
-  const bool all_y = g.py && 2 * ry + 1 > g.ny, all_x = g.px && 2 * rx + 1 > g.nx;
-  const int jlo = all_y ? 0 : cj - ry, jhi = all_y ? g.ny - 1 : cj + ry;
-  const int ilo = all_x ? 0 : ci - rx, ihi = all_x ? g.nx - 1 : ci + rx;
-  for (int jj = jlo; jj <= jhi; ++jj) {
-    const int j = wrapCell(jj, g.ny, g.py);
-    if (j < 0) continue;
-    for (int ii = ilo; ii <= ihi; ++ii) {
-      const int i = wrapCell(ii, g.nx, g.px);
-      if (i < 0) continue;
-      const std::size_t c = base + static_cast<std::size_t>(j) * g.nx + i;
-      const unsigned s1 = cend[c];
-      for (unsigned s = cstart[c] + lane.rank; s < s1; s += lane.size) {
-        double dx = px - X[s], dy = py - Y[s];
-        if (g.px) dx -= g.lx * rint(dx / g.lx);  // std::round rounds half away from zero; see below
-        if (g.py) dy -= g.ly * rint(dy / g.ly);
-        const double r2 = dx * dx + dy * dy;
-        if (r2 < r2max) f(s, dx, dy, r2);
-      }
-    }
-  }
-}
-// Note on the minimum image: the CPU uses std::round (half away from zero), rint is half to even; they differ only
-// for |dx| exactly half a period, which the radius limit (<= half the period) excludes from every sum.
-
-// ------------------------------------------------------------------ parameters and state --------------------
-struct NumParams {
-  double support, eta, min_support, max_support, quadrature;
-  double mobility, sqa, kernel_extent, max_green_radius, hmin;
-  double cfl, diffusion_number, shifting, relaxation_floor;
-  double implicit_gain;  // 1: explicit
-  double merge_spacing;  // 0: no merging
-  KernelKind kernel;
-  int green;
-  Tiling tiles;
-  const double* member_mobility;  // one factor per member (batched ensembles), or null
-  double* member_outflow;         // [m3] per member, or null
-  // Thermal scenes only (ThermalOptions); the isothermal kernels never read them.
-  double rho_g, density;
-  rheology::ViscosityModel viscosity;
-  rheology::YieldModel yield;
-  rheology::CoolingModel cooling;
-};
-
-/// Slots of the reduced step limits in Impl::d_dtmin.
-constexpr int kAdvectionLimit = 0, kExplicitLimit = 1, kImplicitLimit = 2;
-
-struct StepState {
-  double t, t_target, dt;
-  double dt_min, dt_max;
-  double outflow;
-  unsigned long long steps;
-  int active;  // this step moves particles
-  int error;   // non-positive or NaN step
-  double error_t;
-  // Semi-implicit surface (the CPU's dt_prev_ and the locals of its fields()).
-  double dt_prev;   // last stable step before output times clipped it [s]; 0: none yet
-  double dt_free;   // this step's semi-implicit limit before output times [s]
-  double dt_solve;  // the step the surface is relaxed for [s]
-  int solve;        // this step relaxes the surface
-};
-
-struct Arrays {  // the persistent particle state, one buffer set
-  double *x, *y, *vol, *h, *ux, *uy, *rs;
-  unsigned char* alive;
-  double* T;  // temperature [K]; null when the scene is isothermal
-};
-
-struct Scratch {  // per-step fields
-  double *rsu, *area, *s, *cgx, *cgy, *gsx, *gsy, *q0x, *q0y, *dtp;
-  double *dif, *dti;  // capped diffusivity D_i [m2/s]; the particle's semi-implicit diffusive limit [s]
-  float4* conv;  // what the Green convolution reads of each neighbour, in one 16-byte load: area, q0x, q0y, u0
-  double* mob;   // thermal only: c(T) times the plug factor [1/(m s)]
-};
-
-__device__ __forceinline__ bool finished(const StepState* st) { return st && (st->error || !(st->t < st->t_target)); }
-
-/// The scene's mobility [1/(m s)] times the member's factor (a batched member's perturbed viscosity).
-__device__ __forceinline__ double mobilityFactor(const NumParams& np, double x) {
-  return np.member_mobility ? np.member_mobility[memberOf(np.tiles, x)] : 1.0;
-}
-/// A particle leaves the domain: its volume counts as its member's outflow.
-__device__ __forceinline__ void addOutflow(StepState* st, const NumParams& np, double x, double vol) {
-  atomicAdd(&st->outflow, vol);
-  if (np.member_outflow) atomicAdd(&np.member_outflow[memberOf(np.tiles, x)], vol);
-}
-
-/// Profiling only: one atomic per converged group of lanes (the lanes that reach this point together).
-__device__ __forceinline__ void addPairs(unsigned long long* pairs, unsigned long long n) {
-  if (!pairs) return;
-  const unsigned mask = __activemask();
-  const unsigned sum = __reduce_add_sync(mask, static_cast<unsigned>(n));
-  if ((threadIdx.x & 31u) == static_cast<unsigned>(__ffs(mask) - 1)) atomicAdd(pairs, static_cast<unsigned long long>(sum));
-}
-
-// ------------------------------------------------------------------ kernels ----------------------------------
-__global__ void gridSetupDevice(const double* bbox, std::size_t n, double cell, int px, int py, double per_x0,
-                                double per_y0, double per_lx, double per_ly, unsigned cap, Tiling tiles,
-                                GridParams* out) {
-  GridParams g;
-  g.tiles = tiles;
-  g.px = px;
-  g.py = py;
-  g.lx = per_lx;
-  g.ly = per_ly;
-  const double xmin = bbox[0], xmax = bbox[1], ymin = bbox[2], ymax = bbox[3];
-  const double max_cells = 4.0 * static_cast<double>(n) + 1024.0 * tiles.members;
-  auto axis = [&](bool periodic, double lo, double hi, double period, double& origin, double& width, int& count) {
-    if (periodic) {
-      origin = lo;
-      count = max(1, static_cast<int>(floor(period / cell)));
-      width = period / count;
-    } else {
-      origin = lo;
-      count = max(1, static_cast<int>(floor((hi - lo) / cell)) + 1);
-      width = cell;
-    }
-  };
-  axis(px, px ? per_x0 : xmin, xmax, per_lx, g.x0, g.wx, g.nx);
-  axis(py, py ? per_y0 : ymin, ymax, per_ly, g.y0, g.wy, g.ny);
-  while (static_cast<double>(g.nx) * g.ny * tiles.members > max_cells ||
-         static_cast<double>(g.nx) * g.ny * tiles.members > cap) {
-    cell *= 2.0;
-    axis(px, px ? per_x0 : xmin, xmax, per_lx, g.x0, g.wx, g.nx);
-    axis(py, py ? per_y0 : ymin, ymax, per_ly, g.y0, g.wy, g.ny);
-  }
-  *out = g;
-}
-
-__global__ void keysDevice(std::size_t n, const double* __restrict__ X, const double* __restrict__ Y,
-                           const unsigned char* __restrict__ alive, const GridParams* gp, unsigned sentinel,
-                           unsigned* __restrict__ key) {
-  const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
-  if (i >= n) return;
-  const GridParams g = *gp;
-  const int m = memberOf(g.tiles, X[i]);
-  key[i] = alive[i] ? static_cast<unsigned>((m * g.ny + cellY(g, Y[i])) * g.nx + cellX(g, X[i] - m * g.tiles.stride))
-                    : sentinel;
-}
-
-/// x in its member's tile coordinates (tile 0's), for the grid's bounding box.
-__global__ void localXDevice(std::size_t n, const double* __restrict__ X, Tiling t, double* __restrict__ out) {
-  const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
-  if (i < n) out[i] = X[i] - memberOf(t, X[i]) * t.stride;
-}
-
-/// Per member: live particles and resident volume (batched ensembles).
-__global__ void memberTotalsDevice(std::size_t n, Arrays p, Tiling t, unsigned* count, double* volume) {
-  const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
-  if (i >= n || !p.alive[i]) return;
-  const int m = memberOf(t, p.x[i]);
-  atomicAdd(&count[m], 1u);
-  atomicAdd(&volume[m], p.vol[i]);
-}
-
-/// Removes member m's particles without counting them as outflow (the member has finished).
-__global__ void dropMemberDevice(std::size_t n, Arrays p, Tiling t, int m) {
-  const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
-  if (i < n && memberOf(t, p.x[i]) == m) p.alive[i] = 0;
-}
-
-__global__ void iotaDevice(std::size_t n, unsigned* v) {
-  const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
-  if (i < n) v[i] = static_cast<unsigned>(i);
-}
-
-// Kernels that differ between isothermal and thermal scenes take kThermal: the isothermal instantiation compiles
-// without the thermal terms, so it costs an isothermal scene nothing.
-template <bool kThermal>
-__global__ void gatherDevice(std::size_t n, const unsigned* __restrict__ order, Arrays src, Arrays dst) {
-  const std::size_t s = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
-  if (s >= n) return;
-  const unsigned j = order[s];
-  dst.x[s] = src.x[j];
-  dst.y[s] = src.y[j];
-  dst.vol[s] = src.vol[j];
-  dst.h[s] = src.h[j];
-  dst.ux[s] = src.ux[j];
-  dst.uy[s] = src.uy[j];
-  dst.rs[s] = src.rs[j];
-  dst.alive[s] = src.alive[j];
-  if constexpr (kThermal) dst.T[s] = src.T[j];
-}
-
-__global__ void cellRangesDevice(std::size_t n, const unsigned* __restrict__ key, unsigned sentinel,
-                                 unsigned* __restrict__ cstart, unsigned* __restrict__ cend) {
-  const std::size_t s = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
-  if (s >= n) return;
-  const unsigned k = key[s];
-  if (k >= sentinel) return;
-  if (s == 0 || key[s - 1] != k) cstart[k] = static_cast<unsigned>(s);
-  if (s == n - 1 || key[s + 1] != k) cend[k] = static_cast<unsigned>(s + 1);
-}
-
-/// 1. Thickness and the next support radius.
-__global__ void thicknessDevice(std::size_t n, Arrays p, Scratch f, const GridParams* gp,
-                                const unsigned* __restrict__ cstart, const unsigned* __restrict__ cend,
-                                DevTerrain terrain, NumParams np, const StepState* st, unsigned long long* pairs,
-                                unsigned lanes) {
-  Lane lane;
-  const std::size_t i = particleOf(lanes, lane);
-  if (i >= n || finished(st) || !p.alive[i]) return;
-  const GridParams g = *gp;
-  const double xi = p.x[i], yi = p.y[i];
-  const double R = p.rs[i] > 0 ? p.rs[i] : np.support;
-  const double* __restrict__ V = p.vol;
-  std::int64_t acc = 0;
-  int count = 0;
-  unsigned long long visited = 0;
-  const double distinct2 = 0.0025 * R * R;
-  forEachNeighbour(g, cstart, cend, p.x, p.y, xi, yi, R, [&](unsigned j, double, double, double r2) {
-    acc += fixedpoint::toFixed(V[j] * wendland::value(sqrt(r2), R));
-    count += (r2 > distinct2 || j == static_cast<unsigned>(i)) ? 1 : 0;
-    ++visited;
-  }, lane);
-  addPairs(pairs, visited);
-  // Fixed point: the sum is exact, so the thickness does not depend on how the lanes split the neighbours.
-  acc = static_cast<std::int64_t>(groupSum(lane, static_cast<long long>(acc)));
-  count = groupSum(lane, count);
-  if (lane.rank) return;
-  const double h = fixedpoint::toDouble(acc) / np.quadrature;
-  p.h[i] = h;
-  f.rsu[i] = R;
-  const double area = V[i] / h;
-  f.area[i] = area;
-  f.s[i] = terrain.height(xi, yi) + h;
-  double next = np.eta * sqrt(area);
-  if (count < kMinNeighbours) next = dmax(next, 1.3 * R);
-  p.rs[i] = dclamp(next, np.min_support, np.max_support);
-}
-
-/// 2. Corrected surface gradient (with the CPU's fallback), concentration gradient, 0-th order flux and speed.
-/// The second pass of a semi-implicit step (`dS` = S* - S, not null) reads the relaxed surface S + dS and the
-/// first pass's diffusivity, and leaves the concentration gradient and the mobility as they are.
-template <bool kThermal>
-__global__ void gradientDevice(std::size_t n, Arrays p, Scratch f, const GridParams* gp,
-                               const unsigned* __restrict__ cstart, const unsigned* __restrict__ cend,
-                               DevTerrain terrain, NumParams np, const StepState* st, const double* __restrict__ dS,
-                               unsigned long long* pairs, unsigned lanes) {
-  Lane lane;
-  const std::size_t i = particleOf(lanes, lane);
-  const bool first = dS == nullptr;
-  if (i >= n || finished(st) || (!first && !st->solve)) return;
-  if (!p.alive[i]) {
-    if (first && !lane.rank) f.dtp[i] = f.dti[i] = CUDART_INF;
-    return;
-  }
-  const GridParams g = *gp;
-  const double xi = p.x[i], yi = p.y[i];
-  const double* __restrict__ A = f.area;
-  const double* __restrict__ S = f.s;
-  const unsigned ui = static_cast<unsigned>(i);
-  double m00 = 0, m01 = 0, m11 = 0, gx = 0, gy = 0, cx = 0, cy = 0;
-  const double si = first ? S[i] : S[i] + dS[i], R = f.rsu[i];
-  unsigned long long visited = 0;
-  forEachNeighbour(g, cstart, cend, p.x, p.y, xi, yi, R, [&](unsigned j, double dx, double dy, double r2) {
-    ++visited;
-    if (j == ui) return;
-    const double r = sqrt(r2);
-    const double w = A[j] * wendland::derivOverR(r, R);
-    m00 -= w * dx * dx; m01 -= w * dx * dy; m11 -= w * dy * dy;
-    const double ds = ((first ? S[j] : S[j] + dS[j]) - si) * w;
-    gx += ds * dx; gy += ds * dy;
-    if (!first) return;
-    if (r > 1e-9 * R) {
-      const double wc = A[j] * spiky::derivOverR(r, R);
-      cx += wc * dx; cy += wc * dy;
-    } else {
-      const double ang = 2.399963229728653 * static_cast<double>(min(ui, j) + 1) +
-                         (j > ui ? 0.0 : 3.141592653589793);
-      const double wc = A[j] * 9.549296585513721 / (R * R * R);
-      cx -= wc * cos(ang); cy -= wc * sin(ang);
-    }
-  }, lane);
-  addPairs(pairs, visited);
-  m00 = groupSum(lane, m00); m01 = groupSum(lane, m01); m11 = groupSum(lane, m11);
-  gx = groupSum(lane, gx); gy = groupSum(lane, gy);
-  if (first) { cx = groupSum(lane, cx); cy = groupSum(lane, cy); }
-  const double tr = 0.5 * (m00 + m11);
-  const double det = m00 * m11 - m01 * m01;
-  const double lmin = tr - sqrt(dmax(0.0, tr * tr - det));
-  constexpr double tau = 0.5;
-  double sx, sy;
-  if (lmin >= tau) {
-    sx = (m11 * gx - m01 * gy) / det;
-    sy = (m00 * gy - m01 * gx) / det;
-  } else {
-    double ghx = 0.0, ghy = 0.0;
-    if (!lane.rank) smoothedBedGradient(terrain, xi, yi, 0.5 * R, ghx, ghy);  // the bed once per group
-    const double* __restrict__ V = p.vol;
-    forEachNeighbour(g, cstart, cend, p.x, p.y, xi, yi, R, [&](unsigned j, double dx, double dy, double r2) {
-      const double w = V[j] * wendland::derivOverR(sqrt(r2), R);
-      ghx += w * dx;
-      ghy += w * dy;
-    }, lane);
-    ghx = groupSum(lane, ghx);
-    ghy = groupSum(lane, ghy);
-    const double a = m00 + (tau - lmin), b = m01, d = m11 + (tau - lmin);
-    const double rx = gx - (m00 * ghx + m01 * ghy), ry = gy - (m01 * ghx + m11 * ghy);
-    const double dd = a * d - b * b;
-    sx = ghx + (d * rx - b * ry) / dd;
-    sy = ghy + (a * ry - b * rx) / dd;
-  }
-  if (lane.rank) return;
-  f.gsx[i] = sx;
-  f.gsy[i] = sy;
-  const double h = p.h[i];
-  if (first) {
-    f.cgx[i] = cx;
-    f.cgy[i] = cy;
-    double ci = np.mobility;
-    if constexpr (kThermal) ci = rheology::binghamMobility(np.viscosity, np.yield, np.rho_g, p.T[i], h, hypot(sx, sy));
-    ci *= mobilityFactor(np, xi);  // exactly 1 outside batched ensembles
-    if constexpr (kThermal) f.mob[i] = ci;
-    f.dif[i] = cappedDiffusivity(ci * h * h * h, R, np.relaxation_floor);
-    // The diffusive limits, explicit and with the floor raised (the CPU's gradients()).
-    const double hk = dmax(h, np.hmin);
-    const double l_eff = greenSmoothingLength(np.green, hk, np.sqa, np.kernel_extent, np.max_green_radius,
-                                              np.kernel == KernelKind::Series);
-    const double Dk = ci * hk * hk * hk;
-    const DiffusiveLimits li = particleDiffusiveLimits(np.diffusion_number, R, l_eff, Dk, np.relaxation_floor,
-                                                       np.implicit_gain);
-    f.dtp[i] = li.explicit_step;
-    f.dti[i] = li.implicit_step;
-  }
-  const double D = f.dif[i];
-  const double u0 = h > 0 ? D / h * hypot(sx, sy) : 0.0;
-  f.q0x[i] = -D * sx;
-  f.q0y[i] = -D * sy;
-  f.conv[i] = make_float4(static_cast<float>(A[i]), static_cast<float>(-D * sx), static_cast<float>(-D * sy),
-                          static_cast<float>(u0));
-}
-
-/// The step controller's semi-implicit part, on one thread, from the reduced explicit and raised-floor limits
-/// (the CPU's fields()): the step the surface is relaxed for, and whether it is relaxed at all.
-__global__ void implicitControlDevice(const double* dt_explicit_p, const double* dt_implicit_p, NumParams np,
-                                      StepState* st) {
-  if (finished(st)) return;
-  DiffusiveLimits lim;
-  lim.explicit_step = *dt_explicit_p;
-  lim.implicit_step = *dt_implicit_p;
-  const bool implicit = np.implicit_gain > 1;
-  st->dt_free = implicit ? lim.semiImplicitStep(st->dt_prev) : lim.explicit_step;
-  st->dt_solve = dmin(st->dt_free, st->t_target - st->t);
-  st->solve = implicit && st->dt_solve > lim.explicit_step;
-}
-
-/// One Jacobi sweep of the backward-Euler surface (the CPU's relaxSurface): d_out = S* - S from d_in (null: 0).
-__global__ void relaxDevice(std::size_t n, Arrays p, Scratch f, const GridParams* gp,
-                            const unsigned* __restrict__ cstart, const unsigned* __restrict__ cend,
-                            const StepState* st, const double* __restrict__ d_in, double* __restrict__ d_out,
-                            unsigned long long* pairs, unsigned lanes) {
-  Lane lane;
-  const std::size_t i = particleOf(lanes, lane);
-  if (i >= n || finished(st) || !st->solve || !p.alive[i]) return;
-  const GridParams g = *gp;
-  const double* __restrict__ A = f.area;
-  const double* __restrict__ S = f.s;
-  const double* __restrict__ D = f.dif;
-  const double* __restrict__ RS = f.rsu;
-  const unsigned ui = static_cast<unsigned>(i);
-  const double si = S[i], Ri = RS[i], Di = D[i], dt = st->dt_solve;
-  double diag = 0.0, sum = 0.0;
-  unsigned long long visited = 0;
-  forEachNeighbour(g, cstart, cend, p.x, p.y, p.x[i], p.y[i], Ri, [&](unsigned j, double, double, double r2) {
-    ++visited;
-    const double Rm = dmin(Ri, RS[j]);
-    if (j == ui || r2 >= Rm * Rm) return;
-    const double a = surfaceCoupling(A[j], Di, D[j], wendland::derivOverR(sqrt(r2), Rm));
-    diag += a;
-    sum += a * (S[j] + (d_in ? d_in[j] : 0.0) - si);
-  }, lane);
-  addPairs(pairs, visited);
-  diag = groupSum(lane, diag);
-  sum = groupSum(lane, sum);
-  if (!lane.rank) d_out[i] = dt * sum / (1.0 + dt * diag);
-}
-
-// Minimum resident blocks per SM asked of the compiler for the Green convolution (0: no bound). The register
-// count, not memory, limits this kernel's occupancy (docs/benchmarks/gpu.md); the benchmark builds both.
-#ifndef LAVA_VELOCITY_MIN_BLOCKS
-#define LAVA_VELOCITY_MIN_BLOCKS 0
-#endif
-#if LAVA_VELOCITY_MIN_BLOCKS > 0
-#define LAVA_VELOCITY_BOUNDS __launch_bounds__(kBlock, LAVA_VELOCITY_MIN_BLOCKS)
-#else
-#define LAVA_VELOCITY_BOUNDS
-#endif
-
-/// 3. Green-kernel Shepard velocity (or the local closed form), the cap, and the particle's stable step.
-template <bool kThermal>
-__global__ void LAVA_VELOCITY_BOUNDS velocityDevice(std::size_t n, Arrays p, Scratch f, const GridParams* gp,
-                               const unsigned* __restrict__ cstart, const unsigned* __restrict__ cend, NumParams np,
-                               const StepState* st, unsigned long long* pairs, unsigned lanes) {
-  Lane lane;
-  const std::size_t i = particleOf(lanes, lane);
-  if (i >= n) return;
-  if (finished(st)) return;
-  if (!p.alive[i]) {
-    if (!lane.rank) f.dtp[i] = CUDART_INF;
-    return;
-  }
-  const GridParams g = *gp;
-  const unsigned ui = static_cast<unsigned>(i);
-  const double* __restrict__ A = f.area;
-  const double* __restrict__ QX = f.q0x;
-  const double* __restrict__ QY = f.q0y;
-  const float4* __restrict__ C = f.conv;
-  const double h = dmax(p.h[i], np.hmin);
-  double ux, uy;
-  unsigned long long visited = 0;
-  if (np.green) {
-    const double k = np.sqa / h;
-    const double Rg = greenSupportRadius(k, np.kernel_extent, np.max_green_radius, np.kernel == KernelKind::Series);
-    // float32 weights (docs/physics.md B: A&S polynomials, the disc series below ka = 0.5): the Bessel functions are
-    // most of this kernel's arithmetic, and a Shepard ratio needs no more than float's 1e-7. Distances come
-    // from double positions (map coordinates of 5e6 m have a float spacing of 0.5 m).
-    const green::TruncatedWeights<float> w(static_cast<float>(k), static_cast<float>(Rg), np.kernel);
-    const float4 ci = C[i];
-    float sum = lane.rank ? 0.0f : w.self(ci.x);  // the self-term once per group
-    float qx = sum * ci.y, qy = sum * ci.z;
-    float umax = ci.w;
-    forEachNeighbour(g, cstart, cend, p.x, p.y, p.x[i], p.y[i], Rg, [&](unsigned j, double, double, double r2) {
-      ++visited;
-      if (j == ui) return;
-      const float4 cj = C[j];
-      const float wij = w.neighbour(sqrtf(static_cast<float>(r2)), cj.x);
-      if (wij <= 0.0f) return;
-      sum += wij;
-      qx += wij * cj.y;
-      qy += wij * cj.z;
-      umax = fmaxf(umax, cj.w);
-    }, lane);
-    sum = groupSum(lane, sum);
-    qx = groupSum(lane, qx);
-    qy = groupSum(lane, qy);
-    umax = groupMax(lane, umax);
-    if (!(sum > 0.0f)) {
-      sum = 1.0f;
-      qx = ci.y;
-      qy = ci.z;
-    }
-    ux = static_cast<double>(qx) / (static_cast<double>(sum) * h);
-    uy = static_cast<double>(qy) / (static_cast<double>(sum) * h);
-    capSpeed(ux, uy, umax);
-  } else {
-    ux = QX[i] / h;
-    uy = QY[i] / h;
-  }
-  addPairs(pairs, visited);
-  if (lane.rank) return;
-  p.ux[i] = ux;
-  p.uy[i] = uy;
-  f.dtp[i] = advectionStep(np.cfl, A[i], hypot(ux, uy));  // the diffusive limits came before
-}
-
-/// The CPU's step logic, on one thread: dt from the reduced stable step, time, statistics, error flag.
-__global__ void stepControlDevice(const double* dt_min_p, NumParams np, StepState* st) {
-  st->active = 0;
-  if (st->error || !(st->t < st->t_target)) return;
-  const double dt_adv = dt_min_p[kAdvectionLimit], dt_explicit = dt_min_p[kExplicitLimit];
-  const double dt_stable = dmin(st->solve ? st->dt_solve : dt_explicit, dt_adv);
-  if (np.implicit_gain > 1) st->dt_prev = dmin(st->dt_free, dt_adv);
-  if (!(dt_stable > 0)) {
-    st->error = 1;
-    st->error_t = st->t;
-    return;
-  }
-  const double remaining = st->t_target - st->t;
-  const double dt = remaining <= 1.01 * dt_stable ? remaining : dt_stable;
-  st->dt = dt;
-  st->active = 1;
-  st->t = dt == remaining ? st->t_target : st->t + dt;
-  ++st->steps;
-  if (isfinite(dt_stable)) {  // the CPU counts dt only while particles exist; then dt_stable is finite
-    st->dt_min = dmin(st->dt_min, dt);
-    st->dt_max = dmax(st->dt_max, dt);
-  }
-}
-
-/// Merging over-stacked particles, part 1 (the CPU's mergeOverStacked): each over-stacked particle's nearest
-/// over-stacked neighbour within the merge spacing, or kNoPartner, and its displacement from it.
-constexpr unsigned kNoPartner = ~0u;
-__global__ void mergeFindDevice(std::size_t n, Arrays p, Scratch f, const GridParams* gp,
-                                const unsigned* __restrict__ cstart, const unsigned* __restrict__ cend, NumParams np,
-                                const StepState* st, unsigned* partner, double* pdx, double* pdy) {
-  const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
-  if (i >= n || !st->active) return;
-  partner[i] = kNoPartner;
-  const double m = np.merge_spacing;
-  const double* __restrict__ A = f.area;
-  if (!p.alive[i] || !overStacked(A[i], m)) return;
-  const unsigned ui = static_cast<unsigned>(i);
-  unsigned best = kNoPartner;
-  double best_r2 = m * m, bx = 0.0, by = 0.0;
-  forEachNeighbour(*gp, cstart, cend, p.x, p.y, p.x[i], p.y[i], m, [&](unsigned j, double dx, double dy, double r2) {
-    if (j == ui || !overStacked(A[j], m) || !nearerPartner(r2, j, best_r2, best)) return;
-    best = j;
-    best_r2 = r2;
-    bx = dx;
-    by = dy;
-  });
-  partner[i] = best;
-  pdx[i] = bx;
-  pdy[i] = by;
-}
-
-/// Part 2: the lower index of each mutually nearest pair absorbs the other (pairs are disjoint, so no races);
-/// the absorbed one dies without outflow and sorts away at the next step.
-__global__ void mergeApplyDevice(std::size_t n, Arrays p, Scratch f, DevTerrain terrain, NumParams np,
-                                 const StepState* st, const unsigned* __restrict__ partner,
-                                 const double* __restrict__ pdx, const double* __restrict__ pdy) {
-  const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
-  if (i >= n || !st->active) return;
-  const unsigned j = partner[i];
-  if (j == kNoPartner || j <= i || partner[j] != static_cast<unsigned>(i)) return;
-  const double vi = p.vol[i], vj = p.vol[j];
-  double x = p.x[i] - volumeMean(vi, 0.0, vj, pdx[i]), y = p.y[i] - volumeMean(vi, 0.0, vj, pdy[i]);
-  terrain.wrap(x, y);
-  p.x[i] = x;
-  p.y[i] = y;
-  p.ux[i] = volumeMean(vi, p.ux[i], vj, p.ux[j]);
-  p.uy[i] = volumeMean(vi, p.uy[i], vj, p.uy[j]);
-  if (p.T) p.T[i] = volumeMean(vi, p.T[i], vj, p.T[j]);
-  p.rs[i] = dclamp(np.eta * sqrt(f.area[i] + f.area[j]), np.min_support, np.max_support);
-  p.vol[i] = vi + vj;
-  p.vol[j] = 0.0;
-  p.alive[j] = 0;
-}
-
-/// 4. Forward Euler with particle shifting; particles landing on nodata or off the map become outflow. Thermal:
-/// the CPU's cool(dt), on the thickness of the step.
-template <bool kThermal>
-__global__ void advectDevice(std::size_t n, Arrays p, Scratch f, DevTerrain terrain, NumParams np, StepState* st) {
-  const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
-  if (i >= n || !st->active || !p.alive[i]) return;
-  const double dt = st->dt;
-  const double ux = p.ux[i], uy = p.uy[i];
-  double sx, sy;
-  shiftDisplacement(np.shifting, f.rsu[i], hypot(ux, uy) * dt, f.cgx[i], f.cgy[i], sx, sy);
-  if constexpr (kThermal) p.T[i] = np.cooling.cooled(p.T[i], dmax(p.h[i], np.hmin), np.density, dt);
-  double x = p.x[i] + ux * dt + sx, y = p.y[i] + uy * dt + sy;
-  terrain.wrap(x, y);
-  if (terrain.valid(x, y)) {
-    p.x[i] = x;
-    p.y[i] = y;
-  } else {  // keeps its last position, so it cannot stretch the grid's bounding box, and sorts to the end
-    p.alive[i] = 0;
-    addOutflow(st, np, p.x[i], p.vol[i]);
-  }
-}
-
-/// Flags particles that stand on no data or off the map (the CPU's removeOutflow at the start of advance and
-/// after setTerrain).
-__global__ void validateDevice(std::size_t n, Arrays p, DevTerrain terrain, NumParams np, StepState* st) {
-  const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
-  if (i >= n || !p.alive[i]) return;
-  if (!terrain.valid(p.x[i], p.y[i])) {
-    p.alive[i] = 0;
-    addOutflow(st, np, p.x[i], p.vol[i]);
-  }
-}
-
-/// Squared distance from each query point to its nearest particle within `radius` (as bit patterns: non-negative
-/// doubles order like their 64-bit integers, so atomicMin on the bits is a min on the values).
-__global__ void clearanceDevice(std::size_t n, const double* __restrict__ X, const double* __restrict__ Y,
-                                const double* __restrict__ qx, const double* __restrict__ qy, int nq, double radius,
-                                int px, int py, double lx, double ly, unsigned long long* best) {
-  const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
-  if (i >= n) return;
-  const double xi = X[i], yi = Y[i], r2max = radius * radius;
-  for (int q = 0; q < nq; ++q) {
-    double dx = qx[q] - xi, dy = qy[q] - yi;
-    if (px) dx -= lx * round(dx / lx);
-    if (py) dy -= ly * round(dy / ly);
-    const double r2 = __dadd_rn(__dmul_rn(dx, dx), __dmul_rn(dy, dy));  // no FMA: the CPU's rounding
-    if (r2 < r2max) atomicMin(&best[q], static_cast<unsigned long long>(__double_as_longlong(r2)));
-  }
-}
-
-__global__ void probeDevice(int* out) { *out = 42; }
-
-// ------------------------------------------------------------------ host-side buffer helper -----------------
-template <class T>
-struct DBuf {
-  T* p = nullptr;
-  std::size_t cap = 0;
-  DBuf() = default;
-  DBuf(const DBuf&) = delete;
-  DBuf& operator=(const DBuf&) = delete;
-  ~DBuf() {
-    if (p) cudaFree(p);
-  }
-  /// Grows to at least n elements; keeps the first `keep` elements (copied in order on `stream`; the free of the
-  /// old buffer waits for the copy).
-  void reserve(std::size_t n, cudaStream_t stream, std::size_t keep = 0) {
-    if (n <= cap) return;
-    const std::size_t nc = std::max<std::size_t>(n, cap + cap / 2);
-    T* q = nullptr;
-    LAVA_CUDA_CHECK(cudaMalloc(&q, nc * sizeof(T)));
-    if (p && keep)
-      LAVA_CUDA_CHECK(cudaMemcpyAsync(q, p, std::min(keep, cap) * sizeof(T), cudaMemcpyDeviceToDevice, stream));
-    if (p) cudaFree(p);
-    p = q;
-    cap = nc;
-  }
-  void swap(DBuf& o) {
-    std::swap(p, o.p);
-    std::swap(cap, o.cap);
-  }
-};
-
-struct ParticleBuffers {
-  DBuf<double> x, y, vol, h, ux, uy, rs, T;
-  DBuf<unsigned char> alive;
-  /// T is allocated only for thermal scenes.
-  void reserve(std::size_t n, std::size_t keep, bool thermal, cudaStream_t s) {
-    x.reserve(n, s, keep); y.reserve(n, s, keep); vol.reserve(n, s, keep); h.reserve(n, s, keep);
-    ux.reserve(n, s, keep); uy.reserve(n, s, keep); rs.reserve(n, s, keep); alive.reserve(n, s, keep);
-    if (thermal) T.reserve(n, s, keep);
-  }
-  Arrays arrays() { return {x.p, y.p, vol.p, h.p, ux.p, uy.p, rs.p, alive.p, T.p}; }
-  void swap(ParticleBuffers& o) {
-    x.swap(o.x); y.swap(o.y); vol.swap(o.vol); h.swap(o.h); ux.swap(o.ux); uy.swap(o.uy); rs.swap(o.rs);
-    T.swap(o.T); alive.swap(o.alive);
-  }
-};
-
-unsigned bitsFor(unsigned v) {
-  unsigned b = 1;
-  while (b < 32 && (1ull << b) <= v) ++b;
-  return b;
-}
 
 }  // namespace
 
@@ -971,13 +135,26 @@ struct KedadryCordonnier2024Cuda::Impl {
   int multiprocessors = 1;
   unsigned lanes_override = 0;  // LAVA_CUDA_LANES; 0: lanesPerParticle() chooses
 
+  // The persistent step loop (persistent_step.cuh): its own sort buffers and block partials.
+  bool cooperative = false;  // the device can launch cooperative kernels
+  std::size_t persistent_max = KedadryCordonnier2024Cuda::kPersistentMaxParticles;
+  bool last_persistent = false;
+  int persistent_blocks_per_sm[2] = {0, 0};  // occupancy of the isothermal and thermal loops (0: not yet read)
+  DBuf<unsigned> d_cursor, d_block_sums;
+  DBuf<double> d_partials;
+
   bool profiling = false;
   std::array<double, kPhaseCount> ms{};
   cudaEvent_t ev[kPhaseCount + 1]{};
   unsigned long long h_pairs = 0;
 
-  explicit Impl(int dev) : device(dev), lanes_override(lanesFromEnvironment()) {  // with `dev` current (DeviceScope)
+  explicit Impl(int dev)  // with `dev` current (DeviceScope)
+      : device(dev), lanes_override(lanesFromEnvironment()),
+        persistent_max(persistentMaxFromEnvironment(KedadryCordonnier2024Cuda::kPersistentMaxParticles)) {
     LAVA_CUDA_CHECK(cudaDeviceGetAttribute(&multiprocessors, cudaDevAttrMultiProcessorCount, dev));
+    int coop = 0;
+    LAVA_CUDA_CHECK(cudaDeviceGetAttribute(&coop, cudaDevAttrCooperativeLaunch, dev));
+    cooperative = coop != 0;
     LAVA_CUDA_CHECK(cudaStreamCreateWithFlags(&stream, cudaStreamNonBlocking));
     d_bbox.reserve(4, stream);
     d_dtmin.reserve(3, stream);
@@ -1152,6 +329,20 @@ struct KedadryCordonnier2024Cuda::Impl {
   }
   unsigned long long* pairsPtr() { return profiling ? d_pairs.p : nullptr; }
 
+  GridSpec gridSpec() const {
+    GridSpec s;
+    s.cell = num.support;
+    s.px = per.x;
+    s.py = per.y;
+    s.x0 = per.x_min;
+    s.y0 = per.y_min;
+    s.lx = per.lx;
+    s.ly = per.ly;
+    s.cap = cap_cells;
+    s.tiles = tiles;
+    return s;
+  }
+
   /// Grid, sort by cell key, gather into sorted order, cell ranges.
   template <bool kThermal>
   void sortStep() {
@@ -1170,8 +361,7 @@ struct KedadryCordonnier2024Cuda::Impl {
     LAVA_CUDA_CHECK(cub::DeviceReduce::Min(d_temp.p, bytes, d_p.y.p, d_bbox.p + 2, m, stream));
     bytes = d_temp.cap;
     LAVA_CUDA_CHECK(cub::DeviceReduce::Max(d_temp.p, bytes, d_p.y.p, d_bbox.p + 3, m, stream));
-    gridSetupDevice<<<1, 1, 0, stream>>>(d_bbox.p, n, num.support, per.x, per.y, per.x_min, per.y_min, per.lx, per.ly,
-                              cap_cells, tiles, d_grid.p);
+    gridSetupDevice<<<1, 1, 0, stream>>>(d_bbox.p, n, gridSpec(), d_grid.p);
     LAVA_CUDA_LAUNCH_CHECK();
     keysDevice<<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.x.p, d_p.y.p, d_p.alive.p, d_grid.p, cap_cells, d_key.p);
     LAVA_CUDA_LAUNCH_CHECK();
@@ -1197,6 +387,26 @@ struct KedadryCordonnier2024Cuda::Impl {
     LAVA_CUDA_CHECK(cub::DeviceReduce::Min(d_temp.p, bytes, in, d_dtmin.p + slot, static_cast<int>(n), stream));
   }
 
+  /// What every pass of this step reads, over the current (sorted) arrays.
+  Pass pass(StepState* st) {
+    Pass c;
+    c.n = n;
+    c.p = d_p.arrays();
+    c.f = scratch();
+    c.grid = d_grid.p;
+    c.cstart = d_cstart.p;
+    c.cend = d_cend.p;
+    c.terrain = dterrain;
+    c.np = np;
+    c.st = st;
+    c.pairs = pairsPtr();
+    c.lanes = lanesPerParticle();
+    c.partner = d_partner.p;
+    c.pdx = d_pdx.p;
+    c.pdy = d_pdy.p;
+    return c;
+  }
+
   /// Sort + thickness + gradient (+ the relaxed surface's, on semi-implicit steps) + convolution, with the step
   /// limits reduced into d_dtmin and the semi-implicit decision in `st`.
   template <bool kThermal>
@@ -1204,37 +414,31 @@ struct KedadryCordonnier2024Cuda::Impl {
     mark(kSort);
     sortStep<kThermal>();
     mark(kThickness);
-    const Scratch f = scratch();
-    const unsigned lanes = lanesPerParticle();
-    const unsigned grid = blocksFor(n * lanes);
-    thicknessDevice<<<grid, kBlock, 0, stream>>>(n, d_p.arrays(), f, d_grid.p, d_cstart.p, d_cend.p, dterrain, np, st,
-                                                 pairsPtr(), lanes);
+    const Pass c = pass(st);
+    const unsigned grid = blocksFor(n * c.lanes);
+    thicknessDevice<<<grid, kBlock, 0, stream>>>(c);
     LAVA_CUDA_LAUNCH_CHECK();
     mark(kGradient);
-    gradientDevice<kThermal><<<grid, kBlock, 0, stream>>>(n, d_p.arrays(), f, d_grid.p, d_cstart.p, d_cend.p,
-                                                          dterrain, np, st, nullptr, pairsPtr(), lanes);
+    gradientDevice<kThermal><<<grid, kBlock, 0, stream>>>(c, nullptr);
     LAVA_CUDA_LAUNCH_CHECK();
     reduceMin(d_dtp.p, kExplicitLimit);
     reduceMin(d_dti.p, kImplicitLimit);
     mark(kSurface);
-    implicitControlDevice<<<1, 1, 0, stream>>>(d_dtmin.p + kExplicitLimit, d_dtmin.p + kImplicitLimit, np, st);
+    implicitControlDevice<<<1, 1, 0, stream>>>(d_dtmin.p, np, st);
     LAVA_CUDA_LAUNCH_CHECK();
     if (num.implicit_gain > 1) {  // every launch returns at once on a step that does not relax the surface
       const double* in = nullptr;
       for (int k = 0; k < num.implicit_sweeps; ++k) {
         double* out = d_relax[k % 2].p;
-        relaxDevice<<<grid, kBlock, 0, stream>>>(n, d_p.arrays(), f, d_grid.p, d_cstart.p, d_cend.p, st, in, out,
-                                                 pairsPtr(), lanes);
+        relaxDevice<<<grid, kBlock, 0, stream>>>(c, in, out);
         LAVA_CUDA_LAUNCH_CHECK();
         in = out;
       }
-      gradientDevice<kThermal><<<grid, kBlock, 0, stream>>>(n, d_p.arrays(), f, d_grid.p, d_cstart.p, d_cend.p,
-                                                            dterrain, np, st, in, pairsPtr(), lanes);
+      gradientDevice<kThermal><<<grid, kBlock, 0, stream>>>(c, in);
       LAVA_CUDA_LAUNCH_CHECK();
     }
     mark(kConvolution);
-    velocityDevice<kThermal><<<grid, kBlock, 0, stream>>>(n, d_p.arrays(), f, d_grid.p, d_cstart.p, d_cend.p, np,
-                                                          st, pairsPtr(), lanes);
+    velocityDevice<kThermal><<<grid, kBlock, 0, stream>>>(c);
     LAVA_CUDA_LAUNCH_CHECK();
     reduceMin(d_dtp.p, kAdvectionLimit);
   }
@@ -1246,15 +450,14 @@ struct KedadryCordonnier2024Cuda::Impl {
     stepControlDevice<<<1, 1, 0, stream>>>(d_dtmin.p, np, d_state.p);
     LAVA_CUDA_LAUNCH_CHECK();
     mark(kAdvection);
+    const Pass c = pass(d_state.p);
     if (num.merge_spacing > 0) {
-      mergeFindDevice<<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.arrays(), scratch(), d_grid.p, d_cstart.p, d_cend.p,
-                                                           np, d_state.p, d_partner.p, d_pdx.p, d_pdy.p);
+      mergeFindDevice<<<blocksFor(n), kBlock, 0, stream>>>(c);
       LAVA_CUDA_LAUNCH_CHECK();
-      mergeApplyDevice<<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.arrays(), scratch(), dterrain, np, d_state.p,
-                                                            d_partner.p, d_pdx.p, d_pdy.p);
+      mergeApplyDevice<<<blocksFor(n), kBlock, 0, stream>>>(c);
       LAVA_CUDA_LAUNCH_CHECK();
     }
-    advectDevice<kThermal><<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.arrays(), scratch(), dterrain, np, d_state.p);
+    advectDevice<kThermal><<<blocksFor(n), kBlock, 0, stream>>>(c);
     LAVA_CUDA_LAUNCH_CHECK();
     mark(kCompaction);
     collect(kSort, kCompaction);
@@ -1284,8 +487,54 @@ struct KedadryCordonnier2024Cuda::Impl {
     graph_key = key;
   }
 
+  /// `count` steps in one cooperative launch (the persistent loop), rounded up to even as the graph path.
+  template <bool kThermal>
+  void persistentSteps(std::size_t count) {
+    int& per_sm = persistent_blocks_per_sm[kThermal ? 1 : 0];
+    if (!per_sm)
+      LAVA_CUDA_CHECK(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, persistentStepsDevice<kThermal>, kBlock, 0));
+    if (per_sm < 1) throw std::runtime_error("cuda: the persistent step loop does not fit on a multiprocessor");
+    const Pass c = pass(d_state.p);
+    const unsigned want = blocksFor(std::max<std::size_t>(1, n * c.lanes));
+    const unsigned blocks = std::min<unsigned>(want, static_cast<unsigned>(per_sm * multiprocessors));
+    d_partials.reserve(4 * static_cast<std::size_t>(blocks), stream);
+    d_block_sums.reserve(blocks, stream);
+    d_cursor.reserve(static_cast<std::size_t>(cap_cells) + 2, stream);
+    Persistent a;
+    a.pass[0] = c;
+    a.pass[1] = c;
+    a.pass[1].p = d_alt.arrays();
+    a.pass[0].pairs = a.pass[1].pairs = nullptr;
+    a.spec = gridSpec();
+    a.grid = d_grid.p;
+    a.cstart = d_cstart.p;
+    a.cend = d_cend.p;
+    a.key = d_key.p;
+    a.order = d_order.p;
+    a.cursor = d_cursor.p;
+    a.block_sums = d_block_sums.p;
+    a.partials = d_partials.p;
+    a.dt_min = d_dtmin.p;
+    a.relax[0] = d_relax[0].p;
+    a.relax[1] = d_relax[1].p;
+    a.sweeps = num.implicit_gain > 1 ? num.implicit_sweeps : 0;
+    a.merge = num.merge_spacing > 0;
+    a.steps = static_cast<unsigned>((count + 1) & ~static_cast<std::size_t>(1));
+    void* args[] = {&a};
+    LAVA_CUDA_CHECK(cudaLaunchCooperativeKernel(reinterpret_cast<const void*>(&persistentStepsDevice<kThermal>),
+                                                dim3(blocks), dim3(kBlock), args, 0, stream));
+    LAVA_CUDA_LAUNCH_CHECK();
+    // An even step count gathers back into the set it started from: d_p is current again.
+  }
+  bool persistentPath() const { return cooperative && !profiling && n <= persistent_max; }
+
   /// `count` steps (rounded up to even when replaying the graph: steps past t_target do nothing).
   void steps(std::size_t count) {
+    last_persistent = persistentPath();
+    if (last_persistent) {
+      thermal() ? persistentSteps<true>(count) : persistentSteps<false>(count);
+      return;
+    }
 #ifdef LAVA_CUDA_SYNC_CHECK
     const bool graphs = false;  // a synchronising launch check cannot be captured
 #else
@@ -1706,6 +955,8 @@ void KedadryCordonnier2024Cuda::numericsChanged() {
   d_->setNumerics(num_);
 }
 void KedadryCordonnier2024Cuda::setGraphs(bool on) { d_->use_graphs = on; }
+void KedadryCordonnier2024Cuda::setPersistentMaxParticles(std::size_t n) { d_->persistent_max = n; }
+bool KedadryCordonnier2024Cuda::lastAdvancePersistent() const { return d_->last_persistent; }
 
 std::array<double, KedadryCordonnier2024Cuda::kPhaseCount> KedadryCordonnier2024Cuda::phaseMilliseconds() const {
   return d_->ms;

@@ -55,7 +55,9 @@ ForecastDriver::ForecastDriver(std::shared_ptr<const Terrain> terrain, const Sce
   validateScene(scene_);
   validateVents(scene_, *terrain_);
   num_ = deriveNumerics(scene_, *terrain_);
-  solver_ = makeSolver(scene_.solver.backend, num_, terrain_, log);
+  Workload work;  // what the whole forecast erupts, in particles: the count the step cost grows to
+  for (const Vent& v : scene_.vents) work.particles += v.rate.volume(0.0, scene_.duration) / num_.particle_volume;
+  solver_ = makeSolver(scene_.solver.backend, num_, terrain_, log, &work);
   for (const Vent& v : scene_.vents) vents_.push_back({v, 0.0, seedingSites(v.position, num_.spacing, 1.5 * num_.spacing, *terrain_)});
   monitor_interval_ = scene_.output.monitor_interval > 0 ? scene_.output.monitor_interval : kAutoMonitorInterval;
   resetOutputs();

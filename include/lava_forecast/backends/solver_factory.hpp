@@ -16,10 +16,33 @@ namespace lava {
 /// True when a CUDA device is usable by this build (false in builds without CUDA, or with no driver / GPU).
 bool cudaAvailable(std::string* why = nullptr);
 
-/// Builds the solver for `backend`. Auto picks CUDA when cudaAvailable(), else the CPU, and says so in `log`.
+/// What a forecast asks of its solver, for `backend: auto`.
+struct Workload {
+  double particles = 0;  ///< particles the solver will hold by the end, before merging [count]
+};
+
+/// The step cost of each backend: a fixed floor per step plus a cost per particle-step. Measured
+/// (docs/benchmarks/gpu.md, "Which backend auto picks"); a neighbour pass costs about the same per particle at
+/// any count, so the step is linear in the count beyond the floor.
+struct BackendCosts {
+  double cpu_particle_step = 2.0e-6;  ///< [s] per particle-step on one core (2-core VM: 1e6 particle-steps/s)
+  double gpu_step_floor = 1.9e-4;     ///< [s] per step at any count (latency of launches and barriers)
+  double gpu_particle_step = 3.6e-9;  ///< [s] per particle-step beyond the floor (H100, 1e6 particles)
+  /// Seconds per step of `particles` on the CPU with `threads` cores, and on the GPU.
+  double cpuStep(double particles, int threads) const;
+  double gpuStep(double particles) const;
+};
+
+/// The backend `auto` runs: CUDA when a GPU is usable and its step is the cheaper at the workload's particle
+/// count, else the CPU. `why` (optional) gives both costs.
+Backend chooseBackend(const Workload& work, int cpu_threads, bool gpu_usable, std::string* why = nullptr,
+                      const BackendCosts& costs = {});
+
+/// Builds the solver for `backend`. Auto takes the cheaper backend for `work` (chooseBackend; without a
+/// workload, CUDA whenever a GPU is usable) and says which and why in `log`.
 /// Throws InputError when `Cuda` is asked for and none is usable.
 std::unique_ptr<Solver> makeSolver(Backend backend, const Numerics& num, std::shared_ptr<const Terrain> terrain,
-                                   std::string* log = nullptr);
+                                   std::string* log = nullptr, const Workload* work = nullptr);
 
 /// The CUDA batch, spread over min(gpus, usable GPUs, members) GPUs (gpus 0: all of them), one tiled batch on
 /// each: null where no GPU is usable or the terrain is periodic (`why` says which).

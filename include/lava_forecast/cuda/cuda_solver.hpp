@@ -65,6 +65,13 @@ class KedadryCordonnier2024Cuda final : public TiledSolver {
   void setProfiling(bool on);
   /// Replays batches of steps as a CUDA graph (default on; profiling runs launch one by one).
   void setGraphs(bool on);
+  /// Up to this many particles, a batch of steps runs as one persistent cooperative launch
+  /// (src/cuda/persistent_step.cuh) instead of a launch per pass; 0 never. The default is
+  /// kPersistentMaxParticles, or LAVA_CUDA_PERSISTENT_MAX where set.
+  void setPersistentMaxParticles(std::size_t n);
+  /// Whether the last advance() ran its steps in the persistent loop (for tests and the benchmark).
+  bool lastAdvancePersistent() const;
+  static constexpr std::size_t kPersistentMaxParticles = 32768;
   /// Accumulated milliseconds per phase since the last resetProfile(); and neighbour pairs visited (r < radius)
   /// by the thickness, gradient and convolution loops.
   std::array<double, kPhaseCount> phaseMilliseconds() const;

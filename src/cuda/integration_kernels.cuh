@@ -1,0 +1,162 @@
+// Step control, merging, advection and the per-particle bookkeeping kernels.
+// Included only by kedadry_cordonnier_cuda.cu: the backend is one translation unit (device code without
+// relocatable linking), split into headers by role.
+#pragma once
+
+#include <cuda_runtime.h>
+#include <math_constants.h>
+
+#include "lava_forecast/core/sph_kernel.hpp"
+#include "step_state.cuh"
+
+namespace lava {
+namespace {
+
+/// The step controller's semi-implicit part, on one thread, from the reduced explicit and raised-floor limits
+/// (the CPU's fields()): the step the surface is relaxed for, and whether it is relaxed at all.
+__device__ __forceinline__ void implicitControl(const double* dt_min, const NumParams& np, StepState* st) {
+  if (finished(st)) return;
+  DiffusiveLimits lim;
+  lim.explicit_step = dt_min[kExplicitLimit];
+  lim.implicit_step = dt_min[kImplicitLimit];
+  const bool implicit = np.implicit_gain > 1;
+  st->dt_free = implicit ? lim.semiImplicitStep(st->dt_prev) : lim.explicit_step;
+  st->dt_solve = dmin(st->dt_free, st->t_target - st->t);
+  st->solve = implicit && st->dt_solve > lim.explicit_step;
+}
+
+/// The CPU's step logic, on one thread: dt from the reduced stable step, time, statistics, error flag.
+__device__ __forceinline__ void stepControl(const double* dt_min_p, const NumParams& np, StepState* st) {
+  st->active = 0;
+  if (st->error || !(st->t < st->t_target)) return;
+  const double dt_adv = dt_min_p[kAdvectionLimit], dt_explicit = dt_min_p[kExplicitLimit];
+  const double dt_stable = dmin(st->solve ? st->dt_solve : dt_explicit, dt_adv);
+  if (np.implicit_gain > 1) st->dt_prev = dmin(st->dt_free, dt_adv);
+  if (!(dt_stable > 0)) {
+    st->error = 1;
+    st->error_t = st->t;
+    return;
+  }
+  const double remaining = st->t_target - st->t;
+  const double dt = remaining <= 1.01 * dt_stable ? remaining : dt_stable;
+  st->dt = dt;
+  st->active = 1;
+  st->t = dt == remaining ? st->t_target : st->t + dt;
+  ++st->steps;
+  if (isfinite(dt_stable)) {  // the CPU counts dt only while particles exist; then dt_stable is finite
+    st->dt_min = dmin(st->dt_min, dt);
+    st->dt_max = dmax(st->dt_max, dt);
+  }
+}
+
+/// Merging over-stacked particles, part 1 (the CPU's mergeOverStacked): each over-stacked particle's nearest
+/// over-stacked neighbour within the merge spacing, or kNoPartner, and its displacement from it.
+constexpr unsigned kNoPartner = ~0u;
+__device__ __forceinline__ void mergeFindAt(std::size_t i, const Pass& c) {
+  const Arrays& p = c.p;
+  unsigned* partner = c.partner;
+  if (i >= c.n || !c.st->active) return;
+  partner[i] = kNoPartner;
+  const double m = c.np.merge_spacing;
+  const double* A = c.f.area;
+  if (!p.alive[i] || !overStacked(A[i], m)) return;
+  const unsigned ui = static_cast<unsigned>(i);
+  unsigned best = kNoPartner;
+  double best_r2 = m * m, bx = 0.0, by = 0.0;
+  forEachNeighbour(*c.grid, c.cstart, c.cend, p.x, p.y, p.x[i], p.y[i], m, [&](unsigned j, double dx, double dy, double r2) {
+    if (j == ui || !overStacked(A[j], m) || !nearerPartner(r2, j, best_r2, best)) return;
+    best = j;
+    best_r2 = r2;
+    bx = dx;
+    by = dy;
+  });
+  partner[i] = best;
+  c.pdx[i] = bx;
+  c.pdy[i] = by;
+}
+
+/// Part 2: the lower index of each mutually nearest pair absorbs the other (pairs are disjoint, so no races);
+/// the absorbed one dies without outflow and sorts away at the next step.
+__device__ __forceinline__ void mergeApplyAt(std::size_t i, const Pass& c) {
+  const Arrays& p = c.p;
+  const unsigned* partner = c.partner;
+  if (i >= c.n || !c.st->active) return;
+  const unsigned j = partner[i];
+  if (j == kNoPartner || j <= i || partner[j] != static_cast<unsigned>(i)) return;
+  const double vi = p.vol[i], vj = p.vol[j];
+  double x = p.x[i] - volumeMean(vi, 0.0, vj, c.pdx[i]), y = p.y[i] - volumeMean(vi, 0.0, vj, c.pdy[i]);
+  c.terrain.wrap(x, y);
+  p.x[i] = x;
+  p.y[i] = y;
+  p.ux[i] = volumeMean(vi, p.ux[i], vj, p.ux[j]);
+  p.uy[i] = volumeMean(vi, p.uy[i], vj, p.uy[j]);
+  if (p.T) p.T[i] = volumeMean(vi, p.T[i], vj, p.T[j]);
+  p.rs[i] = dclamp(c.np.eta * sqrt(c.f.area[i] + c.f.area[j]), c.np.min_support, c.np.max_support);
+  p.vol[i] = vi + vj;
+  p.vol[j] = 0.0;
+  p.alive[j] = 0;
+}
+
+/// 4. Forward Euler with particle shifting; particles landing on nodata or off the map become outflow. Thermal:
+/// the CPU's cool(dt), on the thickness of the step.
+template <bool kThermal>
+__device__ __forceinline__ void advectAt(std::size_t i, const Pass& c) {
+  const Arrays& p = c.p;
+  const NumParams& np = c.np;
+  StepState* st = c.st;
+  if (i >= c.n || !st->active || !p.alive[i]) return;
+  const double dt = st->dt;
+  const double ux = p.ux[i], uy = p.uy[i];
+  double sx, sy;
+  shiftDisplacement(np.shifting, c.f.rsu[i], hypot(ux, uy) * dt, c.f.cgx[i], c.f.cgy[i], sx, sy);
+  if constexpr (kThermal) p.T[i] = np.cooling.cooled(p.T[i], dmax(p.h[i], np.hmin), np.density, dt);
+  double x = p.x[i] + ux * dt + sx, y = p.y[i] + uy * dt + sy;
+  c.terrain.wrap(x, y);
+  if (c.terrain.valid(x, y)) {
+    p.x[i] = x;
+    p.y[i] = y;
+  } else {  // keeps its last position, so it cannot stretch the grid's bounding box, and sorts to the end
+    p.alive[i] = 0;
+    addOutflow(st, np, p.x[i], p.vol[i]);
+  }
+}
+
+__global__ void implicitControlDevice(const double* dt_min, NumParams np, StepState* st) { implicitControl(dt_min, np, st); }
+__global__ void stepControlDevice(const double* dt_min, NumParams np, StepState* st) { stepControl(dt_min, np, st); }
+__global__ void mergeFindDevice(const Pass c) { mergeFindAt(globalThread(), c); }
+__global__ void mergeApplyDevice(const Pass c) { mergeApplyAt(globalThread(), c); }
+template <bool kThermal>
+__global__ void advectDevice(const Pass c) { advectAt<kThermal>(globalThread(), c); }
+
+/// Flags particles that stand on no data or off the map (the CPU's removeOutflow at the start of advance and
+/// after setTerrain).
+__global__ void validateDevice(std::size_t n, Arrays p, DevTerrain terrain, NumParams np, StepState* st) {
+  const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
+  if (i >= n || !p.alive[i]) return;
+  if (!terrain.valid(p.x[i], p.y[i])) {
+    p.alive[i] = 0;
+    addOutflow(st, np, p.x[i], p.vol[i]);
+  }
+}
+
+/// Squared distance from each query point to its nearest particle within `radius` (as bit patterns: non-negative
+/// doubles order like their 64-bit integers, so atomicMin on the bits is a min on the values).
+__global__ void clearanceDevice(std::size_t n, const double* __restrict__ X, const double* __restrict__ Y,
+                                const double* __restrict__ qx, const double* __restrict__ qy, int nq, double radius,
+                                int px, int py, double lx, double ly, unsigned long long* best) {
+  const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
+  if (i >= n) return;
+  const double xi = X[i], yi = Y[i], r2max = radius * radius;
+  for (int q = 0; q < nq; ++q) {
+    double dx = qx[q] - xi, dy = qy[q] - yi;
+    if (px) dx -= lx * round(dx / lx);
+    if (py) dy -= ly * round(dy / ly);
+    const double r2 = __dadd_rn(__dmul_rn(dx, dx), __dmul_rn(dy, dy));  // no FMA: the CPU's rounding
+    if (r2 < r2max) atomicMin(&best[q], static_cast<unsigned long long>(__double_as_longlong(r2)));
+  }
+}
+
+__global__ void probeDevice(int* out) { *out = 42; }
+
+}  // namespace
+}  // namespace lava

@@ -1,0 +1,276 @@
+// The neighbour passes of a step: thickness, corrected gradient, Jacobi relaxation, Green convolution.
+// Included only by kedadry_cordonnier_cuda.cu: the backend is one translation unit (device code without
+// relocatable linking), split into headers by role.
+#pragma once
+
+#include <cuda_runtime.h>
+#include <math_constants.h>
+
+#include <cstdint>
+
+#include "lava_forecast/core/fixed_point.hpp"
+#include "lava_forecast/core/green_kernel.hpp"
+#include "lava_forecast/core/sph_kernel.hpp"
+#include "step_state.cuh"
+
+namespace lava {
+namespace {
+
+/// 1. Thickness and the next support radius.
+__device__ __forceinline__ void thicknessAt(std::size_t t, const Pass& c) {
+  Lane lane;
+  const std::size_t i = particleOf(t, c.lanes, lane);
+  const Arrays& p = c.p;
+  const Scratch& f = c.f;
+  const NumParams& np = c.np;
+  if (i >= c.n || finished(c.st) || !p.alive[i]) return;
+  const GridParams g = *c.grid;
+  const double xi = p.x[i], yi = p.y[i];
+  const double R = p.rs[i] > 0 ? p.rs[i] : np.support;
+  const double* V = p.vol;
+  std::int64_t acc = 0;
+  int count = 0;
+  unsigned long long visited = 0;
+  const double distinct2 = 0.0025 * R * R;
+  forEachNeighbour(g, c.cstart, c.cend, p.x, p.y, xi, yi, R, [&](unsigned j, double, double, double r2) {
+    acc += fixedpoint::toFixed(V[j] * wendland::value(sqrt(r2), R));
+    count += (r2 > distinct2 || j == static_cast<unsigned>(i)) ? 1 : 0;
+    ++visited;
+  }, lane);
+  addPairs(c.pairs, visited);
+  // Fixed point: the sum is exact, so the thickness does not depend on how the lanes split the neighbours.
+  acc = static_cast<std::int64_t>(groupSum(lane, static_cast<long long>(acc)));
+  count = groupSum(lane, count);
+  if (lane.rank) return;
+  const double h = fixedpoint::toDouble(acc) / np.quadrature;
+  p.h[i] = h;
+  f.rsu[i] = R;
+  const double area = V[i] / h;
+  f.area[i] = area;
+  f.s[i] = c.terrain.height(xi, yi) + h;
+  double next = np.eta * sqrt(area);
+  if (count < kMinNeighbours) next = dmax(next, 1.3 * R);
+  p.rs[i] = dclamp(next, np.min_support, np.max_support);
+}
+
+/// 2. Corrected surface gradient (with the CPU's fallback), concentration gradient, 0-th order flux and speed.
+/// The second pass of a semi-implicit step (`dS` = S* - S, not null) reads the relaxed surface S + dS and the
+/// first pass's diffusivity, and leaves the concentration gradient and the mobility as they are.
+template <bool kThermal>
+__device__ __forceinline__ void gradientAt(std::size_t t, const Pass& c, const double* dS) {
+  Lane lane;
+  const std::size_t i = particleOf(t, c.lanes, lane);
+  const Arrays& p = c.p;
+  const Scratch& f = c.f;
+  const NumParams& np = c.np;
+  const StepState* st = c.st;
+  const bool first = dS == nullptr;
+  if (i >= c.n || finished(st) || (!first && !st->solve)) return;
+  if (!p.alive[i]) {
+    if (first && !lane.rank) f.dtp[i] = f.dti[i] = CUDART_INF;
+    return;
+  }
+  const GridParams g = *c.grid;
+  const double xi = p.x[i], yi = p.y[i];
+  const double* A = f.area;
+  const double* S = f.s;
+  const unsigned ui = static_cast<unsigned>(i);
+  double m00 = 0, m01 = 0, m11 = 0, gx = 0, gy = 0, cx = 0, cy = 0;
+  const double si = first ? S[i] : S[i] + dS[i], R = f.rsu[i];
+  unsigned long long visited = 0;
+  forEachNeighbour(g, c.cstart, c.cend, p.x, p.y, xi, yi, R, [&](unsigned j, double dx, double dy, double r2) {
+    ++visited;
+    if (j == ui) return;
+    const double r = sqrt(r2);
+    const double w = A[j] * wendland::derivOverR(r, R);
+    m00 -= w * dx * dx; m01 -= w * dx * dy; m11 -= w * dy * dy;
+    const double ds = ((first ? S[j] : S[j] + dS[j]) - si) * w;
+    gx += ds * dx; gy += ds * dy;
+    if (!first) return;
+    if (r > 1e-9 * R) {
+      const double wc = A[j] * spiky::derivOverR(r, R);
+      cx += wc * dx; cy += wc * dy;
+    } else {
+      const double ang = 2.399963229728653 * static_cast<double>(min(ui, j) + 1) +
+                         (j > ui ? 0.0 : 3.141592653589793);
+      const double wc = A[j] * 9.549296585513721 / (R * R * R);
+      cx -= wc * cos(ang); cy -= wc * sin(ang);
+    }
+  }, lane);
+  addPairs(c.pairs, visited);
+  m00 = groupSum(lane, m00); m01 = groupSum(lane, m01); m11 = groupSum(lane, m11);
+  gx = groupSum(lane, gx); gy = groupSum(lane, gy);
+  if (first) { cx = groupSum(lane, cx); cy = groupSum(lane, cy); }
+  const double tr = 0.5 * (m00 + m11);
+  const double det = m00 * m11 - m01 * m01;
+  const double lmin = tr - sqrt(dmax(0.0, tr * tr - det));
+  constexpr double tau = 0.5;
+  double sx, sy;
+  if (lmin >= tau) {
+    sx = (m11 * gx - m01 * gy) / det;
+    sy = (m00 * gy - m01 * gx) / det;
+  } else {
+    double ghx = 0.0, ghy = 0.0;
+    if (!lane.rank) smoothedBedGradient(c.terrain, xi, yi, 0.5 * R, ghx, ghy);  // the bed once per group
+    const double* V = p.vol;
+    forEachNeighbour(g, c.cstart, c.cend, p.x, p.y, xi, yi, R, [&](unsigned j, double dx, double dy, double r2) {
+      const double w = V[j] * wendland::derivOverR(sqrt(r2), R);
+      ghx += w * dx;
+      ghy += w * dy;
+    }, lane);
+    ghx = groupSum(lane, ghx);
+    ghy = groupSum(lane, ghy);
+    const double a = m00 + (tau - lmin), b = m01, d = m11 + (tau - lmin);
+    const double rx = gx - (m00 * ghx + m01 * ghy), ry = gy - (m01 * ghx + m11 * ghy);
+    const double dd = a * d - b * b;
+    sx = ghx + (d * rx - b * ry) / dd;
+    sy = ghy + (a * ry - b * rx) / dd;
+  }
+  if (lane.rank) return;
+  f.gsx[i] = sx;
+  f.gsy[i] = sy;
+  const double h = p.h[i];
+  if (first) {
+    f.cgx[i] = cx;
+    f.cgy[i] = cy;
+    double ci = np.mobility;
+    if constexpr (kThermal) ci = rheology::binghamMobility(np.viscosity, np.yield, np.rho_g, p.T[i], h, hypot(sx, sy));
+    ci *= mobilityFactor(np, xi);  // exactly 1 outside batched ensembles
+    if constexpr (kThermal) f.mob[i] = ci;
+    f.dif[i] = cappedDiffusivity(ci * h * h * h, R, np.relaxation_floor);
+    // The diffusive limits, explicit and with the floor raised (the CPU's gradients()).
+    const double hk = dmax(h, np.hmin);
+    const double l_eff = greenSmoothingLength(np.green, hk, np.sqa, np.kernel_extent, np.max_green_radius,
+                                              np.kernel == KernelKind::Series);
+    const double Dk = ci * hk * hk * hk;
+    const DiffusiveLimits li = particleDiffusiveLimits(np.diffusion_number, R, l_eff, Dk, np.relaxation_floor,
+                                                       np.implicit_gain);
+    f.dtp[i] = li.explicit_step;
+    f.dti[i] = li.implicit_step;
+  }
+  const double D = f.dif[i];
+  const double u0 = h > 0 ? D / h * hypot(sx, sy) : 0.0;
+  f.q0x[i] = -D * sx;
+  f.q0y[i] = -D * sy;
+  f.conv[i] = make_float4(static_cast<float>(A[i]), static_cast<float>(-D * sx), static_cast<float>(-D * sy),
+                          static_cast<float>(u0));
+}
+
+/// One Jacobi sweep of the backward-Euler surface (the CPU's relaxSurface): d_out = S* - S from d_in (null: 0).
+__device__ __forceinline__ void relaxAt(std::size_t t, const Pass& c, const double* d_in, double* d_out) {
+  Lane lane;
+  const std::size_t i = particleOf(t, c.lanes, lane);
+  const Arrays& p = c.p;
+  const StepState* st = c.st;
+  if (i >= c.n || finished(st) || !st->solve || !p.alive[i]) return;
+  const GridParams g = *c.grid;
+  const double* A = c.f.area;
+  const double* S = c.f.s;
+  const double* D = c.f.dif;
+  const double* RS = c.f.rsu;
+  const unsigned ui = static_cast<unsigned>(i);
+  const double si = S[i], Ri = RS[i], Di = D[i], dt = st->dt_solve;
+  double diag = 0.0, sum = 0.0;
+  unsigned long long visited = 0;
+  forEachNeighbour(g, c.cstart, c.cend, p.x, p.y, p.x[i], p.y[i], Ri, [&](unsigned j, double, double, double r2) {
+    ++visited;
+    const double Rm = dmin(Ri, RS[j]);
+    if (j == ui || r2 >= Rm * Rm) return;
+    const double a = surfaceCoupling(A[j], Di, D[j], wendland::derivOverR(sqrt(r2), Rm));
+    diag += a;
+    sum += a * (S[j] + (d_in ? d_in[j] : 0.0) - si);
+  }, lane);
+  addPairs(c.pairs, visited);
+  diag = groupSum(lane, diag);
+  sum = groupSum(lane, sum);
+  if (!lane.rank) d_out[i] = dt * sum / (1.0 + dt * diag);
+}
+
+// Minimum resident blocks per SM asked of the compiler for the Green convolution (0: no bound). The register
+// count, not memory, limits this kernel's occupancy (docs/benchmarks/gpu.md); the benchmark builds both.
+#ifndef LAVA_VELOCITY_MIN_BLOCKS
+#define LAVA_VELOCITY_MIN_BLOCKS 0
+#endif
+#if LAVA_VELOCITY_MIN_BLOCKS > 0
+#define LAVA_VELOCITY_BOUNDS __launch_bounds__(kBlock, LAVA_VELOCITY_MIN_BLOCKS)
+#else
+#define LAVA_VELOCITY_BOUNDS
+#endif
+
+/// 3. Green-kernel Shepard velocity (or the local closed form), the cap, and the particle's stable step.
+template <bool kThermal>
+__device__ __forceinline__ void velocityAt(std::size_t t, const Pass& c) {
+  Lane lane;
+  const std::size_t i = particleOf(t, c.lanes, lane);
+  const Arrays& p = c.p;
+  const Scratch& f = c.f;
+  const NumParams& np = c.np;
+  if (i >= c.n || finished(c.st)) return;
+  if (!p.alive[i]) {
+    if (!lane.rank) f.dtp[i] = CUDART_INF;
+    return;
+  }
+  const GridParams g = *c.grid;
+  const unsigned ui = static_cast<unsigned>(i);
+  const double* A = f.area;
+  const double* QX = f.q0x;
+  const double* QY = f.q0y;
+  const float4* C = f.conv;
+  const double h = dmax(p.h[i], np.hmin);
+  double ux, uy;
+  unsigned long long visited = 0;
+  if (np.green) {
+    const double k = np.sqa / h;
+    const double Rg = greenSupportRadius(k, np.kernel_extent, np.max_green_radius, np.kernel == KernelKind::Series);
+    // float32 weights (docs/physics.md B: A&S polynomials, the disc series below ka = 0.5): the Bessel functions are
+    // most of this kernel's arithmetic, and a Shepard ratio needs no more than float's 1e-7. Distances come
+    // from double positions (map coordinates of 5e6 m have a float spacing of 0.5 m).
+    const green::TruncatedWeights<float> w(static_cast<float>(k), static_cast<float>(Rg), np.kernel);
+    const float4 ci = C[i];
+    float sum = lane.rank ? 0.0f : w.self(ci.x);  // the self-term once per group
+    float qx = sum * ci.y, qy = sum * ci.z;
+    float umax = ci.w;
+    forEachNeighbour(g, c.cstart, c.cend, p.x, p.y, p.x[i], p.y[i], Rg, [&](unsigned j, double, double, double r2) {
+      ++visited;
+      if (j == ui) return;
+      const float4 cj = C[j];
+      const float wij = w.neighbour(sqrtf(static_cast<float>(r2)), cj.x);
+      if (wij <= 0.0f) return;
+      sum += wij;
+      qx += wij * cj.y;
+      qy += wij * cj.z;
+      umax = fmaxf(umax, cj.w);
+    }, lane);
+    sum = groupSum(lane, sum);
+    qx = groupSum(lane, qx);
+    qy = groupSum(lane, qy);
+    umax = groupMax(lane, umax);
+    if (!(sum > 0.0f)) {
+      sum = 1.0f;
+      qx = ci.y;
+      qy = ci.z;
+    }
+    ux = static_cast<double>(qx) / (static_cast<double>(sum) * h);
+    uy = static_cast<double>(qy) / (static_cast<double>(sum) * h);
+    capSpeed(ux, uy, umax);
+  } else {
+    ux = QX[i] / h;
+    uy = QY[i] / h;
+  }
+  addPairs(c.pairs, visited);
+  if (lane.rank) return;
+  p.ux[i] = ux;
+  p.uy[i] = uy;
+  f.dtp[i] = advectionStep(np.cfl, A[i], hypot(ux, uy));  // the diffusive limits came before
+}
+
+// One launch per pass: thread t of the grid is thread t of the pass.
+__global__ void thicknessDevice(const Pass c) { thicknessAt(globalThread(), c); }
+template <bool kThermal>
+__global__ void gradientDevice(const Pass c, const double* dS) { gradientAt<kThermal>(globalThread(), c, dS); }
+__global__ void relaxDevice(const Pass c, const double* d_in, double* d_out) { relaxAt(globalThread(), c, d_in, d_out); }
+template <bool kThermal>
+__global__ void LAVA_VELOCITY_BOUNDS velocityDevice(const Pass c) { velocityAt<kThermal>(globalThread(), c); }
+
+}  // namespace
+}  // namespace lava

@@ -1,0 +1,136 @@
+// The kernels that build the neighbour grid each step: bounding box to grid, cell keys, gather into cell order,
+// cell ranges; and the per-member bookkeeping of batched ensembles.
+// Included only by kedadry_cordonnier_cuda.cu: the backend is one translation unit (device code without
+// relocatable linking), split into headers by role.
+#pragma once
+
+#include <cuda_runtime.h>
+
+#include "step_state.cuh"
+
+namespace lava {
+namespace {
+
+/// What the grid of a step depends on besides the particles' bounding box.
+struct GridSpec {
+  double cell = 1.0;  ///< cell size before doubling [m]: the base support radius
+  int px = 0, py = 0;  ///< periodic axes
+  double x0 = 0.0, y0 = 0.0, lx = 0.0, ly = 0.0;  ///< periodic origin and period [m]
+  unsigned cap = 0;  ///< cells allocated
+  Tiling tiles;
+};
+
+/// The CPU's NeighborGrid layout for n particles in the box xmin..xmax, ymin..ymax (tile coordinates): cells of
+/// the support radius, doubled until they fit 4n + 1024 per member and the allocation.
+__device__ __forceinline__ GridParams gridFor(const double bbox[4], std::size_t n, const GridSpec& s) {
+  const int px = s.px, py = s.py;
+  const double per_x0 = s.x0, per_y0 = s.y0, per_lx = s.lx, per_ly = s.ly;
+  const Tiling& tiles = s.tiles;
+  const unsigned cap = s.cap;
+  double cell = s.cell;
+  GridParams g;
+  g.tiles = tiles;
+  g.px = px;
+  g.py = py;
+  g.lx = per_lx;
+  g.ly = per_ly;
+  const double xmin = bbox[0], xmax = bbox[1], ymin = bbox[2], ymax = bbox[3];
+  const double max_cells = 4.0 * static_cast<double>(n) + 1024.0 * tiles.members;
+  auto axis = [&](bool periodic, double lo, double hi, double period, double& origin, double& width, int& count) {
+    if (periodic) {
+      origin = lo;
+      count = max(1, static_cast<int>(floor(period / cell)));
+      width = period / count;
+    } else {
+      origin = lo;
+      count = max(1, static_cast<int>(floor((hi - lo) / cell)) + 1);
+      width = cell;
+    }
+  };
+  axis(px, px ? per_x0 : xmin, xmax, per_lx, g.x0, g.wx, g.nx);
+  axis(py, py ? per_y0 : ymin, ymax, per_ly, g.y0, g.wy, g.ny);
+  while (static_cast<double>(g.nx) * g.ny * tiles.members > max_cells ||
+         static_cast<double>(g.nx) * g.ny * tiles.members > cap) {
+    cell *= 2.0;
+    axis(px, px ? per_x0 : xmin, xmax, per_lx, g.x0, g.wx, g.nx);
+    axis(py, py ? per_y0 : ymin, ymax, per_ly, g.y0, g.wy, g.ny);
+  }
+  return g;
+}
+/// The cell key of a live particle: member m's cells follow member m - 1's.
+__device__ __forceinline__ unsigned cellKey(const GridParams& g, double x, double y) {
+  const int m = memberOf(g.tiles, x);
+  return static_cast<unsigned>((m * g.ny + cellY(g, y)) * g.nx + cellX(g, x - m * g.tiles.stride));
+}
+
+__global__ void gridSetupDevice(const double* bbox, std::size_t n, GridSpec spec, GridParams* out) {
+  *out = gridFor(bbox, n, spec);
+}
+
+__global__ void keysDevice(std::size_t n, const double* __restrict__ X, const double* __restrict__ Y,
+                           const unsigned char* __restrict__ alive, const GridParams* gp, unsigned sentinel,
+                           unsigned* __restrict__ key) {
+  const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
+  if (i >= n) return;
+  key[i] = alive[i] ? cellKey(*gp, X[i], Y[i]) : sentinel;
+}
+
+/// x in its member's tile coordinates (tile 0's), for the grid's bounding box.
+__global__ void localXDevice(std::size_t n, const double* __restrict__ X, Tiling t, double* __restrict__ out) {
+  const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
+  if (i < n) out[i] = X[i] - memberOf(t, X[i]) * t.stride;
+}
+
+/// Per member: live particles and resident volume (batched ensembles).
+__global__ void memberTotalsDevice(std::size_t n, Arrays p, Tiling t, unsigned* count, double* volume) {
+  const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
+  if (i >= n || !p.alive[i]) return;
+  const int m = memberOf(t, p.x[i]);
+  atomicAdd(&count[m], 1u);
+  atomicAdd(&volume[m], p.vol[i]);
+}
+
+/// Removes member m's particles without counting them as outflow (the member has finished).
+__global__ void dropMemberDevice(std::size_t n, Arrays p, Tiling t, int m) {
+  const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
+  if (i < n && memberOf(t, p.x[i]) == m) p.alive[i] = 0;
+}
+
+__global__ void iotaDevice(std::size_t n, unsigned* v) {
+  const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
+  if (i < n) v[i] = static_cast<unsigned>(i);
+}
+
+// Kernels that differ between isothermal and thermal scenes take kThermal: the isothermal instantiation compiles
+// without the thermal terms, so it costs an isothermal scene nothing.
+template <bool kThermal>
+__device__ __forceinline__ void gatherAt(std::size_t s, const unsigned* order, const Arrays& src, const Arrays& dst) {
+  const unsigned j = order[s];
+  dst.x[s] = src.x[j];
+  dst.y[s] = src.y[j];
+  dst.vol[s] = src.vol[j];
+  dst.h[s] = src.h[j];
+  dst.ux[s] = src.ux[j];
+  dst.uy[s] = src.uy[j];
+  dst.rs[s] = src.rs[j];
+  dst.alive[s] = src.alive[j];
+  if constexpr (kThermal) dst.T[s] = src.T[j];
+}
+template <bool kThermal>
+__global__ void gatherDevice(std::size_t n, const unsigned* __restrict__ order, Arrays src, Arrays dst) {
+  const std::size_t s = globalThread();
+  if (s < n) gatherAt<kThermal>(s, order, src, dst);
+}
+
+__global__ void cellRangesDevice(std::size_t n, const unsigned* __restrict__ key, unsigned sentinel,
+                                 unsigned* __restrict__ cstart, unsigned* __restrict__ cend) {
+  const std::size_t s = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
+  if (s >= n) return;
+  const unsigned k = key[s];
+  if (k >= sentinel) return;
+  if (s == 0 || key[s - 1] != k) cstart[k] = static_cast<unsigned>(s);
+  if (s == n - 1 || key[s + 1] != k) cend[k] = static_cast<unsigned>(s + 1);
+}
+
+}  // namespace
+}  // namespace lava

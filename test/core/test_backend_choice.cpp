@@ -1,0 +1,42 @@
+// backend: auto (backends/solver_factory.hpp): the cheaper backend for the forecast's particle count.
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "lava_forecast/backends/solver_factory.hpp"
+#include "lava_forecast/driver/forecast_driver.hpp"
+#include "test_worlds.hpp"
+
+using namespace lava;
+
+TEST(BackendChoice, FewParticlesStayOnTheCpuManyGoToTheGpu) {
+  // With the measured costs a step's GPU floor outweighs the CPU's work for a handful of particles on two
+  // cores; from the crossover count on, the GPU is cheaper, and more so with fewer cores.
+  const BackendCosts c;
+  const double crossover = c.gpu_step_floor / (c.cpu_particle_step / 2 - c.gpu_particle_step);
+  EXPECT_EQ(chooseBackend({0.5 * crossover}, 2, true), Backend::Cpu);
+  EXPECT_EQ(chooseBackend({2.0 * crossover}, 2, true), Backend::Cuda);
+  EXPECT_EQ(chooseBackend({2.0 * crossover}, 16, true), Backend::Cpu) << "16 cores move the crossover up";
+  EXPECT_EQ(chooseBackend({1e6}, 16, true), Backend::Cuda);
+}
+
+TEST(BackendChoice, NoUsableGpuMeansTheCpuAndSaysSo) {
+  std::string why;
+  EXPECT_EQ(chooseBackend({1e6}, 2, false, &why), Backend::Cpu);
+  EXPECT_NE(why.find("no usable GPU"), std::string::npos) << why;
+  EXPECT_NE(why.find("1000000 particles"), std::string::npos) << why;
+}
+
+TEST(BackendChoice, TheDriverAsksForTheWholeEruption) {
+  // The driver's workload is the forecast's erupted volume in particles, and auto's log line names the choice.
+  Scene s;
+  s.duration = 600.0;
+  s.solver.backend = Backend::Auto;
+  s.vents.push_back({"crater_floor", {562650.0, 5116370.0}, RateSchedule::constant(50.0, 0.0, 21600.0)});
+  std::string log;
+  const ForecastDriver d(testing_worlds::bundledDem(), s, &log);
+  EXPECT_EQ(log.rfind("backend: ", 0), 0u) << log;
+  if (!cudaAvailable()) EXPECT_STREQ(d.solver().name(), "cpu");
+  const double particles = 50.0 * 600.0 / d.summary().numerics.particle_volume;
+  EXPECT_NE(log.find(std::to_string(static_cast<long>(particles + 0.5)) + " particles"), std::string::npos) << log;
+}
