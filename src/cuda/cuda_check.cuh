@@ -11,6 +11,7 @@
 #include <stdexcept>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "lava_forecast/core/green_kernel.hpp"
 #include "lava_forecast/core/neighbor_grid.hpp"
@@ -63,11 +64,32 @@ constexpr int kBlock = 128;
 inline unsigned blocksFor(std::size_t n) { return static_cast<unsigned>((n + kBlock - 1) / kBlock); }
 
 
+/// Every device buffer of a solver, so that what depends on their addresses (the captured CUDA graph bakes them
+/// into its launches) is derived from one list that a new buffer joins where it is declared.
+class BufferRegistry {
+ public:
+  void add(const void* const* slot) { slots_.push_back(slot); }
+  /// The buffers' current device addresses, in declaration order.
+  std::vector<const void*> addresses() const {
+    std::vector<const void*> a;
+    a.reserve(slots_.size());
+    for (const void* const* s : slots_) a.push_back(*s);
+    return a;
+  }
+
+ private:
+  std::vector<const void* const*> slots_;
+};
+
+/// A device array that grows on demand; declared with the solver's registry (`DBuf<double> d_x{&buffers}`), or
+/// without one for a temporary no graph sees.
 template <class T>
 struct DBuf {
   T* p = nullptr;
   std::size_t cap = 0;
-  DBuf() = default;
+  explicit DBuf(BufferRegistry* r = nullptr) {
+    if (r) r->add(reinterpret_cast<const void* const*>(&p));
+  }
   DBuf(const DBuf&) = delete;
   DBuf& operator=(const DBuf&) = delete;
   ~DBuf() {

@@ -1,5 +1,17 @@
 // CUDA backend of the Kedadry & Cordonnier (2024) Green-kernel model: the physics of
 // src/core/kedadry_cordonnier_cpu.cpp, kernel for kernel, with the particle state kept on the device.
+// This file holds the solver (buffers, step loops, graphs) and its public API; the device code lives in headers
+// by role, all compiled here as one translation unit:
+//   cuda_check.cuh           checks after every call and launch, the device scope, device buffers and their registry
+//   device_terrain.cuh       the terrain on the device
+//   neighbour_search.cuh     ensemble tiles, the cell grid, lanes per particle, the neighbour loop
+//   step_state.cuh           numerics, step state, particle arrays, per-step fields, the Pass every kernel reads
+//   sort_kernels.cuh         grid, cell keys, gather into cell order, cell ranges; per-member bookkeeping
+//   interaction_kernels.cuh  the neighbour passes: thickness, corrected gradient, Jacobi sweeps, Green convolution
+//   integration_kernels.cuh  step control, merging, advection, validation, clearance
+//   persistent_step.cuh      a batch of whole steps in one cooperative launch, for small particle counts
+// Each pass is a body `xAt(thread, pass)` that both step loops call: one kernel per pass (captured as a CUDA
+// graph), or the persistent loop with grid barriers between passes.
 //
 // One step on the device (no host round trip):
 //   sort        bbox (cub::DeviceReduce) -> gridSetupDevice -> keysDevice -> cub::DeviceRadixSort::SortPairs ->
@@ -86,31 +98,37 @@ inline std::size_t persistentMaxFromEnvironment(std::size_t fallback) {
 
 // ================================================================== Impl ====================================
 struct KedadryCordonnier2024Cuda::Impl {
+  BufferRegistry buffers;  // first: every buffer below registers with it
   Numerics num;
   NumParams np{};
   DevTerrain dterrain;
-  DBuf<double> d_z;
+  DBuf<double> d_z{&buffers};
   Periodicity per;
 
-  ParticleBuffers d_p, d_alt;  // current state and the gather / compaction target
-  DBuf<double> d_rsu, d_area, d_s, d_cgx, d_cgy, d_gsx, d_gsy, d_q0x, d_q0y, d_dtp, d_mob;
-  DBuf<double> d_dif, d_dti, d_relax[2];  // semi-implicit surface: D_i, raised-floor limit, Jacobi iterates
-  DBuf<unsigned> d_partner;                // merging: nearest over-stacked neighbour
-  DBuf<double> d_pdx, d_pdy;               // merging: displacement from it [m]
-  DBuf<float4> d_conv;
-  DBuf<unsigned> d_key, d_key_sorted, d_iota, d_order, d_cstart, d_cend;
-  DBuf<unsigned char> d_temp;
-  DBuf<double> d_bbox;        // xmin xmax ymin ymax
-  DBuf<double> d_dtmin;       // reduced step limits: kAdvectionLimit, kExplicitLimit, kImplicitLimit
-  DBuf<double> d_sum;         // resident volume
-  DBuf<GridParams> d_grid;
-  DBuf<StepState> d_state;
-  DBuf<unsigned long long> d_pairs;
-  DBuf<int> d_nsel;
+  ParticleBuffers d_p{&buffers}, d_alt{&buffers};  // current state and the gather / compaction target
+  DBuf<double> d_rsu{&buffers}, d_area{&buffers}, d_s{&buffers}, d_cgx{&buffers}, d_cgy{&buffers};
+  DBuf<double> d_gsx{&buffers}, d_gsy{&buffers}, d_q0x{&buffers}, d_q0y{&buffers}, d_dtp{&buffers}, d_mob{&buffers};
+  // Semi-implicit surface: D_i, the raised-floor limit, the Jacobi iterates.
+  DBuf<double> d_dif{&buffers}, d_dti{&buffers};
+  DBuf<double> d_relax[2]{DBuf<double>{&buffers}, DBuf<double>{&buffers}};
+  DBuf<unsigned> d_partner{&buffers};             // merging: nearest over-stacked neighbour
+  DBuf<double> d_pdx{&buffers}, d_pdy{&buffers};  // merging: displacement from it [m]
+  DBuf<float4> d_conv{&buffers};
+  DBuf<unsigned> d_key{&buffers}, d_key_sorted{&buffers}, d_iota{&buffers}, d_order{&buffers};
+  DBuf<unsigned> d_cstart{&buffers}, d_cend{&buffers};
+  DBuf<unsigned char> d_temp{&buffers};
+  DBuf<double> d_bbox{&buffers};   // xmin xmax ymin ymax
+  DBuf<double> d_dtmin{&buffers};  // reduced step limits: kAdvectionLimit, kExplicitLimit, kImplicitLimit
+  DBuf<double> d_sum{&buffers};    // resident volume
+  DBuf<GridParams> d_grid{&buffers};
+  DBuf<StepState> d_state{&buffers};
+  DBuf<unsigned long long> d_pairs{&buffers};
+  DBuf<int> d_nsel{&buffers};
   // Batched ensembles (setMembers): per-member mobility factor, outflow, count and volume; tile-local x.
   Tiling tiles;
-  DBuf<double> d_member_mobility, d_member_outflow, d_member_volume, d_lx;
-  DBuf<unsigned> d_member_count;
+  DBuf<double> d_member_mobility{&buffers}, d_member_outflow{&buffers}, d_member_volume{&buffers};
+  DBuf<double> d_lx{&buffers};
+  DBuf<unsigned> d_member_count{&buffers};
 
   std::size_t n = 0;           // particles in the arrays (live ones, outside advance)
   double t = 0.0;
@@ -128,7 +146,7 @@ struct KedadryCordonnier2024Cuda::Impl {
   cudaStream_t stream = nullptr;
   bool use_graphs = true;
   cudaGraphExec_t graph = nullptr;
-  std::vector<const void*> graph_key;  // what the captured launches baked in: sizes and buffer addresses
+  std::vector<const void*> graph_key;  // what the captured launches baked in: every buffer address, sizes
   unsigned terrain_generation = 0;
   unsigned numerics_generation = 0;  // NumParams are baked into the graph's launches too
 
@@ -140,8 +158,8 @@ struct KedadryCordonnier2024Cuda::Impl {
   std::size_t persistent_max = KedadryCordonnier2024Cuda::kPersistentMaxParticles;
   bool last_persistent = false;
   int persistent_blocks_per_sm[2] = {0, 0};  // occupancy of the isothermal and thermal loops (0: not yet read)
-  DBuf<unsigned> d_cursor, d_block_sums;
-  DBuf<double> d_partials;
+  DBuf<unsigned> d_cursor{&buffers}, d_block_sums{&buffers};
+  DBuf<double> d_partials{&buffers};
 
   bool profiling = false;
   std::array<double, kPhaseCount> ms{};
@@ -469,11 +487,9 @@ struct KedadryCordonnier2024Cuda::Impl {
   /// one launch instead of about twenty per step, which is what bounds small forecasts (the default scene has
   /// a few hundred particles).
   void ensureGraph() {
-    const std::vector<const void*> key = {reinterpret_cast<const void*>(n), d_p.x.p, d_alt.x.p, d_p.T.p, d_alt.T.p, d_lx.p,
-                                          d_temp.p, d_cstart.p, d_rsu.p, d_conv.p, d_mob.p, d_key.p, d_z.p, d_dif.p,
-                                          d_relax[0].p, d_relax[1].p, d_partner.p, d_pdx.p, d_pdy.p,
-                                          reinterpret_cast<const void*>(static_cast<std::size_t>(terrain_generation)),
-                                          reinterpret_cast<const void*>(static_cast<std::size_t>(numerics_generation))};
+    std::vector<const void*> key = buffers.addresses();
+    for (std::size_t v : {n, static_cast<std::size_t>(terrain_generation), static_cast<std::size_t>(numerics_generation)})
+      key.push_back(reinterpret_cast<const void*>(v));
     if (graph && key == graph_key) return;
     if (graph) LAVA_CUDA_CHECK(cudaGraphExecDestroy(graph));
     graph = nullptr;

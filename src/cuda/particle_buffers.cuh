@@ -14,6 +14,7 @@ namespace {
 struct ParticleBuffers {
   DBuf<double> x, y, vol, h, ux, uy, rs, T;
   DBuf<unsigned char> alive;
+  explicit ParticleBuffers(BufferRegistry* r) : x(r), y(r), vol(r), h(r), ux(r), uy(r), rs(r), T(r), alive(r) {}
   /// T is allocated only for thermal scenes.
   void reserve(std::size_t n, std::size_t keep, bool thermal, cudaStream_t s) {
     x.reserve(n, s, keep); y.reserve(n, s, keep); vol.reserve(n, s, keep); h.reserve(n, s, keep);
