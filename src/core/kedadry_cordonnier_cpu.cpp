@@ -5,6 +5,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "lava_forecast/core/corrected_gradient.hpp"
 #include "lava_forecast/core/deposit.hpp"
 #include "lava_forecast/core/fixed_point.hpp"
 #include "lava_forecast/core/green_kernel.hpp"
@@ -206,35 +207,20 @@ DiffusiveLimits KedadryCordonnier2024Cpu::gradients(const double* S, bool first)
   double dt_explicit = kInf, dt_implicit = kInf;
 #pragma omp parallel for schedule(static) if (fork_) reduction(min : dt_explicit, dt_implicit)
   for (std::ptrdiff_t i = 0; i < static_cast<std::ptrdiff_t>(n); ++i) {
-    double m00 = 0, m01 = 0, m11 = 0, gx = 0, gy = 0, cx = 0, cy = 0;
+    CorrectedGradient cg;
+    double cx = 0, cy = 0;
     const double si = S[i], R = rs_[i];
+    const auto ui = static_cast<std::uint32_t>(i);
     grid_.forEach(X[i], Y[i], R, [&](std::uint32_t j, double dx, double dy, double r2) {
-      if (j == static_cast<std::uint32_t>(i)) return;
+      if (j == ui) return;
       const double r = std::sqrt(r2);
-      const double w = area_[j] * wendland::derivOverR(r, R);
-      m00 -= w * dx * dx; m01 -= w * dx * dy; m11 -= w * dy * dy;
-      const double ds = (S[j] - si) * w;
-      gx += ds * dx; gy += ds * dy;
-      if (!first) return;
-      // Concentration gradient for particle shifting; coincident pairs part along an index-derived direction.
-      if (r > 1e-9 * R) {
-        const double wc = area_[j] * spiky::derivOverR(r, R);
-        cx += wc * dx; cy += wc * dy;
-      } else {
-        const double ang = 2.399963229728653 * static_cast<double>(std::min<std::uint32_t>(i, j) + 1) +
-                           (j > static_cast<std::uint32_t>(i) ? 0.0 : 3.141592653589793);
-        const double wc = area_[j] * 9.549296585513721 / (R * R * R);
-        cx -= wc * std::cos(ang); cy -= wc * std::sin(ang);
-      }
+      cg.add(area_[j] * wendland::derivOverR(r, R), dx, dy, S[j] - si);
+      if (first) addConcentration(area_[j], r, R, dx, dy, ui, j, cx, cy);
     });
-    const double tr = 0.5 * (m00 + m11);
-    const double det = m00 * m11 - m01 * m01;
-    const double lmin = tr - std::sqrt(std::max(0.0, tr * tr - det));
-    constexpr double tau = 0.5;  // smallest eigenvalue trusted (1 for a full, uniform neighbourhood)
+    const double lmin = cg.smallestEigenvalue();
     double sx, sy;
-    if (lmin >= tau) {
-      sx = (m11 * gx - m01 * gy) / det;
-      sy = (m00 * gy - m01 * gx) / det;
+    if (lmin >= CorrectedGradient::kTrusted) {
+      cg.solve(sx, sy);
     } else {
       // Prior for directions the neighbourhood cannot resolve: the bed slope averaged over the support (a
       // point slope would pull particles onto the kinks of the bilinear DEM) plus the slope of the
@@ -245,11 +231,7 @@ DiffusiveLimits KedadryCordonnier2024Cpu::gradients(const double* S, bool first)
         gh.x += w * dx;
         gh.y += w * dy;
       });
-      const double a = m00 + (tau - lmin), b = m01, d = m11 + (tau - lmin);
-      const double rx = gx - (m00 * gh.x + m01 * gh.y), ry = gy - (m01 * gh.x + m11 * gh.y);
-      const double dt = a * d - b * b;
-      sx = gh.x + (d * rx - b * ry) / dt;
-      sy = gh.y + (a * ry - b * rx) / dt;
+      cg.solveAroundPrior(lmin, gh.x, gh.y, sx, sy);
     }
     gsx_[i] = sx;
     gsy_[i] = sy;

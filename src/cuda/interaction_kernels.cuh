@@ -8,6 +8,7 @@
 
 #include <cstdint>
 
+#include "lava_forecast/core/corrected_gradient.hpp"
 #include "lava_forecast/core/fixed_point.hpp"
 #include "lava_forecast/core/green_kernel.hpp"
 #include "lava_forecast/core/sph_kernel.hpp"
@@ -75,40 +76,25 @@ __device__ __forceinline__ void gradientAt(std::size_t t, const Pass& c, const d
   const double* A = f.area;
   const double* S = f.s;
   const unsigned ui = static_cast<unsigned>(i);
-  double m00 = 0, m01 = 0, m11 = 0, gx = 0, gy = 0, cx = 0, cy = 0;
+  CorrectedGradient cg;
+  double cx = 0, cy = 0;
   const double si = first ? S[i] : S[i] + dS[i], R = f.rsu[i];
   unsigned long long visited = 0;
   forEachNeighbour(g, c.cstart, c.cend, p.x, p.y, xi, yi, R, [&](unsigned j, double dx, double dy, double r2) {
     ++visited;
     if (j == ui) return;
     const double r = sqrt(r2);
-    const double w = A[j] * wendland::derivOverR(r, R);
-    m00 -= w * dx * dx; m01 -= w * dx * dy; m11 -= w * dy * dy;
-    const double ds = ((first ? S[j] : S[j] + dS[j]) - si) * w;
-    gx += ds * dx; gy += ds * dy;
-    if (!first) return;
-    if (r > 1e-9 * R) {
-      const double wc = A[j] * spiky::derivOverR(r, R);
-      cx += wc * dx; cy += wc * dy;
-    } else {
-      const double ang = 2.399963229728653 * static_cast<double>(min(ui, j) + 1) +
-                         (j > ui ? 0.0 : 3.141592653589793);
-      const double wc = A[j] * 9.549296585513721 / (R * R * R);
-      cx -= wc * cos(ang); cy -= wc * sin(ang);
-    }
+    cg.add(A[j] * wendland::derivOverR(r, R), dx, dy, (first ? S[j] : S[j] + dS[j]) - si);
+    if (first) addConcentration(A[j], r, R, dx, dy, ui, j, cx, cy);
   }, lane);
   addPairs(c.pairs, visited);
-  m00 = groupSum(lane, m00); m01 = groupSum(lane, m01); m11 = groupSum(lane, m11);
-  gx = groupSum(lane, gx); gy = groupSum(lane, gy);
+  cg.m00 = groupSum(lane, cg.m00); cg.m01 = groupSum(lane, cg.m01); cg.m11 = groupSum(lane, cg.m11);
+  cg.gx = groupSum(lane, cg.gx); cg.gy = groupSum(lane, cg.gy);
   if (first) { cx = groupSum(lane, cx); cy = groupSum(lane, cy); }
-  const double tr = 0.5 * (m00 + m11);
-  const double det = m00 * m11 - m01 * m01;
-  const double lmin = tr - sqrt(dmax(0.0, tr * tr - det));
-  constexpr double tau = 0.5;
+  const double lmin = cg.smallestEigenvalue();
   double sx, sy;
-  if (lmin >= tau) {
-    sx = (m11 * gx - m01 * gy) / det;
-    sy = (m00 * gy - m01 * gx) / det;
+  if (lmin >= CorrectedGradient::kTrusted) {
+    cg.solve(sx, sy);
   } else {
     double ghx = 0.0, ghy = 0.0;
     if (!lane.rank) smoothedBedGradient(c.terrain, xi, yi, 0.5 * R, ghx, ghy);  // the bed once per group
@@ -120,11 +106,7 @@ __device__ __forceinline__ void gradientAt(std::size_t t, const Pass& c, const d
     }, lane);
     ghx = groupSum(lane, ghx);
     ghy = groupSum(lane, ghy);
-    const double a = m00 + (tau - lmin), b = m01, d = m11 + (tau - lmin);
-    const double rx = gx - (m00 * ghx + m01 * ghy), ry = gy - (m01 * ghx + m11 * ghy);
-    const double dd = a * d - b * b;
-    sx = ghx + (d * rx - b * ry) / dd;
-    sy = ghy + (a * ry - b * rx) / dd;
+    cg.solveAroundPrior(lmin, ghx, ghy, sx, sy);
   }
   if (lane.rank) return;
   f.gsx[i] = sx;
