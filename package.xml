@@ -24,6 +24,15 @@
   <exec_depend>message_runtime</exec_depend>
   <depend>gdal</depend>
   <depend>yaml-cpp</depend>
+  <exec_depend>rospy</exec_depend>
+  <exec_depend>rospkg</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>tf2</exec_depend>
+  <exec_depend>rviz</exec_depend>
+  <depend>libcairo2-dev</depend>
   <test_depend>rostest</test_depend>
+  <test_depend>rosbag</test_depend>
   <test_depend>gtest</test_depend>
 </package>

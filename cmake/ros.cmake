@@ -32,8 +32,12 @@ function(_lava_ros_targets)
                  src/ros/forecast_outputs.cpp)
   target_link_libraries(forecast_node PRIVATE lava_ros lava_io lava_formats ${catkin_LIBRARIES})
   target_compile_options(forecast_node PRIVATE -Wall -Wextra)
-  target_compile_definitions(forecast_node PRIVATE LAVA_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   add_dependencies(forecast_node ${PROJECT_NAME}_generate_messages_cpp)
+
+  # The install space: `catkin_make install` (or `cmake --install`) gives a package rosrun and roslaunch find
+  # from its setup.bash alone, with the default DEM, scenes, launch files and rviz view in its share folder.
+  install(TARGETS forecast_node lava_sim RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+  install(DIRECTORY launch config data msg DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
   foreach(t terrain_msg vent_msg)  # the ROS message decoders; the others are in CMakeLists.txt
     lava_add_fuzz_target(${t} lava_ros)
@@ -61,6 +65,10 @@ function(_lava_ros_targets)
     add_test(NAME readme_commands COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/ros/test_readme_commands.sh
              ${CATKIN_DEVEL_PREFIX})
     set_tests_properties(readme_commands PROPERTIES LABELS ros TIMEOUT 300 RUN_SERIAL ON)
+    # The install space, installed into a temporary prefix: rosrun finds the node and the node its DEM there.
+    add_test(NAME install_space COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/ros/test_install_space.sh
+             ${CMAKE_CURRENT_BINARY_DIR})
+    set_tests_properties(install_space PROPERTIES LABELS ros TIMEOUT 300 RUN_SERIAL ON)
   endif()
 endfunction()
 

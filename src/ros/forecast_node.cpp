@@ -66,9 +66,11 @@ lava::rosnode::NodeParams readParams(const ros::NodeHandle& pnh) {
     std::filesystem::create_directories(p.output_dir, ec);
     if (ec) throw lava::InputError("~output_dir '" + p.output_dir + "' cannot be created: " + ec.message());
   }
-  if (p.dem_file.empty()) {
-    std::string pkg = ros::package::getPath("lava_forecast");
-    if (pkg.empty()) pkg = LAVA_SOURCE_DIR;
+  if (p.dem_file.empty()) {  // the bundled DEM, from the package's share folder (devel or install space)
+    const std::string pkg = ros::package::getPath("lava_forecast");
+    if (pkg.empty())
+      throw lava::InputError("~dem_file is not set and the package lava_forecast is not on ROS_PACKAGE_PATH (source "
+                             "the setup.bash of its devel or install space) to find the bundled DEM");
     p.dem_file = pkg + "/" + kDefaultDem;
   }
   return p;
