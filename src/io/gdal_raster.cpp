@@ -3,48 +3,20 @@
 #include <cmath>
 #include <limits>
 #include <memory>
-#include <mutex>
 #include <utility>
 
-#include <cpl_conv.h>
-#include <cpl_error.h>
 #include <cpl_string.h>
 #include <gdal_priv.h>
 #include <ogr_spatialref.h>
 
+#include "gdal_support.hpp"
 #include "lava_forecast/core/types.hpp"
 
 namespace lava {
 namespace {
 
-void ensureGdal() {
-  static std::once_flag once;
-  std::call_once(once, [] { GDALAllRegister(); });
-}
-
-/// Silences GDAL's stderr printing while we call it (its message goes into our InputError instead) and
-/// starts from a clean error state. GDAL's handler stack and last error are per thread.
-class GdalErrors {
- public:
-  GdalErrors() {
-    CPLPushErrorHandler(CPLQuietErrorHandler);
-    CPLErrorReset();
-  }
-  ~GdalErrors() { CPLPopErrorHandler(); }
-  GdalErrors(const GdalErrors&) = delete;
-  GdalErrors& operator=(const GdalErrors&) = delete;
-
-  static bool failed() { return CPLGetLastErrorType() >= CE_Failure; }
-  static std::string message() {
-    const char* m = CPLGetLastErrorMsg();
-    return m && *m ? m : "unknown GDAL error";
-  }
-};
-
-struct DatasetCloser {
-  void operator()(GDALDataset* ds) const { GDALClose(GDALDataset::ToHandle(ds)); }
-};
-using DatasetPtr = std::unique_ptr<GDALDataset, DatasetCloser>;
+using gdal::DatasetPtr;
+using GdalErrors = gdal::QuietErrors;
 
 [[noreturn]] void fail(const std::string& what, const std::string& path, const std::string& why) {
   throw InputError(what + " '" + path + "': " + why);
@@ -52,8 +24,8 @@ using DatasetPtr = std::unique_ptr<GDALDataset, DatasetCloser>;
 
 }  // namespace
 
-Grid<double> readRaster(const std::string& path) {
-  ensureGdal();
+Grid<double> readRaster(const std::string& path, std::string* elevation_unit) {
+  gdal::ensureRegistered();
   GdalErrors errors;
   const char* what = "cannot read raster";
   DatasetPtr ds(GDALDataset::FromHandle(
@@ -80,6 +52,10 @@ Grid<double> readRaster(const std::string& path) {
   if (geo.cols <= 0 || geo.rows <= 0) fail(what, path, "the raster is empty");
 
   GDALRasterBand* band = ds->GetRasterBand(1);
+  if (elevation_unit) {
+    const char* unit = band->GetUnitType();
+    *elevation_unit = unit ? unit : "";
+  }
   Grid<double> g(geo, 0.0);
   if (band->RasterIO(GF_Read, 0, 0, geo.cols, geo.rows, g.data.data(), geo.cols, geo.rows, GDT_Float64, 0, 0,
                      nullptr) != CE_None)
@@ -120,7 +96,7 @@ Grid<double> readRaster(const std::string& path) {
 Terrain loadTerrain(const std::string& path) { return Terrain(readRaster(path)); }
 
 void writeGeoTiff(const std::string& path, const Grid<float>& g) {
-  ensureGdal();
+  gdal::ensureRegistered();
   GdalErrors errors;
   const char* what = "cannot write GeoTIFF";
   const RasterGeometry& geo = g.geo;

@@ -12,10 +12,12 @@ namespace lava {
 /// (WKT in geo.crs, empty when the file has none). Cells GDAL masks out (nodata value, alpha or mask band)
 /// and non-finite cells become NaN. South-up rasters are flipped into the north-up Grid.
 /// Throws InputError naming the path and GDAL's message when the file cannot be read, has no georeferencing,
-/// or is rotated.
-Grid<double> readRaster(const std::string& path);
+/// or is rotated. `elevation_unit`, when given, receives the band's unit ("m", "ft", "metre", ...; empty when the
+/// file names none).
+Grid<double> readRaster(const std::string& path, std::string* elevation_unit = nullptr);
 
-/// Terrain(readRaster(path)).
+/// Terrain(readRaster(path)), the grid as it is in the file: io/dem_crs.hpp's loadDem brings a DEM in degrees or
+/// feet into metres first.
 Terrain loadTerrain(const std::string& path);
 
 /// Writes a Float32 GeoTIFF, DEFLATE compressed, with NaN as the band's nodata value, the geotransform of
