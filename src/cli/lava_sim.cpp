@@ -26,7 +26,7 @@
 #include "lava_forecast/driver/forecast_driver.hpp"
 #include "lava_forecast/driver/resolution.hpp"
 #include "lava_forecast/formats/summary_json.hpp"
-#include "lava_forecast/io/gdal_raster.hpp"
+#include "lava_forecast/io/dem_crs.hpp"
 #include "lava_forecast/io/forecast_products.hpp"
 #include "lava_forecast/io/scene_yaml.hpp"
 
@@ -145,8 +145,18 @@ int run(const Args& a) {
   lava::Scene scene = lava::loadScene(a.scene);
   if (a.backend) scene.solver.backend = *a.backend;
   if (a.wall_budget) scene.solver.wall_budget = *a.wall_budget;
-  auto terrain = std::make_shared<const lava::Terrain>(lava::loadTerrain(scene.terrain_file));
+  lava::MetricDem dem = lava::readMetricDem(scene.terrain_file);
+  if (!a.quiet && !dem.note.empty()) std::cout << "[lava_sim] " << dem.note << "\n";
+  auto terrain = std::make_shared<const lava::Terrain>(std::move(dem.grid));
   const lava::RasterGeometry& geo = terrain->geometry();
+  lava::placeVents(scene.vents, geo);
+  for (const lava::Vent& v : scene.vents)
+    if (!a.quiet && v.givenByLonLat()) {
+      char buf[200];
+      std::snprintf(buf, sizeof buf, "[lava_sim] vent '%s' at latitude %.6f, longitude %.6f lies at (%.1f, %.1f)\n",
+                    v.id.c_str(), v.lonlat.y, v.lonlat.x, v.position.x, v.position.y);
+      std::cout << buf;
+    }
   if (!a.quiet)
     std::cout << "[lava_sim] terrain " << scene.terrain_file << ": " << geo.cols << " x " << geo.rows << " cells of "
               << geo.dx << " m, " << scene.vents.size() << " vent(s), " << scene.duration << " s to simulate\n";

@@ -77,7 +77,8 @@ void validateScene(const Scene& s) {
   require(std::isfinite(l.gravity) && l.gravity > 0, "gravity must be positive");
   for (const Vent& v : s.vents) {
     const std::string who = "vent '" + v.id + "'";
-    require(std::isfinite(v.position.x) && std::isfinite(v.position.y), who + ": position is not finite");
+    const bool to_place = v.givenByLonLat() && std::isnan(v.position.x) && std::isnan(v.position.y);
+    require(to_place || (std::isfinite(v.position.x) && std::isfinite(v.position.y)), who + ": position is not finite");
     require(!v.rate.points.empty(), who + ": no effusion rate given");
     require(std::isnan(v.temperature) || (std::isfinite(v.temperature) && v.temperature > s.thermal.cooling.ambient),
             who + ": temperature must be above the ambient temperature [K]");
@@ -152,7 +153,14 @@ void validateScene(const Scene& s) {
 void validateVents(const Scene& s, const Terrain& t) {
   const RasterGeometry& g = t.geometry();
   for (const Vent& v : s.vents) {
-    const std::string at = "vent '" + v.id + "' at (" + num(v.position.x) + ", " + num(v.position.y) + ")";
+    std::string at = "vent '" + v.id + "'";
+    if (v.givenByLonLat()) {
+      require(std::isfinite(v.position.x) && std::isfinite(v.position.y),
+              at + " is given by latitude " + num(v.lonlat.y) + ", longitude " + num(v.lonlat.x) +
+                  " [deg] and has not been placed on the map");
+      at += " (latitude " + num(v.lonlat.y) + ", longitude " + num(v.lonlat.x) + " [deg])";
+    }
+    at += " at (" + num(v.position.x) + ", " + num(v.position.y) + ")";
     require(g.contains(v.position.x, v.position.y),
             at + " is outside the map (x " + num(g.x_min) + " .. " + num(g.xMax()) + ", y " + num(g.yMin()) +
                 " .. " + num(g.y_max) + ")");

@@ -195,13 +195,13 @@ class SceneParser {
     for (std::size_t i = 0; i < n.size(); ++i) {
       const YAML::Node& v = n[i];
       const std::string path = "vents[" + std::to_string(i) + "]";
-      const Children c = children(v, path, {"id", "x", "y", "rate", "start", "end", "temperature", "rate_stddev"});
+      const Children c = children(v, path, {"id", "x", "y", "lat", "lon", "rate", "start", "end", "temperature",
+                                            "rate_stddev"});
       Vent vent;
       const YAML::Node* id = find(c, "id");
       vent.id = id ? text(*id, path + ".id") : "vent" + std::to_string(i);
       if (!ids.insert(vent.id).second) fail("duplicate vent id '" + vent.id + "' at '" + path + "'", v);
-      vent.position.x = number(require(c, v, path, "x"), path + ".x");
-      vent.position.y = number(require(c, v, path, "y"), path + ".y");
+      position(c, v, path, vent);
       if (const YAML::Node* T = find(c, "temperature")) vent.temperature = number(*T, path + ".temperature");
       if (const YAML::Node* q = find(c, "rate_stddev")) vent.rate_stddev = number(*q, path + ".rate_stddev");
       const YAML::Node* start = find(c, "start");
@@ -218,6 +218,29 @@ class SceneParser {
       }
       s.vents.push_back(std::move(vent));
     }
+  }
+
+  /// x and y [m] in the DEM's CRS, or lat and lon [deg] in WGS 84 (placed on the DEM once it is loaded).
+  void position(const Children& c, const YAML::Node& v, const std::string& path, Vent& vent) const {
+    const YAML::Node* x = find(c, "x");
+    const YAML::Node* y = find(c, "y");
+    const YAML::Node* lat = find(c, "lat");
+    const YAML::Node* lon = find(c, "lon");
+    if ((x || y) && (lat || lon))
+      fail("'" + path + "' gives both x/y and lat/lon: give its position one way", v);
+    if (!x && !y && !lat && !lon)
+      fail("'" + path + "' has no position: give x and y [m] in the DEM's CRS, or lat and lon [deg] (WGS 84)", v);
+    if (x || y) {
+      vent.position.x = number(require(c, v, path, "x"), path + ".x");
+      vent.position.y = number(require(c, v, path, "y"), path + ".y");
+      return;
+    }
+    const double la = number(require(c, v, path, "lat"), path + ".lat");
+    const double lo = number(require(c, v, path, "lon"), path + ".lon");
+    if (!(la >= -90.0 && la <= 90.0)) fail("'" + path + ".lat' must lie in [-90, 90] degrees", *lat);
+    if (!(lo >= -180.0 && lo <= 180.0)) fail("'" + path + ".lon' must lie in [-180, 180] degrees", *lon);
+    vent.lonlat = {lo, la};
+    vent.position = {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()};
   }
 
   std::vector<std::pair<double, double>> schedule(const YAML::Node& n, const std::string& path) const {

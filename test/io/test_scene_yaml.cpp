@@ -175,6 +175,25 @@ TEST_F(SceneYaml, MissingRequiredKeys) {
   expectError("", {"empty scene"});
 }
 
+TEST_F(SceneYaml, VentsByLatitudeAndLongitude) {
+  const Scene s = parse("terrain: {file: dem.tif}\nvents:\n  - {id: c, lat: 46.19978, lon: -122.18918, rate: 5}\n"
+                        "  - {x: 562650.0, y: 5116370.0, rate: 1}\nduration: 60\n");
+  ASSERT_EQ(s.vents.size(), 2u);
+  EXPECT_TRUE(s.vents[0].givenByLonLat());
+  EXPECT_DOUBLE_EQ(s.vents[0].lonlat.x, -122.18918);
+  EXPECT_DOUBLE_EQ(s.vents[0].lonlat.y, 46.19978);
+  EXPECT_TRUE(std::isnan(s.vents[0].position.x));  // placed once the DEM is loaded (io/dem_crs.hpp)
+  EXPECT_FALSE(s.vents[1].givenByLonLat());
+  const std::string head = "terrain: {file: dem.tif}\nvents:\n  - ";
+  expectError(head + "{x: 1, y: 2, lat: 46, lon: -122, rate: 1}\nduration: 1\n",
+              {"'vents[0]' gives both x/y and lat/lon"});
+  expectError(head + "{lat: 46, rate: 1}\nduration: 1\n", {"missing required key 'vents[0].lon'"});
+  expectError(head + "{lat: 96, lon: -122, rate: 1}\nduration: 1\n", {"'vents[0].lat' must lie in [-90, 90]"});
+  expectError(head + "{lat: 46, lon: 238, rate: 1}\nduration: 1\n", {"'vents[0].lon' must lie in [-180, 180]"});
+  expectError(head + "{lat: north, lon: -122, rate: 1}\nduration: 1\n", {"'vents[0].lat' must be a number"});
+  expectError(head + "{rate: 1}\nduration: 1\n", {"'vents[0]' has no position", "lat and lon"});
+}
+
 TEST_F(SceneYaml, MissingTerrainFile) {
   expectError("terrain: {file: nowhere/dem.tif}\n" + kVents + "duration: 1\n",
               {"terrain file not found: ", "nowhere/dem.tif"});

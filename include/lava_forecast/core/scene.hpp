@@ -1,6 +1,7 @@
 // What to simulate: lava, vents, duration and numerical options. Filled from YAML (io/scene_yaml) or ROS.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <string>
@@ -38,12 +39,17 @@ struct RateSchedule {
 
 struct Vent {
   std::string id;
-  Vec2 position;       ///< map coordinates [m]
+  /// Map coordinates [m]. NaN for a vent given by `lonlat` until it is placed on the DEM (io/dem_crs.hpp,
+  /// placeVents): only the DEM's CRS says where a longitude and latitude fall on the map.
+  Vec2 position;
   RateSchedule rate;
   /// Eruption temperature of this vent's lava [K] when the scene is thermal; NaN: ThermalOptions' own.
   double temperature = std::numeric_limits<double>::quiet_NaN();
   /// One-sigma uncertainty of the effusion rate [m3/s] (of the schedule's peak rate); ensembles only.
   double rate_stddev = 0.0;
+  /// WGS 84 longitude (x) and latitude (y) [deg] when the vent was given so; NaN when given in map coordinates.
+  Vec2 lonlat{std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()};
+  bool givenByLonLat() const { return std::isfinite(lonlat.x) && std::isfinite(lonlat.y); }
 };
 
 /// Numerical settings. Zero means "derive from the scene" (see core/auto_params.hpp and docs/method.md).
@@ -142,7 +148,8 @@ struct Scene {
 };
 
 /// Throws InputError naming the first problem: no vents, a negative or non-finite rate or duration, etc.
-/// Map-dependent checks (vent off the map or on nodata) are in validateVents.
+/// A vent given by longitude/latitude may still lack its map position. Map-dependent checks (vent off the map or
+/// on nodata, or given by longitude/latitude and not placed) are in validateVents.
 void validateScene(const Scene& s);
 class Terrain;
 void validateVents(const Scene& s, const Terrain& t);

@@ -4,12 +4,15 @@
 //   vents:
 //     - {x: 562650.0, y: 5116370.0, rate: 50.0, start: 0.0, end: 21600.0}  # [m], [m3/s], [s]; optional id
 //     - {x: ..., y: ..., rate: [[0, 10.0], [3600, 50.0]]}                  # schedule of [time s, rate m3/s]
+//     - {lat: 46.2, lon: -122.19, rate: 5.0}                                 # WGS 84 [deg] instead of x, y
 //   lava: {density: 2600.0, viscosity: 1000.0}                             # [kg/m3], [Pa s]; optional gravity
 //   duration: 21600.0                                                      # [s]
 //   solver: {backend: auto, velocity: green, kernel: exact, ...}           # every SolverOptions field, snake_case
 //   output: {arrival_threshold: 0.1, monitor_interval: 0}                  # [m], [s]
 //
 // terrain.file, vents and duration are required; everything else has SolverOptions' / OutputOptions' defaults.
+// A vent given by lat/lon comes back with Vent::lonlat set and no position: io/dem_crs.hpp's placeVents puts it on
+// the DEM once the DEM is loaded.
 // particle_spacing, reference_thickness, threads and monitor_interval also take `auto` (= 0).
 #pragma once
 
