@@ -4,6 +4,8 @@
 #include <cmath>
 #include <sstream>
 
+#include "lava_forecast/core/types.hpp"
+
 namespace lava {
 
 bool overlaps(const RasterGeometry& a, const RasterGeometry& b) {
@@ -50,10 +52,23 @@ Grid<double> patchGrid(const Grid<double>& base, const Grid<double>& patch, std:
   return out;
 }
 
-TerrainUpdate terrainAfter(const Terrain& current, Grid<double> z) {
+namespace {
+std::string extent(const RasterGeometry& g) {
+  std::ostringstream s;
+  s.precision(10);
+  s << "x " << g.x_min << " .. " << g.xMax() << ", y " << g.yMin() << " .. " << g.y_max;
+  return s.str();
+}
+}  // namespace
+
+TerrainUpdate terrainAfter(const Terrain& current, Grid<double> z, MapRole role) {
   const RasterGeometry& cur = current.geometry();
   TerrainUpdate u;
-  if (overlaps(cur, z.geo) && !covers(z.geo, cur)) {
+  if (role != MapRole::Replacement && !overlaps(cur, z.geo))
+    throw InputError("the map (" + extent(z.geo) + ") does not overlap the terrain (" + extent(cur) +
+                     "): it is no patch of it, and a map meant to replace the terrain must say so (replace: true)");
+  const bool patch = role == MapRole::Patch || (role == MapRole::Auto && !covers(z.geo, cur));
+  if (patch) {
     std::size_t changed = 0;
     u.terrain = std::make_shared<const Terrain>(patchGrid(current.elevation(), z, &changed));
     u.what = "patch of " + std::to_string(z.geo.cols) + " x " + std::to_string(z.geo.rows) + " cells updated " +

@@ -72,14 +72,14 @@ VentChange NowcastInputs::observe(VentObservation o, NowcastEvent* event) {
   return o.active ? VentChange::Started : VentChange::Stopped;
 }
 
-TerrainUpdate NowcastInputs::updateTerrain(double time, Grid<double> map, NowcastEvent* event) {
+TerrainUpdate NowcastInputs::updateTerrain(double time, Grid<double> map, NowcastEvent* event, MapRole role) {
   auto patch = std::make_shared<const Grid<double>>(std::move(map));
-  TerrainUpdate u = terrainAfter(*terrain_, *patch);
+  TerrainUpdate u = terrainAfter(*terrain_, *patch, role);
   Scene s = settings_;  // active vents must stay on the map
   for (const auto& kv : vents_) s.vents.push_back(kv.second.vent);
   validateVents(s, *u.terrain);
   terrain_ = u.terrain;
-  if (event) *event = NowcastEvent{NowcastEvent::Terrain, time, {}, std::move(patch)};
+  if (event) *event = NowcastEvent{NowcastEvent::Terrain, time, {}, std::move(patch), role};
   return u;
 }
 
@@ -161,7 +161,7 @@ void Nowcaster::apply(const NowcastEvent& e, const NowcastProgress& progress) {
       rebuild(t, {}, terrain_);
       break;
     case NowcastEvent::Terrain: {
-      TerrainUpdate u = terrainAfter(*terrain_, *e.map);
+      TerrainUpdate u = terrainAfter(*terrain_, *e.map, e.role);
       Scene s = settings_;
       s.vents = driverVents();
       validateVents(s, *u.terrain);

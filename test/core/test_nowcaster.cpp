@@ -242,6 +242,29 @@ TEST(Nowcaster, VolumeBudgetIsKeptAcrossVentChangesAndTerrainUpdates) {
   EXPECT_LT(f.summary.budget.relativeError(), 1e-9);
 }
 
+TEST(Nowcaster, TheMapsRoleTravelsWithItsEvent) {
+  NowcastInputs in(incline(), settings());
+  Nowcaster n(in.terrain(), settings());
+  n.apply(observed(in, obs("a", 0.0, 2.0)));
+  n.catchUp(5.0);
+  // The terrain's own grid, 1 m higher, with a hole: as a Patch the hole keeps the terrain in both halves.
+  Grid<double> map = in.terrain()->elevation();
+  for (double& z : map.data) z += 1.0;
+  map.at(30, 10) = NAN;
+  NowcastEvent e;
+  in.updateTerrain(6.0, map, &e, MapRole::Patch);
+  EXPECT_EQ(e.role, MapRole::Patch);
+  n.apply(e);
+  EXPECT_TRUE(sameElevation(*n.terrain(), *in.terrain()));
+  EXPECT_FALSE(std::isnan(n.terrain()->elevation().at(30, 10)));
+  // A map that misses the terrain: refused, the terrain stays.
+  const std::shared_ptr<const Terrain> before = in.terrain();
+  Grid<double> away = map;
+  away.geo.x_min += 10000.0;
+  EXPECT_THROW(in.updateTerrain(7.0, away, &e), InputError);
+  EXPECT_EQ(in.terrain(), before);
+}
+
 TEST(Nowcaster, RejectedInputsLeaveTheLastGoodState) {
   NowcastInputs in(incline(), settings());
   Nowcaster n(in.terrain(), settings());

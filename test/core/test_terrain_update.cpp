@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "lava_forecast/core/terrain_update.hpp"
+#include "lava_forecast/core/types.hpp"
 #include "../common/raster_geometry.hpp"
 
 namespace {
@@ -30,8 +31,41 @@ TEST(TerrainUpdate, TerrainAfterPatchesOrReplaces) {
   EXPECT_EQ(r.terrain->geometry().cols, 20);
   EXPECT_EQ(r.terrain->geometry().crs, "EPSG:26710");
   EXPECT_NE(r.what.find("replaced"), std::string::npos) << r.what;
-  Grid<double> away(geo(2, 2, 500.0, 220.0, 10.0), 3.0);  // no overlap: a replacement too
-  EXPECT_EQ(lava::terrainAfter(base, away).terrain->geometry().x_min, 500.0);
+}
+
+TEST(TerrainUpdate, AMapThatMissesTheTerrainIsRefusedUnlessItIsAReplacement) {
+  Grid<double> z(geo(3, 2, 100.0, 220.0, 10.0), 1.0);
+  const lava::Terrain base(z);
+  Grid<double> away(geo(2, 2, 500.0, 220.0, 10.0), 3.0);
+  for (const lava::MapRole role : {lava::MapRole::Auto, lava::MapRole::Patch}) {
+    try {
+      lava::terrainAfter(base, away, role);
+      ADD_FAILURE() << "a map that misses the terrain was taken";
+    } catch (const lava::InputError& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find("does not overlap the terrain"), std::string::npos) << m;
+      EXPECT_NE(m.find("x 500 .. 520"), std::string::npos) << m;  // both extents named
+      EXPECT_NE(m.find("x 100 .. 130"), std::string::npos) << m;
+    }
+  }
+  EXPECT_EQ(lava::terrainAfter(base, away, lava::MapRole::Replacement).terrain->geometry().x_min, 500.0);
+}
+
+TEST(TerrainUpdate, TheRoleDecidesOverTheExtent) {
+  Grid<double> z(geo(3, 2, 100.0, 220.0, 10.0), 1.0);
+  const lava::Terrain base(z);
+  // Exactly the terrain's grid: by its extent a replacement, as a Patch merged (its NaN cells keep the terrain).
+  Grid<double> same(z.geo, 5.0);
+  same.at(0, 0) = std::nan("");
+  const lava::TerrainUpdate p = lava::terrainAfter(base, same, lava::MapRole::Patch);
+  EXPECT_DOUBLE_EQ(p.terrain->elevation().at(0, 0), 1.0);
+  EXPECT_DOUBLE_EQ(p.terrain->elevation().at(1, 0), 5.0);
+  EXPECT_NE(p.what.find("patch"), std::string::npos) << p.what;
+  const lava::TerrainUpdate r = lava::terrainAfter(base, same, lava::MapRole::Auto);
+  EXPECT_TRUE(std::isnan(r.terrain->elevation().at(0, 0)));
+  // A small map inside it, as a Replacement: the new terrain.
+  Grid<double> small(geo(1, 1, 110.0, 210.0, 10.0), 50.0);
+  EXPECT_EQ(lava::terrainAfter(base, small, lava::MapRole::Replacement).terrain->geometry().cols, 1);
 }
 
 TEST(TerrainUpdate, PatchResamplesBilinearlyOntoTheBaseGrid) {

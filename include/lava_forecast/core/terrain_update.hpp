@@ -21,13 +21,23 @@ bool covers(const RasterGeometry& outer, const RasterGeometry& inner);
 /// finite corner of positive weight keeps its base value. `changed` (optional) receives the number of cells written.
 Grid<double> patchGrid(const Grid<double>& base, const Grid<double>& patch, std::size_t* changed = nullptr);
 
-/// What a map, in the current terrain's frame, makes of the current terrain: a patch merged into it (patchGrid)
-/// where the map overlaps it without covering it, else a replacement, which inherits the current CRS when it
-/// names none. `what` says which, for the log.
+/// What a map that arrives is meant to be.
+enum class MapRole {
+  Auto,         ///< by its extent: a patch where it overlaps the terrain without covering it, a replacement where
+                ///< it covers it; refused where it misses it
+  Patch,        ///< merged into the terrain (patchGrid) whatever its extent; refused where it misses it
+  Replacement,  ///< the new terrain, wherever it lies
+};
+
+/// What a map, in the current terrain's CRS and frame, makes of the current terrain: a patch merged into it
+/// (patchGrid) or a replacement, which inherits the current CRS when it names none, as `role` says. A map that
+/// does not overlap the terrain is no patch of it: unless it is a Replacement it is refused (InputError naming
+/// both extents), so that a survey sent to the wrong place cannot silently become the terrain. `what` says what
+/// happened, for the log.
 struct TerrainUpdate {
   std::shared_ptr<const Terrain> terrain;
   std::string what;
 };
-TerrainUpdate terrainAfter(const Terrain& current, Grid<double> map);
+TerrainUpdate terrainAfter(const Terrain& current, Grid<double> map, MapRole role = MapRole::Auto);
 
 }  // namespace lava

@@ -46,6 +46,7 @@ struct NowcastEvent {
   /// Terrain: the map as it arrived (a patch or a replacement), not the merged terrain, so that a backlog of
   /// events holds patches, not copies of the whole DEM.
   std::shared_ptr<const Grid<double>> map;
+  MapRole role = MapRole::Auto;  ///< Terrain: what the map is meant to be (terrainAfter)
   const char* input() const { return kind == Terrain ? "terrain" : kind == Vents ? "vent" : "reset"; }
 };
 
@@ -67,9 +68,9 @@ class NowcastInputs {
   /// validateVents) and, when it changes the eruption, fills `event`. An isothermal scene drops the temperature
   /// (it is informational). Throws InputError and changes nothing when the observation is bad.
   VentChange observe(VentObservation o, NowcastEvent* event);
-  /// The terrain after `map` arrives at `time` (terrainAfter), checked to keep every active vent on valid terrain;
-  /// fills `event`. Throws InputError and changes nothing otherwise.
-  TerrainUpdate updateTerrain(double time, Grid<double> map, NowcastEvent* event);
+  /// The terrain after `map` (in the terrain's CRS) arrives at `time` as `role` (terrainAfter), checked to keep
+  /// every active vent on valid terrain; fills `event`. Throws InputError and changes nothing otherwise.
+  TerrainUpdate updateTerrain(double time, Grid<double> map, NowcastEvent* event, MapRole role = MapRole::Auto);
   /// Drops every vent (the terrain stays).
   NowcastEvent reset(double time);
 
