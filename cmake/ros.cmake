@@ -24,7 +24,7 @@ function(_lava_ros_targets)
   target_include_directories(lava_ros PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR}/src/ros
                              ${CATKIN_DEVEL_PREFIX}/${CATKIN_GLOBAL_INCLUDE_DESTINATION})
   target_include_directories(lava_ros SYSTEM PUBLIC ${catkin_INCLUDE_DIRS})
-  target_link_libraries(lava_ros PUBLIC lava_driver ${catkin_LIBRARIES})
+  target_link_libraries(lava_ros PUBLIC lava_io ${catkin_LIBRARIES})  # lava_io: CRSs of maps and vents
   target_compile_options(lava_ros PRIVATE -Wall -Wextra)
   add_dependencies(lava_ros ${PROJECT_NAME}_generate_messages_cpp)
 
@@ -40,8 +40,8 @@ function(_lava_ros_targets)
   endforeach()
 
   if(TARGET GTest::gtest_main)
-    add_executable(lava_ros_tests test/ros/test_ros_conversions.cpp test/ros/test_forecast_markers.cpp
-                   test/ros/test_node_params.cpp src/ros/node_params.cpp)
+    add_executable(lava_ros_tests test/ros/test_ros_conversions.cpp test/ros/test_georef_conversions.cpp
+                   test/ros/test_forecast_markers.cpp test/ros/test_node_params.cpp src/ros/node_params.cpp)
     target_link_libraries(lava_ros_tests PRIVATE lava_ros lava_io GTest::gtest_main)
     target_compile_definitions(lava_ros_tests PRIVATE LAVA_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
     gtest_discover_tests(lava_ros_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS rosconv)

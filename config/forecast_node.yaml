@@ -9,6 +9,10 @@ forecast_period: 600.0   # a new forecast at least every this many seconds of RO
 max_future_stamp: 5.0    # observations stamped later than now + this are rejected [s]
 max_vent_rate: 100.0     # vent observations a second (wall time, bursts of as many) beyond which a flood is dropped; <= 0 = no limit
 max_terrain_rate: 10.0   # the same for terrain maps
+terrain:                 # how incoming TerrainMaps are checked against the DEM (docs/ros_node.md, "Coordinate systems")
+  assume_dem_crs: false  # true: a map with an empty crs is in the DEM's CRS; false: such a map is refused
+  vertical_datum: ""     # the DEM's vertical datum (e.g. NGVD29); "" = unknown, maps' datums are not compared
+  # vertical_offset: 0.0 # [m] added to a map in another vertical datum; unset: such a map is refused
 output_dir: ""           # write each forecast's thickness/max_thickness/arrival_time GeoTIFFs + summary.json here ("" = no)
 arrival_threshold: 0.1   # thickness that counts as inundated [m] (arrival time, inundation grid)
 monitor_interval: 0.0    # sampling of max thickness / arrival time [s]; 0 = horizon / 1000

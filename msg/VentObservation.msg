@@ -3,7 +3,8 @@
 std_msgs/Header header
 # Identifies the vent across observations (non-empty).
 string vent_id
-# Vent position; x, y are used, z is ignored (the vent sits on the terrain).
+# Vent position in header.frame_id; x, y are used, z is ignored (the vent sits on the terrain). Not used when
+# `geographic` is true.
 geometry_msgs/Point position
 # Effusion rate [m3/s] (dense-rock lava volume per second), >= 0 and finite.
 float64 effusion_rate
@@ -15,3 +16,8 @@ float64 effusion_rate_stddev
 float64 temperature
 # false: the vent has stopped erupting (it is removed; lava already erupted keeps flowing).
 bool active
+# true: the vent is at latitude, longitude (WGS 84 [deg]) instead of `position`; the node places it in its DEM's CRS
+# (header.frame_id is then not used), and refuses it when the DEM names no CRS.
+bool geographic
+float64 latitude
+float64 longitude

@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -32,7 +33,9 @@
 #include <visualization_msgs/MarkerArray.h>
 
 #include "lava_forecast/driver/nowcaster.hpp"
-#include "lava_forecast/io/gdal_raster.hpp"
+#include "lava_forecast/io/crs.hpp"
+#include "lava_forecast/io/dem_crs.hpp"
+#include "lava_forecast/io/map_georef.hpp"
 #include "lava_forecast/ros/topics.hpp"
 #include "flood_gate.hpp"
 #include "forecast_markers.hpp"
@@ -74,13 +77,27 @@ lava::rosnode::NodeParams readParams(const ros::NodeHandle& pnh) {
   return p;
 }
 
+/// The DEM of ~dem_file in metres (io/dem_crs.hpp: degrees warped to UTM, feet converted), saying what it took.
+std::shared_ptr<const lava::Terrain> loadDem(const std::string& path) {
+  lava::MetricDem dem = lava::readMetricDem(path);
+  if (!dem.note.empty()) ROS_INFO("forecast_node: %s", dem.note.c_str());
+  return std::make_shared<const lava::Terrain>(std::move(dem.grid));
+}
+
+/// WGS 84 longitude/latitude into the DEM's CRS; none when the DEM names no CRS. Every accepted map is brought into
+/// the DEM's CRS (io/map_georef.hpp), so the terrain's CRS never changes and one transform serves the node's life.
+std::optional<lava::CrsTransform> wgs84To(const lava::RasterGeometry& dem) {
+  if (dem.crs.empty()) return std::nullopt;
+  return lava::CrsTransform(lava::Crs::wgs84(), lava::Crs::parse(dem.crs));
+}
+
 class ForecastNode {
  public:
   ForecastNode()
       : pnh_("~"), tf_listener_(tf_buffer_), updater_(nh_, pnh_), p_(readParams(pnh_)),
         status_(p_.horizon, p_.scene.ensemble.members, p_.scene.ensemble.seed), vent_gate_(p_.max_vent_rate),
         terrain_gate_(p_.max_terrain_rate),
-        inputs_(std::make_shared<const lava::Terrain>(lava::loadTerrain(p_.dem_file)), p_.scene),
+        inputs_(loadDem(p_.dem_file), p_.scene), from_wgs84_(wgs84To(inputs_.terrain()->geometry())),
         nowcaster_(inputs_.terrain(), p_.scene,
                    [](const std::string& line) { ROS_INFO("forecast_node: %s", line.c_str()); }) {
     lava::rosnode::logCoreToRosconsole();
@@ -105,7 +122,7 @@ class ForecastNode {
     run_srv_ = pnh_.advertiseService(lava::topics::kRunForecast, &ForecastNode::onRunForecast, this);
     reset_srv_ = pnh_.advertiseService(lava::topics::kReset, &ForecastNode::onReset, this);
 
-    terrain_pub_.publish(lava::rosconv::terrainToMsg(*inputs_.terrain(), p_.map_frame, ros::Time::now()));
+    publishTerrain();
 
     updater_.setHardwareID(std::string("lava_forecast/") + lava::toString(p_.scene.solver.backend));
     updater_.add("forecast", &status_, &lava::rosnode::NodeStatus::diagnose);
@@ -169,18 +186,25 @@ class ForecastNode {
       const double t = stampTime(msg->header.stamp);
       const tf2::Transform tf = frameTransform(msg->header.frame_id);
       lava_forecast::TerrainMap m = *msg;
+      const lava::RasterGeometry& dem = inputs_.terrain()->geometry();
       if (msg->header.frame_id != p_.map_frame && !msg->header.frame_id.empty()) {
         const tf2::Quaternion q = tf.getRotation();
         if (std::abs(q.x()) + std::abs(q.y()) + std::abs(q.z()) > 1e-9)
           return reject("terrain", "the transform from '" + msg->header.frame_id + "' to '" + p_.map_frame +
                                        "' rotates the grid: only translations are supported");
+        // tf's translation is in the map frame, the DEM's CRS: it cannot move a map whose coordinates are another's.
+        if (!m.crs.empty() && !dem.crs.empty() && !lava::sameCrs(m.crs, dem.crs))
+          return reject("terrain", "a map in another CRS ('" + lava::Crs::parse(m.crs).name() + "') must come in '" +
+                                       p_.map_frame + "' (or an empty frame_id), not '" + msg->header.frame_id + "'");
         m.info.origin.position.x += tf.getOrigin().x();
         m.info.origin.position.y += tf.getOrigin().y();
       }
+      lava::PlacedMap placed = lava::placeMap(lava::rosconv::incomingMapFromMsg(m), dem, p_.terrain);
       lava::NowcastEvent e;
-      const lava::TerrainUpdate u = inputs_.updateTerrain(t, lava::rosconv::elevationFromMsg(m), &e);
-      ROS_INFO("forecast_node: terrain %s", u.what.c_str());
-      terrain_pub_.publish(lava::rosconv::terrainToMsg(*inputs_.terrain(), p_.map_frame, ros::Time::now()));
+      const lava::TerrainUpdate u = inputs_.updateTerrain(t, std::move(placed.grid), &e, placed.role);
+      const std::string note = placed.note.empty() ? "" : " (" + placed.note + ")";
+      ROS_INFO("forecast_node: terrain %s%s", u.what.c_str(), note.c_str());
+      publishTerrain();
       publishTerrainMarkers();
       status_.accepted("terrain");
       push(std::move(e), "terrain");
@@ -194,7 +218,11 @@ class ForecastNode {
     const std::string who = "vent observation '" + msg->vent_id + "'";
     try {
       const double t = stampTime(msg->header.stamp);
-      const lava::VentObservation o = lava::rosconv::ventFromMsg(*msg, frameTransform(msg->header.frame_id), t);
+      // A latitude/longitude is absolute: no frame's transform applies to it.
+      const tf2::Transform to_map =
+          msg->geographic ? tf2::Transform::getIdentity() : frameTransform(msg->header.frame_id);
+      const lava::VentObservation o =
+          lava::rosconv::ventFromMsg(*msg, to_map, t, from_wgs84_ ? &*from_wgs84_ : nullptr);
       lava::NowcastEvent e;
       switch (inputs_.observe(o, &e)) {
         case lava::VentChange::NotErupting:
@@ -207,8 +235,13 @@ class ForecastNode {
           ROS_INFO("forecast_node: vent '%s' stopped", o.vent.id.c_str());
           break;
         case lava::VentChange::Started:
-          ROS_INFO("forecast_node: vent '%s' at (%.1f, %.1f): %g m3/s from t = %.3f", o.vent.id.c_str(),
-                   o.vent.position.x, o.vent.position.y, o.rate(), t);
+          if (o.vent.givenByLonLat())
+            ROS_INFO("forecast_node: vent '%s' at latitude %.6f, longitude %.6f = (%.1f, %.1f): %g m3/s from t = %.3f",
+                     o.vent.id.c_str(), o.vent.lonlat.y, o.vent.lonlat.x, o.vent.position.x, o.vent.position.y,
+                     o.rate(), t);
+          else
+            ROS_INFO("forecast_node: vent '%s' at (%.1f, %.1f): %g m3/s from t = %.3f", o.vent.id.c_str(),
+                     o.vent.position.x, o.vent.position.y, o.rate(), t);
           break;
       }
       status_.accepted("vent");
@@ -390,6 +423,13 @@ class ForecastNode {
     markers_pub_.publish(lava::rosviz::forecastMarkers(v));
   }
 
+  /// The terrain in use on `terrain_map`, with the DEM's vertical datum.
+  void publishTerrain() {
+    lava_forecast::TerrainMap m = lava::rosconv::terrainToMsg(*inputs_.terrain(), p_.map_frame, ros::Time::now());
+    m.vertical_datum = p_.terrain.vertical_datum;
+    terrain_pub_.publish(m);
+  }
+
   void publishTerrainMarkers() {
     if (terrain_markers_pub_.getNumSubscribers() == 0) return;
     terrain_markers_pub_.publish(lava::rosviz::terrainMarkers(*inputs_.terrain(), p_.map_frame, ros::Time::now()));
@@ -410,6 +450,7 @@ class ForecastNode {
   // Spinner thread only.
   FloodGate vent_gate_, terrain_gate_;
   lava::NowcastInputs inputs_;
+  std::optional<lava::CrsTransform> from_wgs84_;  ///< vents given by latitude/longitude into the DEM's CRS
   std::chrono::steady_clock::time_point last_vent_markers_;
 
   // Shared with the worker (mutex_).

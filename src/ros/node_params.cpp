@@ -34,6 +34,32 @@ const NodeOnly kNodeOnly[] = {
     {"diagnostic_period", nullptr, nullptr},  // diagnostic_updater's own
 };
 
+/// ~terrain/*: how incoming maps are brought onto the DEM.
+void readTerrain(const XmlRpcValue& v, NodeParams& out) {
+  if (v.getType() != XmlRpcValue::TypeStruct)
+    throw InputError("~terrain must be a group of parameters (assume_dem_crs, vertical_datum, vertical_offset)");
+  TerrainCrsOptions& t = out.terrain;
+  for (const auto& [key, value] : v) {
+    const std::string name = "~terrain/" + key;
+    if (key == "assume_dem_crs") {
+      if (value.getType() != XmlRpcValue::TypeBoolean) throw InputError(name + " must be true or false");
+      t.assume_dem_crs = static_cast<bool>(value);
+    } else if (key == "vertical_datum") {
+      if (value.getType() != XmlRpcValue::TypeString) throw InputError(name + " must be a string");
+      t.vertical_datum = static_cast<std::string>(value);
+    } else if (key == "vertical_offset") {
+      double d = 0;
+      if (value.getType() == XmlRpcValue::TypeInt) d = static_cast<int>(value);
+      else if (value.getType() == XmlRpcValue::TypeDouble) d = static_cast<double>(value);
+      else throw InputError(name + " must be a number [m]");
+      if (!std::isfinite(d)) throw InputError(name + " must be finite [m] (leave it unset for none)");
+      t.vertical_offset = d;
+    } else {
+      out.unknown.push_back(name);
+    }
+  }
+}
+
 /// Node parameters that are a key of a scene section: (node name, section, key).
 const char* const kAliases[][3] = {
     {"backend", "solver", "backend"},
@@ -143,6 +169,10 @@ NodeParams nodeParams(const XmlRpcValue& tree_in, const std::string& source) {
           readNodeOnly(n, value, p);
           known = true;
         }
+      if (key == "terrain") {
+        readTerrain(value, p);
+        known = true;
+      }
       for (const char* s : kSections)
         if (key == s) {
           sections[s] = toYaml(value);

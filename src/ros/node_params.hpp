@@ -9,6 +9,7 @@
 #include <xmlrpcpp/XmlRpcValue.h>
 
 #include "lava_forecast/core/scene.hpp"
+#include "lava_forecast/io/map_georef.hpp"
 
 namespace lava::rosnode {
 
@@ -23,6 +24,9 @@ struct NodeParams {
   double max_future_stamp = 5.0;     ///< [s]
   double max_vent_rate = 100.0;      ///< [1/s]; <= 0 = no limit
   double max_terrain_rate = 10.0;    ///< [1/s]; <= 0 = no limit
+  /// ~terrain/assume_dem_crs, ~terrain/vertical_datum, ~terrain/vertical_offset [m]: how maps' CRSs and vertical
+  /// datums are checked against the DEM's (io/map_georef.hpp).
+  TerrainCrsOptions terrain;
   /// Parameters that neither list knows, as the node names them ("~solver/cfll"): ignored, to be warned about.
   std::vector<std::string> unknown;
 };
@@ -33,7 +37,8 @@ struct NodeParams {
 /// ~lava, ~thermal, ~solver and ~ensemble are the scene's sections, with the node's own defaults where they
 /// differ (thermal off unless ~thermal/enabled, thermal mu0 = ~lava/viscosity, reference temperature = eruption
 /// temperature, ~solver/wall_budget = ~forecast_period unless ~solver/particle_spacing is set). Throws
-/// InputError naming the parameter ('~solver/cfl') and `source`.
+/// InputError naming the parameter ('~solver/cfl') and `source`. ~terrain/* are the node's own too: a boolean, a
+/// string and a number.
 NodeParams nodeParams(const XmlRpc::XmlRpcValue& tree, const std::string& source);
 
 }  // namespace lava::rosnode

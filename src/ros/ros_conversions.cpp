@@ -110,6 +110,14 @@ Grid<double> elevationFromMsg(const lava_forecast::TerrainMap& m) {
 
 Terrain terrainFromMsg(const lava_forecast::TerrainMap& m) { return Terrain(elevationFromMsg(m)); }
 
+IncomingMap incomingMapFromMsg(const lava_forecast::TerrainMap& m) {
+  IncomingMap in;
+  in.grid = elevationFromMsg(m);
+  in.vertical_datum = m.vertical_datum;
+  in.replace = m.replace;
+  return in;
+}
+
 lava_forecast::TerrainMap terrainToMsg(const Terrain& t, const std::string& frame, const ros::Time& stamp) {
   lava_forecast::TerrainMap m;
   m.header.frame_id = frame;
@@ -120,14 +128,26 @@ lava_forecast::TerrainMap terrainToMsg(const Terrain& t, const std::string& fram
   return m;
 }
 
-VentObservation ventFromMsg(const lava_forecast::VentObservation& m, const tf2::Transform& to_map, double time) {
+VentObservation ventFromMsg(const lava_forecast::VentObservation& m, const tf2::Transform& to_map, double time,
+                            const CrsTransform* from_wgs84) {
   if (m.active && std::isnan(m.temperature))
     throw InputError("temperature must be finite and positive [K], or 0 when not observed (got nan)");
-  const tf2::Vector3 p = to_map * tf2::Vector3(m.position.x, m.position.y, m.position.z);
   VentObservation v;
+  if (m.geographic) {
+    if (!(m.latitude >= -90.0 && m.latitude <= 90.0) || !(m.longitude >= -180.0 && m.longitude <= 180.0))
+      throw InputError("latitude " + num(m.latitude) + ", longitude " + num(m.longitude) +
+                       " [deg] is off the globe (latitude in [-90, 90], longitude in [-180, 180])");
+    if (!from_wgs84)
+      throw InputError("the position is a latitude/longitude but the DEM names no CRS to place it in: send it in "
+                       "map coordinates (geographic false)");
+    v.vent.lonlat = {m.longitude, m.latitude};
+    v.vent.position = from_wgs84->apply(v.vent.lonlat);
+  } else {
+    const tf2::Vector3 p = to_map * tf2::Vector3(m.position.x, m.position.y, m.position.z);
+    v.vent.position = {p.x(), p.y()};
+  }
   v.time = time;
   v.vent.id = m.vent_id;
-  v.vent.position = {p.x(), p.y()};
   v.vent.rate = RateSchedule::constant(m.effusion_rate);
   v.vent.rate_stddev = m.effusion_rate_stddev;
   if (m.temperature != 0.0) v.vent.temperature = m.temperature;

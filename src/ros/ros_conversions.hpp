@@ -22,6 +22,8 @@
 #include "lava_forecast/driver/ensemble.hpp"
 #include "lava_forecast/driver/forecast_driver.hpp"
 #include "lava_forecast/driver/nowcaster.hpp"
+#include "lava_forecast/io/crs.hpp"
+#include "lava_forecast/io/map_georef.hpp"
 
 namespace lava::rosconv {
 
@@ -43,12 +45,18 @@ Grid<T> fromRosOrder(const RasterGeometry& geo, const std::vector<float>& v);
 Grid<double> elevationFromMsg(const lava_forecast::TerrainMap& m);
 /// Terrain(elevationFromMsg(m)).
 Terrain terrainFromMsg(const lava_forecast::TerrainMap& m);
+/// The map as it arrived, for io/map_georef.hpp's placeMap: elevationFromMsg(m) (its crs in geo.crs), the vertical
+/// datum and the replace flag. Throws as elevationFromMsg does.
+IncomingMap incomingMapFromMsg(const lava_forecast::TerrainMap& m);
 lava_forecast::TerrainMap terrainToMsg(const Terrain& t, const std::string& frame, const ros::Time& stamp);
 
 /// One vent observation in the map frame, at `time` [s]: the message's temperature 0 (not observed) becomes NaN.
-/// Throws InputError only for an active vent's temperature of NaN, which the message cannot mean (0 is "not
-/// observed"); the values are checked by the nowcast's inputs (core/nowcaster.hpp, checkObservation), once.
-VentObservation ventFromMsg(const lava_forecast::VentObservation& m, const tf2::Transform& to_map, double time);
+/// A geographic observation is placed by `from_wgs84` (WGS 84 longitude/latitude into the DEM's CRS) and ignores
+/// `to_map`; without `from_wgs84` (the DEM names no CRS) it is refused, as is a latitude or longitude off the globe.
+/// Otherwise throws InputError only for an active vent's temperature of NaN, which the message cannot mean (0 is
+/// "not observed"); the values are checked by the nowcast's inputs (core/nowcaster.hpp, checkObservation), once.
+VentObservation ventFromMsg(const lava_forecast::VentObservation& m, const tf2::Transform& to_map, double time,
+                            const CrsTransform* from_wgs84 = nullptr);
 
 /// The forecast layers and budget as a message. inundation_probability is the ensemble's when one is given, else
 /// 1 where max_thickness >= threshold and 0 elsewhere (one deterministic run); NaN on no data. The ensemble's

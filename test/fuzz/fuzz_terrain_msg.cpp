@@ -1,5 +1,6 @@
 // lava_forecast/TerrainMap from arbitrary bytes through ROS deserialisation, then what the node does with it:
-// the elevation checks, patch or replacement of the current map, and the active vent kept on the new map.
+// the elevation checks, its CRS and vertical datum against the map's (any crs string is parsed), patch or
+// replacement of the current map, and the active vent kept on the new map.
 #include <cstddef>
 #include <cstdint>
 
@@ -8,6 +9,7 @@
 #include "fuzz_contract.hpp"
 #include "lava_forecast/core/scene.hpp"
 #include "lava_forecast/core/terrain_update.hpp"
+#include "lava_forecast/io/map_georef.hpp"
 #include "ros_conversions.hpp"
 #include "ros_msg_world.hpp"
 
@@ -26,7 +28,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   };
   if (!lava_fuzz::deserialize(data, size, m, bounded)) return 0;
   return lava_fuzz::expectInputErrorOnly([&] {
-    const lava::TerrainUpdate u = lava::terrainAfter(world, lava::rosconv::elevationFromMsg(m));
+    lava::TerrainCrsOptions crs_options;  // the world names no CRS: maps without one are taken as in it
+    crs_options.assume_dem_crs = true;
+    crs_options.vertical_datum = "NAVD88";
+    const lava::PlacedMap placed =
+        lava::placeMap(lava::rosconv::incomingMapFromMsg(m), world.geometry(), crs_options);
+    const lava::TerrainUpdate u = lava::terrainAfter(world, placed.grid, placed.role);
     lava::Scene s;
     s.vents = {{"crater", {160.0, 160.0}, lava::RateSchedule::constant(1.0)}};
     lava::validateVents(s, *u.terrain);

@@ -1,6 +1,6 @@
 // lava_forecast/VentObservation from arbitrary bytes through ROS deserialisation, then the node's checks: the
 // conversion, then the nowcast's inputs (the observation itself, the vent on the map; frame_id taken as the map
-// frame: tf lookups are not fuzzed).
+// frame: tf lookups are not fuzzed; a geographic position is refused, the world naming no CRS).
 #include <cstddef>
 #include <cstdint>
 #include <memory>

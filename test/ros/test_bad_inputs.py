@@ -123,6 +123,42 @@ class BadInputs(NodeTest):
         self.expect_total(n, 18.0, 'a vent in a frame tf2 knows')
         self.assertEqual(h.diag_int(VENT), rejected)
 
+        # Coordinate systems (bad_inputs.test sets ~terrain/vertical_datum NGVD29): a map without a CRS, with an
+        # invalid one, in another vertical datum, or missing the DEM (in its CRS or another) is rejected.
+        before = copy.deepcopy(h.terrain)
+        for what, edit in (('a map without a CRS', lambda b: setattr(b, 'crs', '')),
+                           ('an invalid CRS', lambda b: setattr(b, 'crs', 'EPSG:0')),
+                           ('another vertical datum', lambda b: setattr(b, 'vertical_datum', 'EGM96')),
+                           ('a patch that misses the DEM',
+                            lambda b: setattr(b.info.origin.position, 'x', b.info.origin.position.x + 50000.0)),
+                           ('a WGS 84 / UTM patch that misses the DEM',
+                            lambda b: (setattr(b, 'crs', 'EPSG:32610'),
+                                       setattr(b.info.origin.position, 'y', b.info.origin.position.y - 50000.0)))):
+            b = copy.deepcopy(patch)
+            edit(b)
+            self.reject_terrain(b, what)
+        self.assertEqual(h.terrain.elevation, before.elevation, 'a rejected map changed terrain_map')
+        # The same south-west block 8 m above the original, surveyed in WGS 84 / UTM 10N: its grid lies at the datum
+        # shift (-93 m E, +195 m N here); warped back, it raises the block's own cells.
+        b = copy.deepcopy(patch)
+        b.crs = 'EPSG:32610'
+        b.info.origin.position.x += -93.1
+        b.info.origin.position.y += 194.6
+        b.elevation = [good.elevation[r * w + c] + 8.0 for r in range(10) for c in range(10)]
+        seen = h.terrain_count
+        h.terrain_pub.publish(b)
+        t = h.wait(lambda: h.terrain if h.terrain_count > seen else None, 20, 'terrain_map after a WGS 84 patch')
+        for r, c in ((3, 3), (5, 6), (6, 4)):
+            self.assertAlmostEqual(t.elevation[r * w + c], good.elevation[r * w + c] + 8.0, delta=2.0)
+        self.assertEqual(t.elevation[20 * w + 20], good.elevation[20 * w + 20])
+        # A vent by latitude/longitude (WGS 84) erupts: the crater floor, 1 m3/s more.
+        n = h.count()
+        m = h.vent('v6', (0.0, 0.0), 1.0, frame='nowhere', publish=False)  # position and frame are not used
+        m.geographic = True
+        m.latitude, m.longitude = 46.19978273, -122.18918439
+        h.vent_pub.publish(m)
+        self.expect_total(n, 19.0, 'a vent by latitude/longitude')
+
         # A flood of terrain maps (small patches in the far south-west corner, 10 times ~max_terrain_rate):
         # the excess is dropped with a warning and counted; the node still serves vents and keeps its lava.
         rate = rospy.get_param(NODE + '/max_terrain_rate')
@@ -144,7 +180,7 @@ class BadInputs(NodeTest):
         self.assertGreater(h.diag_int(TERRAIN), before)
         n = h.count()
         h.vent('v5', (0.0, 0.0), 2.0, frame='site')
-        self.expect_total(n, 19.0, 'a terrain flood')
+        self.expect_total(n, 20.0, 'a terrain flood')
 
 
 if __name__ == '__main__':

@@ -2,6 +2,7 @@
 // parser, the node's defaults, unknown names and the messages that name a parameter as the node does.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <string>
 
 #include <yaml-cpp/yaml.h>
@@ -111,6 +112,28 @@ TEST(NodeParams, UnknownNamesAreListedAsTheNodeNamesThem) {
   EXPECT_EQ(p.unknown[1], "~thermal/cooling/ambiant");
   EXPECT_EQ(p.unknown[2], "~solver/cfll");
   EXPECT_DOUBLE_EQ(p.scene.solver.cfl, 0.3);
+}
+
+TEST(NodeParams, TerrainCrsParameters) {
+  const NodeParams d = nodeParams(XmlRpcValue(), "test");
+  EXPECT_FALSE(d.terrain.assume_dem_crs);  // a map without a CRS is refused unless told otherwise
+  EXPECT_TRUE(d.terrain.vertical_datum.empty());
+  EXPECT_TRUE(std::isnan(d.terrain.vertical_offset));  // no offset: another datum is refused
+  const NodeParams p = read("{terrain: {assume_dem_crs: true, vertical_datum: NGVD29, vertical_offset: -1.05}}");
+  EXPECT_TRUE(p.terrain.assume_dem_crs);
+  EXPECT_EQ(p.terrain.vertical_datum, "NGVD29");
+  EXPECT_DOUBLE_EQ(p.terrain.vertical_offset, -1.05);
+  EXPECT_TRUE(p.unknown.empty());
+  EXPECT_DOUBLE_EQ(read("{terrain: {vertical_offset: 2}}").terrain.vertical_offset, 2.0);
+  const NodeParams u = read("{terrain: {asume_dem_crs: true}}");
+  ASSERT_EQ(u.unknown.size(), 1u);
+  EXPECT_EQ(u.unknown[0], "~terrain/asume_dem_crs");
+  EXPECT_NE(error("{terrain: {assume_dem_crs: 1}}").find("~terrain/assume_dem_crs must be true or false"),
+            std::string::npos);
+  EXPECT_NE(error("{terrain: {vertical_datum: 5}}").find("~terrain/vertical_datum must be a string"), std::string::npos);
+  EXPECT_NE(error("{terrain: {vertical_offset: high}}").find("~terrain/vertical_offset must be a number"),
+            std::string::npos);
+  EXPECT_NE(error("{terrain: on}").find("~terrain must be a group"), std::string::npos);
 }
 
 TEST(NodeParams, BadValuesAreRefusedByTheirNodeNames) {
