@@ -71,7 +71,9 @@ class KedadryCordonnier2024Cuda final : public TiledSolver {
   void setPersistentMaxParticles(std::size_t n);
   /// Whether the last advance() ran its steps in the persistent loop (for tests and the benchmark).
   bool lastAdvancePersistent() const;
-  static constexpr std::size_t kPersistentMaxParticles = 32768;
+  /// 0: the persistent loop runs only where asked for (LAVA_CUDA_PERSISTENT_MAX, setPersistentMaxParticles)
+  /// until the CudaPersistent tests and lava_bench's crossover have run on a GPU (docs/benchmarks/gpu.md).
+  static constexpr std::size_t kPersistentMaxParticles = 0;
   /// Accumulated milliseconds per phase since the last resetProfile(); and neighbour pairs visited (r < radius)
   /// by the thickness, gradient and convolution loops.
   std::array<double, kPhaseCount> phaseMilliseconds() const;
