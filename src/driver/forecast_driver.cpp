@@ -78,6 +78,74 @@ ForecastDriver::ForecastDriver(const ForecastDriver& o, const SolverMaker& make)
 
 ForecastDriver::~ForecastDriver() = default;
 
+DriverState ForecastDriver::state() const {
+  DriverState s;
+  s.particles = solver_->particles();
+  s.time = solver_->time();
+  s.outflow = solver_->outflowVolume();
+  for (const VentState& v : vents_) s.pending.push_back(v.pending);
+  s.deposit = deposit_;
+  s.solidified = solidified_;
+  s.erupted = erupted_;
+  s.start_time = start_time_;
+  s.next_sample = next_sample_;
+  s.samples = samples_;
+  s.max_thickness = max_thickness_;
+  s.arrival_time = arrival_time_;
+  s.last_sample = last_sample_;
+  s.last_sample_since = last_sample_since_;
+  s.steps = steps_;
+  s.dt_min = dt_min_;
+  s.dt_max = dt_max_;
+  return s;
+}
+
+void ForecastDriver::restore(const DriverState& s) {
+  const RasterGeometry& geo = base_terrain_->geometry();
+  auto onGrid = [&](const auto& g, const char* what) {
+    if (!g.data.empty() && (!g.geo.sameGrid(geo) || g.data.size() != geo.size()))
+      throw InputError(std::string("state: its ") + what + " is not on this DEM's grid");
+  };
+  if (s.pending.size() != vents_.size())
+    throw InputError("state: it has " + std::to_string(s.pending.size()) + " vents, the scene " +
+                     std::to_string(vents_.size()));
+  onGrid(s.deposit, "solidified lava");
+  onGrid(s.max_thickness, "maximum thickness");
+  onGrid(s.arrival_time, "arrival time");
+  const ParticleSet& p = s.particles;
+  const std::size_t n = p.size();
+  if (num_.thermal.enabled && p.T.size() != n)
+    throw InputError("state: its particles carry no temperature, and this scene's lava is thermal");
+  if (!num_.thermal.enabled && !p.T.empty())
+    throw InputError("state: its particles carry a temperature (thermal lava), and this scene's lava is isothermal");
+  if (p.y.size() != n || p.volume.size() != n || p.h.size() != n || p.ux.size() != n || p.uy.size() != n ||
+      p.support.size() != n)
+    throw InputError("state: its particle fields differ in length");
+  for (std::size_t i = 0; i < n; ++i)
+    if (!std::isfinite(p.x[i]) || !std::isfinite(p.y[i]) || !(p.volume[i] > 0) || !std::isfinite(p.volume[i]))
+      throw InputError("state: particle " + std::to_string(i) + " has a position or volume that is not finite");
+  if (!std::isfinite(s.time) || !std::isfinite(s.outflow) || !std::isfinite(s.erupted))
+    throw InputError("state: its time or volumes are not finite");
+  for (std::size_t k = 0; k < vents_.size(); ++k) vents_[k].pending = s.pending[k];
+  deposit_ = s.deposit;
+  solidified_ = s.solidified;
+  erupted_ = s.erupted;
+  start_time_ = s.start_time;
+  next_sample_ = s.next_sample;
+  samples_ = s.samples;
+  if (!s.max_thickness.data.empty()) max_thickness_ = s.max_thickness;
+  if (!s.arrival_time.data.empty()) arrival_time_ = s.arrival_time;
+  last_sample_ = s.last_sample;
+  last_sample_since_ = s.last_sample_since;
+  steps_ = s.steps;
+  dt_min_ = s.dt_min;
+  dt_max_ = s.dt_max;
+  if (!deposit_.data.empty()) rebuildBed();
+  solver_->setParticles(p);
+  solver_->setTime(s.time);
+  solver_->setOutflowVolume(s.outflow);
+}
+
 std::unique_ptr<ForecastDriver> ForecastDriver::fork() const { return fork(Backend::Auto); }
 
 std::unique_ptr<ForecastDriver> ForecastDriver::fork(Backend backend) const {

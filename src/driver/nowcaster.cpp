@@ -184,6 +184,56 @@ void Nowcaster::apply(const NowcastEvent& e, const NowcastProgress& progress) {
   }
 }
 
+void NowcastInputs::restore(std::shared_ptr<const Terrain> terrain, const std::vector<VentObservation>& vents) {
+  terrain_ = std::move(terrain);
+  vents_.clear();
+  for (const VentObservation& v : vents)
+    if (v.active) vents_[v.vent.id] = v;
+}
+
+NowcastSnapshot Nowcaster::snapshot() const {
+  NowcastSnapshot s;
+  s.epoch = epoch_;
+  s.vents = vents_;
+  s.terrain = terrain_->elevation();
+  s.periodic_x = terrain_->periodicX();
+  s.periodic_y = terrain_->periodicY();
+  if (nowcast_) {
+    s.built = true;
+    s.spacing = nowcast_->summary().numerics.spacing;
+    s.driver = nowcast_->state();
+  }
+  return s;
+}
+
+void Nowcaster::restore(const NowcastSnapshot& s) {
+  const RasterGeometry& geo = terrain_->geometry();
+  if (!s.terrain.geo.sameGrid(geo) || s.terrain.geo.crs != geo.crs || s.terrain.data.size() != geo.size())
+    throw InputError("checkpoint: it is of another DEM (" + std::to_string(s.terrain.geo.cols) + " x " +
+                     std::to_string(s.terrain.geo.rows) + " cells at (" + std::to_string(s.terrain.geo.x_min) + ", " +
+                     std::to_string(s.terrain.geo.y_max) + "), not this DEM's " + std::to_string(geo.cols) + " x " +
+                     std::to_string(geo.rows) + " at (" + std::to_string(geo.x_min) + ", " +
+                     std::to_string(geo.y_max) + "), or another CRS)");
+  if (s.built && !(s.spacing > 0 && std::isfinite(s.spacing)))
+    throw InputError("checkpoint: its particle spacing is not positive");
+  for (const VentObservation& v : s.vents) checkObservation(v);
+  auto terrain = std::make_shared<Terrain>(s.terrain);
+  terrain->setPeriodic(s.periodic_x, s.periodic_y);
+  std::unique_ptr<ForecastDriver> nowcast;
+  if (s.built) {
+    Scene sc = settings_;
+    sc.vents = driverVents(s.vents, s.epoch);
+    sc.solver.wall_budget = 0.0;
+    sc.solver.particle_spacing = s.spacing;
+    nowcast = std::make_unique<ForecastDriver>(terrain, sc);
+    nowcast->restore(s.driver);  // throws on a state of other settings (vents, thermal fields, grids)
+  }
+  terrain_ = std::move(terrain);
+  vents_ = s.vents;
+  epoch_ = s.epoch;
+  nowcast_ = std::move(nowcast);
+}
+
 const ForecastDriver& Nowcaster::driver() {
   if (!nowcast_) rebuild(epoch_, vents_, terrain_);
   return *nowcast_;

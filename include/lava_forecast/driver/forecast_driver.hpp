@@ -2,6 +2,7 @@
 // around one Solver.
 #pragma once
 
+#include <cstdint>
 #include <functional>
 #include <map>
 #include <memory>
@@ -74,6 +75,23 @@ struct ForecastSummary {
   Numerics numerics;
 };
 
+/// What a driver holds beyond its scene and DEM: the lava, what the vents have yet to release, what solidified,
+/// the outputs so far and the counters. state() and restore() carry a nowcast across a restart
+/// (driver/checkpoint.hpp).
+struct DriverState {
+  ParticleSet particles;
+  double time = 0.0, outflow = 0.0;  ///< solver time [s], volume that left the map [m3]
+  std::vector<double> pending;       ///< per vent, in the scene's order: erupted, not yet released [m3]
+  Grid<double> deposit;              ///< solidified lava [m] on the DEM's grid; no cells when none
+  double solidified = 0.0, erupted = 0.0;  ///< [m3]
+  double start_time = 0.0, next_sample = 0.0;  ///< [s]
+  std::uint64_t samples = 0;
+  Grid<float> max_thickness, arrival_time, last_sample;
+  float last_sample_since = 0.0f;  ///< [s]
+  std::uint64_t steps = 0;
+  double dt_min = 0.0, dt_max = 0.0;  ///< [s]
+};
+
 class ForecastDriver {
  public:
   /// Validates the scene against the terrain (throws InputError) and builds the solver.
@@ -107,6 +125,11 @@ class ForecastDriver {
   void setStepObserver(StepObserver observer) { solver_->setStepObserver(std::move(observer)); }
   /// Restarts the output layers (max thickness, arrival time) from the current time.
   void resetOutputs();
+  /// The state to restore later on a driver of the same scene and DEM.
+  DriverState state() const;
+  /// Takes `s` over (particles, time, vents' pending volume, deposit, outputs, counters). Throws InputError
+  /// naming the mismatch, and changes nothing, when `s` is not a state of this scene on this DEM's grid.
+  void restore(const DriverState& s);
 
   double time() const;
   VolumeBudget budget() const;

@@ -73,6 +73,8 @@ class NowcastInputs {
   TerrainUpdate updateTerrain(double time, Grid<double> map, NowcastEvent* event, MapRole role = MapRole::Auto);
   /// Drops every vent (the terrain stays).
   NowcastEvent reset(double time);
+  /// Takes a restored nowcast's terrain and active vents as the newest accepted state (driver/checkpoint.hpp).
+  void restore(std::shared_ptr<const Terrain> terrain, const std::vector<VentObservation>& vents);
 
   const std::shared_ptr<const Terrain>& terrain() const { return terrain_; }
   /// The active vents by id.
@@ -94,6 +96,17 @@ struct NowcastForecast {
   double start = 0.0;                      ///< the nowcast's time it was forked at [s]
   std::shared_ptr<const Terrain> terrain;  ///< the DEM it ran on
   std::vector<Vent> vents;                 ///< the vents it ran with, on the driver's clock
+};
+
+/// The nowcast as a restart needs it (driver/checkpoint.hpp writes it to a file).
+struct NowcastSnapshot {
+  double epoch = 0.0;                  ///< the time of the nowcast's time 0 [s]
+  std::vector<VentObservation> vents;  ///< the vents applied so far
+  Grid<double> terrain;                ///< the terrain with every map applied [m]
+  bool periodic_x = false, periodic_y = false;
+  bool built = false;                  ///< a nowcast driver exists; `spacing` and `driver` hold its state
+  double spacing = 0.0;                ///< its particle spacing [m] (chosen once, so kept)
+  DriverState driver;
 };
 
 /// Called while the nowcast or a forecast runs (about every 0.5 s of wall time); it cancels by throwing.
@@ -134,6 +147,12 @@ class Nowcaster {
   const std::vector<VentObservation>& vents() const { return vents_; }
   /// The vents as the driver runs them: each rate starts at its observation, on the driver's clock (0 = epoch).
   std::vector<Vent> driverVents() const;
+
+  /// The state a restart restores.
+  NowcastSnapshot snapshot() const;
+  /// Goes on from `s`. Throws InputError naming the mismatch, and changes nothing, when `s` is not a nowcast of
+  /// this nowcaster's DEM grid and CRS or of its settings (e.g. thermal lava against isothermal).
+  void restore(const NowcastSnapshot& s);
 
  private:
   std::vector<Vent> driverVents(const std::vector<VentObservation>& vents, double epoch) const;
