@@ -14,6 +14,8 @@ terrain:                 # how incoming TerrainMaps are checked against the DEM 
   vertical_datum: ""     # the DEM's vertical datum (e.g. NGVD29); "" = unknown, maps' datums are not compared
   # vertical_offset: 0.0 # [m] added to a map in another vertical datum; unset: such a map is refused
 output_dir: ""           # write each forecast's thickness/max_thickness/arrival_time GeoTIFFs + summary.json here ("" = no)
+checkpoint_file: ""      # the nowcast's checkpoint: restored at start when it exists, written on shutdown ("" = none)
+checkpoint_interval: 300 # wall seconds between checkpoints; <= 0 = only on ~save_state and shutdown
 arrival_threshold: 0.1   # thickness that counts as inundated [m] (arrival time, inundation grid)
 monitor_interval: 0.0    # sampling of max thickness / arrival time [s]; 0 = horizon / 1000
 lava:

@@ -32,6 +32,7 @@
 #include <tf2_ros/transform_listener.h>
 #include <visualization_msgs/MarkerArray.h>
 
+#include "lava_forecast/driver/checkpoint.hpp"
 #include "lava_forecast/driver/nowcaster.hpp"
 #include "lava_forecast/io/crs.hpp"
 #include "lava_forecast/io/dem_crs.hpp"
@@ -123,6 +124,8 @@ class ForecastNode {
     vents_sub_ = nh_.subscribe(lava::topics::kVents, 50, &ForecastNode::onVent, this);
     run_srv_ = pnh_.advertiseService(lava::topics::kRunForecast, &ForecastNode::onRunForecast, this);
     reset_srv_ = pnh_.advertiseService(lava::topics::kReset, &ForecastNode::onReset, this);
+    save_srv_ = pnh_.advertiseService(lava::topics::kSaveState, &ForecastNode::onSaveState, this);
+    restoreCheckpoint();
 
     publishTerrain();
 
@@ -144,6 +147,7 @@ class ForecastNode {
     }
     cv_.notify_all();
     if (worker_.joinable()) worker_.join();
+    saveCheckpoint("shutdown");  // the worker has stopped: the nowcast is this thread's now
   }
 
  private:
@@ -261,6 +265,54 @@ class ForecastNode {
     return true;
   }
 
+  bool onSaveState(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
+    if (p_.checkpoint_file.empty()) {
+      res.success = false;
+      res.message = "no ~checkpoint_file is set";
+      return true;
+    }
+    {
+      std::lock_guard<std::mutex> lk(mutex_);
+      save_now_ = true;
+    }
+    cv_.notify_one();
+    res.success = true;
+    res.message = "checkpoint requested: the worker writes " + p_.checkpoint_file + " when its forecast ends";
+    return true;
+  }
+
+  // ------------------------------------------------------------------------------------------ checkpoints --
+  /// At start: the nowcast of the last run, when its checkpoint exists; a bad one is refused by name and the
+  /// node starts clean.
+  void restoreCheckpoint() {
+    if (p_.checkpoint_file.empty() || !std::filesystem::exists(p_.checkpoint_file)) return;
+    try {
+      nowcaster_.restore(lava::readCheckpoint(p_.checkpoint_file));
+      inputs_.restore(nowcaster_.terrain(), nowcaster_.vents());
+      ROS_INFO("forecast_node: nowcast restored from %s: time %.1f s, %zu vents", p_.checkpoint_file.c_str(),
+               nowcaster_.time(), nowcaster_.vents().size());
+    } catch (const lava::InputError& e) {
+      reject("checkpoint", std::string(e.what()) + "; starting clean", false);
+    }
+    last_checkpoint_ = std::chrono::steady_clock::now();
+  }
+  /// Writes the checkpoint (on the thread that owns the nowcast).
+  void saveCheckpoint(const char* why) {
+    if (p_.checkpoint_file.empty()) return;
+    try {
+      lava::writeCheckpoint(p_.checkpoint_file, nowcaster_.snapshot());
+      ROS_INFO("forecast_node: checkpoint (%s) written to %s at nowcast time %.1f s", why, p_.checkpoint_file.c_str(),
+               nowcaster_.time());
+    } catch (const lava::InputError& e) {
+      ROS_ERROR("forecast_node: checkpoint (%s) not written: %s", why, e.what());
+    }
+    last_checkpoint_ = std::chrono::steady_clock::now();
+  }
+  void checkpointIfDue() {
+    const double since = std::chrono::duration<double>(std::chrono::steady_clock::now() - last_checkpoint_).count();
+    if (p_.checkpoint_interval > 0 && since >= p_.checkpoint_interval) saveCheckpoint("interval");
+  }
+
   bool onReset(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
     push(inputs_.reset(ros::Time::now().toSec()), "reset");
     setVizVents();
@@ -297,10 +349,18 @@ class ForecastNode {
     while (true) {
       std::deque<lava::NowcastEvent> events;
       std::string reason;
+      bool save = false;
       {
         std::unique_lock<std::mutex> lk(mutex_);
-        cv_.wait(lk, [this] { return stop_ || requested_; });
+        cv_.wait(lk, [this] { return stop_ || requested_ || save_now_; });
         if (stop_) return;
+        save = save_now_;
+        save_now_ = false;
+        if (save && !requested_) {
+          lk.unlock();
+          saveCheckpoint("service");
+          continue;
+        }
         events.swap(events_);
         reason = reason_;
         requested_ = false;
@@ -314,6 +374,8 @@ class ForecastNode {
         ROS_ERROR("forecast_node: forecast failed: %s", e.what());
         status_.failed(e.what());
       }
+      if (save) saveCheckpoint("service");
+      else checkpointIfDue();
       std::lock_guard<std::mutex> lk(mutex_);
       busy_ = false;
     }
@@ -445,7 +507,9 @@ class ForecastNode {
   lava::rosnode::NodeStatus status_;
   ros::Publisher forecast_pub_, inundation_pub_, terrain_pub_, markers_pub_, terrain_markers_pub_, particles_pub_;
   ros::Subscriber terrain_sub_, vents_sub_;
-  ros::ServiceServer run_srv_, reset_srv_;
+  ros::ServiceServer run_srv_, reset_srv_, save_srv_;
+  bool save_now_ = false;  ///< ~save_state asked for a checkpoint (under mutex_)
+  std::chrono::steady_clock::time_point last_checkpoint_ = std::chrono::steady_clock::now();
   ros::WallTimer diag_timer_;
   ros::Timer period_timer_;
 

@@ -31,6 +31,8 @@ const NodeOnly kNodeOnly[] = {
     {"max_future_stamp", nullptr, &NodeParams::max_future_stamp},
     {"max_vent_rate", nullptr, &NodeParams::max_vent_rate},
     {"max_terrain_rate", nullptr, &NodeParams::max_terrain_rate},
+    {"checkpoint_file", &NodeParams::checkpoint_file, nullptr},
+    {"checkpoint_interval", nullptr, &NodeParams::checkpoint_interval},
     {"diagnostic_period", nullptr, nullptr},  // diagnostic_updater's own
 };
 

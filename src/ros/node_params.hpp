@@ -24,6 +24,10 @@ struct NodeParams {
   double max_future_stamp = 5.0;     ///< [s]
   double max_vent_rate = 100.0;      ///< [1/s]; <= 0 = no limit
   double max_terrain_rate = 10.0;    ///< [1/s]; <= 0 = no limit
+  /// The nowcast's checkpoint (driver/checkpoint.hpp): restored at start when the file exists, written every
+  /// checkpoint_interval of wall time after a forecast, on ~save_state and on shutdown; empty = none.
+  std::string checkpoint_file;
+  double checkpoint_interval = 300.0;  ///< [s] of wall time; <= 0 = only on ~save_state and shutdown
   /// ~terrain/assume_dem_crs, ~terrain/vertical_datum, ~terrain/vertical_offset [m]: how maps' CRSs and vertical
   /// datums are checked against the DEM's (io/map_georef.hpp).
   TerrainCrsOptions terrain;

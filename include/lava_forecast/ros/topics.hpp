@@ -20,5 +20,6 @@ constexpr const char* kParticles = "particles";      ///< sensor_msgs/PointCloud
 // Services, private (~).
 constexpr const char* kRunForecast = "run_forecast"; ///< std_srvs/Trigger: start a forecast now
 constexpr const char* kReset = "reset";              ///< std_srvs/Trigger: drop vents and lava
+constexpr const char* kSaveState = "save_state";     ///< std_srvs/Trigger: write the nowcast's checkpoint now
 
 }  // namespace lava::topics
