@@ -26,8 +26,7 @@ using lava_test::ScratchDir;
 
 namespace {
 
-const std::string kAsc =
-    std::string(LAVA_SOURCE_DIR) + "/data/mount_st_helens_1980_30m/mount_st_helens_30m_crop_nodata_free.asc";
+const std::string& kAsc = lava_test::kBundledAsc;
 
 /// The default scene's crater vent (NAD27 / UTM 10N) and the same ground point in WGS 84, from
 /// `gdaltransform -s_srs EPSG:26710 -t_srs EPSG:4326` (PROJ 9.1 without NADCON grids: a Helmert shift).

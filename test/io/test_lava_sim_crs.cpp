@@ -21,8 +21,7 @@ using lava_test::ScratchDir;
 
 namespace {
 
-const std::string kAsc =
-    std::string(LAVA_SOURCE_DIR) + "/data/mount_st_helens_1980_30m/mount_st_helens_30m_crop_nodata_free.asc";
+const std::string& kAsc = lava_test::kBundledAsc;
 
 /// The crater vent: NAD27 / UTM 10N, and in WGS 84 (gdaltransform -s_srs EPSG:26710 -t_srs EPSG:4326).
 const char* const kVentXY = "{id: crater, x: 562650.0, y: 5116370.0, rate: 50.0}";

@@ -27,8 +27,7 @@ using lava_test::ScratchDir;
 
 namespace {
 
-const std::string kAsc =
-    std::string(LAVA_SOURCE_DIR) + "/data/mount_st_helens_1980_30m/mount_st_helens_30m_crop_nodata_free.asc";
+const std::string& kAsc = lava_test::kBundledAsc;
 const double kBumpX = 562650.0, kBumpY = 5116370.0;  // the crater floor, NAD27 / UTM 10N
 
 std::string errorOf(const std::function<void()>& f) {

@@ -17,6 +17,10 @@
 
 namespace lava_test {
 
+/// The bundled DEM's ESRI ASCII copy (NAD27 / UTM 10N, 30 m cells; data/README.md).
+inline const std::string kBundledAsc =
+    std::string(LAVA_SOURCE_DIR) + "/data/mount_st_helens_1980_30m/mount_st_helens_30m_crop_nodata_free.asc";
+
 namespace fs = std::filesystem;
 
 /// A fresh folder named for the running test (and the process, so parallel ctest runs do not collide),
