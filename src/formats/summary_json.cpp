@@ -3,8 +3,14 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <cstdint>
+#include <cstring>
+#include <limits>
 #include <string>
 #include <vector>
+
+#include "lava_forecast/formats/sha256.hpp"
+#include "lava_forecast/formats/utc_time.hpp"
 
 namespace lava {
 namespace {
@@ -48,6 +54,25 @@ class JsonObject {
     beginKey(key);
     return JsonObject(out_, indent_ + 2);
   }
+  /// Starts an array of objects: element() for each (then its close()), then endArray().
+  void beginArray(const char* key) {
+    beginKey(key);
+    out_ += '[';
+    first_element_ = true;
+  }
+  JsonObject element() {
+    out_ += first_element_ ? "\n" : ",\n";
+    first_element_ = false;
+    out_.append(static_cast<std::size_t>(indent_ + 4), ' ');
+    return JsonObject(out_, indent_ + 4);
+  }
+  void endArray() {
+    if (!first_element_) {
+      out_ += '\n';
+      out_.append(static_cast<std::size_t>(indent_ + 2), ' ');
+    }
+    out_ += ']';
+  }
   void close() {
     out_ += '\n';
     out_.append(static_cast<std::size_t>(indent_), ' ');
@@ -87,11 +112,72 @@ class JsonObject {
   std::string& out_;
   int indent_;
   bool first_ = true;
+  bool first_element_ = true;
 };
+
+void provenanceJson(JsonObject& o, const Provenance& p) {
+  JsonObject pr = o.object("provenance");
+  pr.string("package", "lava_forecast");
+  pr.string("version", p.version);
+  pr.string("forecast_start_utc", isoUtc(p.start_unix));
+  pr.number("forecast_start_unix_s", p.start_unix);
+  pr.number("horizon_s", p.horizon);
+  pr.string("forecast_end_utc", isoUtc(p.start_unix + p.horizon));
+  pr.string("arrival_time_reference", "seconds since " + isoUtc(p.start_unix));
+  JsonObject dem = pr.object("dem");
+  dem.string("file", p.dem_file);
+  dem.string("file_sha256", p.dem_file_sha256);
+  dem.string("terrain_sha256", p.terrain_sha256);
+  dem.number("crs_epsg", p.dem_epsg > 0 ? p.dem_epsg : std::numeric_limits<double>::quiet_NaN());
+  dem.string("crs_wkt", p.dem_crs_wkt);
+  dem.integer("cols", static_cast<unsigned long long>(p.grid.cols));
+  dem.integer("rows", static_cast<unsigned long long>(p.grid.rows));
+  dem.number("cell_width_m", p.grid.dx);
+  dem.number("cell_height_m", p.grid.dy);
+  dem.number("x_min_m", p.grid.x_min);
+  dem.number("y_max_m", p.grid.y_max);
+  dem.close();
+  pr.beginArray("vents");
+  for (const Vent& v : p.vents) {
+    JsonObject e = pr.element();
+    e.string("id", v.id);
+    e.number("x_m", v.position.x);
+    e.number("y_m", v.position.y);
+    e.number("rate_m3_s", v.rate.maxRate());
+    e.number("rate_stddev_m3_s", v.rate_stddev);
+    e.number("temperature_k", v.temperature);  // NaN (the scene's own) is null
+    e.close();
+  }
+  pr.endArray();
+  pr.close();
+  JsonObject fp = o.object("footprint");
+  fp.number("threshold_m", p.footprint.threshold);
+  fp.number("flow_field_area_m2", p.footprint.flow_field);
+  fp.number("molten_at_end_area_m2", p.footprint.molten);
+  fp.number("solidified_area_m2", p.footprint.solidified);
+  fp.close();
+}
 
 }  // namespace
 
-std::string summaryJson(const ForecastSummary& s, const EnsembleResult* e, const ResolutionChoice* r) {
+std::string terrainSha256(const Grid<double>& elevation) {
+  Sha256 h;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  unsigned char buf[8 * 4096];  // hashed a block at a time: one update per value is 8x slower
+  std::size_t used = 0;
+  for (double z : elevation.data) {
+    const double v = std::isnan(z) ? nan : z;
+    std::uint64_t bits;
+    std::memcpy(&bits, &v, sizeof bits);
+    for (int k = 0; k < 8; ++k) buf[used++] = static_cast<unsigned char>(bits >> (8 * k));
+    if (used == sizeof buf) h.update(buf, used), used = 0;
+  }
+  h.update(buf, used);
+  return h.hex();
+}
+
+std::string summaryJson(const ForecastSummary& s, const EnsembleResult* e, const ResolutionChoice* r,
+                        const Provenance* provenance) {
   std::string out;
   JsonObject o(out, 0);
   o.number("erupted_volume_m3", s.budget.erupted);
@@ -173,6 +259,7 @@ std::string summaryJson(const ForecastSummary& s, const EnsembleResult* e, const
     res.array("probe_particles", particles);
     res.close();
   }
+  if (provenance) provenanceJson(o, *provenance);
   o.close();
   out += '\n';
   return out;

@@ -102,3 +102,61 @@ TEST(SummaryJson, CheckerRejectsBrokenJson) {  // the checker itself must be abl
 }
 
 }  // namespace
+
+TEST(SummaryJson, ProvenanceNamesTheDemTheVentsAndTheTimes) {
+  lava::Provenance p;
+  p.version = "0.1.0";
+  p.start_unix = 1797516300.0;  // 2026-12-17T14:05:00Z
+  p.horizon = 1800;
+  p.dem_file = "/data/dem \"x\".tif";
+  p.dem_file_sha256 = "ab";
+  p.terrain_sha256 = "cd";
+  p.dem_epsg = 32610;
+  p.dem_crs_wkt = "PROJCRS[\"WGS 84 / UTM zone 10N\"]";
+  p.grid.cols = 3;
+  p.grid.rows = 2;
+  p.grid.dx = p.grid.dy = 30;
+  lava::Vent a, b;
+  a.id = "a";
+  a.position = {1, 2};
+  a.rate = lava::RateSchedule::constant(50);
+  a.temperature = 1400;
+  b.id = "b";
+  b.rate.points = {{0, 10}, {3600, 80}};
+  p.vents = {a, b};
+  p.footprint = {0.1, 900, 600, 300};
+  const std::string j = lava::summaryJson(sample(), nullptr, nullptr, &p);
+  EXPECT_TRUE(JsonChecker::valid(j)) << j;
+  EXPECT_NE(j.find("\"forecast_start_utc\": \"2026-12-17T14:05:00Z\""), std::string::npos) << j;
+  EXPECT_NE(j.find("\"forecast_end_utc\": \"2026-12-17T14:35:00Z\""), std::string::npos) << j;
+  EXPECT_NE(j.find("\"arrival_time_reference\": \"seconds since 2026-12-17T14:05:00Z\""), std::string::npos) << j;
+  EXPECT_EQ(jsonNumber(j, "crs_epsg"), 32610);
+  EXPECT_NE(j.find("\"file\": \"/data/dem \\\"x\\\".tif\""), std::string::npos) << j;
+  EXPECT_NE(j.find("\"vents\": [\n"), std::string::npos) << j;
+  EXPECT_NE(j.find("\"id\": \"b\""), std::string::npos) << j;
+  EXPECT_NE(j.find("\"rate_m3_s\": 80"), std::string::npos) << "a schedule's peak: " << j;
+  EXPECT_EQ(jsonNumber(j, "temperature_k"), 1400);
+  EXPECT_EQ(jsonNumber(j, "flow_field_area_m2"), 900);
+  EXPECT_EQ(jsonNumber(j, "molten_at_end_area_m2"), 600);
+  EXPECT_EQ(jsonNumber(j, "solidified_area_m2"), 300);
+  p.vents.clear();
+  p.dem_epsg = 0;
+  const std::string none = lava::summaryJson(sample(), nullptr, nullptr, &p);
+  EXPECT_TRUE(JsonChecker::valid(none)) << none;
+  EXPECT_NE(none.find("\"vents\": []"), std::string::npos) << none;
+  EXPECT_TRUE(std::isnan(jsonNumber(none, "crs_epsg")));
+}
+
+TEST(SummaryJson, TerrainChecksumDependsOnEveryElevationAndNotOnNanPayloads) {
+  lava::RasterGeometry g;
+  g.cols = 2;
+  g.rows = 2;
+  lava::Grid<double> z(g, 100.0);
+  z.data[3] = std::numeric_limits<double>::quiet_NaN();
+  const std::string h = lava::terrainSha256(z);
+  EXPECT_EQ(h.size(), 64u);
+  z.data[3] = -std::numeric_limits<double>::quiet_NaN();  // another NaN: the same no data
+  EXPECT_EQ(lava::terrainSha256(z), h);
+  z.data[0] = std::nextafter(100.0, 101.0);
+  EXPECT_NE(lava::terrainSha256(z), h);
+}
