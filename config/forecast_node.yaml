@@ -9,7 +9,8 @@ forecast_period: 600.0   # a new forecast at least every this many seconds of RO
 max_future_stamp: 5.0    # observations stamped later than now + this are rejected [s]
 max_vent_rate: 100.0     # vent observations a second (wall time, bursts of as many) beyond which a flood is dropped; <= 0 = no limit
 max_terrain_rate: 10.0   # the same for terrain maps
-output_dir: ""           # write each forecast's thickness/max_thickness/arrival_time GeoTIFFs + summary.json here ("" = no)
+output_dir: ""           # archive each forecast's files in output_dir/<UTC start>/, output_dir/latest the newest ("" = no files)
+output_keep: 48          # forecast folders kept in output_dir, the newest; 0 = all
 arrival_threshold: 0.1   # thickness that counts as inundated [m] (arrival time, inundation grid)
 monitor_interval: 0.0    # sampling of max thickness / arrival time [s]; 0 = horizon / 1000
 lava:

@@ -13,7 +13,7 @@
        the vent observer, and a spinning thread there costs a time slice per fork (docs/method.md). -->
   <arg name="omp_wait_policy" default="passive"/>
   <arg name="particle_spacing" default="0.0"/> <!-- solver/particle_spacing [m]: 0 = derived -->
-  <arg name="output_dir" default=""/>          <!-- write each forecast's GeoTIFFs + summary.json here ("" = no) -->
+  <arg name="output_dir" default=""/>          <!-- archive each forecast's files here, a folder per UTC start ("" = no) -->
   <param name="/use_sim_time" value="$(arg use_sim_time)"/>
   <node pkg="lava_forecast" type="forecast_node" name="forecast_node" output="screen">
     <env name="OMP_WAIT_POLICY" value="$(arg omp_wait_policy)"/>

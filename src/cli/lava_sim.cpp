@@ -1,6 +1,7 @@
-// lava_sim: the offline forecast. Scene YAML in, GeoTIFF layers and a JSON summary out.
+// lava_sim: the offline forecast. Scene YAML in; GeoTIFF layers, maps, GIS vectors and a JSON summary out.
 //
-//   lava_sim --scene FILE.yaml --out DIR [--backend auto|cpu|cuda] [--wall-budget S] [--quiet]
+//   lava_sim --scene FILE.yaml --out DIR [--backend auto|cpu|cuda] [--wall-budget S] [--start UTC]
+//            [--archive [--keep N]] [--quiet]
 //
 // Exit status: 0 done; 2 unusable input (scene, terrain, vents, output folder) or bad usage; 1 anything else.
 
@@ -11,6 +12,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <exception>
 #include <filesystem>
 #include <fstream>
@@ -25,8 +27,9 @@
 #include "lava_forecast/driver/ensemble.hpp"
 #include "lava_forecast/driver/forecast_driver.hpp"
 #include "lava_forecast/driver/resolution.hpp"
-#include "lava_forecast/formats/summary_json.hpp"
+#include "lava_forecast/formats/utc_time.hpp"
 #include "lava_forecast/io/gdal_raster.hpp"
+#include "lava_forecast/io/forecast_archive.hpp"
 #include "lava_forecast/io/forecast_products.hpp"
 #include "lava_forecast/io/scene_yaml.hpp"
 
@@ -35,16 +38,24 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr const char* kUsage =
-    "usage: lava_sim --scene FILE.yaml --out DIR [--backend auto|cpu|cuda] [--wall-budget S] [--quiet]\n"
+    "usage: lava_sim --scene FILE.yaml --out DIR [--backend auto|cpu|cuda] [--wall-budget S] [--start UTC]\n"
+    "                [--archive [--keep N]] [--quiet]\n"
     "  --scene FILE   scene to simulate (terrain, vents, lava, duration, solver, output)\n"
-    "  --out DIR      folder for thickness.tif, max_thickness.tif, arrival_time.tif, forecast.png, summary.json\n"
-    "                 (created; a thermal scene adds surface_temperature.tif [K], solidified_thickness.tif [m];\n"
-    "                 an ensemble adds inundation_probability, arrival_time_p10/p50/p90, thickness_mean/p90 .tif\n"
-    "                 and inundation_probability.png)\n"
+    "  --out DIR      folder for thickness.tif, max_thickness.tif, arrival_time.tif (Cloud-Optimized GeoTIFFs),\n"
+    "                 forecast.png (+ .pgw world file), forecast.gpkg (inundation polygons, isochrones, vents),\n"
+    "                 forecast.kmz (the same in WGS 84) and summary.json (created; a thermal scene adds\n"
+    "                 surface_temperature.tif [K], solidified_thickness.tif [m]; an ensemble adds\n"
+    "                 inundation_probability, arrival_time_p10/p50/p90, thickness_mean/p90 .tif and\n"
+    "                 inundation_probability.png)\n"
     "  --backend B    overrides the scene's solver.backend\n"
     "  --wall-budget S  overrides the scene's solver.wall_budget: the finest particle spacing that finishes in\n"
     "                 about S seconds of wall time (probe runs included; the spacing and its expected error go to\n"
     "                 summary.json)\n"
+    "  --start UTC    the forecast's start, the time 0 of the scene, e.g. 2026-12-17T14:05:00Z (default: now);\n"
+    "                 titles, metadata and arrival times (seconds since it) refer to it\n"
+    "  --archive      write into DIR/<UTC start>/ (e.g. DIR/2026-12-17T14-05-00Z) and point DIR/latest at it,\n"
+    "                 keeping earlier forecasts\n"
+    "  --keep N       with --archive: keep the N newest forecast folders (default 0: all)\n"
     "  --quiet        print errors only\n";
 
 struct UsageError : std::runtime_error {
@@ -55,6 +66,9 @@ struct Args {
   std::string scene, out;
   std::optional<lava::Backend> backend;
   std::optional<double> wall_budget;
+  std::optional<double> start;  ///< [s since the Unix epoch]
+  bool archive = false;
+  int keep = 0;
   bool quiet = false;
   bool help = false;
 };
@@ -92,6 +106,21 @@ Args parseArgs(int argc, char** argv) {
       else if (b == "cpu") a.backend = lava::Backend::Cpu;
       else if (b == "cuda") a.backend = lava::Backend::Cuda;
       else throw UsageError("unknown backend '" + b + "' (expected auto, cpu or cuda)");
+    } else if (arg == "--start") {
+      try {
+        a.start = lava::parseIsoUtc(takeValue());
+      } catch (const lava::InputError& e) {
+        throw UsageError(std::string("--start: ") + e.what());
+      }
+    } else if (arg == "--archive" && !has_value) {
+      a.archive = true;
+    } else if (arg == "--keep") {
+      const std::string v = takeValue();
+      char* end = nullptr;
+      const long k = std::strtol(v.c_str(), &end, 10);
+      if (v.empty() || *end != '\0' || k < 0 || k > 1000000)
+        throw UsageError("--keep needs a number of forecasts >= 0 (got '" + v + "')");
+      a.keep = static_cast<int>(k);
     } else if (arg == "--quiet" && !has_value) {
       a.quiet = true;
     } else if ((arg == "--help" || arg == "-h") && !has_value) {
@@ -103,6 +132,7 @@ Args parseArgs(int argc, char** argv) {
   if (a.help) return a;
   if (a.scene.empty()) throw UsageError("--scene is required");
   if (a.out.empty()) throw UsageError("--out is required");
+  if (a.keep > 0 && !a.archive) throw UsageError("--keep needs --archive");
   return a;
 }
 
@@ -171,6 +201,12 @@ int run(const Args& a) {
   if (!a.quiet) printLog(log);
   if (reuse && !a.quiet) std::cout << "[lava_sim] the finest probe ran at the chosen spacing: it is the forecast\n";
 
+  // The scene's time 0 on the calendar: what titles, metadata and arrival times refer to.
+  const double start_unix = a.start ? *a.start : std::floor(static_cast<double>(std::time(nullptr)));
+  if (!a.quiet)
+    std::cout << "[lava_sim] forecast from " << lava::isoUtc(start_unix) << (a.start ? "" : " (now; --start sets it)")
+              << " over " << lava::spanText(scene.duration) << "\n";
+
   // Made before the run so that an unusable folder fails in seconds, not after the forecast.
   const fs::path out(a.out);
   std::error_code ec;
@@ -214,22 +250,25 @@ int run(const Args& a) {
   products.terrain = terrain.get();
   products.fields = &fields;
   products.ensemble = ensemble ? &*ensemble : nullptr;
+  products.summary = &summary;
+  products.resolution = resolution ? &*resolution : nullptr;
   products.vents = scene.vents;
-  products.map.threshold = scene.output.arrival_threshold;
-  products.map.horizon = scene.duration;
-  products.map.title = fs::path(a.scene).stem().string() + ": lava thickness after " + clock(scene.duration) +
-                       ", isochrones of arrival";
-  products.probability_title = fs::path(a.scene).stem().string() + ": probability of inundation within " +
-                               clock(scene.duration) + " (" + std::to_string(scene.ensemble.members) +
-                               " members), isochrones of median arrival";
-  products.summary_json = lava::summaryJson(summary, products.ensemble, resolution ? &*resolution : nullptr);
-  std::string written;
-  for (const std::string& name : lava::writeForecastProducts(out.string(), products))
-    written += (written.empty() ? "" : ", ") + name;
+  products.label = fs::path(a.scene).stem().string();
+  products.start_unix = start_unix;
+  products.horizon = scene.duration;
+  products.threshold = scene.output.arrival_threshold;
+  products.dem_file = scene.terrain_file;
+  std::string written, folder = out.string();
+  auto write = [&](const std::string& dir) {
+    for (const std::string& name : lava::writeForecastProducts(dir, products).written)
+      written += (written.empty() ? "" : ", ") + name;
+  };
+  if (a.archive) folder = lava::archiveForecast(out.string(), start_unix, a.keep, write);
+  else write(out.string());
 
   if (!a.quiet) {
     const lava::VolumeBudget& b = summary.budget;
-    std::cout << "[lava_sim] wrote " << written << " to " << out.string() << "\n";
+    std::cout << "[lava_sim] wrote " << written << " to " << folder << "\n";
     char buf[320];
     std::snprintf(buf, sizeof buf,
                   "[lava_sim] volume: erupted %.6g m3 = resident %.6g m3 + outflow %.6g m3 + solidified %.6g m3 "

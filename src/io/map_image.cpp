@@ -15,6 +15,14 @@ namespace lava {
 double MapLayout::px(double x) const { return x0 + (x - x_min) * scale; }
 double MapLayout::py(double y) const { return y0 + (y_max - y) * scale; }
 
+std::string worldFileText(const MapLayout& L) {
+  // Pixel (i, j) spans map x in [x_min + (i - x0) / scale, ...]: its centre is half a pixel further.
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "%.17g\n0\n0\n%.17g\n%.17g\n%.17g\n", 1.0 / L.scale, -1.0 / L.scale,
+                L.x_min + (0.5 - L.x0) / L.scale, L.y_max - (0.5 - L.y0) / L.scale);
+  return buf;
+}
+
 namespace {
 
 constexpr int kMargin = 50, kPanel = 150, kTitle = 40;  // [px]
@@ -49,9 +57,19 @@ void label(cairo_t* c, double x, double y, const std::string& s, double size, bo
   cairo_fill(c);
 }
 
-/// Terrain and lava of the cells shown, one pixel per cell, into an image the map then scales (cairo does the
-/// resampling).
-CairoSurface cellImage(const Terrain& t, const Grid<float>& h, double threshold, double h_top, const MapLayout& L) {
+/// Solidified lava: a warm basalt grey, apart from the hillshade's neutral greys, so that it reads as rock, not
+/// ground.
+constexpr double kRockR = 92, kRockG = 72, kRockB = 64;
+
+/// Whether a forecast's solidified layer exists (thermal) and is on the grid `g`.
+bool hasRock(const ForecastFields& f, const RasterGeometry& g) {
+  return f.solidified_thickness.data.size() == g.size() && f.solidified_thickness.geo.sameGrid(g);
+}
+
+/// Terrain, solidified lava (`rock`, may be null) and lava of the cells shown, one pixel per cell, into an image
+/// the map then scales (cairo does the resampling).
+CairoSurface cellImage(const Terrain& t, const Grid<float>& h, const Grid<float>* rock, double threshold, double h_top,
+                       const MapLayout& L) {
   CairoSurface img{cairo_image_surface_create(CAIRO_FORMAT_RGB24, L.cols, L.rows)};
   cairo_surface_flush(img.s);
   unsigned char* data = cairo_image_surface_get_data(img.s);
@@ -68,6 +86,12 @@ CairoSurface cellImage(const Terrain& t, const Grid<float>& h, double threshold,
         B = 0.97 * R;
       }
       const double hv = h.at(c, r);
+      if (rock && !(hv >= threshold) && rock->at(c, r) >= threshold) {  // rock under a trace of the relief
+        const double k = 0.8 + 0.4 * (std::isnan(shade) ? 0.5 : shade);
+        R = kRockR * k;
+        G = kRockG * k;
+        B = kRockB * k;
+      }
       if (std::isfinite(hv) && hv >= threshold) {  // lava over a trace of the relief
         const Rgb lc = thicknessColour(hv, h_top);
         const double k = 0.85 + 0.3 * (std::isnan(shade) ? 0.5 : shade - 0.5);
@@ -134,15 +158,15 @@ void northArrow(cairo_t* c, double x, double y) {
 
 /// The cells to show: the lava and the vents with `margin` of their extent around them, at least `min_extent`
 /// across, clipped to the grid; the whole grid for a negative margin or nothing to frame.
-void frame(const RasterGeometry& g, const Grid<float>& h, double threshold, const std::vector<Vent>& vents,
-           double margin, double min_extent, MapLayout& L) {
+void frame(const RasterGeometry& g, const Grid<float>& h, const Grid<float>* rock, double threshold,
+           const std::vector<Vent>& vents, double margin, double min_extent, MapLayout& L) {
   L.c0 = 0, L.r0 = 0, L.cols = g.cols, L.rows = g.rows;
   if (margin < 0) return;
   int c0 = g.cols, c1 = -1, r0 = g.rows, r1 = -1;
   auto add = [&](int c, int r) { c0 = std::min(c0, c); c1 = std::max(c1, c); r0 = std::min(r0, r); r1 = std::max(r1, r); };
   for (int r = 0; r < g.rows; ++r)
     for (int c = 0; c < g.cols; ++c)
-      if (h.at(c, r) >= threshold) add(c, r);
+      if (h.at(c, r) >= threshold || (rock && rock->at(c, r) >= threshold)) add(c, r);
   for (const Vent& v : vents)
     if (g.contains(v.position.x, v.position.y)) add(g.colOf(v.position.x), g.rowOf(v.position.y));
   if (c1 < 0) return;
@@ -165,8 +189,9 @@ MapLayout writeMapPng(const std::string& path, const Terrain& t, const ForecastF
     throw InputError("map image: the forecast's rasters are not on the terrain's grid");
   const double h_top = o.scale_top > 0 ? o.scale_top : thicknessScaleTop(f.thickness);
 
+  const Grid<float>* rock = hasRock(f, g) ? &f.solidified_thickness : nullptr;
   MapLayout L;
-  frame(g, f.thickness, o.threshold, vents, o.crop_margin, o.min_extent, L);
+  frame(g, f.thickness, rock, o.threshold, vents, o.crop_margin, o.min_extent, L);
   const double wm = L.cols * g.dx, hm = L.rows * g.dy;
   L.scale = o.max_map_pixels / std::max(wm, hm);
   L.x_min = g.x_min + L.c0 * g.dx;
@@ -184,7 +209,7 @@ MapLayout writeMapPng(const std::string& path, const Terrain& t, const ForecastF
   cairo_paint(c);
 
   // Cells, scaled onto the map area.
-  CairoSurface cells = cellImage(t, f.thickness, o.threshold, h_top, L);
+  CairoSurface cells = cellImage(t, f.thickness, rock, o.threshold, h_top, L);
   cairo_save(c);  // everything on the map stays inside its frame
   cairo_rectangle(c, L.x0, L.y0, map_w, map_h);
   cairo_clip(c);
@@ -236,9 +261,20 @@ MapLayout writeMapPng(const std::string& path, const Terrain& t, const ForecastF
   cairo_set_line_width(c, 1);
   cairo_stroke(c);
   if (!o.title.empty()) label(c, L.x0, kMargin + 10, o.title, 18, false);
-  const double panel_x = L.x0 + map_w + 30;
-  colourBar(c, panel_x, L.y0 + 40, 22, std::min(300.0, 0.6 * map_h), h_top, o);
-  northArrow(c, panel_x + 11, L.y0 + std::min(300.0, 0.6 * map_h) + 90);
+  const double panel_x = L.x0 + map_w + 30, bar_h = std::min(300.0, 0.6 * map_h);
+  colourBar(c, panel_x, L.y0 + 40, 22, bar_h, h_top, o);
+  double below_bar = L.y0 + bar_h + 90;
+  if (rock) {  // the legend of the solidified lava, between the bar and the arrow
+    cairo_rectangle(c, panel_x, L.y0 + bar_h + 60, 22, 14);
+    cairo_set_source_rgb(c, kRockR / 255, kRockG / 255, kRockB / 255);
+    cairo_fill_preserve(c);
+    cairo_set_source_rgb(c, 0.1, 0.1, 0.1);
+    cairo_set_line_width(c, 1);
+    cairo_stroke(c);
+    label(c, panel_x + 28, L.y0 + bar_h + 72, "solidified", 12, false);
+    below_bar += 40;
+  }
+  northArrow(c, panel_x + 11, below_bar);
   scaleBar(c, L, wm, L.y0 + map_h + 18);
 
   cairo_surface_flush(out.s);

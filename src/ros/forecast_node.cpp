@@ -320,7 +320,9 @@ class ForecastNode {
     // Written before publishing: a listener may stop us.
     if (!p_.output_dir.empty()) {
       try {
-        lava::rosnode::writeForecastFiles(p_.output_dir, f, threshold, p_.horizon);
+        const std::string dir = lava::rosnode::writeForecastFiles(
+            {p_.output_dir, static_cast<int>(p_.output_keep), p_.dem_file}, f, threshold, p_.horizon);
+        ROS_DEBUG("forecast_node: forecast files in %s", dir.c_str());
       } catch (const std::exception& e) {
         ROS_ERROR("forecast_node: ~output_dir: %s", e.what());
       }

@@ -1,12 +1,11 @@
 #include "forecast_outputs.hpp"
 
 #include <cmath>
-#include <cstdio>
 #include <sstream>
 
 #include <sensor_msgs/point_cloud2_iterator.h>
 
-#include "lava_forecast/formats/summary_json.hpp"
+#include "lava_forecast/io/forecast_archive.hpp"
 #include "lava_forecast/io/forecast_products.hpp"
 
 namespace lava::rosnode {
@@ -46,26 +45,25 @@ sensor_msgs::PointCloud2 particleCloud(const ForecastDriver& d, const std::strin
   return cloud;
 }
 
-void writeForecastFiles(const std::string& dir, const NowcastForecast& f, double threshold, double horizon) {
-  const EnsembleResult* ensemble = f.ensemble ? &*f.ensemble : nullptr;
+std::string writeForecastFiles(const ForecastArchiveSettings& archive, const NowcastForecast& f, double threshold,
+                               double horizon) {
   ForecastProducts p;
   p.terrain = f.terrain.get();
   p.fields = &f.fields;
-  p.ensemble = ensemble;
+  p.ensemble = f.ensemble ? &*f.ensemble : nullptr;
+  p.summary = &f.summary;
   p.vents = f.vents;  // the vents this forecast ran with, not the newest ones
-  p.map.threshold = threshold;
-  p.map.horizon = horizon;
-  const double stamp = ros::Time(f.start).toSec();  // as the message's header.stamp
-  char title[128];
-  std::snprintf(title, sizeof title, "lava forecast from t = %.0f s (ROS time), %g min ahead", stamp, horizon / 60);
-  p.map.title = title;
-  p.summary_json = summaryJson(f.summary, ensemble);
+  p.threshold = threshold;
+  p.horizon = horizon;
+  p.start_unix = ros::Time(f.start).toSec();  // as the message's header.stamp
+  p.dem_file = archive.dem_file;
   // The ROS side of the forecast: its start (ROS time) and horizon, ahead of the solver's summary.
   std::ostringstream head;
   head.precision(17);
-  head << "\n  \"stamp_s\": " << stamp << ",\n  \"horizon_s\": " << horizon << ",";
-  p.summary_json.insert(p.summary_json.find('{') + 1, head.str());
-  writeForecastProducts(dir, p);
+  head << "  \"stamp_s\": " << p.start_unix << ",\n  \"horizon_s\": " << horizon;
+  p.summary_head = head.str();
+  return archiveForecast(archive.root, p.start_unix, archive.keep,
+                         [&](const std::string& dir) { writeForecastProducts(dir, p); });
 }
 
 }  // namespace lava::rosnode

@@ -15,8 +15,17 @@ namespace lava::rosnode {
 /// lava is thermal.
 sensor_msgs::PointCloud2 particleCloud(const ForecastDriver& d, const std::string& frame, const ros::Time& stamp);
 
-/// The forecast's files (io/forecast_products.hpp) in `dir`: its summary.json carries the start (ROS time)
-/// `stamp_s` and `horizon_s` [s] ahead of the solver's summary. Throws what writing throws.
-void writeForecastFiles(const std::string& dir, const NowcastForecast& f, double threshold, double horizon);
+/// What the node's archive of forecasts is: its folder and how many forecasts it keeps (0: all).
+struct ForecastArchiveSettings {
+  std::string root;
+  int keep = 0;
+  std::string dem_file;  ///< the node's ~dem_file, for summary.json's provenance
+};
+
+/// The forecast's files (io/forecast_products.hpp) in a new folder of the archive (io/forecast_archive.hpp), named
+/// by the forecast's start in UTC (ROS time read as Unix time): its summary.json carries the start (ROS time)
+/// `stamp_s` and `horizon_s` [s] ahead of the solver's summary. Returns the folder. Throws what writing throws.
+std::string writeForecastFiles(const ForecastArchiveSettings& archive, const NowcastForecast& f, double threshold,
+                               double horizon);
 
 }  // namespace lava::rosnode

@@ -26,6 +26,7 @@ const NodeOnly kNodeOnly[] = {
     {"dem_file", &NodeParams::dem_file, nullptr},
     {"map_frame", &NodeParams::map_frame, nullptr},
     {"output_dir", &NodeParams::output_dir, nullptr},
+    {"output_keep", nullptr, &NodeParams::output_keep},
     {"horizon", nullptr, &NodeParams::horizon},
     {"forecast_period", nullptr, &NodeParams::forecast_period},
     {"max_future_stamp", nullptr, &NodeParams::max_future_stamp},
@@ -177,6 +178,8 @@ NodeParams nodeParams(const XmlRpcValue& tree_in, const std::string& source) {
     throw InputError("~forecast_period must be >= 0 [s] (0 = off)");
   if (!(std::isfinite(p.max_future_stamp) && p.max_future_stamp >= 0))
     throw InputError("~max_future_stamp must be >= 0 [s]");
+  if (!(p.output_keep >= 0 && p.output_keep <= 1e6 && p.output_keep == std::floor(p.output_keep)))
+    throw InputError("~output_keep must be a whole number >= 0 (0 = keep every forecast)");
   s.duration = p.horizon;
   validateScene(s);
   return p;

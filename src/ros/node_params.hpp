@@ -17,7 +17,8 @@ struct NodeParams {
   Scene scene;
   std::string dem_file;        ///< empty: the bundled DEM
   std::string map_frame = "map";
-  std::string output_dir;      ///< empty: no files
+  std::string output_dir;      ///< empty: no files; else the forecast archive's root (io/forecast_archive.hpp)
+  double output_keep = 48.0;   ///< forecast folders kept in output_dir, a whole number; 0 = all
   double horizon = 21600.0;          ///< [s]
   double forecast_period = 600.0;    ///< [s]; 0 = only on changes
   double max_future_stamp = 5.0;     ///< [s]

@@ -208,3 +208,45 @@ TEST_F(LavaSimCli, EnsembleWritesItsLayersAndSeeds) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST_F(LavaSimCli, StartArchiveAndKeep) {
+  const std::string s = dir_.write("scene.yaml", scene("plane.asc", kVent, "120", "solver: {backend: cpu}\n"));
+  const std::string out = dir_ / "archive";
+  auto run = [&](const std::string& start) {
+    return runLavaSim("--scene " + quote(s) + " --out " + quote(out) + " --start " + start + " --archive --keep 2",
+                      dir_);
+  };
+  for (const char* start : {"2026-12-17T14:05:00Z", "2026-12-17T14:15:00Z", "2026-12-17T14:25:00Z"}) {
+    const CommandResult r = run(start);
+    ASSERT_EQ(r.status, 0) << "stdout: " << r.out << "\nstderr: " << r.err;
+  }
+  EXPECT_FALSE(fs::exists(fs::path(out) / "2026-12-17T14-05-00Z")) << "--keep 2 kept three";
+  EXPECT_TRUE(fs::exists(fs::path(out) / "2026-12-17T14-15-00Z/summary.json"));
+  ASSERT_TRUE(fs::is_symlink(fs::path(out) / "latest"));
+  EXPECT_EQ(fs::read_symlink(fs::path(out) / "latest"), "2026-12-17T14-25-00Z");
+  const std::string json = lava_test::readText(out + "/latest/summary.json");
+  EXPECT_NE(json.find("\"forecast_start_utc\": \"2026-12-17T14:25:00Z\""), std::string::npos) << json;
+  EXPECT_EQ(lava_test::jsonNumber(json, "horizon_s"), 120.0);
+  // The ASCII grid has no CRS: the KMZ is skipped, saying so, the rest is written.
+  const CommandResult r = run("2026-12-17T14:35:00Z");
+  EXPECT_NE(r.err.find("forecast.kmz skipped: the DEM has no CRS"), std::string::npos) << r.err;
+  for (const char* f : {"thickness.tif", "forecast.png", "forecast.pgw", "forecast.gpkg", "summary.json"})
+    EXPECT_TRUE(fs::exists(fs::path(out) / "latest" / f)) << f;
+  EXPECT_FALSE(fs::exists(fs::path(out) / "latest/forecast.kmz"));
+}
+
+TEST_F(LavaSimCli, BadStartAndKeepAreUsageErrors) {
+  CommandResult r = runLavaSim("--scene x.yaml --out o --start yesterday", dir_);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("--start: 'yesterday' is not a UTC time"), std::string::npos) << r.err;
+  r = runLavaSim("--scene x.yaml --out o --keep 3", dir_);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("--keep needs --archive"), std::string::npos) << r.err;
+  r = runLavaSim("--scene x.yaml --out o --archive --keep -1", dir_);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("--keep needs a number"), std::string::npos) << r.err;
+}
+
+}  // namespace

@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <sstream>
+#include <utility>
 
 #include "lava_forecast/io/map_image.hpp"
 #include "../common/blob_world.hpp"
@@ -129,4 +131,68 @@ TEST(MapImage, ProbabilityMapShowsWhereAnyShareOfMembersWent) {
   const auto [in, out] = countLava(png, L.px(600), L.py(500), 150 * L.scale + 2, L, colouredPixel);
   EXPECT_GT(in, 0.8 * M_PI * std::pow(145 * L.scale, 2)) << "pixels of probability >= 5%";
   EXPECT_EQ(out, 0);
+}
+
+TEST(MapImage, WorldFilePutsMapPointsOnTheirPixels) {
+  lava_test::ScratchDir dir;
+  const lava_test::BlobWorld b = blob(true);
+  lava::MapImageOptions o;
+  o.max_map_pixels = 300;
+  o.min_extent = 300;
+  const lava::MapLayout L = lava::writeMapPng(dir / "m.png", *b.terrain, b.fields, {}, o);
+  std::istringstream in(lava::worldFileText(L));
+  double a, d, bb, e, c, f;
+  in >> a >> d >> bb >> e >> c >> f;
+  ASSERT_TRUE(in) << lava::worldFileText(L);
+  EXPECT_EQ(d, 0.0);
+  EXPECT_EQ(bb, 0.0);
+  EXPECT_DOUBLE_EQ(a, 1.0 / L.scale);
+  EXPECT_DOUBLE_EQ(e, -1.0 / L.scale);
+  // A world file gives the centre of pixel (0, 0): map point (x, y) is then at pixel ((x - c) / a + 0.5, ...),
+  // which must be where the map draws it.
+  for (const auto& [x, y] : {std::pair<double, double>{600, 500}, {L.x_min, L.y_max}, {700, 420}}) {
+    EXPECT_NEAR((x - c) / a + 0.5, L.px(x), 1e-6);
+    EXPECT_NEAR((y - f) / e + 0.5, L.py(y), 1e-6);
+  }
+}
+
+/// Thermal forecasts: where the lava turned to rock the map draws it in basalt grey, not bare ground.
+TEST(MapImage, SolidifiedLavaIsDrawnApartFromMoltenLava) {
+  lava_test::ScratchDir dir;
+  lava_test::BlobWorld b = blob(true);
+  const lava::RasterGeometry& g = b.terrain->geometry();
+  // The blob's western half has solidified: no molten lava left there, 2 m of rock instead.
+  b.fields.solidified_thickness = lava::Grid<float>(g, 0.0f);
+  for (int r = 0; r < g.rows; ++r)
+    for (int c = 0; c < g.cols; ++c)
+      if (g.cellCentreX(c) < 600 && b.fields.thickness.at(c, r) > 0) {
+        b.fields.thickness.at(c, r) = 0.0f;
+        b.fields.solidified_thickness.at(c, r) = 2.0f;
+      }
+  lava::MapImageOptions o;
+  o.max_map_pixels = 400;
+  const std::string png = dir / "t.png";
+  const lava::MapLayout L = lava::writeMapPng(png, *b.terrain, b.fields, {}, o);
+  auto rock = [](std::uint32_t v) {  // warm grey, well off the hillshade's neutral (b = 0.97 r)
+    const int r = (v >> 16) & 255, gr = (v >> 8) & 255, bl = v & 255;
+    return r < 130 && r - bl > 18 && r > gr && gr > bl;
+  };
+  // Rock pixels lie in the western half-disc only, and fill most of it; lava pixels in the eastern half only.
+  const auto [rock_in, rock_out] = countLava(png, L.px(600), L.py(500), 150 * L.scale + 2, L, rock);
+  const double half_disc = 0.5 * M_PI * std::pow(145 * L.scale, 2);
+  EXPECT_GT(rock_in, 0.7 * half_disc) << "solidified lava not drawn";
+  EXPECT_EQ(rock_out, 0);
+  cairo_surface_t* s = cairo_image_surface_create_from_png(png.c_str());
+  const unsigned char* data = cairo_image_surface_get_data(s);
+  const int stride = cairo_image_surface_get_stride(s);
+  int rock_east = 0, lava_west = 0;
+  for (int y = static_cast<int>(L.py(640)); y < L.py(360); ++y)
+    for (int x = static_cast<int>(L.px(460)); x < L.px(740); ++x) {
+      const auto v = reinterpret_cast<const std::uint32_t*>(data + static_cast<std::ptrdiff_t>(y) * stride)[x];
+      if (x > L.px(605) && rock(v)) ++rock_east;
+      if (x < L.px(595) && lavaPixel(v)) ++lava_west;
+    }
+  cairo_surface_destroy(s);
+  EXPECT_EQ(rock_east, 0) << "rock drawn where the lava is molten";
+  EXPECT_EQ(lava_west, 0) << "molten lava drawn where it solidified";
 }

@@ -60,6 +60,7 @@ TEST(NodeParams, DefaultsAreTheNodesOwn) {
   EXPECT_EQ(p.map_frame, "map");
   EXPECT_TRUE(p.dem_file.empty());
   EXPECT_TRUE(p.output_dir.empty());
+  EXPECT_DOUBLE_EQ(p.output_keep, 48.0);
   EXPECT_TRUE(p.unknown.empty());
   EXPECT_DOUBLE_EQ(p.scene.duration, 21600.0);
   EXPECT_FALSE(p.scene.thermal.enabled);
@@ -117,6 +118,9 @@ TEST(NodeParams, BadValuesAreRefusedByTheirNodeNames) {
   EXPECT_NE(error("{solver: {velocity: fast}}").find("'~solver/velocity' has unknown value 'fast'"), std::string::npos)
       << error("{solver: {velocity: fast}}");
   EXPECT_NE(error("{backend: gpu}").find("'~backend'"), std::string::npos) << error("{backend: gpu}");
+  EXPECT_NE(error("{output_keep: 2.5}").find("~output_keep must be a whole number"), std::string::npos);
+  EXPECT_NE(error("{output_keep: -1}").find("~output_keep"), std::string::npos);
+  EXPECT_DOUBLE_EQ(read("{output_keep: 3}").output_keep, 3.0);
   EXPECT_NE(error("{arrival_threshold: thick}").find("'~arrival_threshold' must be a number"), std::string::npos);
   EXPECT_NE(error("{ensemble: {seed: -1}}").find("'~ensemble/seed'"), std::string::npos);
   EXPECT_NE(error("{horizon: -1}").find("~horizon must be positive"), std::string::npos);

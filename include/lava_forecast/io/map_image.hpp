@@ -1,6 +1,7 @@
 // The forecast as a PNG map, drawn with cairo: hillshaded terrain, lava thickness in the shared
-// palette (core/colour_map.hpp), arrival-time isochrones at round intervals, the vents, a colour bar, a scale
-// bar and a north arrow. Written beside the GeoTIFFs by lava_sim and by the node's ~output_dir.
+// palette (core/colour_map.hpp), solidified lava (thermal forecasts) in basalt grey, arrival-time isochrones at
+// round intervals, the vents, a colour bar, a scale bar and a north arrow. Written beside the GeoTIFFs by lava_sim
+// and by the node's ~output_dir, with a world file that places the picture on the DEM's CRS.
 #pragma once
 
 #include <string>
@@ -40,8 +41,15 @@ struct MapLayout {
   int c0 = 0, r0 = 0, cols = 0, rows = 0;  ///< the terrain cells shown
 };
 
-/// Draws the fields (on the terrain's grid) and writes a PNG to `path`. Throws InputError when the file cannot
-/// be written or the fields are not on the terrain's grid.
+/// The six lines of an ESRI world file (.pgw) for a picture laid out as `L`: pixel size [m], rotations (0), and
+/// the map coordinates [m] of the centre of the picture's top-left pixel. GIS programs place the PNG with it.
+std::string worldFileText(const MapLayout& L);
+
+/// Draws the fields (on the terrain's grid) and writes a PNG to `path`. Lava at least `threshold` thick at the
+/// end is drawn in the thickness palette; where there is none, solidified lava at least that thick (thermal
+/// forecasts: fields.solidified_thickness) is drawn in basalt grey, with its own legend entry, so that the map
+/// shows the whole flow field. Throws InputError when the file cannot be written or the fields are not on the
+/// terrain's grid.
 MapLayout writeMapPng(const std::string& path, const Terrain& terrain, const ForecastFields& fields,
                       const std::vector<Vent>& vents, const MapImageOptions& options);
 
