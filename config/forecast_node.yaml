@@ -7,6 +7,7 @@ backend: auto            # auto | cpu | cuda (auto takes the GPU when one is usa
 horizon: 21600.0         # forecast span [s] (6 h)
 forecast_period: 600.0   # a new forecast at least every this many seconds of ROS time [s]; 0 = only on changes
 max_future_stamp: 5.0    # observations stamped later than now + this are rejected [s]
+max_past_stamp: 3600.0   # inputs stamped earlier than now - this take effect now, with a warning (a bag played without --clock) [s]; 0 = no limit
 max_vent_rate: 100.0     # vent observations a second (wall time, bursts of as many) beyond which a flood is dropped; <= 0 = no limit
 max_terrain_rate: 10.0   # the same for terrain maps
 output_dir: ""           # archive each forecast's files in output_dir/<UTC start>/, output_dir/latest the newest ("" = no files)

@@ -1,5 +1,6 @@
-# A lava-flow forecast on the terrain grid.
-# header.stamp: forecast start (the nowcast time it was forked at); header.frame_id: the node's map_frame.
+# A lava-flow forecast on the terrain grid. Published latched: a late subscriber gets the newest forecast.
+# header.stamp: forecast start (the nowcast time it was forked at), the stamp of every output of this forecast
+# (the inundation grid, the markers, the particle cloud); header.frame_id: the node's map_frame.
 std_msgs/Header header
 # Grid of every layer below (same layout as TerrainMap: row-major from the lower-left origin).
 nav_msgs/MapMetaData info
@@ -40,6 +41,12 @@ float64 outflow_volume
 float64 solidified_volume
 # Particles at the end of the forecast.
 uint32 particles
+# The vents the forecast ran with, one entry per vent in all four arrays: id, position in header.frame_id [m] (z: the
+# terrain's elevation there), effusion rate [m3/s] and its one-sigma uncertainty [m3/s] (the ensemble's spread).
+string[] vent_ids
+geometry_msgs/Point[] vent_positions
+float64[] vent_rates
+float64[] vent_rate_stddevs
 # Thickness that counts as inundated [m] (arrival_time, inundation_probability).
 float64 arrival_threshold
 # Particle spacing the forecast ran at [m] (~solver/wall_budget chooses it), and the L1 thickness error expected

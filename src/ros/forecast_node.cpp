@@ -13,7 +13,6 @@
 #include <filesystem>
 #include <memory>
 #include <mutex>
-#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -32,6 +31,7 @@
 #include <visualization_msgs/MarkerArray.h>
 
 #include "lava_forecast/driver/nowcaster.hpp"
+#include "lava_forecast/driver/stamp_check.hpp"
 #include "lava_forecast/io/gdal_raster.hpp"
 #include "lava_forecast/ros/topics.hpp"
 #include "flood_gate.hpp"
@@ -48,12 +48,6 @@ using lava::rosnode::FloodGate;
 constexpr const char* kDefaultDem = "data/mount_st_helens_1980_30m/mount_st_helens_30m_crop_nodata_free.tif";
 
 struct Cancelled {};
-
-std::string num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
 
 lava::rosnode::NodeParams readParams(const ros::NodeHandle& pnh) {
   XmlRpc::XmlRpcValue tree;
@@ -87,7 +81,7 @@ class ForecastNode {
     const lava::RasterGeometry& g = inputs_.terrain()->geometry();
     ROS_INFO("forecast_node: terrain %s: %d x %d cells of %g m, x %.1f .. %.1f, y %.1f .. %.1f; frame '%s'",
              p_.dem_file.c_str(), g.cols, g.rows, g.dx, g.x_min, g.xMax(), g.yMin(), g.y_max, p_.map_frame.c_str());
-    forecast_pub_ = nh_.advertise<lava_forecast::FlowForecast>(lava::topics::kForecast, 2);
+    forecast_pub_ = nh_.advertise<lava_forecast::FlowForecast>(lava::topics::kForecast, 1, true);
     inundation_pub_ = nh_.advertise<nav_msgs::OccupancyGrid>(lava::topics::kInundation, 1, true);
     terrain_pub_ = nh_.advertise<lava_forecast::TerrainMap>(lava::topics::kTerrainMap, 1, true);
     markers_pub_ = nh_.advertise<visualization_msgs::MarkerArray>(
@@ -151,14 +145,16 @@ class ForecastNode {
     }
   }
 
-  /// ROS time of a message stamp [s]; InputError when it is too far in the future. A zero stamp means now.
+  /// ROS time at which a message stamped `stamp` takes effect [s] (driver/stamp_check.hpp): a zero stamp and one
+  /// older than ~max_past_stamp mean now; InputError when it is too far in the future.
   double stampTime(const ros::Time& stamp) {
     const double now = ros::Time::now().toSec();
-    const double t = stamp.isZero() ? now : stamp.toSec();
-    if (t > now + p_.max_future_stamp)
-      throw lava::InputError("stamp " + num(t) + " is " + num(t - now) +
-                             " s in the future (limit ~max_future_stamp = " + num(p_.max_future_stamp) + " s)");
-    return t;
+    const std::string back = clock_watch_.observe(now);
+    if (!back.empty()) ROS_WARN("forecast_node: %s", back.c_str());
+    const lava::StampedTime t =
+        lava::stampedTime(stamp.toSec(), now, lava::StampLimits{p_.max_future_stamp, p_.max_past_stamp});
+    if (t.clamped) ROS_WARN_THROTTLE(10.0, "forecast_node: %s", t.warning.c_str());
+    return t.time;
   }
 
   // ------------------------------------------------------------------------------------------- callbacks --
@@ -313,6 +309,7 @@ class ForecastNode {
     const lava::EnsembleResult* members = f.ensemble ? &*f.ensemble : nullptr;
     const double threshold = p_.scene.output.arrival_threshold;
     lava_forecast::FlowForecast msg = lava::rosconv::forecastToMsg(f.fields, f.summary, threshold, members);
+    lava::rosnode::setForecastVents(msg, f);
     msg.header.stamp = stamp;
     msg.header.frame_id = p_.map_frame;
     msg.info.map_load_time = stamp;
@@ -332,7 +329,7 @@ class ForecastNode {
         members ? lava::rosconv::occupancyFromProbability(members->fields.inundation_probability, p_.map_frame, stamp)
                 : lava::rosconv::occupancyFromThickness(f.fields.max_thickness, threshold, p_.map_frame, stamp));
     if (particles_pub_.getNumSubscribers() > 0)
-      particles_pub_.publish(lava::rosnode::particleCloud(*f.driver, p_.map_frame, stamp + ros::Duration(p_.horizon)));
+      particles_pub_.publish(lava::rosnode::particleCloud(*f.driver, p_.map_frame, stamp));  // the forecast's stamp
     {
       std::lock_guard<std::mutex> lk(viz_mutex_);
       viz_fields_ = std::make_shared<const lava::ForecastFields>(f.fields);
@@ -411,6 +408,7 @@ class ForecastNode {
 
   // Spinner thread only.
   FloodGate vent_gate_, terrain_gate_;
+  lava::ClockWatch clock_watch_;
   lava::NowcastInputs inputs_;
   std::chrono::steady_clock::time_point last_vent_markers_;
 

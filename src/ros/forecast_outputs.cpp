@@ -45,6 +45,19 @@ sensor_msgs::PointCloud2 particleCloud(const ForecastDriver& d, const std::strin
   return cloud;
 }
 
+void setForecastVents(lava_forecast::FlowForecast& msg, const NowcastForecast& f) {
+  for (const Vent& v : f.vents) {
+    geometry_msgs::Point p;
+    p.x = v.position.x;
+    p.y = v.position.y;
+    p.z = f.terrain && f.terrain->valid(v.position.x, v.position.y) ? f.terrain->height(v.position.x, v.position.y) : 0.0;
+    msg.vent_ids.push_back(v.id);
+    msg.vent_positions.push_back(p);
+    msg.vent_rates.push_back(v.rate.maxRate());  // the node's vents erupt at one observed rate each
+    msg.vent_rate_stddevs.push_back(v.rate_stddev);
+  }
+}
+
 std::string writeForecastFiles(const ForecastArchiveSettings& archive, const NowcastForecast& f, double threshold,
                                double horizon) {
   ForecastProducts p;

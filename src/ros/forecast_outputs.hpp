@@ -1,8 +1,10 @@
-// What the node makes of a forecast besides its message: the particle cloud and the files in ~output_dir.
+// What the node makes of a forecast besides its layers: the vents it ran with, the particle cloud and the files in
+// ~output_dir.
 #pragma once
 
 #include <string>
 
+#include <lava_forecast/FlowForecast.h>
 #include <ros/time.h>
 #include <sensor_msgs/PointCloud2.h>
 
@@ -14,6 +16,10 @@ namespace lava::rosnode {
 /// The driver's particles: x y z thickness speed (float32; z = bed + thickness), and temperature [K] when the
 /// lava is thermal.
 sensor_msgs::PointCloud2 particleCloud(const ForecastDriver& d, const std::string& frame, const ros::Time& stamp);
+
+/// Fills the message's vent arrays with the vents `f` ran with: ids, positions (z = the terrain's elevation, 0 off
+/// it), rates [m3/s] and rate stddevs [m3/s].
+void setForecastVents(lava_forecast::FlowForecast& msg, const NowcastForecast& f);
 
 /// What the node's archive of forecasts is: its folder and how many forecasts it keeps (0: all).
 struct ForecastArchiveSettings {

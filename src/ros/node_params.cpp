@@ -30,6 +30,7 @@ const NodeOnly kNodeOnly[] = {
     {"horizon", nullptr, &NodeParams::horizon},
     {"forecast_period", nullptr, &NodeParams::forecast_period},
     {"max_future_stamp", nullptr, &NodeParams::max_future_stamp},
+    {"max_past_stamp", nullptr, &NodeParams::max_past_stamp},
     {"max_vent_rate", nullptr, &NodeParams::max_vent_rate},
     {"max_terrain_rate", nullptr, &NodeParams::max_terrain_rate},
     {"diagnostic_period", nullptr, nullptr},  // diagnostic_updater's own
@@ -178,6 +179,8 @@ NodeParams nodeParams(const XmlRpcValue& tree_in, const std::string& source) {
     throw InputError("~forecast_period must be >= 0 [s] (0 = off)");
   if (!(std::isfinite(p.max_future_stamp) && p.max_future_stamp >= 0))
     throw InputError("~max_future_stamp must be >= 0 [s]");
+  if (!(std::isfinite(p.max_past_stamp) && p.max_past_stamp >= 0))
+    throw InputError("~max_past_stamp must be >= 0 [s] (0 = no limit)");
   if (!(p.output_keep >= 0 && p.output_keep <= 1e6 && p.output_keep == std::floor(p.output_keep)))
     throw InputError("~output_keep must be a whole number >= 0 (0 = keep every forecast)");
   s.duration = p.horizon;

@@ -22,6 +22,7 @@ struct NodeParams {
   double horizon = 21600.0;          ///< [s]
   double forecast_period = 600.0;    ///< [s]; 0 = only on changes
   double max_future_stamp = 5.0;     ///< [s]
+  double max_past_stamp = 3600.0;    ///< older stamps take effect now (driver/stamp_check.hpp) [s]; 0 = no limit
   double max_vent_rate = 100.0;      ///< [1/s]; <= 0 = no limit
   double max_terrain_rate = 10.0;    ///< [1/s]; <= 0 = no limit
   /// Parameters that neither list knows, as the node names them ("~solver/cfll"): ignored, to be warned about.

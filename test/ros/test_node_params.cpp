@@ -61,6 +61,7 @@ TEST(NodeParams, DefaultsAreTheNodesOwn) {
   EXPECT_TRUE(p.dem_file.empty());
   EXPECT_TRUE(p.output_dir.empty());
   EXPECT_DOUBLE_EQ(p.output_keep, 48.0);
+  EXPECT_DOUBLE_EQ(p.max_past_stamp, 3600.0);
   EXPECT_TRUE(p.unknown.empty());
   EXPECT_DOUBLE_EQ(p.scene.duration, 21600.0);
   EXPECT_FALSE(p.scene.thermal.enabled);
@@ -120,7 +121,8 @@ TEST(NodeParams, BadValuesAreRefusedByTheirNodeNames) {
   EXPECT_NE(error("{backend: gpu}").find("'~backend'"), std::string::npos) << error("{backend: gpu}");
   EXPECT_NE(error("{output_keep: 2.5}").find("~output_keep must be a whole number"), std::string::npos);
   EXPECT_NE(error("{output_keep: -1}").find("~output_keep"), std::string::npos);
-  EXPECT_DOUBLE_EQ(read("{output_keep: 3}").output_keep, 3.0);
+  EXPECT_NE(error("{max_past_stamp: -5}").find("~max_past_stamp must be >= 0"), std::string::npos);
+  EXPECT_DOUBLE_EQ(read("{output_keep: 3, max_past_stamp: 0}").output_keep, 3.0);
   EXPECT_NE(error("{arrival_threshold: thick}").find("'~arrival_threshold' must be a number"), std::string::npos);
   EXPECT_NE(error("{ensemble: {seed: -1}}").find("'~ensemble/seed'"), std::string::npos);
   EXPECT_NE(error("{horizon: -1}").find("~horizon must be positive"), std::string::npos);
