@@ -7,13 +7,15 @@ backend: auto            # auto | cpu | cuda (auto takes the GPU when one is usa
 horizon: 21600.0         # forecast span [s] (6 h)
 forecast_period: 600.0   # a new forecast at least every this many seconds of ROS time [s]; 0 = only on changes
 max_future_stamp: 5.0    # observations stamped later than now + this are rejected [s]
+max_past_stamp: 3600.0   # inputs stamped earlier than now - this take effect now, with a warning (a bag played without --clock) [s]; 0 = no limit
 max_vent_rate: 100.0     # vent observations a second (wall time, bursts of as many) beyond which a flood is dropped; <= 0 = no limit
 max_terrain_rate: 10.0   # the same for terrain maps
 terrain:                 # how incoming TerrainMaps are checked against the DEM (docs/ros_node.md, "Coordinate systems")
   assume_dem_crs: false  # true: a map with an empty crs is in the DEM's CRS; false: such a map is refused
   vertical_datum: ""     # the DEM's vertical datum (e.g. NGVD29); "" = unknown, maps' datums are not compared
   # vertical_offset: 0.0 # [m] added to a map in another vertical datum; unset: such a map is refused
-output_dir: ""           # write each forecast's thickness/max_thickness/arrival_time GeoTIFFs + summary.json here ("" = no)
+output_dir: ""           # archive each forecast's files in output_dir/<UTC start>/, output_dir/latest the newest ("" = no files)
+output_keep: 48          # forecast folders kept in output_dir, the newest; 0 = all
 checkpoint_file: ""      # the nowcast's checkpoint: restored at start when it exists, written on shutdown ("" = none)
 checkpoint_interval: 300 # wall seconds between checkpoints; <= 0 = only on ~save_state and shutdown
 arrival_threshold: 0.1   # thickness that counts as inundated [m] (arrival time, inundation grid)

@@ -18,10 +18,12 @@ struct NodeParams {
   Scene scene;
   std::string dem_file;        ///< empty: the bundled DEM
   std::string map_frame = "map";
-  std::string output_dir;      ///< empty: no files
+  std::string output_dir;      ///< empty: no files; else the forecast archive's root (io/forecast_archive.hpp)
+  double output_keep = 48.0;   ///< forecast folders kept in output_dir, a whole number; 0 = all
   double horizon = 21600.0;          ///< [s]
   double forecast_period = 600.0;    ///< [s]; 0 = only on changes
   double max_future_stamp = 5.0;     ///< [s]
+  double max_past_stamp = 3600.0;    ///< older stamps take effect now (driver/stamp_check.hpp) [s]; 0 = no limit
   double max_vent_rate = 100.0;      ///< [1/s]; <= 0 = no limit
   double max_terrain_rate = 10.0;    ///< [1/s]; <= 0 = no limit
   /// The nowcast's checkpoint (driver/checkpoint.hpp): restored at start when the file exists, written every
