@@ -17,6 +17,16 @@ bool covers(const RasterGeometry& o, const RasterGeometry& i) {
   return o.x_min <= i.x_min && o.xMax() >= i.xMax() && o.yMin() <= i.yMin() && o.y_max >= i.y_max;
 }
 
+namespace {
+/// A fractional cell position within a millionth of a cell of a whole one, as that whole one. A base centre on a
+/// patch centre (aligned grids, up to the rounding of x_min + (c + 0.5) dx) then takes that centre alone: left at
+/// 5.9999999, a NaN neighbour at 6 would drop out of the renormalised weights and hand it the value of cell 5.
+double snapped(double f) {
+  const double w = std::round(f);
+  return std::abs(f - w) < 1e-6 ? w : f;
+}
+}  // namespace
+
 Grid<double> patchGrid(const Grid<double>& base, const Grid<double>& patch, std::size_t* changed) {
   Grid<double> out = base;
   const RasterGeometry& b = base.geo;
@@ -26,13 +36,13 @@ Grid<double> patchGrid(const Grid<double>& base, const Grid<double>& patch, std:
     const double y = b.cellCentreY(r);
     if (!(y > p.yMin() && y < p.y_max)) continue;
     // Fractional row in the patch, measured between cell centres, clamped at the edges.
-    const double fr = std::clamp((p.y_max - y) / p.dy - 0.5, 0.0, p.rows - 1.0);
+    const double fr = std::clamp(snapped((p.y_max - y) / p.dy - 0.5), 0.0, p.rows - 1.0);
     const int r0 = std::min(static_cast<int>(std::floor(fr)), p.rows - 1), r1 = std::min(r0 + 1, p.rows - 1);
     const double wy = fr - r0;
     for (int c = 0; c < b.cols; ++c) {
       const double x = b.cellCentreX(c);
       if (!(x > p.x_min && x < p.xMax())) continue;
-      const double fc = std::clamp((x - p.x_min) / p.dx - 0.5, 0.0, p.cols - 1.0);
+      const double fc = std::clamp(snapped((x - p.x_min) / p.dx - 0.5), 0.0, p.cols - 1.0);
       const int c0 = std::min(static_cast<int>(std::floor(fc)), p.cols - 1), c1 = std::min(c0 + 1, p.cols - 1);
       const double wx = fc - c0;
       const double v[4] = {patch.at(c0, r0), patch.at(c1, r0), patch.at(c0, r1), patch.at(c1, r1)};

@@ -18,7 +18,10 @@ bool covers(const RasterGeometry& outer, const RasterGeometry& inner);
 /// `base` with the cells whose centres lie inside `patch`'s extent replaced by the patch resampled bilinearly
 /// between its cell centres (clamped to the nearest centre within half a cell of the patch's edge). NaN patch
 /// cells do not count: the bilinear weights are renormalised over the finite corners, and a cell with no
-/// finite corner of positive weight keeps its base value. `changed` (optional) receives the number of cells written.
+/// finite corner of positive weight keeps its base value. A base centre within a millionth of a cell of a patch
+/// centre takes that centre's value (or keeps its own where it is NaN): patches on the base's own cells (a
+/// gridded cloud, a warp onto DEM cells) are copied exactly. `changed` (optional) receives the number of cells
+/// written.
 Grid<double> patchGrid(const Grid<double>& base, const Grid<double>& patch, std::size_t* changed = nullptr);
 
 /// What a map that arrives is meant to be.
