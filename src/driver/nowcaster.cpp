@@ -83,6 +83,18 @@ TerrainUpdate NowcastInputs::updateTerrain(double time, Grid<double> map, Nowcas
   return u;
 }
 
+void NowcastInputs::checkWhatIf(const VentObservation& o) const {
+  checkObservation(o);
+  if (!o.active) throw InputError("a what-if vent must be active");
+  if (vents_.count(o.vent.id))
+    throw InputError("the what-if vent's id '" + o.vent.id + "' is an observed vent's");
+  Scene s = settings_;
+  s.vents = {o.vent};
+  if (!s.thermal.enabled) s.vents.front().temperature = std::numeric_limits<double>::quiet_NaN();
+  validateScene(s);
+  validateVents(s, *terrain_);
+}
+
 NowcastEvent NowcastInputs::reset(double time) {
   vents_.clear();
   return NowcastEvent{NowcastEvent::Reset, time, {}, nullptr};
@@ -120,7 +132,9 @@ std::vector<Vent> Nowcaster::driverVents(const std::vector<VentObservation>& ven
 
 std::vector<Vent> Nowcaster::driverVents() const { return driverVents(vents_, epoch_); }
 
-void Nowcaster::rebuild(double t, const std::vector<VentObservation>& vents, std::shared_ptr<const Terrain> terrain) {
+std::unique_ptr<ForecastDriver> Nowcaster::build(double t, const std::vector<VentObservation>& vents,
+                                                 const std::shared_ptr<const Terrain>& terrain,
+                                                 std::string* log) const {
   Scene s = settings_;
   s.vents = driverVents(vents, t);
   s.solver.wall_budget = 0.0;
@@ -132,8 +146,12 @@ void Nowcaster::rebuild(double t, const std::vector<VentObservation>& vents, std
     s.solver.particle_spacing = c.spacing;
     if (log_) log_(c.describe());
   }
+  return std::make_unique<ForecastDriver>(terrain, s, log);
+}
+
+void Nowcaster::rebuild(double t, const std::vector<VentObservation>& vents, std::shared_ptr<const Terrain> terrain) {
   std::string log;
-  auto nowcast = std::make_unique<ForecastDriver>(terrain, s, &log);
+  auto nowcast = build(t, vents, terrain, &log);
   if (log_ && !log.empty() && log != last_build_log_) log_(log);
   last_build_log_ = log;
   nowcast_ = std::move(nowcast);
@@ -189,20 +207,55 @@ const ForecastDriver& Nowcaster::driver() {
   return *nowcast_;
 }
 
-NowcastForecast Nowcaster::forecast(const NowcastProgress& progress) {
+NowcastForecast Nowcaster::runForecast(std::unique_ptr<ForecastDriver> driver, bool ensemble,
+                                       const NowcastProgress& progress) const {
   NowcastForecast f;
-  f.driver = driver().fork();
+  f.driver = std::move(driver);
   f.driver->resetOutputs();
   const double t0 = f.driver->time();
   const double horizon = settings_.duration;
   // The ensemble's members fork the forecast's start: from the same nowcast, each with its perturbations.
-  if (settings_.ensemble.members > 0) f.ensemble = runEnsemble(*f.driver, t0 + horizon, {}, progress);
+  if (ensemble && settings_.ensemble.members > 0) f.ensemble = runEnsemble(*f.driver, t0 + horizon, {}, progress);
   f.driver->run(t0 + horizon, progress, 0.5);
   f.fields = f.driver->fields();
   f.summary = f.driver->summary();
-  f.start = epoch_ + t0;
   f.terrain = terrain_;
+  return f;
+}
+
+NowcastForecast Nowcaster::forecast(const NowcastProgress& progress) {
+  const double t0 = driver().time();
+  NowcastForecast f = runForecast(driver().fork(), true, progress);
+  f.start = epoch_ + t0;
   f.vents = driverVents();
+  return f;
+}
+
+NowcastForecast Nowcaster::whatIf(const VentObservation& extra, const NowcastProgress& progress) {
+  checkObservation(extra);
+  if (!extra.active) throw InputError("a what-if vent must be active");
+  const double start = time();
+  VentObservation x = extra;
+  x.time = start;  // it erupts from the forecast's start, whenever it was asked for
+  if (!settings_.thermal.enabled) x.vent.temperature = std::numeric_limits<double>::quiet_NaN();  // informational
+  std::unique_ptr<ForecastDriver> d;
+  std::vector<Vent> vents;
+  if (pristine()) {
+    // Nothing erupted yet: a driver of its own, with numerics for this eruption, as rebuild() would make it.
+    std::vector<VentObservation> with = vents_;
+    with.push_back(x);
+    std::string log;
+    d = build(start, with, terrain_, &log);
+    vents = driverVents(with, start);
+  } else {
+    d = driver().fork();
+    vents = driverVents();
+    vents.push_back(driverVents({x}, epoch_).front());
+    d->setVents(vents);  // throws (and the nowcast is untouched) when the vent is off the terrain
+  }
+  NowcastForecast f = runForecast(std::move(d), false, progress);
+  f.start = start;
+  f.vents = std::move(vents);
   return f;
 }
 

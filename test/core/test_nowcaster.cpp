@@ -308,6 +308,79 @@ TEST(Nowcaster, PristineRebuildThatFailsKeepsTheLastGoodState) {
   EXPECT_NEAR(erupted(n), 10.0, 1e-9);
 }
 
+TEST(Nowcaster, WhatIfAddsAVentToOneForecastAndLeavesTheNowcast) {
+  NowcastInputs in(incline(), settings());
+  Nowcaster n(in.terrain(), settings());
+  n.apply(observed(in, obs("a", 0.0, 2.0)));
+  n.catchUp(20.0);
+  const ParticleSet before = n.driver().particles();
+  // Asked for at any time, the what-if vent erupts from the forecast's start.
+  const VentObservation w = obs("what_if", 999.0, 1.0, {150.0, 10.0});
+  EXPECT_NO_THROW(in.checkWhatIf(w));
+  const NowcastForecast f = n.whatIf(w);
+  EXPECT_DOUBLE_EQ(f.start, 20.0);
+  EXPECT_DOUBLE_EQ(f.driver->time(), 20.0 + 30.0);
+  EXPECT_NEAR(f.summary.budget.erupted, 2.0 * 50 + 1.0 * 30, 1e-9);  // cumulative: the nowcast's 40 m3 in it
+  EXPECT_LT(f.summary.budget.relativeError(), 1e-9);
+  EXPECT_FALSE(f.ensemble);
+  ASSERT_EQ(f.vents.size(), 2u);
+  EXPECT_EQ(f.vents[1].id, "what_if");
+
+  const NowcastForecast plain = n.forecast();
+  EXPECT_NEAR(plain.summary.budget.erupted, 2.0 * 50, 1e-9);
+  const RasterGeometry& g = in.terrain()->geometry();
+  const int c = g.colOf(150.0), r = g.rowOf(10.0);
+  EXPECT_GT(f.fields.max_thickness.at(c, r), plain.fields.max_thickness.at(c, r) + 0.01f);
+
+  // The nowcast is as it was, and its next forecast knows nothing of the what-if.
+  EXPECT_DOUBLE_EQ(n.time(), 20.0);
+  ASSERT_EQ(n.vents().size(), 1u);
+  EXPECT_NEAR(n.driver().budget().erupted, 2.0 * 20, 1e-9);
+  expectSameParticles(n.driver().particles(), before);
+  EXPECT_NEAR(n.forecast().summary.budget.erupted, 2.0 * 50, 1e-9);
+}
+
+TEST(Nowcaster, WhatIfBeforeAnyEruptionLeavesTheNowcastPristine) {
+  NowcastInputs in(incline(), settings());
+  Nowcaster n(in.terrain(), settings());
+  n.catchUp(40.0);
+  const NowcastForecast f = n.whatIf(obs("what_if", 0.0, 3.0));
+  EXPECT_DOUBLE_EQ(f.start, 40.0);
+  EXPECT_NEAR(f.summary.budget.erupted, 3.0 * 30, 1e-9);
+  EXPECT_GT(f.summary.particles, 0u);
+  EXPECT_TRUE(n.pristine());
+  EXPECT_TRUE(n.vents().empty());
+  EXPECT_DOUBLE_EQ(n.time(), 40.0);
+  EXPECT_DOUBLE_EQ(n.forecast().summary.budget.erupted, 0.0);
+}
+
+TEST(NowcastInputs, WhatIfVentsOffTheTerrainAreRefusedAndChangeNothing) {
+  NowcastInputs in(incline(), settings());
+  Nowcaster n(in.terrain(), settings());
+  n.apply(observed(in, obs("a", 0.0, 2.0)));
+  n.catchUp(10.0);
+  const auto error = [&](const VentObservation& o) {
+    try {
+      in.checkWhatIf(o);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  const VentObservation off = obs("what_if", 10.0, 1.0, {-50.0, 50.0});
+  EXPECT_NE(error(off).find("vent 'what_if' at (-50, 50) is outside the map"), std::string::npos) << error(off);
+  EXPECT_NE(error(obs("what_if", 10.0, 1.0, {10.0, 90.0})).find("nodata"), std::string::npos);
+  EXPECT_NE(error(obs("a", 10.0, 1.0, {100.0, 50.0})).find("id 'a' is an observed vent's"), std::string::npos);
+  EXPECT_NE(error(obs("what_if", 10.0, -1.0)).find("effusion rate"), std::string::npos);
+  EXPECT_NE(error(obs("what_if", 10.0, 1.0, {150.0, 50.0}, false)).find("must be active"), std::string::npos);
+  // The nowcaster refuses it too, should the terrain change under a checked click; nothing changes.
+  EXPECT_THROW(n.whatIf(off), InputError);
+  EXPECT_EQ(n.vents().size(), 1u);
+  ASSERT_EQ(in.vents().size(), 1u);
+  n.catchUp(20.0);
+  EXPECT_NEAR(erupted(n), 2.0 * 20, 1e-9);
+}
+
 TEST(NowcastInputs, RepeatsStopsAndIsothermalTemperatures) {
   NowcastInputs in(incline(), settings());
   NowcastEvent e;

@@ -73,6 +73,10 @@ class NowcastInputs {
   TerrainUpdate updateTerrain(double time, Grid<double> map, NowcastEvent* event, MapRole role = MapRole::Auto);
   /// Drops every vent (the terrain stays).
   NowcastEvent reset(double time);
+  /// Checks a what-if vent (Nowcaster::whatIf) against the settings and the newest terrain as observe() checks a
+  /// vent (checkObservation, validateScene, validateVents), and that its id is no active vent's. Throws InputError
+  /// naming the problem (off the map, on no data); changes nothing either way.
+  void checkWhatIf(const VentObservation& o) const;
 
   const std::shared_ptr<const Terrain>& terrain() const { return terrain_; }
   /// The active vents by id.
@@ -122,6 +126,12 @@ class Nowcaster {
   /// A fork of the nowcast with fresh outputs, run (with its ensemble) to the nowcast's time + the horizon. The
   /// nowcast does not change.
   NowcastForecast forecast(const NowcastProgress& progress = {});
+  /// A what-if forecast: the same span as forecast(), with `extra` (its rate() [m3/s] from the forecast's start,
+  /// whatever its `time`) erupting beside the current vents; deterministic, no ensemble. The nowcast does not
+  /// change. On a pristine nowcast the fork is a new driver whose numerics come from the vents with `extra` (with
+  /// SolverOptions::wall_budget, chooseResolution), as the first forecast of such an eruption would be. Throws
+  /// InputError when `extra` is off the terrain or on no data.
+  NowcastForecast whatIf(const VentObservation& extra, const NowcastProgress& progress = {});
 
   /// The nowcast's time [s] (its epoch before anything was applied).
   double time() const;
@@ -137,8 +147,15 @@ class Nowcaster {
 
  private:
   std::vector<Vent> driverVents(const std::vector<VentObservation>& vents, double epoch) const;
+  /// A driver at `t` with these vents and terrain, numerics derived from them (and, with a wall budget and lava
+  /// about to erupt, the spacing chosen by chooseResolution); `log` receives the driver's build log.
+  std::unique_ptr<ForecastDriver> build(double t, const std::vector<VentObservation>& vents,
+                                        const std::shared_ptr<const Terrain>& terrain, std::string* log) const;
   /// A new nowcast at `t` with these vents and terrain; commits nothing when it throws.
   void rebuild(double t, const std::vector<VentObservation>& vents, std::shared_ptr<const Terrain> terrain);
+  /// `driver` (at the forecast's start) run over the horizon, with or without the ensemble.
+  NowcastForecast runForecast(std::unique_ptr<ForecastDriver> driver, bool ensemble,
+                              const NowcastProgress& progress) const;
   void advanceTo(double t, const NowcastProgress& progress);
 
   Scene settings_;
