@@ -129,6 +129,8 @@ MetricDem metricDem(Grid<double> dem, const std::string& elevation_unit, const s
   return out;
 }
 
+double elevationUnitMetres(const std::string& unit) { return unit.empty() ? 1.0 : metresPer(unit); }
+
 MetricDem readMetricDem(const std::string& path) {
   std::string unit;
   Grid<double> g = readRaster(path, &unit);

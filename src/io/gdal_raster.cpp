@@ -28,8 +28,9 @@ Grid<double> readRaster(const std::string& path, std::string* elevation_unit) {
   gdal::ensureRegistered();
   GdalErrors errors;
   const char* what = "cannot read raster";
-  DatasetPtr ds(GDALDataset::FromHandle(
-      GDALOpenEx(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY, nullptr, nullptr, nullptr)));
+  // VERBOSE_ERROR: a file no driver recognises says so, instead of failing without a message.
+  DatasetPtr ds(GDALDataset::FromHandle(GDALOpenEx(
+      path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY | GDAL_OF_VERBOSE_ERROR, nullptr, nullptr, nullptr)));
   if (!ds) fail(what, path, GdalErrors::message());
   if (ds->GetRasterCount() < 1) fail(what, path, "the file holds no raster band");
 

@@ -3,11 +3,14 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <filesystem>
 #include <sstream>
 #include <utility>
 
 #include "lava_forecast/core/types.hpp"
 #include "lava_forecast/io/crs.hpp"
+#include "lava_forecast/io/dem_crs.hpp"
+#include "lava_forecast/io/gdal_raster.hpp"
 
 namespace lava {
 namespace {
@@ -69,10 +72,11 @@ RasterGeometry cellsUnder(const Extent& e, const RasterGeometry& dem) {
 }  // namespace
 
 PlacedMap placeMap(IncomingMap map, const RasterGeometry& dem, const TerrainCrsOptions& o) {
+  if (map.replace && map.patch) throw InputError("a map cannot be meant both as a replacement and as a patch");
   PlacedMap out;
   applyVerticalDatum(map, o, out.note);
   const auto addNote = [&](const std::string& n) { out.note += (out.note.empty() ? "" : "; ") + n; };
-  const MapRole asIs = map.replace ? MapRole::Replacement : MapRole::Auto;
+  const MapRole asIs = map.replace ? MapRole::Replacement : map.patch ? MapRole::Patch : MapRole::Auto;
   Grid<double>& g = map.grid;
 
   if (g.geo.crs.empty()) {
@@ -103,7 +107,7 @@ PlacedMap placeMap(IncomingMap map, const RasterGeometry& dem, const TerrainCrsO
   const bool covers_dem = e.x_min <= dem.x_min && e.x_max >= dem.xMax() && e.y_min <= dem.yMin() &&
                           e.y_max >= dem.y_max;
   const std::string from = map_crs.name() + (map_crs.isGeographic() ? ", in degrees" : "");
-  if (map.replace || covers_dem) {
+  if (map.replace || (covers_dem && !map.patch)) {
     RasterGeometry target = suggestedWarpGrid(g.geo, dem_crs);
     target.crs = dem.crs;
     if (static_cast<double>(target.size()) > 4.0 * static_cast<double>(g.geo.size()) + 1e6)
@@ -127,6 +131,32 @@ PlacedMap placeMap(IncomingMap map, const RasterGeometry& dem, const TerrainCrsO
   addNote("warped from " + from + " onto " + std::to_string(window.cols) + " x " + std::to_string(window.rows) +
           " DEM cells");
   return out;
+}
+
+IncomingMap readIncomingRaster(const std::string& path, bool replace, const std::string& vertical_datum) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (path.empty()) throw InputError("no terrain file named (the path is empty)");
+  const fs::file_status st = fs::status(path, ec);
+  if (!fs::exists(st)) throw InputError("no terrain file '" + path + "': it does not exist on the node's machine");
+  if (!fs::is_regular_file(st)) throw InputError("terrain file '" + path + "' is not a regular file");
+  std::string unit;
+  IncomingMap in;
+  in.grid = readRaster(path, &unit);  // GDAL's reason when it cannot read it, by the path
+  const double f = elevationUnitMetres(unit);
+  if (f == 0.0)
+    throw InputError("terrain file '" + path + "': elevation unit '" + unit + "' is neither metres nor feet");
+  std::size_t finite = 0;
+  for (double& z : in.grid.data)
+    if (std::isfinite(z)) {
+      z *= f;
+      ++finite;
+    }
+  if (finite == 0) throw InputError("terrain file '" + path + "' holds no finite elevation (all no data)");
+  in.replace = replace;
+  in.patch = !replace;
+  in.vertical_datum = vertical_datum;
+  return in;
 }
 
 }  // namespace lava

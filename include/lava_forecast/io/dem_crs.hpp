@@ -31,6 +31,10 @@ struct MetricDem {
 /// is any other unit. Throws InputError naming the DEM and the problem.
 MetricDem metricDem(Grid<double> dem, const std::string& elevation_unit, const std::string& source);
 
+/// Metres per unit of a band's elevation unit: 1 for metres (m, metre, meter) and for an empty unit, 0.3048 for
+/// feet (ft, foot), 1200/3937 for US survey feet (ftUS, us-ft); 0 for anything else (no length unit known).
+double elevationUnitMetres(const std::string& unit);
+
 /// metricDem(readRaster(path)).
 MetricDem readMetricDem(const std::string& path);
 

@@ -31,6 +31,9 @@ struct IncomingMap {
   Grid<double> grid;
   std::string vertical_datum;  ///< empty: not stated, taken as the DEM's
   bool replace = false;        ///< meant to replace the DEM, wherever it lies
+  /// Meant to patch the DEM only, whatever its extent: never a replacement, even where it covers the whole DEM
+  /// (a file loaded as a patch, a gridded cloud). Exclusive with `replace`.
+  bool patch = false;
 };
 
 /// A map in the DEM's CRS, ready for terrainAfter.
@@ -44,11 +47,19 @@ struct PlacedMap {
 /// * vertical datum: when both the map and options.vertical_datum name one and they differ (case and spaces
 ///   ignored), options.vertical_offset is added, or the map is refused when none is given;
 /// * no CRS: the DEM's with options.assume_dem_crs, else refused; a CRS on a map while the DEM has none: refused;
-/// * the DEM's CRS (Crs::sameAs): as it is, its role Replacement when `replace`, else Auto;
+/// * the DEM's CRS (Crs::sameAs): as it is, its role Replacement when `replace`, Patch when `patch`, else Auto;
 /// * another CRS, projected or geographic: warped (warpGrid, bilinear) onto the DEM cells its footprint covers,
 ///   as a Patch; as a Replacement (onto a grid of about its own resolution in the DEM's CRS) when `replace` or
-///   when its footprint covers the DEM; refused when its footprint misses the DEM and it is no replacement.
-/// Throws InputError naming the problem (an invalid CRS string by its text).
+///   when its footprint covers the DEM and it is not meant as a `patch`; refused when its footprint misses the
+///   DEM and it is no replacement.
+/// Throws InputError naming the problem (an invalid CRS string by its text, both `replace` and `patch`).
 PlacedMap placeMap(IncomingMap map, const RasterGeometry& dem, const TerrainCrsOptions& options);
+
+/// A terrain file as it arrives (the node's ~load_terrain): band 1 of any raster GDAL reads (readRaster: its CRS
+/// as the file names it, nodata as NaN), its elevations in metres (a band unit of feet converted, another unit
+/// refused), meant as a replacement when `replace`, else as a patch (IncomingMap::patch); `vertical_datum` as
+/// given. Throws InputError naming the path: no such file (or not a regular file), a file GDAL cannot read, an
+/// elevation unit that is no length, no finite elevation.
+IncomingMap readIncomingRaster(const std::string& path, bool replace, const std::string& vertical_datum = "");
 
 }  // namespace lava
