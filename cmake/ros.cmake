@@ -6,6 +6,7 @@ find_package(catkin REQUIRED COMPONENTS roscpp roslib message_generation std_msg
              visualization_msgs std_srvs tf2_ros diagnostic_updater)
 
 add_message_files(DIRECTORY msg FILES TerrainMap.msg VentObservation.msg FlowForecast.msg)
+add_service_files(DIRECTORY srv FILES LoadTerrain.srv)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs nav_msgs)
 
 catkin_package(
@@ -32,19 +33,30 @@ function(_lava_ros_targets)
                  src/ros/forecast_outputs.cpp)
   target_link_libraries(forecast_node PRIVATE lava_ros lava_io lava_formats ${catkin_LIBRARIES})
   target_compile_options(forecast_node PRIVATE -Wall -Wextra)
+  # grid_map_msgs is not packaged by Debian: the terrain_grid_map subscription is built only where it is found.
+  # Its conversion (core/grid_map_layout.hpp, src/ros/grid_map_conversion.hpp) is built and tested everywhere.
+  find_package(grid_map_msgs QUIET)
+  if(grid_map_msgs_FOUND)
+    target_include_directories(forecast_node SYSTEM PRIVATE ${grid_map_msgs_INCLUDE_DIRS})
+    target_compile_definitions(forecast_node PRIVATE LAVA_HAVE_GRID_MAP_MSGS=1)
+    message(STATUS "lava_forecast: grid_map_msgs found: the node subscribes to terrain_grid_map")
+  else()
+    message(STATUS "lava_forecast: grid_map_msgs not found: no terrain_grid_map subscription")
+  endif()
   add_dependencies(forecast_node ${PROJECT_NAME}_generate_messages_cpp)
 
   # The install space: `catkin_make install` (or `cmake --install`) gives a package rosrun and roslaunch find
   # from its setup.bash alone, with the default DEM, scenes, launch files and rviz view in its share folder.
   install(TARGETS forecast_node lava_sim RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-  install(DIRECTORY launch config data msg DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+  install(DIRECTORY launch config data msg srv DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
-  foreach(t terrain_msg vent_msg)  # the ROS message decoders; the others are in CMakeLists.txt
+  foreach(t terrain_msg vent_msg cloud_msg)  # the ROS message decoders; the others are in CMakeLists.txt
     lava_add_fuzz_target(${t} lava_ros)
   endforeach()
 
   if(TARGET GTest::gtest_main)
     add_executable(lava_ros_tests test/ros/test_ros_conversions.cpp test/ros/test_georef_conversions.cpp
+                   test/ros/test_cloud_conversions.cpp test/ros/test_grid_map_conversion.cpp
                    test/ros/test_forecast_markers.cpp test/ros/test_node_params.cpp src/ros/node_params.cpp)
     target_link_libraries(lava_ros_tests PRIVATE lava_ros lava_io GTest::gtest_main)
     target_compile_definitions(lava_ros_tests PRIVATE LAVA_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")

@@ -13,6 +13,10 @@ terrain:                 # how incoming TerrainMaps are checked against the DEM 
   assume_dem_crs: false  # true: a map with an empty crs is in the DEM's CRS; false: such a map is refused
   vertical_datum: ""     # the DEM's vertical datum (e.g. NGVD29); "" = unknown, maps' datums are not compared
   # vertical_offset: 0.0 # [m] added to a map in another vertical datum; unset: such a map is refused
+  cloud_min_points: 3    # points of a terrain_cloud a DEM cell needs for their median to replace it
+  grid_map_layer: elevation  # the elevation layer of a grid_map_msgs/GridMap on terrain_grid_map (builds with grid_map)
+what_if:                 # forecasts of vents nobody observed
+  clicked_point_rate: 0.0  # [m3/s] of a what-if vent at each rviz /clicked_point (published on what_if/forecast); 0 = off
 output_dir: ""           # write each forecast's thickness/max_thickness/arrival_time GeoTIFFs + summary.json here ("" = no)
 arrival_threshold: 0.1   # thickness that counts as inundated [m] (arrival time, inundation grid)
 monitor_interval: 0.0    # sampling of max thickness / arrival time [s]; 0 = horizon / 1000

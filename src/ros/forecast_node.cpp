@@ -20,7 +20,9 @@
 #include <vector>
 
 #include <diagnostic_updater/diagnostic_updater.h>
+#include <geometry_msgs/PointStamped.h>
 #include <lava_forecast/FlowForecast.h>
+#include <lava_forecast/LoadTerrain.h>
 #include <lava_forecast/TerrainMap.h>
 #include <lava_forecast/VentObservation.h>
 #include <nav_msgs/OccupancyGrid.h>
@@ -44,10 +46,17 @@
 #include "node_status.hpp"
 #include "ros_conversions.hpp"
 
+#ifdef LAVA_HAVE_GRID_MAP_MSGS  // cmake/ros.cmake: only where grid_map_msgs is found
+#include <grid_map_msgs/GridMap.h>
+
+#include "grid_map_conversion.hpp"
+#endif
+
 namespace {
 
 using lava::rosnode::FloodGate;
 
+constexpr const char* kWhatIfVent = "what_if";  ///< the id of a clicked what-if vent
 constexpr const char* kDefaultDem = "data/mount_st_helens_1980_30m/mount_st_helens_30m_crop_nodata_free.tif";
 
 struct Cancelled {};
@@ -121,8 +130,21 @@ class ForecastNode {
     // burst of 10 malformed maps lost 2 unseen in the short soak (test_soak.py).
     terrain_sub_ = nh_.subscribe(lava::topics::kTerrain, 16, &ForecastNode::onTerrain, this);
     vents_sub_ = nh_.subscribe(lava::topics::kVents, 50, &ForecastNode::onVent, this);
+    // Clouds are large and a survey sends few: a short queue keeps the newest.
+    cloud_sub_ = nh_.subscribe(lava::topics::kTerrainCloud, 2, &ForecastNode::onCloud, this);
+#ifdef LAVA_HAVE_GRID_MAP_MSGS
+    grid_map_sub_ = nh_.subscribe(lava::topics::kTerrainGridMap, 2, &ForecastNode::onGridMap, this);
+#endif
+    if (p_.what_if_rate > 0) {
+      what_if_pub_ = nh_.advertise<lava_forecast::FlowForecast>(lava::topics::kWhatIfForecast, 2);
+      what_if_markers_pub_ = nh_.advertise<visualization_msgs::MarkerArray>(lava::topics::kWhatIfMarkers, 1, true);
+      clicked_sub_ = nh_.subscribe(lava::topics::kClickedPoint, 4, &ForecastNode::onClickedPoint, this);
+      ROS_INFO("forecast_node: a click on %s (rviz's Publish Point) forecasts a what-if vent of %g m3/s on %s",
+               lava::topics::kClickedPoint, p_.what_if_rate, what_if_pub_.getTopic().c_str());
+    }
     run_srv_ = pnh_.advertiseService(lava::topics::kRunForecast, &ForecastNode::onRunForecast, this);
     reset_srv_ = pnh_.advertiseService(lava::topics::kReset, &ForecastNode::onReset, this);
+    load_srv_ = pnh_.advertiseService(lava::topics::kLoadTerrain, &ForecastNode::onLoadTerrain, this);
 
     publishTerrain();
 
@@ -156,11 +178,17 @@ class ForecastNode {
     if (spinner) updater_.force_update();
   }
 
-  /// The transform from `frame` into the map frame (identity for it or an empty frame); InputError otherwise.
-  tf2::Transform frameTransform(const std::string& frame) {
+  /// The transform from `frame` into the map frame (identity for it or an empty frame) at `stamp` (zero: the
+  /// latest), waiting up to `wait` of wall time for it to arrive; InputError otherwise. The wait is on wall time:
+  /// tf2's own timeout runs on ROS time, which never passes under a frozen sim clock.
+  tf2::Transform frameTransform(const std::string& frame, const ros::Time& stamp = ros::Time(0),
+                                const ros::WallDuration& wait = ros::WallDuration(0)) {
     if (frame.empty() || frame == p_.map_frame) return tf2::Transform::getIdentity();
+    const ros::WallTime until = ros::WallTime::now() + wait;
+    while (!tf_buffer_.canTransform(p_.map_frame, frame, stamp) && ros::WallTime::now() < until)
+      ros::WallDuration(0.01).sleep();
     try {
-      const geometry_msgs::TransformStamped ts = tf_buffer_.lookupTransform(p_.map_frame, frame, ros::Time(0));
+      const geometry_msgs::TransformStamped ts = tf_buffer_.lookupTransform(p_.map_frame, frame, stamp);
       const auto& t = ts.transform.translation;
       const auto& q = ts.transform.rotation;
       return tf2::Transform(tf2::Quaternion(q.x, q.y, q.z, q.w), tf2::Vector3(t.x, t.y, t.z));
@@ -201,17 +229,106 @@ class ForecastNode {
         m.info.origin.position.x += tf.getOrigin().x();
         m.info.origin.position.y += tf.getOrigin().y();
       }
-      lava::PlacedMap placed = lava::placeMap(lava::rosconv::incomingMapFromMsg(m), dem, p_.terrain);
-      lava::NowcastEvent e;
-      const lava::TerrainUpdate u = inputs_.updateTerrain(t, std::move(placed.grid), &e, placed.role);
-      const std::string note = placed.note.empty() ? "" : " (" + placed.note + ")";
-      ROS_INFO("forecast_node: terrain %s%s", u.what.c_str(), note.c_str());
-      publishTerrain();
-      publishTerrainMarkers();
-      status_.accepted("terrain");
-      push(std::move(e), "terrain");
+      applyTerrain(t, lava::placeMap(lava::rosconv::incomingMapFromMsg(m), dem, p_.terrain), "terrain");
     } catch (const lava::InputError& e) {
       reject("terrain", e.what());
+    }
+  }
+
+  /// A map in the DEM's CRS and the map frame (a TerrainMap, a gridded cloud, a loaded file) as the newest terrain:
+  /// checked by the nowcast's inputs, queued for the worker. Throws InputError and changes nothing when refused.
+  std::string applyTerrain(double t, lava::PlacedMap placed, const std::string& input) {
+    lava::NowcastEvent e;
+    const lava::TerrainUpdate u = inputs_.updateTerrain(t, std::move(placed.grid), &e, placed.role);
+    const std::string what = u.what + (placed.note.empty() ? "" : " (" + placed.note + ")");
+    ROS_INFO("forecast_node: %s: %s", input.c_str(), what.c_str());
+    publishTerrain();
+    publishTerrainMarkers();
+    status_.accepted("terrain");
+    push(std::move(e), input);
+    return what;
+  }
+
+  void onCloud(const sensor_msgs::PointCloud2::ConstPtr& msg) {
+    if (!terrain_gate_.admit())
+      return status_.flooded("terrain", "terrain maps", terrain_gate_.rate(), "max_terrain_rate");
+    try {
+      const double t = stampTime(msg->header.stamp);
+      // Points keep any rotation: each is moved on its own, at the cloud's stamp (a moving sensor's frame).
+      const tf2::Transform tf = frameTransform(msg->header.frame_id, msg->header.stamp, ros::WallDuration(0.2));
+      const lava::CloudGrid g =
+          lava::gridCloud(lava::rosconv::cloudPointsFromMsg(*msg, tf), inputs_.terrain()->geometry(), p_.cloud);
+      lava::PlacedMap placed;
+      placed.grid = g.grid;
+      placed.role = lava::MapRole::Patch;  // a cloud never replaces the DEM: cells it does not cover keep it
+      placed.note = g.describe(p_.cloud);
+      applyTerrain(t, std::move(placed), "terrain cloud");
+    } catch (const lava::InputError& e) {
+      reject("terrain", "terrain cloud: " + std::string(e.what()));
+    }
+  }
+
+#ifdef LAVA_HAVE_GRID_MAP_MSGS
+  /// An elevation map (elevation_mapping's grid_map_msgs/GridMap): its ~terrain/grid_map_layer as a patch.
+  void onGridMap(const grid_map_msgs::GridMap::ConstPtr& msg) {
+    if (!terrain_gate_.admit())
+      return status_.flooded("terrain", "terrain maps", terrain_gate_.rate(), "max_terrain_rate");
+    try {
+      const std::string& frame = msg->info.header.frame_id;
+      const double t = stampTime(msg->info.header.stamp);
+      const tf2::Transform tf = frameTransform(frame, msg->info.header.stamp, ros::WallDuration(0.2));
+      const tf2::Quaternion q = tf.getRotation();
+      if (std::abs(q.x()) + std::abs(q.y()) + std::abs(q.z()) > 1e-9)
+        return reject("terrain", "terrain grid map: the transform from '" + frame + "' to '" + p_.map_frame +
+                                     "' rotates the grid: only translations are supported");
+      lava::PlacedMap placed;
+      placed.grid = lava::gridFromGridMap(lava::rosconv::gridMapFieldsFromMsg(*msg), p_.grid_map_layer,
+                                          tf.getOrigin().x(), tf.getOrigin().y(), tf.getOrigin().z());
+      placed.grid.geo.crs = inputs_.terrain()->geometry().crs;  // the map frame is the DEM's CRS
+      placed.role = lava::MapRole::Patch;  // an elevation map is local: it never replaces the DEM
+      placed.note = "grid map layer '" + p_.grid_map_layer + "' in '" + frame + "'";
+      applyTerrain(t, std::move(placed), "terrain grid map");
+    } catch (const lava::InputError& e) {
+      reject("terrain", "terrain grid map: " + std::string(e.what()));
+    }
+  }
+#endif
+
+  bool onLoadTerrain(lava_forecast::LoadTerrain::Request& req, lava_forecast::LoadTerrain::Response& res) {
+    try {
+      const lava::RasterGeometry& dem = inputs_.terrain()->geometry();
+      lava::PlacedMap placed =
+          lava::placeMap(lava::readIncomingRaster(req.path, req.replace, req.vertical_datum), dem, p_.terrain);
+      res.message = applyTerrain(ros::Time::now().toSec(), std::move(placed), "load_terrain '" + req.path + "'");
+      res.success = true;
+    } catch (const lava::InputError& e) {
+      reject("terrain", "load_terrain: " + std::string(e.what()));
+      res.success = false;
+      res.message = e.what();
+    }
+    return true;
+  }
+
+  /// An rviz click: a what-if vent of ~what_if/clicked_point_rate there, forecast once beside the current vents.
+  void onClickedPoint(const geometry_msgs::PointStamped::ConstPtr& msg) {
+    try {
+      const tf2::Vector3 p =
+          frameTransform(msg->header.frame_id) * tf2::Vector3(msg->point.x, msg->point.y, msg->point.z);
+      lava::VentObservation o;
+      o.time = ros::Time::now().toSec();
+      o.vent.id = kWhatIfVent;
+      o.vent.position = {p.x(), p.y()};
+      o.vent.rate = lava::RateSchedule::constant(p_.what_if_rate);
+      inputs_.checkWhatIf(o);
+      ROS_INFO("forecast_node: what-if vent at (%.1f, %.1f), %g m3/s: forecast queued", p.x(), p.y(), p_.what_if_rate);
+      {
+        std::lock_guard<std::mutex> lk(mutex_);
+        what_if_ = o;  // the newest click only: an older one still waiting is dropped
+      }
+      cv_.notify_one();
+    } catch (const lava::InputError& e) {
+      ROS_WARN("forecast_node: clicked point (%.1f, %.1f) in '%s' refused as a what-if vent: %s", msg->point.x,
+               msg->point.y, msg->header.frame_id.c_str(), e.what());
     }
   }
 
@@ -297,17 +414,22 @@ class ForecastNode {
     while (true) {
       std::deque<lava::NowcastEvent> events;
       std::string reason;
+      bool forecast = false;
+      std::optional<lava::VentObservation> what_if;
       {
         std::unique_lock<std::mutex> lk(mutex_);
-        cv_.wait(lk, [this] { return stop_ || requested_; });
+        cv_.wait(lk, [this] { return stop_ || requested_ || what_if_; });
         if (stop_) return;
         events.swap(events_);
         reason = reason_;
+        forecast = requested_;
+        what_if.swap(what_if_);
         requested_ = false;
         busy_ = true;
       }
       try {
-        cycle(events, reason);
+        cycle(events, reason, forecast);
+        if (what_if) runWhatIf(*what_if);
       } catch (const Cancelled&) {
         return;
       } catch (const std::exception& e) {
@@ -326,7 +448,8 @@ class ForecastNode {
     };
   }
 
-  void cycle(const std::deque<lava::NowcastEvent>& events, const std::string& reason) {
+  /// Applies the events, advances the nowcast to now and, when `forecast`, runs and publishes a forecast.
+  void cycle(const std::deque<lava::NowcastEvent>& events, const std::string& reason, bool forecast) {
     const auto wall0 = std::chrono::steady_clock::now();
     for (const lava::NowcastEvent& e : events) {
       try {
@@ -342,6 +465,7 @@ class ForecastNode {
       ROS_WARN("forecast_node: ROS time (%.3f) is %.0f s behind the nowcast (did the clock jump back? ~reset "
                "restarts the nowcast): forecasting from the nowcast's time", now, nowcaster_.time() - now);
     const double catchup = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+    if (!forecast) return;
 
     const lava::NowcastForecast f = nowcaster_.forecast(cancelHook());
     const ros::Time stamp(f.start);
@@ -384,6 +508,42 @@ class ForecastNode {
       ROS_INFO("forecast_node: ensemble of %zu members (seed %llu, %d at a time): %.3g s wall", members->draws.size(),
                static_cast<unsigned long long>(members->seed), members->threads, members->wall_time);
     status_.forecast(summary, stamp.toSec(), nowcaster_.time(), latency, members ? members->wall_time : 0.0);
+  }
+
+  /// One what-if forecast from the nowcast (already caught up to now), published on its own topics; the nowcast
+  /// and the regular forecasts are untouched.
+  void runWhatIf(const lava::VentObservation& o) {
+    lava::NowcastForecast f;
+    try {
+      f = nowcaster_.whatIf(o, cancelHook());
+    } catch (const lava::InputError& e) {  // the terrain changed under the click since it was checked
+      ROS_WARN("forecast_node: what-if vent at (%.1f, %.1f) refused: %s", o.vent.position.x, o.vent.position.y,
+               e.what());
+      return;
+    }
+    const ros::Time stamp(f.start);
+    const double threshold = p_.scene.output.arrival_threshold;
+    lava_forecast::FlowForecast msg = lava::rosconv::forecastToMsg(f.fields, f.summary, threshold);
+    msg.header.stamp = stamp;
+    msg.header.frame_id = p_.map_frame;
+    msg.info.map_load_time = stamp;
+    msg.horizon = p_.horizon;
+    what_if_pub_.publish(msg);
+    if (what_if_markers_pub_.getNumSubscribers() > 0) {
+      lava::rosviz::ForecastView v;
+      v.terrain = f.terrain.get();
+      v.fields = &f.fields;
+      v.threshold = threshold;
+      v.horizon = p_.horizon;
+      for (const lava::Vent& vent : f.vents) v.vents.push_back({vent.id, vent.position, vent.rate.maxRate()});
+      v.frame = p_.map_frame;
+      v.stamp = stamp;
+      what_if_markers_pub_.publish(lava::rosviz::forecastMarkers(v));
+    }
+    ROS_INFO("forecast_node: what-if forecast (vent at (%.1f, %.1f), %g m3/s) from t = %.3f over %g s: erupted "
+             "%.6g m3, inundated %.4g km2, %.3g s wall", o.vent.position.x, o.vent.position.y, o.rate(),
+             stamp.toSec(), p_.horizon, f.summary.budget.erupted, f.summary.inundated_area * 1e-6,
+             f.summary.wall_time);
   }
 
   // ------------------------------------------------------------------------------------------ visualisation --
@@ -444,8 +604,9 @@ class ForecastNode {
   const lava::rosnode::NodeParams p_;
   lava::rosnode::NodeStatus status_;
   ros::Publisher forecast_pub_, inundation_pub_, terrain_pub_, markers_pub_, terrain_markers_pub_, particles_pub_;
-  ros::Subscriber terrain_sub_, vents_sub_;
-  ros::ServiceServer run_srv_, reset_srv_;
+  ros::Publisher what_if_pub_, what_if_markers_pub_;
+  ros::Subscriber terrain_sub_, vents_sub_, cloud_sub_, clicked_sub_, grid_map_sub_;
+  ros::ServiceServer run_srv_, reset_srv_, load_srv_;
   ros::WallTimer diag_timer_;
   ros::Timer period_timer_;
 
@@ -461,6 +622,7 @@ class ForecastNode {
   std::deque<lava::NowcastEvent> events_;
   bool requested_ = false, busy_ = false, stop_ = false;
   std::string reason_;
+  std::optional<lava::VentObservation> what_if_;  ///< the newest click waiting for the worker
 
   // Worker thread only.
   std::thread worker_;

@@ -34,10 +34,18 @@ const NodeOnly kNodeOnly[] = {
     {"diagnostic_period", nullptr, nullptr},  // diagnostic_updater's own
 };
 
-/// ~terrain/*: how incoming maps are brought onto the DEM.
+/// A number parameter: an int or a double.
+double number(const XmlRpcValue& value, const std::string& name, const char* unit) {
+  if (value.getType() == XmlRpcValue::TypeInt) return static_cast<int>(value);
+  if (value.getType() == XmlRpcValue::TypeDouble) return static_cast<double>(value);
+  throw InputError(name + " must be a number " + unit);
+}
+
+/// ~terrain/*: how incoming maps and clouds are brought onto the DEM.
 void readTerrain(const XmlRpcValue& v, NodeParams& out) {
   if (v.getType() != XmlRpcValue::TypeStruct)
-    throw InputError("~terrain must be a group of parameters (assume_dem_crs, vertical_datum, vertical_offset)");
+    throw InputError("~terrain must be a group of parameters (assume_dem_crs, vertical_datum, vertical_offset, "
+                     "cloud_min_points, grid_map_layer)");
   TerrainCrsOptions& t = out.terrain;
   for (const auto& [key, value] : v) {
     const std::string name = "~terrain/" + key;
@@ -48,12 +56,33 @@ void readTerrain(const XmlRpcValue& v, NodeParams& out) {
       if (value.getType() != XmlRpcValue::TypeString) throw InputError(name + " must be a string");
       t.vertical_datum = static_cast<std::string>(value);
     } else if (key == "vertical_offset") {
-      double d = 0;
-      if (value.getType() == XmlRpcValue::TypeInt) d = static_cast<int>(value);
-      else if (value.getType() == XmlRpcValue::TypeDouble) d = static_cast<double>(value);
-      else throw InputError(name + " must be a number [m]");
+      const double d = number(value, name, "[m]");
       if (!std::isfinite(d)) throw InputError(name + " must be finite [m] (leave it unset for none)");
       t.vertical_offset = d;
+    } else if (key == "cloud_min_points") {
+      if (value.getType() != XmlRpcValue::TypeInt || static_cast<int>(value) < 1)
+        throw InputError(name + " must be a whole number >= 1 (points a cell needs)");
+      out.cloud.min_points = static_cast<int>(value);
+    } else if (key == "grid_map_layer") {
+      if (value.getType() != XmlRpcValue::TypeString || static_cast<std::string>(value).empty())
+        throw InputError(name + " must be a layer name");
+      out.grid_map_layer = static_cast<std::string>(value);
+    } else {
+      out.unknown.push_back(name);
+    }
+  }
+}
+
+/// ~what_if/*: forecasts of vents that are not observed.
+void readWhatIf(const XmlRpcValue& v, NodeParams& out) {
+  if (v.getType() != XmlRpcValue::TypeStruct)
+    throw InputError("~what_if must be a group of parameters (clicked_point_rate)");
+  for (const auto& [key, value] : v) {
+    const std::string name = "~what_if/" + key;
+    if (key == "clicked_point_rate") {
+      const double q = number(value, name, "[m3/s]");
+      if (!(std::isfinite(q) && q >= 0)) throw InputError(name + " must be >= 0 [m3/s] (0 = off)");
+      out.what_if_rate = q;
     } else {
       out.unknown.push_back(name);
     }
@@ -171,6 +200,10 @@ NodeParams nodeParams(const XmlRpcValue& tree_in, const std::string& source) {
         }
       if (key == "terrain") {
         readTerrain(value, p);
+        known = true;
+      }
+      if (key == "what_if") {
+        readWhatIf(value, p);
         known = true;
       }
       for (const char* s : kSections)

@@ -8,6 +8,7 @@
 
 #include <xmlrpcpp/XmlRpcValue.h>
 
+#include "lava_forecast/core/cloud_grid.hpp"
 #include "lava_forecast/core/scene.hpp"
 #include "lava_forecast/io/map_georef.hpp"
 
@@ -27,6 +28,12 @@ struct NodeParams {
   /// ~terrain/assume_dem_crs, ~terrain/vertical_datum, ~terrain/vertical_offset [m]: how maps' CRSs and vertical
   /// datums are checked against the DEM's (io/map_georef.hpp).
   TerrainCrsOptions terrain;
+  /// ~terrain/cloud_min_points: points a DEM cell needs before a sensor_msgs/PointCloud2 sets it (core/cloud_grid.hpp).
+  CloudGridOptions cloud;
+  /// ~terrain/grid_map_layer: the layer of a grid_map_msgs/GridMap that holds the elevation (builds with grid_map).
+  std::string grid_map_layer = "elevation";
+  /// ~what_if/clicked_point_rate [m3/s]: the effusion rate of a what-if vent at an rviz /clicked_point; 0 = off.
+  double what_if_rate = 0.0;
   /// Parameters that neither list knows, as the node names them ("~solver/cfll"): ignored, to be warned about.
   std::vector<std::string> unknown;
 };
@@ -37,8 +44,8 @@ struct NodeParams {
 /// ~lava, ~thermal, ~solver and ~ensemble are the scene's sections, with the node's own defaults where they
 /// differ (thermal off unless ~thermal/enabled, thermal mu0 = ~lava/viscosity, reference temperature = eruption
 /// temperature, ~solver/wall_budget = ~forecast_period unless ~solver/particle_spacing is set). Throws
-/// InputError naming the parameter ('~solver/cfl') and `source`. ~terrain/* are the node's own too: a boolean, a
-/// string and a number.
+/// InputError naming the parameter ('~solver/cfl') and `source`. ~terrain/* and ~what_if/* are the node's own too:
+/// booleans, strings and numbers, each checked for its range.
 NodeParams nodeParams(const XmlRpc::XmlRpcValue& tree, const std::string& source);
 
 }  // namespace lava::rosnode

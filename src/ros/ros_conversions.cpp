@@ -4,8 +4,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <sstream>
+
+#include <sensor_msgs/PointField.h>
 
 #include "lava_forecast/core/types.hpp"
 
@@ -153,6 +156,89 @@ VentObservation ventFromMsg(const lava_forecast::VentObservation& m, const tf2::
   if (m.temperature != 0.0) v.vent.temperature = m.temperature;
   v.active = m.active;
   return v;
+}
+
+namespace {
+/// Where one coordinate of a point lies in its bytes, and how to read it.
+struct CoordField {
+  std::uint32_t offset = 0;
+  bool f64 = false;
+};
+
+CoordField coordField(const sensor_msgs::PointCloud2& m, const char* name) {
+  using sensor_msgs::PointField;
+  const auto it = std::find_if(m.fields.begin(), m.fields.end(), [&](const PointField& f) { return f.name == name; });
+  if (it == m.fields.end()) {
+    std::string have;
+    for (const PointField& f : m.fields) have += (have.empty() ? "" : ", ") + f.name;
+    throw InputError(std::string("the point cloud has no field '") + name + "' (its fields: " +
+                     (have.empty() ? "none" : have) + "): it needs x, y and z");
+  }
+  if (it->datatype != PointField::FLOAT32 && it->datatype != PointField::FLOAT64)
+    throw InputError(std::string("the point cloud's field '") + name + "' is of datatype " +
+                     std::to_string(it->datatype) + ": x, y and z must be FLOAT32 (7) or FLOAT64 (8)");
+  if (it->count > 1)
+    throw InputError(std::string("the point cloud's field '") + name + "' holds " + std::to_string(it->count) +
+                     " values a point: x, y and z must hold one each");
+  CoordField c;
+  c.offset = it->offset;
+  c.f64 = it->datatype == PointField::FLOAT64;
+  if (static_cast<std::uint64_t>(c.offset) + (c.f64 ? 8 : 4) > m.point_step)
+    throw InputError(std::string("the point cloud's field '") + name + "' at offset " + std::to_string(c.offset) +
+                     " overruns its point_step of " + std::to_string(m.point_step) + " bytes");
+  return c;
+}
+
+bool hostIsBigEndian() {
+  const std::uint16_t one = 1;
+  unsigned char first;
+  std::memcpy(&first, &one, 1);
+  return first == 0;
+}
+
+double readCoord(const std::uint8_t* p, const CoordField& f, bool swap) {
+  unsigned char b[8];
+  const std::size_t n = f.f64 ? 8 : 4;
+  std::memcpy(b, p + f.offset, n);
+  if (swap) std::reverse(b, b + n);
+  if (f.f64) {
+    double d;
+    std::memcpy(&d, b, 8);
+    return d;
+  }
+  float v;
+  std::memcpy(&v, b, 4);
+  return v;
+}
+}  // namespace
+
+std::vector<CloudPoint> cloudPointsFromMsg(const sensor_msgs::PointCloud2& m, const tf2::Transform& to_map) {
+  const std::uint64_t n = static_cast<std::uint64_t>(m.width) * m.height;
+  if (n == 0) return {};
+  const CoordField fx = coordField(m, "x"), fy = coordField(m, "y"), fz = coordField(m, "z");
+  if (static_cast<std::uint64_t>(m.width) * m.point_step > m.row_step)
+    throw InputError("the point cloud's row_step (" + std::to_string(m.row_step) + " bytes) is less than width * "
+                     "point_step = " + std::to_string(m.width) + " * " + std::to_string(m.point_step));
+  const std::uint64_t need = static_cast<std::uint64_t>(m.height - 1) * m.row_step +
+                             static_cast<std::uint64_t>(m.width) * m.point_step;
+  if (m.data.size() < need)
+    throw InputError("the point cloud's data holds " + std::to_string(m.data.size()) + " bytes, " +
+                     std::to_string(m.height) + " rows of " + std::to_string(m.width) + " points need " +
+                     std::to_string(need) + " (row_step " + std::to_string(m.row_step) + ", point_step " +
+                     std::to_string(m.point_step) + ")");
+  const bool swap = static_cast<bool>(m.is_bigendian) != hostIsBigEndian();
+  std::vector<CloudPoint> out;
+  out.reserve(n);
+  for (std::uint32_t r = 0; r < m.height; ++r) {
+    const std::uint8_t* row = m.data.data() + static_cast<std::size_t>(r) * m.row_step;
+    for (std::uint32_t c = 0; c < m.width; ++c) {
+      const std::uint8_t* p = row + static_cast<std::size_t>(c) * m.point_step;
+      const tf2::Vector3 v =
+          to_map * tf2::Vector3(readCoord(p, fx, swap), readCoord(p, fy, swap), readCoord(p, fz, swap));
+      out.push_back({v.x(), v.y(), v.z()});
+    }
+  }
+  return out;
 }
 
 lava_forecast::FlowForecast forecastToMsg(const ForecastFields& f, const ForecastSummary& s, double threshold,

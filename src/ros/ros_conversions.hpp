@@ -15,8 +15,10 @@
 #include <nav_msgs/MapMetaData.h>
 #include <nav_msgs/OccupancyGrid.h>
 #include <ros/time.h>
+#include <sensor_msgs/PointCloud2.h>
 #include <tf2/LinearMath/Transform.h>
 
+#include "lava_forecast/core/cloud_grid.hpp"
 #include "lava_forecast/core/raster.hpp"
 #include "lava_forecast/core/terrain.hpp"
 #include "lava_forecast/driver/ensemble.hpp"
@@ -57,6 +59,14 @@ lava_forecast::TerrainMap terrainToMsg(const Terrain& t, const std::string& fram
 /// "not observed"); the values are checked by the nowcast's inputs (core/nowcaster.hpp, checkObservation), once.
 VentObservation ventFromMsg(const lava_forecast::VentObservation& m, const tf2::Transform& to_map, double time,
                             const CrsTransform* from_wgs84 = nullptr);
+
+/// The points of a sensor_msgs/PointCloud2 in the map frame: its x, y and z fields (FLOAT32 or FLOAT64, in the
+/// message's byte order, at any offsets within point_step, rows padded to any row_step) moved by `to_map`
+/// (rotation and translation, in double: a float32 cloud in a local frame keeps its precision in UTM). Points with
+/// a NaN or infinite coordinate are kept (gridCloud skips them), whatever is_dense says. Throws InputError naming
+/// the problem: no x, y or z field, a field of another datatype or with count > 1, a field that overruns
+/// point_step, row_step < width * point_step, data shorter than height * row_step.
+std::vector<CloudPoint> cloudPointsFromMsg(const sensor_msgs::PointCloud2& m, const tf2::Transform& to_map);
 
 /// The forecast layers and budget as a message. inundation_probability is the ensemble's when one is given, else
 /// 1 where max_thickness >= threshold and 0 elsewhere (one deterministic run); NaN on no data. The ensemble's

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
-# Writes the seed corpus of the ROS message fuzz targets (test/fuzz/corpus/{terrain_msg,vent_msg}) from a built
-# devel space: run from the repository root after ./scripts/test has built it.
+# Writes the seed corpus of the ROS message fuzz targets (test/fuzz/corpus/{terrain_msg,vent_msg,cloud_msg}) from a
+# built devel space: run from the repository root after ./scripts/test has built it.
 import io, math, sys
 sys.path.insert(0, 'devel/lib/python3/dist-packages')
 from lava_forecast.msg import TerrainMap, VentObservation
@@ -47,3 +47,27 @@ save(d + 'empty_id', vent('', 160.0, 160.0, 5.0))
 save(d + 'infinite_position', vent('x', float('inf'), 0.0, 5.0))
 save(d + 'geographic', vent('crater', 0.0, 0.0, 20.0, lonlat=(-122.18918, 46.19978)))
 save(d + 'geographic_off_globe', vent('crater', 0.0, 0.0, 20.0, lonlat=(-122.2, 96.0)))
+d = 'test/fuzz/corpus/cloud_msg/'
+from sensor_msgs import point_cloud2
+from sensor_msgs.msg import PointField
+from std_msgs.msg import Header
+def cloud(points, frame='sensor', fields=None):
+    f = fields or [PointField('x', 0, PointField.FLOAT32, 1), PointField('y', 4, PointField.FLOAT32, 1),
+                   PointField('z', 8, PointField.FLOAT32, 1)]
+    return point_cloud2.create_cloud(Header(frame_id=frame), f, points)
+grid = [(10.0 * (k % 8) - 40.0, 10.0 * (k // 8 % 8) - 40.0, 100.0 - k % 5) for k in range(192)]
+save(d + 'xyz32', cloud(grid))
+save(d + 'xyz64_padded', cloud([p + (7.0,) for p in grid], fields=[
+    PointField('z', 0, PointField.FLOAT64, 1), PointField('intensity', 8, PointField.FLOAT32, 1),
+    PointField('x', 16, PointField.FLOAT64, 1), PointField('y', 24, PointField.FLOAT64, 1)]))
+save(d + 'nan_points', cloud([(float('nan'),) * 3] * 20))
+save(d + 'empty', cloud([]))
+save(d + 'off_the_map', cloud([(5000.0, 5000.0, 1.0)] * 10))
+save(d + 'sparse', cloud(grid[:8]))
+save(d + 'no_z', cloud([(1.0, 2.0)] * 4, fields=[PointField('x', 0, PointField.FLOAT32, 1),
+                                                  PointField('y', 4, PointField.FLOAT32, 1)]))
+save(d + 'int_x', cloud([(1, 2.0, 3.0)] * 4, fields=[PointField('x', 0, PointField.INT32, 1),
+    PointField('y', 4, PointField.FLOAT32, 1), PointField('z', 8, PointField.FLOAT32, 1)]))
+m = cloud(grid); m.is_bigendian = True; save(d + 'big_endian', m)
+m = cloud(grid); m.height, m.width, m.row_step = 8, 24, 24 * 12; save(d + 'organised', m)
+m = cloud(grid); m.data = m.data[:100]; save(d + 'truncated', m)

@@ -136,6 +136,33 @@ TEST(NodeParams, TerrainCrsParameters) {
   EXPECT_NE(error("{terrain: on}").find("~terrain must be a group"), std::string::npos);
 }
 
+TEST(NodeParams, TerrainSourcesAndWhatIfParameters) {
+  const NodeParams d = nodeParams(XmlRpcValue(), "test");
+  EXPECT_EQ(d.cloud.min_points, 3);
+  EXPECT_EQ(d.grid_map_layer, "elevation");
+  EXPECT_DOUBLE_EQ(d.what_if_rate, 0.0);  // clicks are ignored unless asked for
+  const NodeParams p =
+      read("{terrain: {cloud_min_points: 5, grid_map_layer: elevation_inpainted}, what_if: {clicked_point_rate: 25}}");
+  EXPECT_EQ(p.cloud.min_points, 5);
+  EXPECT_EQ(p.grid_map_layer, "elevation_inpainted");
+  EXPECT_DOUBLE_EQ(p.what_if_rate, 25.0);
+  EXPECT_TRUE(p.unknown.empty());
+  EXPECT_DOUBLE_EQ(read("{what_if: {clicked_point_rate: 12.5}}").what_if_rate, 12.5);
+  const NodeParams u = read("{what_if: {clicked_rate: 1}}");
+  ASSERT_EQ(u.unknown.size(), 1u);
+  EXPECT_EQ(u.unknown[0], "~what_if/clicked_rate");
+  EXPECT_NE(error("{terrain: {cloud_min_points: 0}}").find("~terrain/cloud_min_points must be a whole number >= 1"),
+            std::string::npos);
+  EXPECT_NE(error("{terrain: {cloud_min_points: 2.5}}").find("~terrain/cloud_min_points"), std::string::npos);
+  EXPECT_NE(error("{terrain: {grid_map_layer: 3}}").find("~terrain/grid_map_layer must be a layer name"),
+            std::string::npos);
+  EXPECT_NE(error("{what_if: {clicked_point_rate: -1}}").find("~what_if/clicked_point_rate must be >= 0"),
+            std::string::npos);
+  EXPECT_NE(error("{what_if: {clicked_point_rate: lots}}").find("~what_if/clicked_point_rate must be a number"),
+            std::string::npos);
+  EXPECT_NE(error("{what_if: 5}").find("~what_if must be a group"), std::string::npos);
+}
+
 TEST(NodeParams, BadValuesAreRefusedByTheirNodeNames) {
   EXPECT_NE(error("{solver: {velocity: fast}}").find("'~solver/velocity' has unknown value 'fast'"), std::string::npos)
       << error("{solver: {velocity: fast}}");
