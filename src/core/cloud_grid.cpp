@@ -6,18 +6,11 @@
 #include <sstream>
 #include <utility>
 
+#include "lava_forecast/core/number_text.hpp"
 #include "lava_forecast/core/types.hpp"
 
 namespace lava {
 
-namespace {
-std::string num(double v) {
-  std::ostringstream s;
-  s.precision(10);
-  s << v;
-  return s.str();
-}
-}  // namespace
 
 std::string CloudGrid::describe(const CloudGridOptions& o) const {
   std::ostringstream s;
@@ -61,9 +54,9 @@ CloudGrid gridCloud(const std::vector<CloudPoint>& points, const RasterGeometry&
                      " points are all NaN or infinite: no point has a finite x, y and z");
   if (out.on_dem == 0)
     throw InputError("none of the point cloud's " + std::to_string(out.finite) + " finite points lies on the terrain: "
-                     "they span x " + num(x0) + " .. " + num(x1) + ", y " + num(y0) + " .. " + num(y1) +
-                     ", the terrain x " + num(dem.x_min) + " .. " + num(dem.xMax()) + ", y " + num(dem.yMin()) +
-                     " .. " + num(dem.y_max) + " (is the cloud in the right frame?)");
+                     "they span x " + numberText(x0) + " .. " + numberText(x1) + ", y " + numberText(y0) + " .. " + numberText(y1) +
+                     ", the terrain x " + numberText(dem.x_min) + " .. " + numberText(dem.xMax()) + ", y " + numberText(dem.yMin()) +
+                     " .. " + numberText(dem.y_max) + " (is the cloud in the right frame?)");
 
   RasterGeometry w = dem;
   w.x_min = dem.x_min + c_min * dem.dx;
@@ -92,7 +85,7 @@ CloudGrid gridCloud(const std::vector<CloudPoint>& points, const RasterGeometry&
   if (out.cells == 0)
     throw InputError("no terrain cell holds " + std::to_string(o.min_points) + " of the point cloud's " +
                      std::to_string(out.on_dem) + " points on the terrain (the densest cell holds " +
-                     std::to_string(densest) + "): the cloud is too sparse for cells of " + num(dem.dx) +
+                     std::to_string(densest) + "): the cloud is too sparse for cells of " + numberText(dem.dx) +
                      " m (~terrain/cloud_min_points sets the minimum)");
   return out;
 }

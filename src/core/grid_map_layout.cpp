@@ -4,25 +4,21 @@
 #include <cmath>
 #include <sstream>
 
+#include "lava_forecast/core/number_text.hpp"
+
 namespace lava {
 
 namespace {
-std::string num(double v) {
-  std::ostringstream s;
-  s.precision(10);
-  s << v;
-  return s.str();
-}
 
 /// round(length / resolution) cells, as grid_map's setGeometry makes them.
 int cellsAlong(double length, double resolution, const char* axis) {
   if (!std::isfinite(length) || !(length > 0))
     throw InputError(std::string("the grid map's length_") + axis + " must be a positive number of metres (got " +
-                     num(length) + ")");
+                     numberText(length) + ")");
   const double n = std::round(length / resolution);
   if (!(n >= 1) || n > 1e6)
-    throw InputError(std::string("the grid map's length_") + axis + " of " + num(length) + " m holds " + num(n) +
-                     " cells of " + num(resolution) + " m: 1 to 1e6 are taken");
+    throw InputError(std::string("the grid map's length_") + axis + " of " + numberText(length) + " m holds " + numberText(n) +
+                     " cells of " + numberText(resolution) + " m: 1 to 1e6 are taken");
   return static_cast<int>(n);
 }
 }  // namespace
@@ -31,7 +27,7 @@ Grid<double> gridFromGridMap(const GridMapFields& m, const std::string& layer, d
                              double shift_z) {
   if (!std::isfinite(m.resolution) || !(m.resolution > 0))
     throw InputError("the grid map's resolution must be a positive number of metres per cell (got " +
-                     num(m.resolution) + ")");
+                     numberText(m.resolution) + ")");
   const int nx = cellsAlong(m.length_x, m.resolution, "x"), ny = cellsAlong(m.length_y, m.resolution, "y");
   if (!std::isfinite(m.position_x) || !std::isfinite(m.position_y))
     throw InputError("the grid map's position is not finite");

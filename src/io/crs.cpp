@@ -12,7 +12,9 @@
 #include <gdalwarper.h>
 #include <ogr_spatialref.h>
 
-#include "gdal_support.hpp"
+#include "gdal_session.hpp"
+
+#include "lava_forecast/core/number_text.hpp"
 
 namespace lava {
 namespace {
@@ -34,12 +36,6 @@ std::string trim(const std::string& s) {
   return s.substr(a, b - a + 1);
 }
 
-std::string num(double v) {
-  std::ostringstream s;
-  s.precision(10);
-  s << v;
-  return s.str();
-}
 
 std::shared_ptr<OGRSpatialReference> fromUserInput(const std::string& text) {
   auto srs = std::make_shared<OGRSpatialReference>();
@@ -158,7 +154,7 @@ bool sameCrs(const std::string& a, const std::string& b) { return Crs::parse(a).
 
 int utmZone(double lon, double lat) {
   if (!std::isfinite(lon) || !std::isfinite(lat) || std::abs(lat) > 90.0)
-    throw InputError("longitude/latitude (" + num(lon) + ", " + num(lat) + ") [deg] is not on the globe");
+    throw InputError("longitude/latitude (" + numberText(lon) + ", " + numberText(lat) + ") [deg] is not on the globe");
   double l = std::fmod(lon + 180.0, 360.0);
   if (l < 0) l += 360.0;
   l -= 180.0;  // [-180, 180)
@@ -193,7 +189,7 @@ Vec2 CrsTransform::apply(Vec2 p) const {
   QuietErrors errors;
   double x = p.x, y = p.y;
   if (!std::isfinite(x) || !std::isfinite(y) || !t_->Transform(1, &x, &y) || !std::isfinite(x) || !std::isfinite(y))
-    throw InputError("cannot transform (" + num(p.x) + ", " + num(p.y) + ") from '" + from_.name() + "' to '" +
+    throw InputError("cannot transform (" + numberText(p.x) + ", " + numberText(p.y) + ") from '" + from_.name() + "' to '" +
                      to_.name() + "'");
   return {x, y};
 }
@@ -235,8 +231,8 @@ Extent transformedExtent(const RasterGeometry& g, const CrsTransform& t) {
     e.y_max = std::max(e.y_max, p.y);
   }
   if (!any)
-    throw InputError("the extent x " + num(g.x_min) + " .. " + num(g.xMax()) + ", y " + num(g.yMin()) + " .. " +
-                     num(g.y_max) + " cannot be transformed from '" + t.from().name() + "' to '" + t.to().name() + "'");
+    throw InputError("the extent x " + numberText(g.x_min) + " .. " + numberText(g.xMax()) + ", y " + numberText(g.yMin()) + " .. " +
+                     numberText(g.y_max) + " cannot be transformed from '" + t.from().name() + "' to '" + t.to().name() + "'");
   return e;
 }
 

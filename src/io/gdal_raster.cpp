@@ -9,7 +9,7 @@
 #include <gdal_priv.h>
 #include <ogr_spatialref.h>
 
-#include "gdal_support.hpp"
+#include "gdal_session.hpp"
 #include "lava_forecast/core/types.hpp"
 
 namespace lava {

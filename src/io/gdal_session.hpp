@@ -1,5 +1,5 @@
-// Internal to lava_io: what every GDAL/OGR writer of the products needs. Drivers registered once, GDAL's messages
-// turned into our errors instead of stderr, datasets closed by ownership, and the DEM's CRS parsed once.
+// Internal to lava_io: what its GDAL/OGR readers and writers share. Drivers registered once, GDAL's messages
+// turned into our errors instead of stderr, datasets closed by ownership, and a grid's CRS parsed once.
 #pragma once
 
 #include <memory>

@@ -7,6 +7,7 @@
 #include <sstream>
 #include <utility>
 
+#include "lava_forecast/core/number_text.hpp"
 #include "lava_forecast/core/types.hpp"
 #include "lava_forecast/io/crs.hpp"
 #include "lava_forecast/io/dem_crs.hpp"
@@ -14,13 +15,6 @@
 
 namespace lava {
 namespace {
-
-std::string num(double v) {
-  std::ostringstream s;
-  s.precision(10);
-  s << v;
-  return s.str();
-}
 
 /// A datum name as people write it: "NAVD 88", "navd88" and "NAVD88" are one.
 std::string datumKey(const std::string& d) {
@@ -46,7 +40,7 @@ void applyVerticalDatum(IncomingMap& map, const TerrainCrsOptions& o, std::strin
                      o.vertical_datum + "' (~terrain/vertical_datum), and no ~terrain/vertical_offset [m] is given "
                      "to convert it");
   for (double& z : map.grid.data) z += o.vertical_offset;
-  note = "vertical datum " + map.vertical_datum + " -> " + o.vertical_datum + ": " + num(o.vertical_offset) +
+  note = "vertical datum " + map.vertical_datum + " -> " + o.vertical_datum + ": " + numberText(o.vertical_offset) +
          " m added";
 }
 
@@ -120,10 +114,10 @@ PlacedMap placeMap(IncomingMap map, const RasterGeometry& dem, const TerrainCrsO
   }
   RasterGeometry window = cellsUnder(e, dem);
   if (window.cols == 0)
-    throw InputError("the map (in " + from + ") lies at x " + num(e.x_min) + " .. " + num(e.x_max) + ", y " +
-                     num(e.y_min) + " .. " + num(e.y_max) + " in " + dem_crs.name() +
-                     ", off the terrain (x " + num(dem.x_min) + " .. " + num(dem.xMax()) + ", y " + num(dem.yMin()) +
-                     " .. " + num(dem.y_max) + "): it is no patch of it, and a map meant to replace the terrain "
+    throw InputError("the map (in " + from + ") lies at x " + numberText(e.x_min) + " .. " + numberText(e.x_max) + ", y " +
+                     numberText(e.y_min) + " .. " + numberText(e.y_max) + " in " + dem_crs.name() +
+                     ", off the terrain (x " + numberText(dem.x_min) + " .. " + numberText(dem.xMax()) + ", y " + numberText(dem.yMin()) +
+                     " .. " + numberText(dem.y_max) + "): it is no patch of it, and a map meant to replace the terrain "
                      "must say so (replace: true)");
   window.crs = dem.crs;
   out.grid = warpGrid(g, window);

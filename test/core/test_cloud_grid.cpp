@@ -15,6 +15,7 @@
 #include "lava_forecast/core/terrain_update.hpp"
 #include "lava_forecast/core/types.hpp"
 #include "../common/raster_geometry.hpp"
+#include "error_of.hpp"
 
 using lava::CloudGrid;
 using lava::CloudGridOptions;
@@ -22,19 +23,12 @@ using lava::CloudPoint;
 using lava::Grid;
 using lava::RasterGeometry;
 
+using lava::testing_worlds::errorOf;
+
 namespace {
 
 /// 40 x 30 cells of 5 m from (1000, 2000) in the south-west: the DEM the clouds are gridded on.
 RasterGeometry demGeo() { return lava_test::geo(40, 30, 1000.0, 2150.0, 5.0); }
-
-std::string errorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const lava::InputError& e) {
-    return e.what();
-  }
-  return "";
-}
 
 bool has(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
 

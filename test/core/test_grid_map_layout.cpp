@@ -13,20 +13,14 @@
 
 #include "lava_forecast/core/grid_map_layout.hpp"
 #include "lava_forecast/core/types.hpp"
+#include "error_of.hpp"
 
 using lava::GridMapFields;
 using lava::GridMapLayerData;
 
-namespace {
+using lava::testing_worlds::errorOf;
 
-std::string errorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const lava::InputError& e) {
-    return e.what();
-  }
-  return "";
-}
+namespace {
 
 bool has(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
 

@@ -16,6 +16,7 @@
 #include "../common/raster_geometry.hpp"
 #include "gdal_warp_tool.hpp"
 #include "test_support.hpp"
+#include "../core/error_of.hpp"
 
 using lava::Crs;
 using lava::CrsTransform;
@@ -23,6 +24,8 @@ using lava::Grid;
 using lava::InputError;
 using lava::Vec2;
 using lava_test::ScratchDir;
+
+using lava::testing_worlds::errorOf;
 
 namespace {
 
@@ -32,15 +35,6 @@ const std::string& kAsc = lava_test::kBundledAsc;
 /// `gdaltransform -s_srs EPSG:26710 -t_srs EPSG:4326` (PROJ 9.1 without NADCON grids: a Helmert shift).
 const Vec2 kCraterNad27{562650.0, 5116370.0};
 const Vec2 kCraterLonLat{-122.18918439, 46.19978273};
-
-std::string errorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
 
 /// The bundled DEM as `gdalwarp -t_srs EPSG:4326` makes it (as Copernicus and SRTM DEMs come).
 std::string demInDegrees(const ScratchDir& dir) {

@@ -15,6 +15,7 @@
 #include "../common/raster_geometry.hpp"
 #include "gdal_warp_tool.hpp"
 #include "test_support.hpp"
+#include "../core/error_of.hpp"
 
 using lava::Grid;
 using lava::IncomingMap;
@@ -25,19 +26,12 @@ using lava::RasterGeometry;
 using lava::TerrainCrsOptions;
 using lava_test::ScratchDir;
 
+using lava::testing_worlds::errorOf;
+
 namespace {
 
 const std::string& kAsc = lava_test::kBundledAsc;
 const double kBumpX = 562650.0, kBumpY = 5116370.0;  // the crater floor, NAD27 / UTM 10N
-
-std::string errorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
 
 /// The bundled DEM (NAD27 / UTM 10N, its .prj in ESRI WKT).
 const lava::Terrain& dem() {

@@ -19,6 +19,7 @@
 #include "../common/raster_geometry.hpp"
 #include "gdal_warp_tool.hpp"
 #include "test_support.hpp"
+#include "../core/error_of.hpp"
 
 using lava::Grid;
 using lava::InputError;
@@ -28,20 +29,12 @@ using lava::RasterGeometry;
 using lava::TerrainCrsOptions;
 using lava_test::ScratchDir;
 
+using lava::testing_worlds::errorOf;
+
 namespace {
 
-const std::string kAsc =
-    std::string(LAVA_SOURCE_DIR) + "/data/mount_st_helens_1980_30m/mount_st_helens_30m_crop_nodata_free.asc";
+const std::string& kAsc = lava_test::kBundledAsc;
 const double kBumpX = 562650.0, kBumpY = 5116370.0;  // the crater floor, NAD27 / UTM 10N
-
-std::string errorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
 
 bool has(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
 
