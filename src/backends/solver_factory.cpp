@@ -80,7 +80,7 @@ std::unique_ptr<Solver> makeSolver(Backend backend, const Numerics& num, std::sh
 }
 
 std::shared_ptr<SolverBatch> makeSolverBatch(int members, const Numerics& num, const Terrain& terrain,
-                                             std::string* why, int gpus) {
+                                             std::string* why, int gpus, const std::vector<MemberCost>* costs) {
   if (terrain.periodicX() || terrain.periodicY()) {
     if (why) *why = "a periodic terrain cannot be tiled";
     return nullptr;
@@ -89,12 +89,15 @@ std::shared_ptr<SolverBatch> makeSolverBatch(int members, const Numerics& num, c
 #ifdef LAVA_HAVE_CUDA
   const int usable = cudaDeviceCount();
   const int groups = std::max(1, std::min({gpus > 0 ? gpus : usable, usable, members}));
-  return makeSpreadBatch(members, groups,
-                         [&num](int device, int size) { return makeCudaTiledBatch(size, num, device); });
+  const BatchMaker make = [&num](int device, int size) { return makeCudaTiledBatch(size, num, device); };
+  if (costs && groups > 1 && static_cast<int>(costs->size()) == members)
+    return makeSpreadBatch(dealMembersByCost(*costs, groups), make);
+  return makeSpreadBatch(members, groups, make);
 #else
   (void)members;
   (void)num;
   (void)gpus;
+  (void)costs;
   return nullptr;
 #endif
 }

@@ -10,6 +10,9 @@
 //   interaction_kernels.cuh  the neighbour passes: thickness, corrected gradient, Jacobi sweeps, Green convolution
 //   integration_kernels.cuh  step control, merging, advection, validation, clearance
 //   persistent_step.cuh      a batch of whole steps in one cooperative launch, for small particle counts
+// At about 1000 lines this file is longer than the tree's usual 500: it is one class, the solver's device state
+// (Impl) with the host loop that drives it, and the API that forwards to it; splitting Impl would spread one
+// object's invariants (which buffers a graph captured, when the host reads the step state) over files.
 // Each pass is a body `xAt(thread, pass)` that both step loops call: one kernel per pass (captured as a CUDA
 // graph), or the persistent loop with grid barriers between passes.
 //

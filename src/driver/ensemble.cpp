@@ -161,6 +161,19 @@ EnsembleFields summariseMembers(const std::vector<ForecastFields>& members, doub
   return e;
 }
 
+std::vector<MemberCost> memberCosts(const ForecastDriver& base, const std::vector<MemberPerturbation>& draws,
+                                    double t_end) {
+  const std::vector<Vent>& vents = base.scene().vents;
+  std::vector<MemberCost> costs(draws.size());
+  for (std::size_t k = 0; k < draws.size(); ++k) {
+    costs[k].mobility = 1.0 / draws[k].viscosity_factor;
+    costs[k].volume = base.solver().residentVolume();  // every member starts with the base's lava
+    for (std::size_t v = 0; v < vents.size() && v < draws[k].rate_factor.size(); ++v)
+      costs[k].volume += draws[k].rate_factor[v] * vents[v].rate.volume(base.time(), t_end);
+  }
+  return costs;
+}
+
 EnsembleResult runEnsemble(const ForecastDriver& base, double t_end,
                            const std::function<void(int done, int total)>& progress,
                            const std::function<void(const Progress&)>& member_progress,
@@ -180,7 +193,10 @@ EnsembleResult runEnsemble(const ForecastDriver& base, double t_end,
   // solver on its own stream (docs/benchmarks/gpu.md, "Ensembles").
   const bool gpu = o.backend == Backend::Cuda ||
                    (o.backend == Backend::Auto && std::string(base.solver().name()) == "cuda");
-  if (!batch && gpu && o.batch && n > 1) batch = makeSolverBatch(n, base.solver().numerics(), *base.dem(), nullptr, o.gpus);
+  if (!batch && gpu && o.batch && n > 1) {
+    const std::vector<MemberCost> costs = memberCosts(base, res.draws, t_end);
+    batch = makeSolverBatch(n, base.solver().numerics(), *base.dem(), nullptr, o.gpus, &costs);
+  }
   if (batch && batch->members() != n)
     throw std::invalid_argument("runEnsemble: a batch of " + std::to_string(batch->members()) + " for " +
                                 std::to_string(n) + " members");

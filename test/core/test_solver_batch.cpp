@@ -196,6 +196,93 @@ TEST(SolverBatch, SpreadBatchDealsMembersInBlocks) {
   }
 }
 
+TEST(SolverBatch, SpreadBatchTakesAnyAssignment) {
+  // Members dealt out of order (as dealMembersByCost deals them): one member a batch, in a shuffled order, gives
+  // each member its run alone; two batches of interleaved members keep every member's volume.
+  const auto terrain = summitCone();
+  const ForecastDriver base(terrain, coneScene(5));
+  std::vector<int> sizes;
+  auto maker = [&](int, int size) {
+    sizes.push_back(size);
+    return makeTiledBatch(size, base.solver().numerics(), [](const Numerics& n, std::shared_ptr<const Terrain> t) {
+      return std::make_unique<CpuTiles>(n, std::move(t), -1);
+    }, "cpu-tiles");
+  };
+  const EnsembleResult alone = runWithin(base, nullptr);
+  const EnsembleResult shuffled = runWithin(base, makeSpreadBatch(std::vector<int>{3, 0, 4, 1, 2}, maker));
+  for (int k = 0; k < 5; ++k) {
+    EXPECT_EQ(alone.summaries[k].steps, shuffled.summaries[k].steps) << "member " << k;
+    EXPECT_EQ(alone.members[k].thickness.data, shuffled.members[k].thickness.data) << "member " << k;
+  }
+  sizes.clear();
+  const EnsembleResult interleaved = runWithin(base, makeSpreadBatch(std::vector<int>{0, 1, 0, 1, 0}, maker));
+  EXPECT_EQ(sizes, (std::vector<int>{3, 2}));
+  for (int k = 0; k < 5; ++k)
+    EXPECT_NEAR(interleaved.summaries[k].budget.erupted, alone.summaries[k].budget.erupted,
+                1e-9 * alone.summaries[k].budget.erupted) << "member " << k;
+  EXPECT_THROW(makeSpreadBatch(std::vector<int>{0, 2}, maker), std::invalid_argument);  // batch 1 would be empty
+  EXPECT_THROW(makeSpreadBatch(std::vector<int>{0, -1}, maker), std::invalid_argument);
+}
+
+/// The costliest batch of a dealing: its largest mobility times its volume.
+double costliestBatch(const std::vector<MemberCost>& cost, const std::vector<int>& group, int groups) {
+  std::vector<double> mob(groups, 0.0), vol(groups, 0.0);
+  for (std::size_t k = 0; k < cost.size(); ++k) {
+    mob[group[k]] = std::max(mob[group[k]], cost[k].mobility);
+    vol[group[k]] += cost[k].volume;
+  }
+  double worst = 0.0;
+  for (int g = 0; g < groups; ++g) {
+    EXPECT_GT(vol[g], 0.0) << "batch " << g << " is empty";
+    worst = std::max(worst, mob[g] * vol[g]);
+  }
+  return worst;
+}
+
+TEST(SolverBatch, MembersAreDealtByCostNotByCount) {
+  // Equal members: blocks as even as the count allows.
+  const std::vector<int> even = dealMembersByCost(std::vector<MemberCost>(6), 3);
+  EXPECT_EQ(even, (std::vector<int>{0, 0, 1, 1, 2, 2}));
+  // One member ten times as mobile as four others: stepping any of them at its pace costs more than running it
+  // on a batch of its own, so it gets one; blocks by count would cost 10 x 2 against 10 x 1.
+  const std::vector<MemberCost> fast{{1, 1}, {1, 1}, {10, 1}, {1, 1}, {1, 1}};
+  const std::vector<int> g = dealMembersByCost(fast, 2);
+  for (int k = 0; k < 5; ++k)
+    if (k != 2) EXPECT_NE(g[k], g[2]) << "member " << k << " steps at the fast member's pace";
+  EXPECT_DOUBLE_EQ(costliestBatch(fast, g, 2), 10.0);
+  // Random ensembles: never costlier than blocks by count, and no worse than the best of every contiguous cut of
+  // the members sorted by mobility (exhaustive for 2 batches).
+  std::uint64_t state = 7;
+  auto uniform = [&state] {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(state >> 11) * 0x1.0p-53;
+  };
+  for (int trial = 0; trial < 50; ++trial) {
+    const int n = 2 + trial % 17;
+    std::vector<MemberCost> cost(n);
+    for (MemberCost& c : cost) c = {std::pow(10.0, uniform() * 2.0 - 1.0), 0.5 + uniform()};
+    const int groups = 1 + trial % std::min(n, 4);
+    const std::vector<int> dealt = dealMembersByCost(cost, groups);
+    std::vector<int> blocks(n);
+    for (int k = 0, b = 0; b < groups; ++b)
+      for (int i = 0; i < n / groups + (b < n % groups ? 1 : 0); ++i) blocks[k++] = b;
+    EXPECT_LE(costliestBatch(cost, dealt, groups), costliestBatch(cost, blocks, groups) * (1 + 1e-9)) << trial;
+    if (groups != 2) continue;
+    std::vector<int> order(n);
+    for (int k = 0; k < n; ++k) order[k] = k;
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return cost[a].mobility < cost[b].mobility; });
+    double best = 1e300;
+    for (int cut = 1; cut < n; ++cut) {
+      std::vector<int> two(n);
+      for (int i = 0; i < n; ++i) two[order[i]] = i < cut ? 0 : 1;
+      best = std::min(best, costliestBatch(cost, two, 2));
+    }
+    EXPECT_LE(costliestBatch(cost, dealt, 2), best * (1 + 1e-9)) << trial;
+  }
+  EXPECT_THROW(dealMembersByCost(fast, 6), std::invalid_argument);
+  EXPECT_THROW(dealMembersByCost({{0, 1}, {1, 1}}, 1), std::invalid_argument);
+}
+
 TEST(SolverBatch, ASolverFailureReachesEveryMemberAndNothingHangs) {
   const auto terrain = summitCone();
   const ForecastDriver base(terrain, coneScene(4));

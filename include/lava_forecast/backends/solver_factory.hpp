@@ -4,6 +4,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "lava_forecast/core/numerics.hpp"
 #include "lava_forecast/core/scene.hpp"
@@ -45,8 +46,10 @@ std::unique_ptr<Solver> makeSolver(Backend backend, const Numerics& num, std::sh
                                    std::string* log = nullptr, const Workload* work = nullptr);
 
 /// The CUDA batch, spread over min(gpus, usable GPUs, members) GPUs (gpus 0: all of them), one tiled batch on
-/// each: null where no GPU is usable or the terrain is periodic (`why` says which).
+/// each: null where no GPU is usable or the terrain is periodic (`why` says which). With `costs` (one per member)
+/// the members are dealt by cost (dealMembersByCost), else in blocks of equal count.
 std::shared_ptr<SolverBatch> makeSolverBatch(int members, const Numerics& num, const Terrain& terrain,
-                                             std::string* why = nullptr, int gpus = 0);
+                                             std::string* why = nullptr, int gpus = 0,
+                                             const std::vector<MemberCost>* costs = nullptr);
 
 }  // namespace lava

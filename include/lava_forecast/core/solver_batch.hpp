@@ -57,5 +57,21 @@ std::shared_ptr<SolverBatch> makeTiledBatch(int members, const Numerics& num, Ti
 /// stable step among its own members.
 using BatchMaker = std::function<std::shared_ptr<SolverBatch>(int group, int members)>;
 std::shared_ptr<SolverBatch> makeSpreadBatch(int members, int groups, const BatchMaker& make);
+/// Member k in batch group[k] (every group from 0 to the largest one holding a member), in ascending k within it.
+std::shared_ptr<SolverBatch> makeSpreadBatch(const std::vector<int>& group, const BatchMaker& make);
+
+/// What a member is expected to cost, relative to the other members of its ensemble.
+struct MemberCost {
+  double mobility = 1.0;  ///< its mobility over the scene's [-]: stable steps are inversely proportional to it
+  double volume = 1.0;    ///< the lava it erupts over the forecast [m3]: its particle count is proportional to it
+};
+
+/// The batch of each member when `groups` batches step on their own (e.g. one per GPU): a batch takes as many
+/// steps as its most mobile member needs, each costing its members' particles, so its cost is the largest
+/// mobility in it times the sum of its volumes. Members are sorted by mobility and cut into `groups` runs that
+/// minimise the costliest batch (so slow members do not step at a fast one's pace and no GPU waits for another
+/// much longer); equal costs give blocks of ceil(members / groups) members, the last ones smaller, which is as
+/// costly as blocks of equal size. 1 <= groups <= members.
+std::vector<int> dealMembersByCost(const std::vector<MemberCost>& cost, int groups);
 
 }  // namespace lava

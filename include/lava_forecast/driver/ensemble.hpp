@@ -66,6 +66,11 @@ struct EnsembleResult {
   bool batched = false;    ///< CUDA members stepped together (EnsembleOptions::batch)
 };
 
+/// What each member of `draws` costs from `base`'s time to t_end (core/solver_batch.hpp): its mobility is the
+/// inverse of its viscosity factor, its volume the base's lava and what its scaled vents erupt [m3]; for dealing members to GPUs.
+std::vector<MemberCost> memberCosts(const ForecastDriver& base, const std::vector<MemberPerturbation>& draws,
+                                    double t_end);
+
 /// Runs base.scene().ensemble.members members of `base` (not changed) from its time to t_end. `progress` is
 /// called after each member; `member_progress` is each member's ForecastDriver::run callback (about every
 /// 0.5 s, from the member's thread), e.g. to cancel by throwing. Throws what a member throws, once every
