@@ -12,6 +12,9 @@
 #   ncu        one profile of the three neighbour kernels (NCU_TIMEOUT)
 #   ensemble   lava_scene_bench --backends cuda --ensemble-only ENSEMBLE_ARGS once per thread count in
 #              ENSEMBLE_THREADS (e.g. 1,4,16), each under ENSEMBLE_TIMEOUT, to OUTDIR/ensemble.log
+#   multigpu   members per second of the default scene's ensemble (MULTIGPU_MEMBERS, e.g. 100,1000, over
+#              MULTIGPU_DURATION s) on 1, 2, 4, ... GPUs up to every GPU of the host, to OUTDIR/multigpu.log
+#              (MULTIGPU_TIMEOUT each)
 #   validate   the CUDA validation sweep, VALIDATE_ARGS, to OUTDIR/validation_cuda.csv (VALIDATE_TIMEOUT)
 #   terrain    the real-terrain ladders of docs/benchmarks/terrain_accuracy.md on the GPU: TERRAIN_CASES (flank),
 #              TERRAIN_SPACINGS (30,15,7.5,3.75), under TERRAIN_TIMEOUT each, scored against the GPU's finest
@@ -73,6 +76,18 @@ stage_ensemble() {
     inb ${ENSEMBLE_TIMEOUT:-120} ./lava_scene_bench --backends cuda --ensemble-only ${ENSEMBLE_ARGS:-} \
         --ensemble-threads $k >> "$OUT/ensemble.log"
     grep -E "^# cuda ensemble" "$OUT/ensemble.log" | tail -2
+  done
+}
+stage_multigpu() {
+  local all; all=$(nvidia-smi -L | wc -l)
+  MULTIGPU_MEMBERS=${MULTIGPU_MEMBERS:-100,1000}
+  for m in ${MULTIGPU_MEMBERS//,/ }; do
+    for ((g = 1; g <= all; g *= 2)); do
+      echo "-- ensemble $m members, ${MULTIGPU_DURATION:-21600} s, --gpus $g of $all" >> "$OUT/multigpu.log"
+      inb ${MULTIGPU_TIMEOUT:-300} ./lava_scene_bench --backends cuda --ensemble-only --ensemble "$m" \
+          --duration ${MULTIGPU_DURATION:-21600} --gpus $g >> "$OUT/multigpu.log"
+      grep -E "^# cuda ensemble" "$OUT/multigpu.log" | tail -1
+    done
   done
 }
 stage_validate() {

@@ -6,11 +6,12 @@
 //   lava_scene_bench [--duration S] [--spacing M] [--max-kernel-ratio R] [--implicit-gain G (1: explicit)]
 //                    [--merge-ratio R (0: no merging)] [--reference-thickness H]
 //                    [--backends cuda,cpu] [--dem FILE.asc]
-//                    [--ensemble N [--ensemble-threads K] [--ensemble-streams] [--ensemble-only]]
+//                    [--ensemble N [--ensemble-threads K] [--ensemble-streams] [--ensemble-only] [--gpus G]]
 // --ensemble N: after each backend's deterministic run, an ensemble of N members of the same scene (rate 20%,
 // viscosity 0.2 in log10, vent position 30 m, DEM noise 1 m over 90 m): its wall time and members per second.
 // CUDA members run as one batch, or with --ensemble-streams each on its own solver and stream, K at once (0: one
-// per core). --ensemble-only skips the deterministic runs.
+// per core). --ensemble-only skips the deterministic runs. --gpus G spreads a batch over G GPUs (0: every usable
+// one; ensemble.gpus), its members dealt by cost.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -76,7 +77,7 @@ double maxAbsDiff(const Grid<float>& a, const Grid<float>& b) {
 int main(int argc, char** argv) {
   double duration = 21600.0;
   Overrides o;
-  int members = 0, ensemble_threads = 0;
+  int members = 0, ensemble_threads = 0, gpus = 0;
   bool ensemble_only = false, batch = true;
   std::string backends = "cuda,cpu";
   std::string dem = std::string(LAVA_SOURCE_DIR) + "/data/mount_st_helens_1980_30m/mount_st_helens_30m_crop_nodata_free.asc";
@@ -93,10 +94,11 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--ensemble-threads") && i + 1 < argc) ensemble_threads = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--ensemble-only")) ensemble_only = true;
     else if (!std::strcmp(argv[i], "--ensemble-streams")) batch = false;
+    else if (!std::strcmp(argv[i], "--gpus") && i + 1 < argc) gpus = std::atoi(argv[++i]);
     else {
       std::fprintf(stderr, "usage: %s [--duration S] [--spacing M] [--max-kernel-ratio R] [--implicit-gain G] [--merge-ratio R] "
                    "[--reference-thickness H] [--backends cuda,cpu] "
-                   "[--dem FILE.asc] [--ensemble N [--ensemble-threads K] [--ensemble-streams] [--ensemble-only]]\n",
+                   "[--dem FILE.asc] [--ensemble N [--ensemble-threads K] [--ensemble-streams] [--ensemble-only] [--gpus G]]\n",
                    argv[0]);
       return 2;
     }
@@ -130,6 +132,7 @@ int main(int argc, char** argv) {
       es.ensemble.members = members;
       es.ensemble.threads = ensemble_threads;
       es.ensemble.batch = batch;
+      es.ensemble.gpus = gpus;
       es.ensemble.viscosity_log10_stddev = 0.2;
       es.ensemble.vent_position_stddev = 30.0;
       es.ensemble.dem_noise_amplitude = 1.0;
