@@ -29,8 +29,8 @@ function(_lava_ros_targets)
   target_compile_options(lava_ros PRIVATE -Wall -Wextra)
   add_dependencies(lava_ros ${PROJECT_NAME}_generate_messages_cpp)
 
-  add_executable(forecast_node src/ros/forecast_node.cpp src/ros/node_params.cpp src/ros/node_status.cpp
-                 src/ros/forecast_outputs.cpp)
+  add_executable(forecast_node src/ros/forecast_node.cpp src/ros/node_terrain.cpp src/ros/node_publish.cpp
+                 src/ros/node_state.cpp src/ros/node_params.cpp src/ros/node_status.cpp src/ros/forecast_outputs.cpp)
   target_link_libraries(forecast_node PRIVATE lava_ros lava_io lava_formats ${catkin_LIBRARIES})
   target_compile_options(forecast_node PRIVATE -Wall -Wextra)
   # grid_map_msgs is not packaged by Debian: the terrain_grid_map subscription is built only where it is found.

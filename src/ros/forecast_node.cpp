@@ -1,68 +1,25 @@
-// forecast_node: keeps a nowcast of the lava flow at ROS time and publishes forecasts ahead of it.
-//
-// The node translates: each message is checked for what only ROS knows (stamp, frame) and converted once into a
-// core type; the nowcast's inputs (core/nowcaster.hpp) check it against the newest accepted state and turn it into
-// an event. One worker thread applies the queued events in order to the Nowcaster, advances it to ROS time and
-// runs a forecast fork. Callbacks never wait for the worker; inputs that arrive during a forecast are taken by the
-// next one (one pending forecast at most, no backlog). See docs/ros_node.md.
+// forecast_node: the node's set-up, its vent and what-if inputs and its forecast and reset services; the class
+// and where its other members live: forecast_node.hpp. See docs/ros_node.md.
 
-#include <chrono>
-#include <cmath>
-#include <condition_variable>
-#include <deque>
 #include <filesystem>
 #include <memory>
-#include <mutex>
 #include <optional>
-#include <sstream>
 #include <string>
-#include <thread>
-#include <vector>
 
-#include <diagnostic_updater/diagnostic_updater.h>
-#include <geometry_msgs/PointStamped.h>
 #include <lava_forecast/FlowForecast.h>
-#include <lava_forecast/LoadTerrain.h>
-#include <lava_forecast/TerrainMap.h>
-#include <lava_forecast/VentObservation.h>
 #include <nav_msgs/OccupancyGrid.h>
 #include <ros/package.h>
-#include <ros/ros.h>
-#include <std_srvs/Trigger.h>
-#include <tf2/LinearMath/Transform.h>
-#include <tf2_ros/buffer.h>
-#include <tf2_ros/transform_listener.h>
 #include <visualization_msgs/MarkerArray.h>
 
-#include "lava_forecast/driver/checkpoint.hpp"
-#include "lava_forecast/driver/nowcaster.hpp"
-#include "lava_forecast/driver/stamp_check.hpp"
-#include "lava_forecast/io/crs.hpp"
 #include "lava_forecast/io/dem_crs.hpp"
-#include "lava_forecast/io/gdal_raster.hpp"
-#include "lava_forecast/io/map_georef.hpp"
 #include "lava_forecast/ros/topics.hpp"
-#include "flood_gate.hpp"
-#include "forecast_markers.hpp"
-#include "forecast_outputs.hpp"
-#include "node_params.hpp"
-#include "node_status.hpp"
+#include "forecast_node.hpp"
 #include "ros_conversions.hpp"
-
-#ifdef LAVA_HAVE_GRID_MAP_MSGS  // cmake/ros.cmake: only where grid_map_msgs is found
-#include <grid_map_msgs/GridMap.h>
-
-#include "grid_map_conversion.hpp"
-#endif
 
 namespace {
 
-using lava::rosnode::FloodGate;
-
 constexpr const char* kWhatIfVent = "what_if";  ///< the id of a clicked what-if vent
 constexpr const char* kDefaultDem = "data/mount_st_helens_1980_30m/mount_st_helens_30m_crop_nodata_free.tif";
-
-struct Cancelled {};
 
 lava::rosnode::NodeParams readParams(const ros::NodeHandle& pnh) {
   XmlRpc::XmlRpcValue tree;
@@ -99,616 +56,184 @@ std::optional<lava::CrsTransform> wgs84To(const lava::RasterGeometry& dem) {
   return lava::CrsTransform(lava::Crs::wgs84(), lava::Crs::parse(dem.crs));
 }
 
-class ForecastNode {
- public:
-  ForecastNode()
-      : pnh_("~"), tf_listener_(tf_buffer_), updater_(nh_, pnh_), p_(readParams(pnh_)),
-        status_(p_.horizon, p_.scene.ensemble.members, p_.scene.ensemble.seed), vent_gate_(p_.max_vent_rate),
-        terrain_gate_(p_.max_terrain_rate),
-        inputs_(loadDem(p_.dem_file), p_.scene), from_wgs84_(wgs84To(inputs_.terrain()->geometry())),
-        nowcaster_(inputs_.terrain(), p_.scene,
-                   [](const std::string& line) { ROS_INFO("forecast_node: %s", line.c_str()); }) {
-    lava::rosnode::logCoreToRosconsole();
-    const lava::RasterGeometry& g = inputs_.terrain()->geometry();
-    ROS_INFO("forecast_node: terrain %s: %d x %d cells of %g m, x %.1f .. %.1f, y %.1f .. %.1f; frame '%s'",
-             p_.dem_file.c_str(), g.cols, g.rows, g.dx, g.x_min, g.xMax(), g.yMin(), g.y_max, p_.map_frame.c_str());
-    forecast_pub_ = nh_.advertise<lava_forecast::FlowForecast>(lava::topics::kForecast, 1, true);
-    inundation_pub_ = nh_.advertise<nav_msgs::OccupancyGrid>(lava::topics::kInundation, 1, true);
-    terrain_pub_ = nh_.advertise<lava_forecast::TerrainMap>(lava::topics::kTerrainMap, 1, true);
-    markers_pub_ = nh_.advertise<visualization_msgs::MarkerArray>(
-        lava::topics::kMarkers, 1, [this](const ros::SingleSubscriberPublisher&) { publishMarkers(); },
-        ros::SubscriberStatusCallback(), ros::VoidConstPtr(), true);
-    terrain_markers_pub_ = nh_.advertise<visualization_msgs::MarkerArray>(
-        lava::topics::kTerrainMarkers, 1, [this](const ros::SingleSubscriberPublisher&) { publishTerrainMarkers(); },
-        ros::SubscriberStatusCallback(), ros::VoidConstPtr(), true);
-    particles_pub_ = nh_.advertise<sensor_msgs::PointCloud2>(lava::topics::kParticles, 1);
-    // Subscriber queues hold a burst of the flood gate's size (~max_terrain_rate 10, ~max_vent_rate 100 a second
-    // by default): what overflows a roscpp queue is dropped before any callback can count it. With 2 maps, a
-    // burst of 10 malformed maps lost 2 unseen in the short soak (test_soak.py).
-    terrain_sub_ = nh_.subscribe(lava::topics::kTerrain, 16, &ForecastNode::onTerrain, this);
-    vents_sub_ = nh_.subscribe(lava::topics::kVents, 50, &ForecastNode::onVent, this);
-    // Clouds are large and a survey sends few: a short queue keeps the newest.
-    cloud_sub_ = nh_.subscribe(lava::topics::kTerrainCloud, 2, &ForecastNode::onCloud, this);
-#ifdef LAVA_HAVE_GRID_MAP_MSGS
-    grid_map_sub_ = nh_.subscribe(lava::topics::kTerrainGridMap, 2, &ForecastNode::onGridMap, this);
-#endif
-    if (p_.what_if_rate > 0) {
-      what_if_pub_ = nh_.advertise<lava_forecast::FlowForecast>(lava::topics::kWhatIfForecast, 2);
-      what_if_markers_pub_ = nh_.advertise<visualization_msgs::MarkerArray>(lava::topics::kWhatIfMarkers, 1, true);
-      clicked_sub_ = nh_.subscribe(lava::topics::kClickedPoint, 4, &ForecastNode::onClickedPoint, this);
-      ROS_INFO("forecast_node: a click on %s (rviz's Publish Point) forecasts a what-if vent of %g m3/s on %s",
-               lava::topics::kClickedPoint, p_.what_if_rate, what_if_pub_.getTopic().c_str());
-    }
-    run_srv_ = pnh_.advertiseService(lava::topics::kRunForecast, &ForecastNode::onRunForecast, this);
-    reset_srv_ = pnh_.advertiseService(lava::topics::kReset, &ForecastNode::onReset, this);
-    load_srv_ = pnh_.advertiseService(lava::topics::kLoadTerrain, &ForecastNode::onLoadTerrain, this);
-    save_srv_ = pnh_.advertiseService(lava::topics::kSaveState, &ForecastNode::onSaveState, this);
-    restoreCheckpoint();
-
-    publishTerrain();
-
-    updater_.setHardwareID(std::string("lava_forecast/") + lava::toString(p_.scene.solver.backend));
-    updater_.add("forecast", &status_, &lava::rosnode::NodeStatus::diagnose);
-    diag_timer_ =
-        nh_.createWallTimer(ros::WallDuration(1.0), [this](const ros::WallTimerEvent&) { updater_.force_update(); });
-    if (p_.forecast_period > 0)
-      period_timer_ = nh_.createTimer(ros::Duration(p_.forecast_period), [this](const ros::TimerEvent&) {
-        request("period");
-      });
-    worker_ = std::thread([this] { workerLoop(); });
-  }
-
-  ~ForecastNode() {
-    {
-      std::lock_guard<std::mutex> lk(mutex_);
-      stop_ = true;
-    }
-    cv_.notify_all();
-    if (worker_.joinable()) worker_.join();
-    saveCheckpoint("shutdown");  // the worker has stopped: the nowcast is this thread's now
-  }
-
- private:
-  // --------------------------------------------------------------------------------------------- rejects --
-  /// Logs and counts a rejected input. `spinner`: called from the ROS spinner thread (the updater is not
-  /// thread-safe, so the worker leaves the next diagnostics to the 1 Hz timer).
-  void reject(const std::string& input, const std::string& why, bool spinner = true) {
-    ROS_ERROR("forecast_node: %s rejected: %s", input.c_str(), why.c_str());
-    status_.rejected(input, why);
-    if (spinner) updater_.force_update();
-  }
-
-  /// The transform from `frame` into the map frame (identity for it or an empty frame) at `stamp` (zero: the
-  /// latest), waiting up to `wait` of wall time for it to arrive; InputError otherwise. The wait is on wall time:
-  /// tf2's own timeout runs on ROS time, which never passes under a frozen sim clock.
-  tf2::Transform frameTransform(const std::string& frame, const ros::Time& stamp = ros::Time(0),
-                                const ros::WallDuration& wait = ros::WallDuration(0)) {
-    if (frame.empty() || frame == p_.map_frame) return tf2::Transform::getIdentity();
-    const ros::WallTime until = ros::WallTime::now() + wait;
-    while (!tf_buffer_.canTransform(p_.map_frame, frame, stamp) && ros::WallTime::now() < until)
-      ros::WallDuration(0.01).sleep();
-    try {
-      const geometry_msgs::TransformStamped ts = tf_buffer_.lookupTransform(p_.map_frame, frame, stamp);
-      const auto& t = ts.transform.translation;
-      const auto& q = ts.transform.rotation;
-      return tf2::Transform(tf2::Quaternion(q.x, q.y, q.z, q.w), tf2::Vector3(t.x, t.y, t.z));
-    } catch (const tf2::TransformException& e) {
-      throw lava::InputError("unknown frame '" + frame + "' (not '" + p_.map_frame + "' and no tf2 transform: " +
-                             e.what() + ")");
-    }
-  }
-
-  /// ROS time at which a message stamped `stamp` takes effect [s] (driver/stamp_check.hpp): a zero stamp and one
-  /// older than ~max_past_stamp mean now; InputError when it is too far in the future.
-  double stampTime(const ros::Time& stamp) {
-    const double now = ros::Time::now().toSec();
-    const std::string back = clock_watch_.observe(now);
-    if (!back.empty()) ROS_WARN("forecast_node: %s", back.c_str());
-    const lava::StampedTime t =
-        lava::stampedTime(stamp.toSec(), now, lava::StampLimits{p_.max_future_stamp, p_.max_past_stamp});
-    if (t.clamped) ROS_WARN_THROTTLE(10.0, "forecast_node: %s", t.warning.c_str());
-    return t.time;
-  }
-
-  // ------------------------------------------------------------------------------------------- callbacks --
-  void onTerrain(const lava_forecast::TerrainMap::ConstPtr& msg) {
-    if (!terrain_gate_.admit())
-      return status_.flooded("terrain", "terrain maps", terrain_gate_.rate(), "max_terrain_rate");
-    try {
-      const double t = stampTime(msg->header.stamp);
-      const tf2::Transform tf = frameTransform(msg->header.frame_id);
-      lava_forecast::TerrainMap m = *msg;
-      const lava::RasterGeometry& dem = inputs_.terrain()->geometry();
-      if (msg->header.frame_id != p_.map_frame && !msg->header.frame_id.empty()) {
-        const tf2::Quaternion q = tf.getRotation();
-        if (std::abs(q.x()) + std::abs(q.y()) + std::abs(q.z()) > 1e-9)
-          return reject("terrain", "the transform from '" + msg->header.frame_id + "' to '" + p_.map_frame +
-                                       "' rotates the grid: only translations are supported");
-        // tf's translation is in the map frame, the DEM's CRS: it cannot move a map whose coordinates are another's.
-        if (!m.crs.empty() && !dem.crs.empty() && !lava::sameCrs(m.crs, dem.crs))
-          return reject("terrain", "a map in another CRS ('" + lava::Crs::parse(m.crs).name() + "') must come in '" +
-                                       p_.map_frame + "' (or an empty frame_id), not '" + msg->header.frame_id + "'");
-        m.info.origin.position.x += tf.getOrigin().x();
-        m.info.origin.position.y += tf.getOrigin().y();
-      }
-      applyTerrain(t, lava::placeMap(lava::rosconv::incomingMapFromMsg(m), dem, p_.terrain), "terrain");
-    } catch (const lava::InputError& e) {
-      reject("terrain", e.what());
-    }
-  }
-
-  /// A map in the DEM's CRS and the map frame (a TerrainMap, a gridded cloud, a loaded file) as the newest terrain:
-  /// checked by the nowcast's inputs, queued for the worker. Throws InputError and changes nothing when refused.
-  std::string applyTerrain(double t, lava::PlacedMap placed, const std::string& input) {
-    lava::NowcastEvent e;
-    const lava::TerrainUpdate u = inputs_.updateTerrain(t, std::move(placed.grid), &e, placed.role);
-    const std::string what = u.what + (placed.note.empty() ? "" : " (" + placed.note + ")");
-    ROS_INFO("forecast_node: %s: %s", input.c_str(), what.c_str());
-    publishTerrain();
-    publishTerrainMarkers();
-    status_.accepted("terrain");
-    push(std::move(e), input);
-    return what;
-  }
-
-  void onCloud(const sensor_msgs::PointCloud2::ConstPtr& msg) {
-    if (!terrain_gate_.admit())
-      return status_.flooded("terrain", "terrain maps", terrain_gate_.rate(), "max_terrain_rate");
-    try {
-      const double t = stampTime(msg->header.stamp);
-      // Points keep any rotation: each is moved on its own, at the cloud's stamp (a moving sensor's frame).
-      const tf2::Transform tf = frameTransform(msg->header.frame_id, msg->header.stamp, ros::WallDuration(0.2));
-      const lava::CloudGrid g =
-          lava::gridCloud(lava::rosconv::cloudPointsFromMsg(*msg, tf), inputs_.terrain()->geometry(), p_.cloud);
-      lava::PlacedMap placed;
-      placed.grid = g.grid;
-      placed.role = lava::MapRole::Patch;  // a cloud never replaces the DEM: cells it does not cover keep it
-      placed.note = g.describe(p_.cloud);
-      applyTerrain(t, std::move(placed), "terrain cloud");
-    } catch (const lava::InputError& e) {
-      reject("terrain", "terrain cloud: " + std::string(e.what()));
-    }
-  }
-
-#ifdef LAVA_HAVE_GRID_MAP_MSGS
-  /// An elevation map (elevation_mapping's grid_map_msgs/GridMap): its ~terrain/grid_map_layer as a patch.
-  void onGridMap(const grid_map_msgs::GridMap::ConstPtr& msg) {
-    if (!terrain_gate_.admit())
-      return status_.flooded("terrain", "terrain maps", terrain_gate_.rate(), "max_terrain_rate");
-    try {
-      const std::string& frame = msg->info.header.frame_id;
-      const double t = stampTime(msg->info.header.stamp);
-      const tf2::Transform tf = frameTransform(frame, msg->info.header.stamp, ros::WallDuration(0.2));
-      const tf2::Quaternion q = tf.getRotation();
-      if (std::abs(q.x()) + std::abs(q.y()) + std::abs(q.z()) > 1e-9)
-        return reject("terrain", "terrain grid map: the transform from '" + frame + "' to '" + p_.map_frame +
-                                     "' rotates the grid: only translations are supported");
-      lava::PlacedMap placed;
-      placed.grid = lava::gridFromGridMap(lava::rosconv::gridMapFieldsFromMsg(*msg), p_.grid_map_layer,
-                                          tf.getOrigin().x(), tf.getOrigin().y(), tf.getOrigin().z());
-      placed.grid.geo.crs = inputs_.terrain()->geometry().crs;  // the map frame is the DEM's CRS
-      placed.role = lava::MapRole::Patch;  // an elevation map is local: it never replaces the DEM
-      placed.note = "grid map layer '" + p_.grid_map_layer + "' in '" + frame + "'";
-      applyTerrain(t, std::move(placed), "terrain grid map");
-    } catch (const lava::InputError& e) {
-      reject("terrain", "terrain grid map: " + std::string(e.what()));
-    }
-  }
-#endif
-
-  bool onLoadTerrain(lava_forecast::LoadTerrain::Request& req, lava_forecast::LoadTerrain::Response& res) {
-    try {
-      const lava::RasterGeometry& dem = inputs_.terrain()->geometry();
-      lava::PlacedMap placed =
-          lava::placeMap(lava::readIncomingRaster(req.path, req.replace, req.vertical_datum), dem, p_.terrain);
-      res.message = applyTerrain(ros::Time::now().toSec(), std::move(placed), "load_terrain '" + req.path + "'");
-      res.success = true;
-    } catch (const lava::InputError& e) {
-      reject("terrain", "load_terrain: " + std::string(e.what()));
-      res.success = false;
-      res.message = e.what();
-    }
-    return true;
-  }
-
-  /// An rviz click: a what-if vent of ~what_if/clicked_point_rate there, forecast once beside the current vents.
-  void onClickedPoint(const geometry_msgs::PointStamped::ConstPtr& msg) {
-    try {
-      const tf2::Vector3 p =
-          frameTransform(msg->header.frame_id) * tf2::Vector3(msg->point.x, msg->point.y, msg->point.z);
-      lava::VentObservation o;
-      o.time = ros::Time::now().toSec();
-      o.vent.id = kWhatIfVent;
-      o.vent.position = {p.x(), p.y()};
-      o.vent.rate = lava::RateSchedule::constant(p_.what_if_rate);
-      inputs_.checkWhatIf(o);
-      ROS_INFO("forecast_node: what-if vent at (%.1f, %.1f), %g m3/s: forecast queued", p.x(), p.y(), p_.what_if_rate);
-      {
-        std::lock_guard<std::mutex> lk(mutex_);
-        what_if_ = o;  // the newest click only: an older one still waiting is dropped
-      }
-      cv_.notify_one();
-    } catch (const lava::InputError& e) {
-      ROS_WARN("forecast_node: clicked point (%.1f, %.1f) in '%s' refused as a what-if vent: %s", msg->point.x,
-               msg->point.y, msg->header.frame_id.c_str(), e.what());
-    }
-  }
-
-  void onVent(const lava_forecast::VentObservation::ConstPtr& msg) {
-    if (!vent_gate_.admit()) return status_.flooded("vent", "vent observations", vent_gate_.rate(), "max_vent_rate");
-    const std::string who = "vent observation '" + msg->vent_id + "'";
-    try {
-      const double t = stampTime(msg->header.stamp);
-      // A latitude/longitude is absolute: no frame's transform applies to it.
-      const tf2::Transform to_map =
-          msg->geographic ? tf2::Transform::getIdentity() : frameTransform(msg->header.frame_id);
-      const lava::VentObservation o =
-          lava::rosconv::ventFromMsg(*msg, to_map, t, from_wgs84_ ? &*from_wgs84_ : nullptr);
-      lava::NowcastEvent e;
-      switch (inputs_.observe(o, &e)) {
-        case lava::VentChange::NotErupting:
-          ROS_WARN("forecast_node: %s: inactive vent that is not erupting, ignored", who.c_str());
-          return;
-        case lava::VentChange::Unchanged:
-          ROS_DEBUG("forecast_node: %s: no change", who.c_str());
-          return;
-        case lava::VentChange::Stopped:
-          ROS_INFO("forecast_node: vent '%s' stopped", o.vent.id.c_str());
-          break;
-        case lava::VentChange::Started:
-          if (o.vent.givenByLonLat())
-            ROS_INFO("forecast_node: vent '%s' at latitude %.6f, longitude %.6f = (%.1f, %.1f): %g m3/s from t = %.3f",
-                     o.vent.id.c_str(), o.vent.lonlat.y, o.vent.lonlat.x, o.vent.position.x, o.vent.position.y,
-                     o.rate(), t);
-          else
-            ROS_INFO("forecast_node: vent '%s' at (%.1f, %.1f): %g m3/s from t = %.3f", o.vent.id.c_str(),
-                     o.vent.position.x, o.vent.position.y, o.rate(), t);
-          break;
-      }
-      status_.accepted("vent");
-      setVizVents();
-      push(std::move(e), "vent observation");
-    } catch (const lava::InputError& e) {
-      reject("vent", who + ": " + e.what());
-    }
-  }
-
-  bool onRunForecast(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
-    const bool busy = request("service");
-    res.success = true;
-    res.message = busy ? "forecast queued: it starts when the running one ends" : "forecast started";
-    return true;
-  }
-
-  bool onSaveState(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
-    if (p_.checkpoint_file.empty()) {
-      res.success = false;
-      res.message = "no ~checkpoint_file is set";
-      return true;
-    }
-    {
-      std::lock_guard<std::mutex> lk(mutex_);
-      save_now_ = true;
-    }
-    cv_.notify_one();
-    res.success = true;
-    res.message = "checkpoint requested: the worker writes " + p_.checkpoint_file + " when its forecast ends";
-    return true;
-  }
-
-  // ------------------------------------------------------------------------------------------ checkpoints --
-  /// At start: the nowcast of the last run, when its checkpoint exists; a bad one is refused by name and the
-  /// node starts clean.
-  void restoreCheckpoint() {
-    if (p_.checkpoint_file.empty() || !std::filesystem::exists(p_.checkpoint_file)) return;
-    try {
-      nowcaster_.restore(lava::readCheckpoint(p_.checkpoint_file));
-      inputs_.restore(nowcaster_.terrain(), nowcaster_.vents());
-      ROS_INFO("forecast_node: nowcast restored from %s: time %.1f s, %zu vents", p_.checkpoint_file.c_str(),
-               nowcaster_.time(), nowcaster_.vents().size());
-    } catch (const lava::InputError& e) {
-      reject("checkpoint", std::string(e.what()) + "; starting clean", false);
-    }
-    last_checkpoint_ = std::chrono::steady_clock::now();
-  }
-  /// Writes the checkpoint (on the thread that owns the nowcast).
-  void saveCheckpoint(const char* why) {
-    if (p_.checkpoint_file.empty()) return;
-    try {
-      lava::writeCheckpoint(p_.checkpoint_file, nowcaster_.snapshot());
-      ROS_INFO("forecast_node: checkpoint (%s) written to %s at nowcast time %.1f s", why, p_.checkpoint_file.c_str(),
-               nowcaster_.time());
-    } catch (const lava::InputError& e) {
-      ROS_ERROR("forecast_node: checkpoint (%s) not written: %s", why, e.what());
-    }
-    last_checkpoint_ = std::chrono::steady_clock::now();
-  }
-  void checkpointIfDue() {
-    const double since = std::chrono::duration<double>(std::chrono::steady_clock::now() - last_checkpoint_).count();
-    if (p_.checkpoint_interval > 0 && since >= p_.checkpoint_interval) saveCheckpoint("interval");
-  }
-
-  bool onReset(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
-    push(inputs_.reset(ros::Time::now().toSec()), "reset");
-    setVizVents();
-    res.success = true;
-    res.message = "vents and lava dropped; the terrain is kept";
-    return true;
-  }
-
-  /// Queues an event and asks for a forecast.
-  void push(lava::NowcastEvent e, const std::string& reason) {
-    {
-      std::lock_guard<std::mutex> lk(mutex_);
-      events_.push_back(std::move(e));
-      requested_ = true;
-      reason_ = reason;
-    }
-    cv_.notify_one();
-  }
-  /// Asks for a forecast; true when one is running (the request waits for it).
-  bool request(const std::string& reason) {
-    bool busy;
-    {
-      std::lock_guard<std::mutex> lk(mutex_);
-      requested_ = true;
-      reason_ = reason;
-      busy = busy_;
-    }
-    cv_.notify_one();
-    return busy;
-  }
-
-  // ---------------------------------------------------------------------------------------------- worker --
-  void workerLoop() {
-    while (true) {
-      std::deque<lava::NowcastEvent> events;
-      std::string reason;
-      bool save = false;
-      bool forecast = false;
-      std::optional<lava::VentObservation> what_if;
-      {
-        std::unique_lock<std::mutex> lk(mutex_);
-        cv_.wait(lk, [this] { return stop_ || requested_ || what_if_ || save_now_; });
-        if (stop_) return;
-        save = save_now_;
-        save_now_ = false;
-        if (save && !requested_ && !what_if_) {
-          lk.unlock();
-          saveCheckpoint("service");
-          continue;
-        }
-        events.swap(events_);
-        reason = reason_;
-        forecast = requested_;
-        what_if.swap(what_if_);
-        requested_ = false;
-        busy_ = true;
-      }
-      try {
-        cycle(events, reason, forecast);
-        if (what_if) runWhatIf(*what_if);
-      } catch (const Cancelled&) {
-        return;
-      } catch (const std::exception& e) {
-        ROS_ERROR("forecast_node: forecast failed: %s", e.what());
-        status_.failed(e.what());
-      }
-      if (save) saveCheckpoint("service");
-      else checkpointIfDue();
-      std::lock_guard<std::mutex> lk(mutex_);
-      busy_ = false;
-    }
-  }
-
-  lava::NowcastProgress cancelHook() {
-    return [this](const lava::Progress&) {
-      std::lock_guard<std::mutex> lk(mutex_);
-      if (stop_ || !ros::ok()) throw Cancelled{};
-    };
-  }
-
-  /// Applies the events, advances the nowcast to now and, when `forecast`, runs and publishes a forecast.
-  void cycle(const std::deque<lava::NowcastEvent>& events, const std::string& reason, bool forecast) {
-    const auto wall0 = std::chrono::steady_clock::now();
-    for (const lava::NowcastEvent& e : events) {
-      try {
-        nowcaster_.apply(e, cancelHook());
-        if (e.kind == lava::NowcastEvent::Reset) ROS_INFO("forecast_node: reset: vents and lava dropped");
-      } catch (const lava::InputError& err) {
-        reject(e.input(), err.what(), false);  // the nowcast keeps its last good state
-      }
-    }
-    const double now = ros::Time::now().toSec();
-    nowcaster_.catchUp(now, cancelHook());
-    if (nowcaster_.time() > now + 60.0)
-      ROS_WARN("forecast_node: ROS time (%.3f) is %.0f s behind the nowcast (did the clock jump back? ~reset "
-               "restarts the nowcast): forecasting from the nowcast's time", now, nowcaster_.time() - now);
-    const double catchup = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-    if (!forecast) return;
-
-    const lava::NowcastForecast f = nowcaster_.forecast(cancelHook());
-    const ros::Time stamp(f.start);
-    const lava::EnsembleResult* members = f.ensemble ? &*f.ensemble : nullptr;
-    const double threshold = p_.scene.output.arrival_threshold;
-    lava_forecast::FlowForecast msg = lava::rosconv::forecastToMsg(f.fields, f.summary, threshold, members);
-    lava::rosnode::setForecastVents(msg, f);
-    msg.header.stamp = stamp;
-    msg.header.frame_id = p_.map_frame;
-    msg.info.map_load_time = stamp;
-    msg.horizon = p_.horizon;
-    // Written before publishing: a listener may stop us.
-    if (!p_.output_dir.empty()) {
-      try {
-        const std::string dir = lava::rosnode::writeForecastFiles(
-            {p_.output_dir, static_cast<int>(p_.output_keep), p_.dem_file}, f, threshold, p_.horizon);
-        ROS_DEBUG("forecast_node: forecast files in %s", dir.c_str());
-      } catch (const std::exception& e) {
-        ROS_ERROR("forecast_node: ~output_dir: %s", e.what());
-      }
-    }
-    forecast_pub_.publish(msg);
-    inundation_pub_.publish(
-        members ? lava::rosconv::occupancyFromProbability(members->fields.inundation_probability, p_.map_frame, stamp)
-                : lava::rosconv::occupancyFromThickness(f.fields.max_thickness, threshold, p_.map_frame, stamp));
-    if (particles_pub_.getNumSubscribers() > 0)
-      particles_pub_.publish(lava::rosnode::particleCloud(*f.driver, p_.map_frame, stamp));  // the forecast's stamp
-    {
-      std::lock_guard<std::mutex> lk(viz_mutex_);
-      viz_fields_ = std::make_shared<const lava::ForecastFields>(f.fields);
-      viz_terrain_ = f.terrain;
-      viz_stamp_ = stamp;
-    }
-    publishMarkers();
-    const double latency = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-    const lava::ForecastSummary& summary = f.summary;
-    ROS_INFO("forecast_node: forecast (%s) from t = %.3f over %g s: %zu particles, erupted %.6g m3 = resident "
-             "%.6g + outflow %.6g + solidified %.6g, %.3g s wall (x%.0f real time), catch-up %.3g s, latency %.3g s",
-             reason.c_str(), stamp.toSec(), p_.horizon, summary.particles, summary.budget.erupted,
-             summary.budget.resident, summary.budget.outflow, summary.budget.solidified, summary.wall_time, msg.speedup,
-             catchup, latency);
-    if (members)
-      ROS_INFO("forecast_node: ensemble of %zu members (seed %llu, %d at a time): %.3g s wall", members->draws.size(),
-               static_cast<unsigned long long>(members->seed), members->threads, members->wall_time);
-    status_.forecast(summary, stamp.toSec(), nowcaster_.time(), latency, members ? members->wall_time : 0.0);
-  }
-
-  /// One what-if forecast from the nowcast (already caught up to now), published on its own topics; the nowcast
-  /// and the regular forecasts are untouched.
-  void runWhatIf(const lava::VentObservation& o) {
-    lava::NowcastForecast f;
-    try {
-      f = nowcaster_.whatIf(o, cancelHook());
-    } catch (const lava::InputError& e) {  // the terrain changed under the click since it was checked
-      ROS_WARN("forecast_node: what-if vent at (%.1f, %.1f) refused: %s", o.vent.position.x, o.vent.position.y,
-               e.what());
-      return;
-    }
-    const ros::Time stamp(f.start);
-    const double threshold = p_.scene.output.arrival_threshold;
-    lava_forecast::FlowForecast msg = lava::rosconv::forecastToMsg(f.fields, f.summary, threshold);
-    msg.header.stamp = stamp;
-    msg.header.frame_id = p_.map_frame;
-    msg.info.map_load_time = stamp;
-    msg.horizon = p_.horizon;
-    what_if_pub_.publish(msg);
-    if (what_if_markers_pub_.getNumSubscribers() > 0) {
-      lava::rosviz::ForecastView v;
-      v.terrain = f.terrain.get();
-      v.fields = &f.fields;
-      v.threshold = threshold;
-      v.horizon = p_.horizon;
-      for (const lava::Vent& vent : f.vents) v.vents.push_back({vent.id, vent.position, vent.rate.maxRate()});
-      v.frame = p_.map_frame;
-      v.stamp = stamp;
-      what_if_markers_pub_.publish(lava::rosviz::forecastMarkers(v));
-    }
-    ROS_INFO("forecast_node: what-if forecast (vent at (%.1f, %.1f), %g m3/s) from t = %.3f over %g s: erupted "
-             "%.6g m3, inundated %.4g km2, %.3g s wall", o.vent.position.x, o.vent.position.y, o.rate(),
-             stamp.toSec(), p_.horizon, f.summary.budget.erupted, f.summary.inundated_area * 1e-6,
-             f.summary.wall_time);
-  }
-
-  // ------------------------------------------------------------------------------------------ visualisation --
-  /// The vents' labels for the markers, from the accepted inputs (spinner thread).
-  void setVizVents() {
-    {
-      std::lock_guard<std::mutex> lk(viz_mutex_);
-      viz_vents_.clear();
-      for (const auto& [id, o] : inputs_.vents()) viz_vents_.push_back({id, o.vent.position, o.rate()});
-    }
-    // Vents may come at 10 Hz, and each rebuild copies the lava surface mesh: at most one rebuild a second from
-    // here. Nothing is lost by skipping one: every accepted observation also asks for a forecast, whose markers
-    // carry the vents as they are then.
-    const auto now = std::chrono::steady_clock::now();
-    if (now - last_vent_markers_ < std::chrono::seconds(1)) return;
-    last_vent_markers_ = now;
-    publishMarkers();
-  }
-
-  /// The last forecast's markers (or the vents alone before the first), built only while someone listens.
-  /// Called from the spinner (vents, new subscribers) and from the worker (each forecast).
-  void publishMarkers() {
-    if (markers_pub_.getNumSubscribers() == 0) return;
-    std::lock_guard<std::mutex> lk(viz_mutex_);
-    lava::rosviz::ForecastView v;
-    const std::shared_ptr<const lava::Terrain> terrain = viz_terrain_ ? viz_terrain_ : inputs_.terrain();
-    lava::ForecastFields empty;  // before the first forecast: no lava, the vents alone
-    if (!viz_fields_) {
-      empty.thickness = empty.max_thickness = lava::Grid<float>(terrain->geometry(), 0.0f);
-      empty.arrival_time = lava::Grid<float>::filledNaN(terrain->geometry());
-    }
-    v.terrain = terrain.get();
-    v.fields = viz_fields_ ? viz_fields_.get() : &empty;
-    v.threshold = p_.scene.output.arrival_threshold;
-    v.horizon = p_.horizon;
-    v.vents = viz_vents_;
-    v.frame = p_.map_frame;
-    v.stamp = viz_fields_ ? viz_stamp_ : ros::Time::now();
-    markers_pub_.publish(lava::rosviz::forecastMarkers(v));
-  }
-
-  /// The terrain in use on `terrain_map`, with the DEM's vertical datum.
-  void publishTerrain() {
-    lava_forecast::TerrainMap m = lava::rosconv::terrainToMsg(*inputs_.terrain(), p_.map_frame, ros::Time::now());
-    m.vertical_datum = p_.terrain.vertical_datum;
-    terrain_pub_.publish(m);
-  }
-
-  void publishTerrainMarkers() {
-    if (terrain_markers_pub_.getNumSubscribers() == 0) return;
-    terrain_markers_pub_.publish(lava::rosviz::terrainMarkers(*inputs_.terrain(), p_.map_frame, ros::Time::now()));
-  }
-
-  ros::NodeHandle nh_, pnh_;
-  tf2_ros::Buffer tf_buffer_;
-  tf2_ros::TransformListener tf_listener_;
-  diagnostic_updater::Updater updater_;
-  const lava::rosnode::NodeParams p_;
-  lava::rosnode::NodeStatus status_;
-  ros::Publisher forecast_pub_, inundation_pub_, terrain_pub_, markers_pub_, terrain_markers_pub_, particles_pub_;
-  ros::Publisher what_if_pub_, what_if_markers_pub_;
-  ros::Subscriber terrain_sub_, vents_sub_, cloud_sub_, clicked_sub_, grid_map_sub_;
-  ros::ServiceServer run_srv_, reset_srv_, load_srv_, save_srv_;
-  bool save_now_ = false;  ///< ~save_state asked for a checkpoint (under mutex_)
-  std::chrono::steady_clock::time_point last_checkpoint_ = std::chrono::steady_clock::now();
-  ros::WallTimer diag_timer_;
-  ros::Timer period_timer_;
-
-  // Spinner thread only.
-  FloodGate vent_gate_, terrain_gate_;
-  lava::ClockWatch clock_watch_;
-  lava::NowcastInputs inputs_;
-  std::optional<lava::CrsTransform> from_wgs84_;  ///< vents given by latitude/longitude into the DEM's CRS
-  std::chrono::steady_clock::time_point last_vent_markers_;
-
-  // Shared with the worker (mutex_).
-  std::mutex mutex_;
-  std::condition_variable cv_;
-  std::deque<lava::NowcastEvent> events_;
-  bool requested_ = false, busy_ = false, stop_ = false;
-  std::string reason_;
-  std::optional<lava::VentObservation> what_if_;  ///< the newest click waiting for the worker
-
-  // Worker thread only.
-  std::thread worker_;
-  lava::Nowcaster nowcaster_;
-
-  // What the markers show (viz_mutex_): set by the spinner (vents) and the worker (each forecast).
-  std::mutex viz_mutex_;
-  std::vector<lava::rosviz::VentLabel> viz_vents_;
-  std::shared_ptr<const lava::ForecastFields> viz_fields_;
-  std::shared_ptr<const lava::Terrain> viz_terrain_;
-  ros::Time viz_stamp_;
-
-};
-
 }  // namespace
+
+namespace lava::rosnode {
+
+ForecastNode::ForecastNode()
+    : pnh_("~"), tf_listener_(tf_buffer_), updater_(nh_, pnh_), p_(readParams(pnh_)),
+      status_(p_.horizon, p_.scene.ensemble.members, p_.scene.ensemble.seed), vent_gate_(p_.max_vent_rate),
+      terrain_gate_(p_.max_terrain_rate),
+      inputs_(loadDem(p_.dem_file), p_.scene), from_wgs84_(wgs84To(inputs_.terrain()->geometry())),
+      worker_(inputs_.terrain(), p_.scene, [] { return ros::Time::now().toSec(); },
+              {[this](const lava::NowcastForecast& f, const lava::ForecastCycle& c) { publishForecast(f, c); },
+               [this](const lava::NowcastForecast& f, const lava::VentObservation& o) { publishWhatIf(f, o); },
+               [this](const lava::NowcastEvent& e, const std::string& why) { reject(e.input(), why, false); },
+               [this](const std::string& why) { status_.failed(why); }},
+              {p_.checkpoint_file, p_.checkpoint_interval}) {
+  lava::rosnode::logCoreToRosconsole();
+  const lava::RasterGeometry& g = inputs_.terrain()->geometry();
+  ROS_INFO("forecast_node: terrain %s: %d x %d cells of %g m, x %.1f .. %.1f, y %.1f .. %.1f; frame '%s'",
+           p_.dem_file.c_str(), g.cols, g.rows, g.dx, g.x_min, g.xMax(), g.yMin(), g.y_max, p_.map_frame.c_str());
+  forecast_pub_ = nh_.advertise<lava_forecast::FlowForecast>(lava::topics::kForecast, 1, true);
+  inundation_pub_ = nh_.advertise<nav_msgs::OccupancyGrid>(lava::topics::kInundation, 1, true);
+  terrain_pub_ = nh_.advertise<lava_forecast::TerrainMap>(lava::topics::kTerrainMap, 1, true);
+  markers_pub_ = nh_.advertise<visualization_msgs::MarkerArray>(
+      lava::topics::kMarkers, 1, [this](const ros::SingleSubscriberPublisher&) { publishMarkers(); },
+      ros::SubscriberStatusCallback(), ros::VoidConstPtr(), true);
+  terrain_markers_pub_ = nh_.advertise<visualization_msgs::MarkerArray>(
+      lava::topics::kTerrainMarkers, 1, [this](const ros::SingleSubscriberPublisher&) { publishTerrainMarkers(); },
+      ros::SubscriberStatusCallback(), ros::VoidConstPtr(), true);
+  particles_pub_ = nh_.advertise<sensor_msgs::PointCloud2>(lava::topics::kParticles, 1);
+  // Subscriber queues hold a burst of the flood gate's size (~max_terrain_rate 10, ~max_vent_rate 100 a second
+  // by default): what overflows a roscpp queue is dropped before any callback can count it. With 2 maps, a
+  // burst of 10 malformed maps lost 2 unseen in the short soak (test_soak.py).
+  terrain_sub_ = nh_.subscribe(lava::topics::kTerrain, 16, &ForecastNode::onTerrain, this);
+  vents_sub_ = nh_.subscribe(lava::topics::kVents, 50, &ForecastNode::onVent, this);
+  // Clouds are large and a survey sends few: a short queue keeps the newest.
+  cloud_sub_ = nh_.subscribe(lava::topics::kTerrainCloud, 2, &ForecastNode::onCloud, this);
+#ifdef LAVA_HAVE_GRID_MAP_MSGS
+  grid_map_sub_ = nh_.subscribe(lava::topics::kTerrainGridMap, 2, &ForecastNode::onGridMap, this);
+#endif
+  if (p_.what_if_rate > 0) {
+    what_if_pub_ = nh_.advertise<lava_forecast::FlowForecast>(lava::topics::kWhatIfForecast, 2);
+    what_if_markers_pub_ = nh_.advertise<visualization_msgs::MarkerArray>(lava::topics::kWhatIfMarkers, 1, true);
+    clicked_sub_ = nh_.subscribe(lava::topics::kClickedPoint, 4, &ForecastNode::onClickedPoint, this);
+    ROS_INFO("forecast_node: a click on %s (rviz's Publish Point) forecasts a what-if vent of %g m3/s on %s",
+             lava::topics::kClickedPoint, p_.what_if_rate, what_if_pub_.getTopic().c_str());
+  }
+  run_srv_ = pnh_.advertiseService(lava::topics::kRunForecast, &ForecastNode::onRunForecast, this);
+  reset_srv_ = pnh_.advertiseService(lava::topics::kReset, &ForecastNode::onReset, this);
+  load_srv_ = pnh_.advertiseService(lava::topics::kLoadTerrain, &ForecastNode::onLoadTerrain, this);
+  save_srv_ = pnh_.advertiseService(lava::topics::kSaveState, &ForecastNode::onSaveState, this);
+  restoreCheckpoint();
+
+  publishTerrain();
+
+  updater_.setHardwareID(std::string("lava_forecast/") + lava::toString(p_.scene.solver.backend));
+  updater_.add("forecast", &status_, &lava::rosnode::NodeStatus::diagnose);
+  diag_timer_ =
+      nh_.createWallTimer(ros::WallDuration(1.0), [this](const ros::WallTimerEvent&) { updater_.force_update(); });
+  if (p_.forecast_period > 0)
+    period_timer_ = nh_.createTimer(ros::Duration(p_.forecast_period), [this](const ros::TimerEvent&) {
+      worker_.request("period");
+    });
+  worker_.start();
+}
+
+ForecastNode::~ForecastNode() { worker_.stop(); }
+
+void ForecastNode::reject(const std::string& input, const std::string& why, bool spinner) {
+  ROS_ERROR("forecast_node: %s rejected: %s", input.c_str(), why.c_str());
+  status_.rejected(input, why);
+  if (spinner) updater_.force_update();
+}
+
+tf2::Transform ForecastNode::frameTransform(const std::string& frame, const ros::Time& stamp,
+                                            const ros::WallDuration& wait) {
+  if (frame.empty() || frame == p_.map_frame) return tf2::Transform::getIdentity();
+  const ros::WallTime until = ros::WallTime::now() + wait;
+  while (!tf_buffer_.canTransform(p_.map_frame, frame, stamp) && ros::WallTime::now() < until)
+    ros::WallDuration(0.01).sleep();
+  try {
+    const geometry_msgs::TransformStamped ts = tf_buffer_.lookupTransform(p_.map_frame, frame, stamp);
+    const auto& t = ts.transform.translation;
+    const auto& q = ts.transform.rotation;
+    return tf2::Transform(tf2::Quaternion(q.x, q.y, q.z, q.w), tf2::Vector3(t.x, t.y, t.z));
+  } catch (const tf2::TransformException& e) {
+    throw lava::InputError("unknown frame '" + frame + "' (not '" + p_.map_frame + "' and no tf2 transform: " +
+                           e.what() + ")");
+  }
+}
+
+double ForecastNode::stampTime(const ros::Time& stamp) {
+  const double now = ros::Time::now().toSec();
+  const std::string back = clock_watch_.observe(now);
+  if (!back.empty()) ROS_WARN("forecast_node: %s", back.c_str());
+  const lava::StampedTime t =
+      lava::stampedTime(stamp.toSec(), now, lava::StampLimits{p_.max_future_stamp, p_.max_past_stamp});
+  if (t.clamped) ROS_WARN_THROTTLE(10.0, "forecast_node: %s", t.warning.c_str());
+  return t.time;
+}
+
+void ForecastNode::onClickedPoint(const geometry_msgs::PointStamped::ConstPtr& msg) {
+  try {
+    const tf2::Vector3 p =
+        frameTransform(msg->header.frame_id) * tf2::Vector3(msg->point.x, msg->point.y, msg->point.z);
+    lava::VentObservation o;
+    o.time = ros::Time::now().toSec();
+    o.vent.id = kWhatIfVent;
+    o.vent.position = {p.x(), p.y()};
+    o.vent.rate = lava::RateSchedule::constant(p_.what_if_rate);
+    inputs_.checkWhatIf(o);
+    ROS_INFO("forecast_node: what-if vent at (%.1f, %.1f), %g m3/s: forecast queued", p.x(), p.y(), p_.what_if_rate);
+    worker_.whatIf(o);  // the newest click only: an older one still waiting is dropped
+  } catch (const lava::InputError& e) {
+    ROS_WARN("forecast_node: clicked point (%.1f, %.1f) in '%s' refused as a what-if vent: %s", msg->point.x,
+             msg->point.y, msg->header.frame_id.c_str(), e.what());
+  }
+}
+
+void ForecastNode::onVent(const lava_forecast::VentObservation::ConstPtr& msg) {
+  if (!vent_gate_.admit()) return status_.flooded("vent", "vent observations", vent_gate_.rate(), "max_vent_rate");
+  const std::string who = "vent observation '" + msg->vent_id + "'";
+  try {
+    const double t = stampTime(msg->header.stamp);
+    // A latitude/longitude is absolute: no frame's transform applies to it.
+    const tf2::Transform to_map =
+        msg->geographic ? tf2::Transform::getIdentity() : frameTransform(msg->header.frame_id);
+    const lava::VentObservation o =
+        lava::rosconv::ventFromMsg(*msg, to_map, t, from_wgs84_ ? &*from_wgs84_ : nullptr);
+    lava::NowcastEvent e;
+    switch (inputs_.observe(o, &e)) {
+      case lava::VentChange::NotErupting:
+        ROS_WARN("forecast_node: %s: inactive vent that is not erupting, ignored", who.c_str());
+        return;
+      case lava::VentChange::Unchanged:
+        ROS_DEBUG("forecast_node: %s: no change", who.c_str());
+        return;
+      case lava::VentChange::Stopped:
+        ROS_INFO("forecast_node: vent '%s' stopped", o.vent.id.c_str());
+        break;
+      case lava::VentChange::Started:
+        if (o.vent.givenByLonLat())
+          ROS_INFO("forecast_node: vent '%s' at latitude %.6f, longitude %.6f = (%.1f, %.1f): %g m3/s from t = %.3f",
+                   o.vent.id.c_str(), o.vent.lonlat.y, o.vent.lonlat.x, o.vent.position.x, o.vent.position.y,
+                   o.rate(), t);
+        else
+          ROS_INFO("forecast_node: vent '%s' at (%.1f, %.1f): %g m3/s from t = %.3f", o.vent.id.c_str(),
+                   o.vent.position.x, o.vent.position.y, o.rate(), t);
+        break;
+    }
+    status_.accepted("vent");
+    setVizVents();
+    worker_.push(std::move(e), "vent observation");
+  } catch (const lava::InputError& e) {
+    reject("vent", who + ": " + e.what());
+  }
+}
+
+bool ForecastNode::onRunForecast(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
+  const bool busy = worker_.request("service");
+  res.success = true;
+  res.message = busy ? "forecast queued: it starts when the running one ends" : "forecast started";
+  return true;
+}
+
+bool ForecastNode::onReset(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
+  worker_.push(inputs_.reset(ros::Time::now().toSec()), "reset");
+  setVizVents();
+  res.success = true;
+  res.message = "vents and lava dropped; the terrain is kept";
+  return true;
+}
+
+}  // namespace lava::rosnode
 
 int main(int argc, char** argv) {
   ros::init(argc, argv, "forecast_node");
   try {
-    ForecastNode node;
+    lava::rosnode::ForecastNode node;
     ros::spin();
   } catch (const lava::InputError& e) {
     ROS_FATAL("forecast_node: %s", e.what());

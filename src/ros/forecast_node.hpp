@@ -1,0 +1,137 @@
+// forecast_node: keeps a nowcast of the lava flow at ROS time and publishes forecasts ahead of it.
+//
+// The node translates: each message is checked for what only ROS knows (stamp, frame) and converted once into a
+// core type; the nowcast's inputs (driver/nowcaster.hpp) check it against the newest accepted state and turn it
+// into an event for the nowcast's worker (driver/nowcast_worker.hpp), whose thread applies the events, advances
+// the nowcast to ROS time and forks the forecasts that the node publishes. Callbacks never wait for the worker.
+// See docs/ros_node.md.
+//
+// The class's members are defined in files by what they handle: forecast_node.cpp (set-up, vents, what-if clicks,
+// the forecast and reset services), node_terrain.cpp (terrain maps, clouds, grid maps, ~load_terrain),
+// node_publish.cpp (forecasts and markers out) and node_state.cpp (checkpoints).
+#pragma once
+
+#include <chrono>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <diagnostic_updater/diagnostic_updater.h>
+#include <geometry_msgs/PointStamped.h>
+#include <lava_forecast/LoadTerrain.h>
+#include <lava_forecast/TerrainMap.h>
+#include <lava_forecast/VentObservation.h>
+#include <ros/ros.h>
+#include <sensor_msgs/PointCloud2.h>
+#include <std_srvs/Trigger.h>
+#include <tf2/LinearMath/Transform.h>
+#include <tf2_ros/buffer.h>
+#include <tf2_ros/transform_listener.h>
+
+#include "lava_forecast/driver/nowcast_worker.hpp"
+#include "lava_forecast/driver/nowcaster.hpp"
+#include "lava_forecast/driver/stamp_check.hpp"
+#include "lava_forecast/io/crs.hpp"
+#include "lava_forecast/io/map_georef.hpp"
+#include "flood_gate.hpp"
+#include "forecast_markers.hpp"
+#include "node_params.hpp"
+#include "node_status.hpp"
+
+#ifdef LAVA_HAVE_GRID_MAP_MSGS  // cmake/ros.cmake: only where grid_map_msgs is found
+#include <grid_map_msgs/GridMap.h>
+#endif
+
+namespace lava::rosnode {
+
+class ForecastNode {
+ public:
+  ForecastNode();
+  /// Stops the worker (which writes the checkpoint) before anything it publishes on goes.
+  ~ForecastNode();
+
+ private:
+  // ----------------------------------------------------------------------- forecast_node.cpp: inputs --
+  /// Logs and counts a rejected input. `spinner`: called from the ROS spinner thread (the updater is not
+  /// thread-safe, so the worker leaves the next diagnostics to the 1 Hz timer).
+  void reject(const std::string& input, const std::string& why, bool spinner = true);
+  /// The transform from `frame` into the map frame (identity for it or an empty frame) at `stamp` (zero: the
+  /// latest), waiting up to `wait` of wall time for it to arrive; InputError otherwise. The wait is on wall time:
+  /// tf2's own timeout runs on ROS time, which never passes under a frozen sim clock.
+  tf2::Transform frameTransform(const std::string& frame, const ros::Time& stamp = ros::Time(0),
+                                const ros::WallDuration& wait = ros::WallDuration(0));
+  /// ROS time at which a message stamped `stamp` takes effect [s] (driver/stamp_check.hpp): a zero stamp and one
+  /// older than ~max_past_stamp mean now; InputError when it is too far in the future.
+  double stampTime(const ros::Time& stamp);
+  void onVent(const lava_forecast::VentObservation::ConstPtr& msg);
+  /// An rviz click: a what-if vent of ~what_if/clicked_point_rate there, forecast once beside the current vents.
+  void onClickedPoint(const geometry_msgs::PointStamped::ConstPtr& msg);
+  bool onRunForecast(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res);
+  bool onReset(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res);
+
+  // ---------------------------------------------------------------------- node_terrain.cpp: terrain --
+  void onTerrain(const lava_forecast::TerrainMap::ConstPtr& msg);
+  void onCloud(const sensor_msgs::PointCloud2::ConstPtr& msg);
+#ifdef LAVA_HAVE_GRID_MAP_MSGS
+  /// An elevation map (elevation_mapping's grid_map_msgs/GridMap): its ~terrain/grid_map_layer as a patch.
+  void onGridMap(const grid_map_msgs::GridMap::ConstPtr& msg);
+#endif
+  bool onLoadTerrain(lava_forecast::LoadTerrain::Request& req, lava_forecast::LoadTerrain::Response& res);
+  /// A map in the DEM's CRS and the map frame (a TerrainMap, a gridded cloud, a loaded file) as the newest terrain:
+  /// checked by the nowcast's inputs, queued for the worker. Throws InputError and changes nothing when refused.
+  std::string applyTerrain(double t, lava::PlacedMap placed, const std::string& input);
+  /// The terrain in use on `terrain_map`, with the DEM's vertical datum.
+  void publishTerrain();
+  void publishTerrainMarkers();
+
+  // ------------------------------------------------------------- node_publish.cpp: forecasts and markers --
+  /// The worker's forecast (worker thread): the FlowForecast, inundation, particles, files and markers.
+  void publishForecast(const lava::NowcastForecast& f, const lava::ForecastCycle& cycle);
+  /// A what-if forecast of `o` (worker thread) on what_if/forecast and what_if/markers.
+  void publishWhatIf(const lava::NowcastForecast& f, const lava::VentObservation& o);
+  /// The vents' labels for the markers, from the accepted inputs (spinner thread).
+  void setVizVents();
+  /// The last forecast's markers (or the vents alone before the first), built only while someone listens.
+  /// Called from the spinner (vents, new subscribers) and from the worker (each forecast).
+  void publishMarkers();
+
+  // ------------------------------------------------------------------------ node_state.cpp: checkpoints --
+  bool onSaveState(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res);
+  /// At start: the nowcast of the last run, when its checkpoint exists; a bad one is refused by name and the
+  /// node starts clean.
+  void restoreCheckpoint();
+
+  ros::NodeHandle nh_, pnh_;
+  tf2_ros::Buffer tf_buffer_;
+  tf2_ros::TransformListener tf_listener_;
+  diagnostic_updater::Updater updater_;
+  const NodeParams p_;
+  NodeStatus status_;
+  ros::Publisher forecast_pub_, inundation_pub_, terrain_pub_, markers_pub_, terrain_markers_pub_, particles_pub_;
+  ros::Publisher what_if_pub_, what_if_markers_pub_;
+  ros::Subscriber terrain_sub_, vents_sub_, cloud_sub_, clicked_sub_, grid_map_sub_;
+  ros::ServiceServer run_srv_, reset_srv_, load_srv_, save_srv_;
+  ros::WallTimer diag_timer_;
+  ros::Timer period_timer_;
+
+  // Spinner thread only.
+  FloodGate vent_gate_, terrain_gate_;
+  lava::ClockWatch clock_watch_;
+  lava::NowcastInputs inputs_;
+  std::optional<lava::CrsTransform> from_wgs84_;  ///< vents given by latitude/longitude into the DEM's CRS
+  std::chrono::steady_clock::time_point last_vent_markers_;
+
+  // What the markers show (viz_mutex_): set by the spinner (vents) and the worker (each forecast).
+  std::mutex viz_mutex_;
+  std::vector<lava::rosviz::VentLabel> viz_vents_;
+  std::shared_ptr<const lava::ForecastFields> viz_fields_;
+  std::shared_ptr<const lava::Terrain> viz_terrain_;
+  ros::Time viz_stamp_;
+
+  /// The nowcast and its thread; its handlers publish through the members above.
+  lava::NowcastWorker worker_;
+};
+
+}  // namespace lava::rosnode

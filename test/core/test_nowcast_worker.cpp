@@ -1,0 +1,243 @@
+// The nowcast's worker (driver/nowcast_worker.hpp) on a fake clock: events applied in arrival order, one pending
+// forecast at most, a what-if beside a forecast, a stop that cancels a running forecast, checkpoints on request.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <filesystem>
+#include <functional>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "lava_forecast/driver/nowcast_worker.hpp"
+#include "test_worlds.hpp"
+
+using namespace lava;
+using namespace lava::testing_worlds;
+
+namespace {
+
+std::shared_ptr<const Terrain> incline() {
+  return makeTerrain(40, 20, 5.0, 0.0, 0.0, [](double x, double) { return 0.2 * x; });
+}
+
+/// A fast nowcast: CPU, one thread, 5 m particles, 30 s forecasts.
+Scene settings(double horizon = 30.0) {
+  Scene s;
+  s.duration = horizon;
+  s.lava.viscosity = 100.0;
+  s.solver.backend = Backend::Cpu;
+  s.solver.threads = 1;
+  s.solver.particle_spacing = 5.0;
+  return s;
+}
+
+VentObservation obs(const std::string& id, double t, double rate, Vec2 at = {150.0, 50.0}) {
+  VentObservation o;
+  o.time = t;
+  o.vent.id = id;
+  o.vent.position = at;
+  o.vent.rate = RateSchedule::constant(rate);
+  return o;
+}
+
+NowcastEvent ventEvent(NowcastInputs& in, const VentObservation& o) {
+  NowcastEvent e;
+  in.observe(o, &e);
+  return e;
+}
+
+/// What the handlers received, with waits on wall time.
+struct Record {
+  std::mutex mu;
+  std::condition_variable cv;
+  std::vector<std::string> reasons;           ///< of each forecast, in order
+  std::vector<std::vector<Vent>> vents;       ///< each forecast's vents
+  std::vector<double> starts;                 ///< each forecast's start [s]
+  std::vector<std::string> what_ifs, rejected;
+  std::function<void()> in_forecast;          ///< runs inside the forecast handler (a test blocks it there)
+
+  NowcastHandlers handlers() {
+    NowcastHandlers h;
+    h.forecast = [this](const NowcastForecast& f, const ForecastCycle& c) {
+      if (in_forecast) in_forecast();
+      std::lock_guard<std::mutex> lk(mu);
+      reasons.push_back(c.reason);
+      vents.push_back(f.vents);
+      starts.push_back(f.start);
+      cv.notify_all();
+    };
+    h.what_if = [this](const NowcastForecast& f, const VentObservation& o) {
+      std::lock_guard<std::mutex> lk(mu);
+      what_ifs.push_back(o.vent.id + " with " + std::to_string(f.vents.size()) + " vents");
+      cv.notify_all();
+    };
+    h.rejected = [this](const NowcastEvent& e, const std::string& why) {
+      std::lock_guard<std::mutex> lk(mu);
+      rejected.push_back(std::string(e.input()) + ": " + why);
+      cv.notify_all();
+    };
+    return h;
+  }
+  /// Waits up to 20 s until `done` holds (under the lock).
+  bool waitFor(const std::function<bool()>& done) {
+    std::unique_lock<std::mutex> lk(mu);
+    return cv.wait_for(lk, std::chrono::seconds(20), done);
+  }
+};
+
+/// A gate the worker waits at until the test opens it.
+struct Gate {
+  std::mutex mu;
+  std::condition_variable cv;
+  bool entered = false, open = false;
+  void pass() {
+    std::unique_lock<std::mutex> lk(mu);
+    entered = true;
+    cv.notify_all();
+    cv.wait(lk, [this] { return open; });
+  }
+  bool waitEntered() {
+    std::unique_lock<std::mutex> lk(mu);
+    return cv.wait_for(lk, std::chrono::seconds(20), [this] { return entered; });
+  }
+  void release() {
+    std::lock_guard<std::mutex> lk(mu);
+    open = true;
+    cv.notify_all();
+  }
+};
+
+std::string tempPath(const char* name) {
+  return (std::filesystem::temp_directory_path() / (std::string("lava_worker_") + name)).string();
+}
+
+}  // namespace
+
+TEST(NowcastWorker, EventsApplyInArrivalOrderAtTheClock) {
+  std::atomic<double> now{100.0};
+  Record rec;
+  NowcastInputs in(incline(), settings());
+  NowcastWorker w(in.terrain(), settings(), [&] { return now.load(); }, rec.handlers());
+  // Queued before the thread starts: the first cycle takes all three, in order.
+  w.push(ventEvent(in, obs("a", 100.0, 2.0)), "a");
+  w.push(ventEvent(in, obs("b", 100.0, 1.0, {120.0, 50.0})), "b");
+  w.push(ventEvent(in, obs("a", 100.0, 4.0)), "a again");
+  now = 110.0;
+  w.start();
+  ASSERT_TRUE(rec.waitFor([&] { return rec.reasons.size() == 1; }));
+  EXPECT_EQ(rec.reasons[0], "a again");  // the newest request names the cycle
+  EXPECT_DOUBLE_EQ(rec.starts[0], 110.0);  // caught up to the clock
+  ASSERT_EQ(rec.vents[0].size(), 2u);
+  for (const Vent& v : rec.vents[0]) EXPECT_DOUBLE_EQ(v.rate.maxRate(), v.id == "a" ? 4.0 : 1.0) << v.id;
+}
+
+TEST(NowcastWorker, ARefusedEventIsReportedAndTheNextOnesApply) {
+  Record rec;
+  NowcastInputs in(incline(), settings());
+  NowcastWorker w(in.terrain(), settings(), [] { return 10.0; }, rec.handlers());
+  NowcastEvent off{NowcastEvent::Vents, 10.0, {obs("x", 10.0, 1.0, {-500.0, 50.0})}, nullptr};  // off the map
+  w.push(off, "off");
+  w.push(ventEvent(in, obs("a", 10.0, 2.0)), "a");
+  w.start();
+  ASSERT_TRUE(rec.waitFor([&] { return rec.reasons.size() == 1; }));
+  ASSERT_EQ(rec.rejected.size(), 1u);
+  EXPECT_EQ(rec.rejected[0].rfind("vent: ", 0), 0u) << rec.rejected[0];
+  ASSERT_EQ(rec.vents[0].size(), 1u);
+  EXPECT_EQ(rec.vents[0][0].id, "a");
+}
+
+TEST(NowcastWorker, RequestsDuringAForecastStartOneMore) {
+  Record rec;
+  Gate gate;
+  std::atomic<int> calls{0};
+  rec.in_forecast = [&] {
+    if (calls++ == 0) gate.pass();  // the first forecast is held until the requests are made
+  };
+  NowcastInputs in(incline(), settings());
+  NowcastWorker w(in.terrain(), settings(), [] { return 10.0; }, rec.handlers());
+  w.start();
+  EXPECT_FALSE(w.request("first"));
+  ASSERT_TRUE(gate.waitEntered());
+  for (int i = 0; i < 5; ++i) EXPECT_TRUE(w.request("busy " + std::to_string(i)));  // one is running
+  gate.release();
+  ASSERT_TRUE(rec.waitFor([&] { return rec.reasons.size() == 2; }));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  std::lock_guard<std::mutex> lk(rec.mu);
+  ASSERT_EQ(rec.reasons.size(), 2u);  // one pending forecast, no backlog
+  EXPECT_EQ(rec.reasons[1], "busy 4");
+}
+
+TEST(NowcastWorker, AWhatIfRunsBesideTheForecastAndLeavesTheNowcast) {
+  Record rec;
+  Gate gate;
+  std::atomic<int> calls{0};
+  rec.in_forecast = [&] {
+    if (calls++ == 0) gate.pass();
+  };
+  NowcastInputs in(incline(), settings());
+  NowcastWorker w(in.terrain(), settings(), [] { return 10.0; }, rec.handlers());
+  w.push(ventEvent(in, obs("a", 10.0, 2.0)), "a");
+  w.start();
+  ASSERT_TRUE(gate.waitEntered());
+  w.whatIf(obs("older", 10.0, 5.0, {100.0, 30.0}));
+  w.whatIf(obs("what_if", 10.0, 5.0, {100.0, 50.0}));  // replaces the older one
+  w.request("after");
+  gate.release();
+  ASSERT_TRUE(rec.waitFor([&] { return rec.what_ifs.size() == 1 && rec.reasons.size() == 2; }));
+  std::lock_guard<std::mutex> lk(rec.mu);
+  ASSERT_EQ(rec.what_ifs.size(), 1u);
+  EXPECT_EQ(rec.what_ifs[0], "what_if with 2 vents");
+  ASSERT_EQ(rec.vents[1].size(), 1u);  // the forecast of the same cycle: the observed vent alone
+  EXPECT_EQ(rec.vents[1][0].id, "a");
+}
+
+TEST(NowcastWorker, StopCancelsARunningForecastWithinASecond) {
+  Record rec;
+  std::atomic<bool> ran{false};
+  rec.in_forecast = [&] { ran = true; };
+  NowcastInputs in(incline(), settings());
+  // A day of lava: far longer than the test.
+  NowcastWorker w(in.terrain(), settings(86400.0), [] { return 10.0; }, rec.handlers());
+  w.push(ventEvent(in, obs("a", 10.0, 2.0)), "a");
+  w.start();
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  const auto t0 = std::chrono::steady_clock::now();
+  w.stop();
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 1.0);
+  EXPECT_FALSE(ran);
+}
+
+TEST(NowcastWorker, CheckpointsOnRequestAndRestores) {
+  const std::string path = tempPath("request.ckpt");
+  std::filesystem::remove(path);
+  {
+    NowcastWorker none(incline(), settings(), [] { return 0.0; }, {});
+    EXPECT_FALSE(none.saveCheckpoint());  // no file: refused
+  }
+  Record rec;
+  NowcastInputs in(incline(), settings());
+  std::atomic<double> now{50.0};
+  {
+    NowcastWorker w(in.terrain(), settings(), [&] { return now.load(); }, rec.handlers(), {path, 0.0});
+    w.push(ventEvent(in, obs("a", 10.0, 2.0)), "a");
+    w.start();
+    ASSERT_TRUE(rec.waitFor([&] { return rec.reasons.size() == 1; }));
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    EXPECT_FALSE(std::filesystem::exists(path));  // interval 0: none after a forecast
+    ASSERT_TRUE(w.saveCheckpoint());  // the worker is idle: written now
+    for (int i = 0; i < 500 && !std::filesystem::exists(path); ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    ASSERT_TRUE(std::filesystem::exists(path));
+    now = 80.0;  // stop() writes the checkpoint again, at the nowcast's time (50 s: nothing ran since)
+  }
+  NowcastWorker again(incline(), settings(), [] { return 60.0; }, {});
+  const RestoredNowcast r = again.restore(path);
+  EXPECT_DOUBLE_EQ(r.time, 50.0);
+  ASSERT_EQ(r.vents.size(), 1u);
+  EXPECT_EQ(r.vents[0].vent.id, "a");
+  std::filesystem::remove(path);
+}
