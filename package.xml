@@ -20,6 +20,9 @@
   <depend>std_srvs</depend>
   <depend>tf2_ros</depend>
   <depend>diagnostic_updater</depend>
+  <depend>actionlib</depend>
+  <depend>actionlib_msgs</depend>
+  <depend>dynamic_reconfigure</depend>
   <build_depend>message_generation</build_depend>
   <exec_depend>message_runtime</exec_depend>
   <depend>gdal</depend>

@@ -3,16 +3,19 @@
 # end of the top-level CMakeLists.txt (cmake_language(DEFER), CMake >= 3.19), once LAVA_HAVE_IO is known.
 
 find_package(catkin REQUIRED COMPONENTS roscpp roslib message_generation std_msgs geometry_msgs nav_msgs sensor_msgs
-             visualization_msgs std_srvs tf2_ros diagnostic_updater)
+             visualization_msgs std_srvs tf2_ros diagnostic_updater actionlib actionlib_msgs dynamic_reconfigure)
 
 add_message_files(DIRECTORY msg FILES TerrainMap.msg VentObservation.msg FlowForecast.msg)
-add_service_files(DIRECTORY srv FILES LoadTerrain.srv)
-generate_messages(DEPENDENCIES std_msgs geometry_msgs nav_msgs)
+add_service_files(DIRECTORY srv FILES LoadTerrain.srv LoadState.srv)
+add_action_files(DIRECTORY action FILES RunForecast.action)
+generate_messages(DEPENDENCIES std_msgs geometry_msgs nav_msgs actionlib_msgs)
+# The node's live settings: ForecastConfig.h and the Python ForecastConfig (before catkin_package).
+generate_dynamic_reconfigure_options(cfg/Forecast.cfg)
 
 catkin_package(
   INCLUDE_DIRS include
   CATKIN_DEPENDS roscpp roslib message_runtime std_msgs geometry_msgs nav_msgs sensor_msgs visualization_msgs std_srvs
-                 tf2_ros diagnostic_updater)
+                 tf2_ros diagnostic_updater actionlib actionlib_msgs dynamic_reconfigure)
 
 catkin_install_python(PROGRAMS scripts/vent_observer.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
@@ -30,7 +33,8 @@ function(_lava_ros_targets)
   add_dependencies(lava_ros ${PROJECT_NAME}_generate_messages_cpp)
 
   add_executable(forecast_node src/ros/forecast_node.cpp src/ros/node_terrain.cpp src/ros/node_publish.cpp
-                 src/ros/node_state.cpp src/ros/node_params.cpp src/ros/node_status.cpp src/ros/forecast_outputs.cpp)
+                 src/ros/node_state.cpp src/ros/node_action.cpp src/ros/node_reconfigure.cpp src/ros/node_params.cpp
+                 src/ros/node_status.cpp src/ros/forecast_outputs.cpp)
   target_link_libraries(forecast_node PRIVATE lava_ros lava_io lava_formats ${catkin_LIBRARIES})
   target_compile_options(forecast_node PRIVATE -Wall -Wextra)
   # grid_map_msgs is not packaged by Debian: the terrain_grid_map subscription is built only where it is found.
@@ -43,12 +47,12 @@ function(_lava_ros_targets)
   else()
     message(STATUS "lava_forecast: grid_map_msgs not found: no terrain_grid_map subscription")
   endif()
-  add_dependencies(forecast_node ${PROJECT_NAME}_generate_messages_cpp)
+  add_dependencies(forecast_node ${PROJECT_NAME}_generate_messages_cpp ${PROJECT_NAME}_gencfg)
 
   # The install space: `catkin_make install` (or `cmake --install`) gives a package rosrun and roslaunch find
   # from its setup.bash alone, with the default DEM, scenes, launch files and rviz view in its share folder.
   install(TARGETS forecast_node lava_sim RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-  install(DIRECTORY launch config data msg srv DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+  install(DIRECTORY launch config data msg srv action cfg DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
   foreach(t terrain_msg vent_msg cloud_msg)  # the ROS message decoders; the others are in CMakeLists.txt
     lava_add_fuzz_target(${t} lava_ros)

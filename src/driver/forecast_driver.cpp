@@ -169,6 +169,14 @@ VolumeBudget ForecastDriver::budget() const {
   return b;
 }
 
+void ForecastDriver::setForecastOptions(double arrival_threshold, const EnsembleOptions& ensemble) {
+  Scene next = scene_;
+  next.output.arrival_threshold = arrival_threshold;
+  next.ensemble = ensemble;
+  validateScene(next);
+  scene_ = std::move(next);
+}
+
 void ForecastDriver::resetOutputs() {
   start_time_ = solver_->time();
   samples_ = 0;

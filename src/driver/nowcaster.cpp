@@ -257,56 +257,114 @@ const ForecastDriver& Nowcaster::driver() {
   return *nowcast_;
 }
 
-NowcastForecast Nowcaster::runForecast(std::unique_ptr<ForecastDriver> driver, bool ensemble,
+std::unique_ptr<ForecastDriver> Nowcaster::fork() { return driver().fork(settings_.solver.backend); }
+
+NowcastForecast Nowcaster::runForecast(std::unique_ptr<ForecastDriver> driver, double horizon, int members,
                                        const NowcastProgress& progress) const {
   NowcastForecast f;
   f.driver = std::move(driver);
+  EnsembleOptions ensemble = settings_.ensemble;
+  ensemble.members = members;
+  f.driver->setForecastOptions(settings_.output.arrival_threshold, ensemble);
   f.driver->resetOutputs();
   const double t0 = f.driver->time();
-  const double horizon = settings_.duration;
   // The ensemble's members fork the forecast's start: from the same nowcast, each with its perturbations.
-  if (ensemble && settings_.ensemble.members > 0) f.ensemble = runEnsemble(*f.driver, t0 + horizon, {}, progress);
+  if (members > 0) f.ensemble = runEnsemble(*f.driver, t0 + horizon, {}, progress);
   f.driver->run(t0 + horizon, progress, 0.5);
   f.fields = f.driver->fields();
   f.summary = f.driver->summary();
   f.terrain = terrain_;
+  f.horizon = horizon;
+  f.threshold = settings_.output.arrival_threshold;
   return f;
 }
 
-NowcastForecast Nowcaster::forecast(const NowcastProgress& progress) {
-  const double t0 = driver().time();
-  NowcastForecast f = runForecast(driver().fork(), true, progress);
-  f.start = epoch_ + t0;
-  f.vents = driverVents();
-  return f;
-}
+NowcastForecast Nowcaster::forecast(const NowcastProgress& progress) { return forecast(ForecastScenario{}, progress); }
 
 NowcastForecast Nowcaster::whatIf(const VentObservation& extra, const NowcastProgress& progress) {
-  checkObservation(extra);
-  if (!extra.active) throw InputError("a what-if vent must be active");
+  ForecastScenario s;
+  s.members = 0;
+  s.extra = {extra};
+  return forecast(s, progress);
+}
+
+NowcastForecast Nowcaster::forecast(const ForecastScenario& sc, const NowcastProgress& progress) {
+  const double horizon = sc.horizon > 0 ? sc.horizon : settings_.duration;
+  const int members = sc.members >= 0 ? sc.members : settings_.ensemble.members;
+  if (!std::isfinite(horizon)) throw InputError("the forecast's horizon must be finite [s]");
+  if (sc.extra.empty() && !sc.map) {
+    const double t0 = driver().time();
+    NowcastForecast f = runForecast(fork(), horizon, members, progress);
+    f.start = epoch_ + t0;
+    f.vents = driverVents();
+    return f;
+  }
   const double start = time();
-  VentObservation x = extra;
-  x.time = start;  // it erupts from the forecast's start, whenever it was asked for
-  if (!settings_.thermal.enabled) x.vent.temperature = std::numeric_limits<double>::quiet_NaN();  // informational
+  std::vector<VentObservation> extra;
+  for (VentObservation x : sc.extra) {
+    checkObservation(x);
+    if (!x.active) throw InputError("a what-if vent must be active");
+    for (const VentObservation& v : vents_)
+      if (v.vent.id == x.vent.id) throw InputError("the what-if vent's id '" + x.vent.id + "' is an observed vent's");
+    for (const VentObservation& v : extra)
+      if (v.vent.id == x.vent.id) throw InputError("two what-if vents have the id '" + x.vent.id + "'");
+    x.time = start;  // it erupts from the forecast's start, whenever it was asked for
+    if (!settings_.thermal.enabled) x.vent.temperature = std::numeric_limits<double>::quiet_NaN();  // informational
+    extra.push_back(std::move(x));
+  }
+  const std::shared_ptr<const Terrain> terrain = sc.map ? terrainAfter(*terrain_, *sc.map, sc.role).terrain : terrain_;
   std::unique_ptr<ForecastDriver> d;
   std::vector<Vent> vents;
   if (pristine()) {
     // Nothing erupted yet: a driver of its own, with numerics for this eruption, as rebuild() would make it.
     std::vector<VentObservation> with = vents_;
-    with.push_back(x);
+    with.insert(with.end(), extra.begin(), extra.end());
     std::string log;
-    d = build(start, with, terrain_, &log);
+    d = build(start, with, terrain, &log);
     vents = driverVents(with, start);
   } else {
-    d = driver().fork();
+    d = fork();
     vents = driverVents();
-    vents.push_back(driverVents({x}, epoch_).front());
-    d->setVents(vents);  // throws (and the nowcast is untouched) when the vent is off the terrain
+    for (const VentObservation& x : extra) vents.push_back(driverVents({x}, epoch_).front());
+    if (sc.map) {
+      Scene s = settings_;
+      s.vents = vents;
+      validateVents(s, *terrain);  // the edit may not put a vent on no data
+      d->setTerrain(terrain);
+    }
+    d->setVents(vents);  // throws (and the nowcast is untouched) when a vent is off the terrain
   }
-  NowcastForecast f = runForecast(std::move(d), false, progress);
+  NowcastForecast f = runForecast(std::move(d), horizon, members, progress);
   f.start = start;
   f.vents = std::move(vents);
+  f.terrain = terrain;
   return f;
+}
+
+ForecastSettings Nowcaster::forecastSettings() const {
+  ForecastSettings f;
+  f.horizon = settings_.duration;
+  f.arrival_threshold = settings_.output.arrival_threshold;
+  f.members = settings_.ensemble.members;
+  f.backend = settings_.solver.backend;
+  f.particle_spacing = settings_.solver.particle_spacing;
+  f.wall_budget = settings_.solver.wall_budget;
+  return f;
+}
+
+void Nowcaster::setForecastSettings(const ForecastSettings& f) { settings_ = withForecastSettings(settings_, f); }
+
+Scene withForecastSettings(Scene s, const ForecastSettings& f) {
+  if (!(f.horizon > 0 && std::isfinite(f.horizon)))
+    throw InputError("horizon must be positive [s] (got " + num(f.horizon) + ")");
+  s.duration = f.horizon;
+  s.output.arrival_threshold = f.arrival_threshold;
+  s.ensemble.members = f.members;
+  s.solver.backend = f.backend;
+  s.solver.particle_spacing = f.particle_spacing;
+  s.solver.wall_budget = f.wall_budget;
+  validateScene(s);
+  return s;
 }
 
 }  // namespace lava

@@ -65,9 +65,14 @@ ForecastNode::ForecastNode()
       status_(p_.horizon, p_.scene.ensemble.members, p_.scene.ensemble.seed), vent_gate_(p_.max_vent_rate),
       terrain_gate_(p_.max_terrain_rate),
       inputs_(loadDem(p_.dem_file), p_.scene), from_wgs84_(wgs84To(inputs_.terrain()->geometry())),
+      viz_threshold_(p_.scene.output.arrival_threshold), viz_horizon_(p_.horizon),
       worker_(inputs_.terrain(), p_.scene, [] { return ros::Time::now().toSec(); },
               {[this](const lava::NowcastForecast& f, const lava::ForecastCycle& c) { publishForecast(f, c); },
                [this](const lava::NowcastForecast& f, const lava::VentObservation& o) { publishWhatIf(f, o); },
+               [this](std::uint64_t id, const lava::NowcastForecast* f, const std::string& why) {
+                 goalDone(id, f, why);
+               },
+               [this](std::uint64_t id, const lava::Progress& p) { goalProgress(id, p); },
                [this](const lava::NowcastEvent& e, const std::string& why) { reject(e.input(), why, false); },
                [this](const std::string& why) { status_.failed(why); }},
               {p_.checkpoint_file, p_.checkpoint_interval}) {
@@ -106,6 +111,7 @@ ForecastNode::ForecastNode()
   reset_srv_ = pnh_.advertiseService(lava::topics::kReset, &ForecastNode::onReset, this);
   load_srv_ = pnh_.advertiseService(lava::topics::kLoadTerrain, &ForecastNode::onLoadTerrain, this);
   save_srv_ = pnh_.advertiseService(lava::topics::kSaveState, &ForecastNode::onSaveState, this);
+  load_state_srv_ = pnh_.advertiseService(lava::topics::kLoadState, &ForecastNode::onLoadState, this);
   restoreCheckpoint();
 
   publishTerrain();
@@ -114,14 +120,21 @@ ForecastNode::ForecastNode()
   updater_.add("forecast", &status_, &lava::rosnode::NodeStatus::diagnose);
   diag_timer_ =
       nh_.createWallTimer(ros::WallDuration(1.0), [this](const ros::WallTimerEvent&) { updater_.force_update(); });
-  if (p_.forecast_period > 0)
-    period_timer_ = nh_.createTimer(ros::Duration(p_.forecast_period), [this](const ros::TimerEvent&) {
-      worker_.request("period");
-    });
+  setPeriod(p_.forecast_period);
+  startReconfigure();
+  action_ = std::make_unique<ForecastAction>(
+      pnh_, lava::topics::kForecastAction, [this](ForecastAction::GoalHandle gh) { onGoal(gh); },
+      [this](ForecastAction::GoalHandle gh) { onCancel(gh); }, false);
+  action_->start();
   worker_.start();
 }
 
-ForecastNode::~ForecastNode() { worker_.stop(); }
+ForecastNode::~ForecastNode() {
+  worker_.stop();
+  std::lock_guard<std::mutex> lk(goals_mutex_);
+  for (auto& [id, gh] : goals_) gh.setAborted(lava_forecast::RunForecastResult(), "the node is shutting down");
+  goals_.clear();
+}
 
 void ForecastNode::reject(const std::string& input, const std::string& why, bool spinner) {
   ROS_ERROR("forecast_node: %s rejected: %s", input.c_str(), why.c_str());
@@ -207,7 +220,7 @@ void ForecastNode::onVent(const lava_forecast::VentObservation::ConstPtr& msg) {
     }
     status_.accepted("vent");
     setVizVents();
-    worker_.push(std::move(e), "vent observation");
+    worker_.push(std::move(e), "vent observation", true);  // a running periodic forecast starts over with it
   } catch (const lava::InputError& e) {
     reject("vent", who + ": " + e.what());
   }

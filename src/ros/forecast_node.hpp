@@ -8,19 +8,28 @@
 //
 // The class's members are defined in files by what they handle: forecast_node.cpp (set-up, vents, what-if clicks,
 // the forecast and reset services), node_terrain.cpp (terrain maps, clouds, grid maps, ~load_terrain),
-// node_publish.cpp (forecasts and markers out) and node_state.cpp (checkpoints).
+// node_publish.cpp (forecasts and markers out), node_state.cpp (checkpoints), node_action.cpp (the forecast action)
+// and node_reconfigure.cpp (live settings).
 #pragma once
 
 #include <chrono>
+#include <cstdint>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include <actionlib/server/action_server.h>
 #include <diagnostic_updater/diagnostic_updater.h>
+#include <dynamic_reconfigure/server.h>
 #include <geometry_msgs/PointStamped.h>
+#include <lava_forecast/FlowForecast.h>
+#include <lava_forecast/ForecastConfig.h>
+#include <lava_forecast/LoadState.h>
 #include <lava_forecast/LoadTerrain.h>
+#include <lava_forecast/RunForecastAction.h>
 #include <lava_forecast/TerrainMap.h>
 #include <lava_forecast/VentObservation.h>
 #include <ros/ros.h>
@@ -79,6 +88,9 @@ class ForecastNode {
   void onGridMap(const grid_map_msgs::GridMap::ConstPtr& msg);
 #endif
   bool onLoadTerrain(lava_forecast::LoadTerrain::Request& req, lava_forecast::LoadTerrain::Response& res);
+  /// A TerrainMap placed on the DEM's grid in the map frame (moved by tf2 when it comes in another frame).
+  /// Throws InputError naming the problem.
+  lava::PlacedMap placeTerrain(const lava_forecast::TerrainMap& msg);
   /// A map in the DEM's CRS and the map frame (a TerrainMap, a gridded cloud, a loaded file) as the newest terrain:
   /// checked by the nowcast's inputs, queued for the worker. Throws InputError and changes nothing when refused.
   std::string applyTerrain(double t, lava::PlacedMap placed, const std::string& input);
@@ -87,6 +99,8 @@ class ForecastNode {
   void publishTerrainMarkers();
 
   // ------------------------------------------------------------- node_publish.cpp: forecasts and markers --
+  /// The FlowForecast of `f` in the map frame, stamped with its start; `vents`: with the vents it ran with.
+  lava_forecast::FlowForecast forecastMsg(const lava::NowcastForecast& f, bool vents) const;
   /// The worker's forecast (worker thread): the FlowForecast, inundation, particles, files and markers.
   void publishForecast(const lava::NowcastForecast& f, const lava::ForecastCycle& cycle);
   /// A what-if forecast of `o` (worker thread) on what_if/forecast and what_if/markers.
@@ -102,6 +116,28 @@ class ForecastNode {
   /// At start: the nowcast of the last run, when its checkpoint exists; a bad one is refused by name and the
   /// node starts clean.
   void restoreCheckpoint();
+  /// ~load_state: the nowcast from a checkpoint (its path, or ~checkpoint_file); refused by name, the state kept.
+  bool onLoadState(lava_forecast::LoadState::Request& req, lava_forecast::LoadState::Response& res);
+  /// The checkpoint at `path` as the nowcast; the callbacks' inputs follow it. Throws InputError.
+  lava::RestoredNowcast loadState(const std::string& path);
+
+  // ------------------------------------------------------------------ node_action.cpp: the forecast action --
+  using ForecastAction = actionlib::ActionServer<lava_forecast::RunForecastAction>;
+  /// A goal: checked and converted (what-if vents, terrain edit), then run by the worker; a newer one cancels it.
+  void onGoal(ForecastAction::GoalHandle gh);
+  void onCancel(ForecastAction::GoalHandle gh);
+  /// The worker's report of goal `id` (worker thread): the result, or why it was cancelled or refused.
+  void goalDone(std::uint64_t id, const lava::NowcastForecast* f, const std::string& why);
+  /// Goal `id`'s progress as its feedback (worker thread).
+  void goalProgress(std::uint64_t id, const lava::Progress& p);
+
+  // ------------------------------------------------------------------ node_reconfigure.cpp: live settings --
+  /// Starts the dynamic_reconfigure server with the settings the node started with.
+  void startReconfigure();
+  /// New settings: checked, then handed to the worker for the next forecast; the period timer follows at once.
+  void onReconfigure(lava_forecast::ForecastConfig& c, std::uint32_t level);
+  /// (Re)starts or stops the timer of periodic forecasts [s of ROS time]; 0 = none.
+  void setPeriod(double period);
 
   ros::NodeHandle nh_, pnh_;
   tf2_ros::Buffer tf_buffer_;
@@ -112,7 +148,7 @@ class ForecastNode {
   ros::Publisher forecast_pub_, inundation_pub_, terrain_pub_, markers_pub_, terrain_markers_pub_, particles_pub_;
   ros::Publisher what_if_pub_, what_if_markers_pub_;
   ros::Subscriber terrain_sub_, vents_sub_, cloud_sub_, clicked_sub_, grid_map_sub_;
-  ros::ServiceServer run_srv_, reset_srv_, load_srv_, save_srv_;
+  ros::ServiceServer run_srv_, reset_srv_, load_srv_, save_srv_, load_state_srv_;
   ros::WallTimer diag_timer_;
   ros::Timer period_timer_;
 
@@ -129,6 +165,16 @@ class ForecastNode {
   std::shared_ptr<const lava::ForecastFields> viz_fields_;
   std::shared_ptr<const lava::Terrain> viz_terrain_;
   ros::Time viz_stamp_;
+  double viz_threshold_, viz_horizon_;  ///< [m], [s]: the last forecast's (the settings' before the first)
+
+  // The goals the worker runs (goals_mutex_), by the worker's id: each ends once, by whoever takes it out.
+  std::mutex goals_mutex_;
+  std::map<std::uint64_t, ForecastAction::GoalHandle> goals_;
+  std::unique_ptr<ForecastAction> action_;
+
+  // Live settings (spinner thread).
+  std::unique_ptr<dynamic_reconfigure::Server<lava_forecast::ForecastConfig>> reconfigure_;
+  lava_forecast::ForecastConfig config_;  ///< the settings in use
 
   /// The nowcast and its thread; its handlers publish through the members above.
   lava::NowcastWorker worker_;

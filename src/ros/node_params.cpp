@@ -93,6 +93,10 @@ void readWhatIf(const XmlRpcValue& v, NodeParams& out) {
   }
 }
 
+/// Names the live settings' server (cfg/Forecast.cfg) writes beside the node's parameters: a restart in the same
+/// master finds them there. Their values at start are ~ensemble/members and ~solver/*, so these are ignored.
+const char* const kLiveOnly[] = {"ensemble_members", "particle_spacing", "wall_budget"};
+
 /// Node parameters that are a key of a scene section: (node name, section, key).
 const char* const kAliases[][3] = {
     {"backend", "solver", "backend"},
@@ -215,6 +219,7 @@ NodeParams nodeParams(const XmlRpcValue& tree_in, const std::string& source) {
           sections[s] = toYaml(value);
           known = true;
         }
+      for (const char* l : kLiveOnly) known = known || key == l;
       if (!known && std::none_of(std::begin(kAliases), std::end(kAliases), [&](const auto& a) { return key == a[0]; }))
         p.unknown.push_back("~" + key);
     }

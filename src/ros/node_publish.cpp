@@ -13,21 +13,28 @@
 
 namespace lava::rosnode {
 
-void ForecastNode::publishForecast(const lava::NowcastForecast& f, const lava::ForecastCycle& cycle) {
+lava_forecast::FlowForecast ForecastNode::forecastMsg(const lava::NowcastForecast& f, bool vents) const {
   const ros::Time stamp(f.start);
-  const lava::EnsembleResult* members = f.ensemble ? &*f.ensemble : nullptr;
-  const double threshold = p_.scene.output.arrival_threshold;
-  lava_forecast::FlowForecast msg = lava::rosconv::forecastToMsg(f.fields, f.summary, threshold, members);
-  lava::rosnode::setForecastVents(msg, f);
+  lava_forecast::FlowForecast msg =
+      lava::rosconv::forecastToMsg(f.fields, f.summary, f.threshold, f.ensemble ? &*f.ensemble : nullptr);
+  if (vents) lava::rosnode::setForecastVents(msg, f);
   msg.header.stamp = stamp;
   msg.header.frame_id = p_.map_frame;
   msg.info.map_load_time = stamp;
-  msg.horizon = p_.horizon;
+  msg.horizon = f.horizon;
+  return msg;
+}
+
+void ForecastNode::publishForecast(const lava::NowcastForecast& f, const lava::ForecastCycle& cycle) {
+  const ros::Time stamp(f.start);
+  const lava::EnsembleResult* members = f.ensemble ? &*f.ensemble : nullptr;
+  const double threshold = f.threshold;
+  const lava_forecast::FlowForecast msg = forecastMsg(f, true);
   // Written before publishing: a listener may stop us.
   if (!p_.output_dir.empty()) {
     try {
       const std::string dir = lava::rosnode::writeForecastFiles(
-          {p_.output_dir, static_cast<int>(p_.output_keep), p_.dem_file}, f, threshold, p_.horizon);
+          {p_.output_dir, static_cast<int>(p_.output_keep), p_.dem_file}, f, threshold, f.horizon);
       ROS_DEBUG("forecast_node: forecast files in %s", dir.c_str());
     } catch (const std::exception& e) {
       ROS_ERROR("forecast_node: ~output_dir: %s", e.what());
@@ -44,13 +51,15 @@ void ForecastNode::publishForecast(const lava::NowcastForecast& f, const lava::F
     viz_fields_ = std::make_shared<const lava::ForecastFields>(f.fields);
     viz_terrain_ = f.terrain;
     viz_stamp_ = stamp;
+    viz_threshold_ = threshold;
+    viz_horizon_ = f.horizon;
   }
   publishMarkers();
   const double latency = std::chrono::duration<double>(std::chrono::steady_clock::now() - cycle.started).count();
   const lava::ForecastSummary& summary = f.summary;
   ROS_INFO("forecast_node: forecast (%s) from t = %.3f over %g s: %zu particles, erupted %.6g m3 = resident "
            "%.6g + outflow %.6g + solidified %.6g, %.3g s wall (x%.0f real time), catch-up %.3g s, latency %.3g s",
-           cycle.reason.c_str(), stamp.toSec(), p_.horizon, summary.particles, summary.budget.erupted,
+           cycle.reason.c_str(), stamp.toSec(), f.horizon, summary.particles, summary.budget.erupted,
            summary.budget.resident, summary.budget.outflow, summary.budget.solidified, summary.wall_time, msg.speedup,
            cycle.catch_up, latency);
   if (members)
@@ -61,19 +70,14 @@ void ForecastNode::publishForecast(const lava::NowcastForecast& f, const lava::F
 
 void ForecastNode::publishWhatIf(const lava::NowcastForecast& f, const lava::VentObservation& o) {
   const ros::Time stamp(f.start);
-  const double threshold = p_.scene.output.arrival_threshold;
-  lava_forecast::FlowForecast msg = lava::rosconv::forecastToMsg(f.fields, f.summary, threshold);
-  msg.header.stamp = stamp;
-  msg.header.frame_id = p_.map_frame;
-  msg.info.map_load_time = stamp;
-  msg.horizon = p_.horizon;
-  what_if_pub_.publish(msg);
+  const double threshold = f.threshold;
+  what_if_pub_.publish(forecastMsg(f, false));
   if (what_if_markers_pub_.getNumSubscribers() > 0) {
     lava::rosviz::ForecastView v;
     v.terrain = f.terrain.get();
     v.fields = &f.fields;
     v.threshold = threshold;
-    v.horizon = p_.horizon;
+    v.horizon = f.horizon;
     for (const lava::Vent& vent : f.vents) v.vents.push_back({vent.id, vent.position, vent.rate.maxRate()});
     v.frame = p_.map_frame;
     v.stamp = stamp;
@@ -81,7 +85,7 @@ void ForecastNode::publishWhatIf(const lava::NowcastForecast& f, const lava::Ven
   }
   ROS_INFO("forecast_node: what-if forecast (vent at (%.1f, %.1f), %g m3/s) from t = %.3f over %g s: erupted "
            "%.6g m3, inundated %.4g km2, %.3g s wall", o.vent.position.x, o.vent.position.y, o.rate(),
-           stamp.toSec(), p_.horizon, f.summary.budget.erupted, f.summary.inundated_area * 1e-6,
+           stamp.toSec(), f.horizon, f.summary.budget.erupted, f.summary.inundated_area * 1e-6,
            f.summary.wall_time);
 }
 
@@ -112,8 +116,8 @@ void ForecastNode::publishMarkers() {
   }
   v.terrain = terrain.get();
   v.fields = viz_fields_ ? viz_fields_.get() : &empty;
-  v.threshold = p_.scene.output.arrival_threshold;
-  v.horizon = p_.horizon;
+  v.threshold = viz_threshold_;
+  v.horizon = viz_horizon_;
   v.vents = viz_vents_;
   v.frame = p_.map_frame;
   v.stamp = viz_fields_ ? viz_stamp_ : ros::Time::now();

@@ -68,6 +68,12 @@ void NodeStatus::forecast(const ForecastSummary& summary, double stamp, double n
   nowcast_time_ = nowcast_time;
 }
 
+void NodeStatus::settings(double horizon, int members) {
+  std::lock_guard<std::mutex> lk(mutex_);
+  horizon_ = horizon;
+  members_ = members;
+}
+
 std::size_t NodeStatus::count(const std::map<std::string, std::size_t>& m, const char* key) const {
   const auto it = m.find(key);
   return it == m.end() ? 0 : it->second;

@@ -30,6 +30,8 @@ class NodeStatus {
   /// with the count since the last one, so that a flood does not flood the log.
   void flooded(const std::string& input, const char* what, double rate, const char* param);
   void failed(const std::string& why);
+  /// The live settings' horizon [s] and ensemble members, from the next diagnostics on.
+  void settings(double horizon, int members);
   /// A forecast from `stamp` [s]; `nowcast_time` [s]; `latency`, `ensemble_wall` [s] of wall time.
   void forecast(const ForecastSummary& summary, double stamp, double nowcast_time, double latency,
                 double ensemble_wall);
@@ -40,8 +42,8 @@ class NodeStatus {
  private:
   std::size_t count(const std::map<std::string, std::size_t>& m, const char* key) const;
 
-  const double horizon_;
-  const int members_;
+  double horizon_;
+  int members_;
   const std::uint64_t seed_;
   std::mutex mutex_;
   std::map<std::string, std::size_t> accepted_, rejected_, flood_dropped_, flood_unlogged_;

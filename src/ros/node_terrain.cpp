@@ -20,25 +20,29 @@ void ForecastNode::onTerrain(const lava_forecast::TerrainMap::ConstPtr& msg) {
     return status_.flooded("terrain", "terrain maps", terrain_gate_.rate(), "max_terrain_rate");
   try {
     const double t = stampTime(msg->header.stamp);
-    const tf2::Transform tf = frameTransform(msg->header.frame_id);
-    lava_forecast::TerrainMap m = *msg;
-    const lava::RasterGeometry& dem = inputs_.terrain()->geometry();
-    if (msg->header.frame_id != p_.map_frame && !msg->header.frame_id.empty()) {
-      const tf2::Quaternion q = tf.getRotation();
-      if (std::abs(q.x()) + std::abs(q.y()) + std::abs(q.z()) > 1e-9)
-        return reject("terrain", "the transform from '" + msg->header.frame_id + "' to '" + p_.map_frame +
-                                     "' rotates the grid: only translations are supported");
-      // tf's translation is in the map frame, the DEM's CRS: it cannot move a map whose coordinates are another's.
-      if (!m.crs.empty() && !dem.crs.empty() && !lava::sameCrs(m.crs, dem.crs))
-        return reject("terrain", "a map in another CRS ('" + lava::Crs::parse(m.crs).name() + "') must come in '" +
-                                     p_.map_frame + "' (or an empty frame_id), not '" + msg->header.frame_id + "'");
-      m.info.origin.position.x += tf.getOrigin().x();
-      m.info.origin.position.y += tf.getOrigin().y();
-    }
-    applyTerrain(t, lava::placeMap(lava::rosconv::incomingMapFromMsg(m), dem, p_.terrain), "terrain");
+    applyTerrain(t, placeTerrain(*msg), "terrain");
   } catch (const lava::InputError& e) {
     reject("terrain", e.what());
   }
+}
+
+lava::PlacedMap ForecastNode::placeTerrain(const lava_forecast::TerrainMap& msg) {
+  const tf2::Transform tf = frameTransform(msg.header.frame_id);
+  lava_forecast::TerrainMap m = msg;
+  const lava::RasterGeometry& dem = inputs_.terrain()->geometry();
+  if (msg.header.frame_id != p_.map_frame && !msg.header.frame_id.empty()) {
+    const tf2::Quaternion q = tf.getRotation();
+    if (std::abs(q.x()) + std::abs(q.y()) + std::abs(q.z()) > 1e-9)
+      throw lava::InputError("the transform from '" + msg.header.frame_id + "' to '" + p_.map_frame +
+                             "' rotates the grid: only translations are supported");
+    // tf's translation is in the map frame, the DEM's CRS: it cannot move a map whose coordinates are another's.
+    if (!m.crs.empty() && !dem.crs.empty() && !lava::sameCrs(m.crs, dem.crs))
+      throw lava::InputError("a map in another CRS ('" + lava::Crs::parse(m.crs).name() + "') must come in '" +
+                             p_.map_frame + "' (or an empty frame_id), not '" + msg.header.frame_id + "'");
+    m.info.origin.position.x += tf.getOrigin().x();
+    m.info.origin.position.y += tf.getOrigin().y();
+  }
+  return lava::placeMap(lava::rosconv::incomingMapFromMsg(m), dem, p_.terrain);
 }
 
 std::string ForecastNode::applyTerrain(double t, lava::PlacedMap placed, const std::string& input) {

@@ -1,12 +1,16 @@
 // The nowcast's worker (driver/nowcast_worker.hpp) on a fake clock: events applied in arrival order, one pending
-// forecast at most, a what-if beside a forecast, a stop that cancels a running forecast, checkpoints on request.
+// forecast at most, a what-if beside a forecast, a stop that cancels a running forecast, checkpoints on request,
+// goals (their scenario, cancel, preemption by a vent), live settings that keep the nowcast, loading checkpoints.
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <filesystem>
+#include <fstream>
 #include <functional>
+#include <iterator>
+#include <map>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -235,9 +239,208 @@ TEST(NowcastWorker, CheckpointsOnRequestAndRestores) {
     now = 80.0;  // stop() writes the checkpoint again, at the nowcast's time (50 s: nothing ran since)
   }
   NowcastWorker again(incline(), settings(), [] { return 60.0; }, {});
-  const RestoredNowcast r = again.restore(path);
+  const RestoredNowcast r = again.load(path);
   EXPECT_DOUBLE_EQ(r.time, 50.0);
   ASSERT_EQ(r.vents.size(), 1u);
   EXPECT_EQ(r.vents[0].vent.id, "a");
   std::filesystem::remove(path);
+}
+
+namespace {
+
+/// Goal reports, with waits on wall time.
+struct Goals {
+  std::mutex mu;
+  std::condition_variable cv;
+  std::map<std::uint64_t, std::string> ended;  ///< id -> "" (succeeded) or why not
+  std::map<std::uint64_t, double> horizon, erupted;
+  std::map<std::uint64_t, std::size_t> vents, progress;
+  void attach(NowcastHandlers& h) {
+    h.goal = [this](std::uint64_t id, const NowcastForecast* f, const std::string& why) {
+      std::lock_guard<std::mutex> lk(mu);
+      ended[id] = why;
+      if (f) {
+        horizon[id] = f->horizon;
+        erupted[id] = f->summary.budget.erupted;
+        vents[id] = f->vents.size();
+      }
+      cv.notify_all();
+    };
+    h.progress = [this](std::uint64_t id, const Progress&) {
+      std::lock_guard<std::mutex> lk(mu);
+      ++progress[id];
+    };
+  }
+  bool waitEnded(std::uint64_t id, double seconds = 20.0) {
+    std::unique_lock<std::mutex> lk(mu);
+    return cv.wait_for(lk, std::chrono::duration<double>(seconds), [&] { return ended.count(id) > 0; });
+  }
+};
+
+}  // namespace
+
+TEST(NowcastWorker, AGoalRunsItsScenarioAndLeavesTheNowcast) {
+  Record rec;
+  Goals goals;
+  NowcastHandlers h = rec.handlers();
+  goals.attach(h);
+  NowcastInputs in(incline(), settings());
+  NowcastWorker w(in.terrain(), settings(), [] { return 10.0; }, h);
+  w.push(ventEvent(in, obs("a", 10.0, 2.0)), "a");
+  w.start();
+  ASSERT_TRUE(rec.waitFor([&] { return rec.reasons.size() == 1; }));
+  ForecastScenario s;
+  s.horizon = 60.0;
+  s.extra = {obs("x", 0.0, 3.0, {100.0, 50.0})};
+  const std::uint64_t id = w.runGoal(s);
+  ASSERT_TRUE(goals.waitEnded(id));
+  std::lock_guard<std::mutex> lk(goals.mu);
+  EXPECT_EQ(goals.ended[id], "");
+  EXPECT_DOUBLE_EQ(goals.horizon[id], 60.0);
+  EXPECT_EQ(goals.vents[id], 2u);
+  EXPECT_NEAR(goals.erupted[id], (2.0 + 3.0) * 60.0, 1e-6);
+  EXPECT_GE(goals.progress[id], 1u);  // at least the report at the end of the run
+  // A what-if vent with an observed vent's id is refused by name.
+  s.extra = {obs("a", 0.0, 3.0)};
+  const std::uint64_t bad = w.runGoal(s);
+  goals.mu.unlock();
+  ASSERT_TRUE(goals.waitEnded(bad));
+  goals.mu.lock();
+  EXPECT_NE(goals.ended[bad].find("'a' is an observed vent's"), std::string::npos) << goals.ended[bad];
+}
+
+TEST(NowcastWorker, ACancelledGoalStopsWithinASecond) {
+  Goals goals;
+  NowcastHandlers h;
+  goals.attach(h);
+  NowcastInputs in(incline(), settings());
+  NowcastWorker w(in.terrain(), settings(), [] { return 10.0; }, h);
+  w.push(ventEvent(in, obs("a", 10.0, 2.0)), "a");
+  w.start();
+  ForecastScenario day;
+  day.horizon = 86400.0;
+  const std::uint64_t running = w.runGoal(day);
+  const std::uint64_t waiting = w.runGoal(day);  // replaces the first: reported cancelled
+  ASSERT_TRUE(goals.waitEnded(running));
+  EXPECT_EQ(goals.ended[running].rfind("cancelled", 0), 0u) << goals.ended[running];
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // the second is under way
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_FALSE(w.cancelGoal(waiting));  // running: it reports
+  ASSERT_TRUE(goals.waitEnded(waiting, 1.0));
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 1.0);
+  EXPECT_EQ(goals.ended[waiting], "cancelled");
+}
+
+TEST(NowcastWorker, AVentPreemptsAPeriodicForecastButNotAGoal) {
+  Record rec;
+  Goals goals;
+  NowcastHandlers h = rec.handlers();
+  goals.attach(h);
+  NowcastInputs in(incline(), settings());
+  NowcastWorker w(in.terrain(), settings(), [] { return 10.0; }, h);
+  w.push(ventEvent(in, obs("a", 10.0, 2.0)), "a");
+  w.start();
+  ASSERT_TRUE(rec.waitFor([&] { return rec.reasons.size() == 1; }));
+  ForecastSettings s0 = w.settings(), day = s0;
+  day.horizon = 86400.0;  // a periodic forecast of a day: it runs until preempted
+  w.setSettings(day);
+  w.request("period", true);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  w.setSettings(s0);  // the forecast that starts over is a quick one again
+  const auto t0 = std::chrono::steady_clock::now();
+  w.push(ventEvent(in, obs("a", 10.0, 4.0)), "vent observation", true);
+  ASSERT_TRUE(rec.waitFor([&] { return rec.reasons.size() == 2; }));
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 2.0);
+  {
+    std::lock_guard<std::mutex> lk(rec.mu);
+    EXPECT_EQ(rec.reasons[1], "vent observation");  // the periodic one was never reported
+    EXPECT_DOUBLE_EQ(rec.vents[1][0].rate.maxRate(), 4.0);
+  }
+  // A goal that did not ask to be preemptible runs on through a vent; one that did starts over with it.
+  ForecastScenario s;
+  s.horizon = 20.0;
+  const std::uint64_t kept = w.runGoal(s, false);
+  w.push(ventEvent(in, obs("a", 10.0, 5.0)), "vent observation", true);
+  ASSERT_TRUE(goals.waitEnded(kept));
+  EXPECT_EQ(goals.ended[kept], "");
+  const std::uint64_t redone = w.runGoal(s, true);
+  w.push(ventEvent(in, obs("a", 10.0, 6.0)), "vent observation", true);
+  ASSERT_TRUE(goals.waitEnded(redone));
+  EXPECT_EQ(goals.ended[redone], "");
+  // Erupting 6 m3/s over its 20 s, as the vent asked, whichever the run that ended it.
+  EXPECT_NEAR(goals.erupted[redone], 6.0 * 20.0, 1e-6);
+}
+
+TEST(NowcastWorker, NewSettingsChangeTheNextForecastAndKeepTheNowcast) {
+  Record rec;
+  std::vector<double> horizons, erupted;
+  NowcastHandlers h = rec.handlers();
+  const auto forecast = h.forecast;
+  h.forecast = [&](const NowcastForecast& f, const ForecastCycle& c) {
+    {
+      std::lock_guard<std::mutex> lk(rec.mu);
+      horizons.push_back(f.horizon);
+      erupted.push_back(f.summary.budget.erupted);
+    }
+    forecast(f, c);
+  };
+  NowcastInputs in(incline(), settings());
+  std::atomic<double> now{10.0};
+  NowcastWorker w(in.terrain(), settings(), [&] { return now.load(); }, h);
+  w.push(ventEvent(in, obs("a", 10.0, 2.0)), "a");
+  now = 40.0;  // 30 s of lava in the nowcast
+  w.start();
+  ASSERT_TRUE(rec.waitFor([&] { return rec.reasons.size() == 1; }));
+  ForecastSettings s = w.settings();
+  s.horizon = 90.0;
+  s.particle_spacing = 2.0;  // only for a nowcast built later: this one keeps its particles
+  w.setSettings(s);
+  EXPECT_DOUBLE_EQ(w.settings().horizon, 90.0);
+  s.arrival_threshold = -1.0;
+  EXPECT_THROW(w.setSettings(s), InputError);  // refused, the previous settings stay
+  EXPECT_DOUBLE_EQ(w.settings().arrival_threshold, 0.1);
+  w.request("after");
+  ASSERT_TRUE(rec.waitFor([&] { return rec.reasons.size() == 2; }));
+  std::lock_guard<std::mutex> lk(rec.mu);
+  EXPECT_DOUBLE_EQ(horizons[0], 30.0);
+  EXPECT_DOUBLE_EQ(horizons[1], 90.0);
+  // The nowcast's 30 s of lava are in both: it was not rebuilt.
+  EXPECT_NEAR(erupted[0], 2.0 * (30 + 30), 1e-6);
+  EXPECT_NEAR(erupted[1], 2.0 * (30 + 90), 1e-6);
+}
+
+TEST(NowcastWorker, LoadRestoresACheckpointAndRefusesATruncatedOneByName) {
+  const std::string path = tempPath("load.ckpt"), cut = tempPath("load_truncated.ckpt");
+  NowcastInputs in(incline(), settings());
+  {
+    Record first;
+    NowcastWorker w(in.terrain(), settings(), [] { return 70.0; }, first.handlers(), {path, 0.0});
+    w.push(ventEvent(in, obs("a", 10.0, 2.0)), "a");
+    w.start();
+    ASSERT_TRUE(first.waitFor([&] { return first.reasons.size() == 1; }));
+  }  // stop() writes the checkpoint: 60 s into the eruption
+  {
+    std::ifstream f(path, std::ios::binary);
+    const std::string all((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+    ASSERT_GT(all.size(), 100u);
+    std::ofstream(cut, std::ios::binary) << all.substr(0, all.size() / 2);
+  }
+  Record rec;
+  NowcastWorker w(incline(), settings(), [] { return 100.0; }, rec.handlers());
+  w.start();
+  try {
+    w.load(cut);
+    ADD_FAILURE() << "a truncated checkpoint was loaded";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(cut), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("truncated"), std::string::npos) << e.what();
+  }
+  const RestoredNowcast r = w.load(path);  // while the worker runs: on its thread, then a forecast
+  ASSERT_EQ(r.vents.size(), 1u);
+  EXPECT_DOUBLE_EQ(r.time, 70.0);
+  ASSERT_TRUE(rec.waitFor([&] { return rec.reasons.size() == 1; }));
+  EXPECT_EQ(rec.reasons[0], "load_state");
+  EXPECT_DOUBLE_EQ(rec.starts[0], 100.0);
+  std::filesystem::remove(path);
+  std::filesystem::remove(cut);
 }

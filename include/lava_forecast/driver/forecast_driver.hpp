@@ -121,6 +121,10 @@ class ForecastDriver {
   /// Multiplies the viscosity by `factor` from now on: the isothermal one and, in thermal scenes, the law's (mu0,
   /// and A of VFT by log10 factor). For ensemble members (driver/ensemble.hpp).
   void scaleViscosity(double factor);
+  /// Changes what a forecast run from here reports: the thickness that counts as arrived [m] (from the next
+  /// output sample on; resetOutputs() restarts the layers) and the ensemble options runEnsemble reads. Throws
+  /// InputError (and changes nothing) for a threshold that is not positive and finite or negative members.
+  void setForecastOptions(double arrival_threshold, const EnsembleOptions& ensemble);
   /// Calls `observer` after every solver step (CPU backend only: see Solver::setStepObserver).
   void setStepObserver(StepObserver observer) { solver_->setStepObserver(std::move(observer)); }
   /// Restarts the output layers (max thickness, arrival time) from the current time.

@@ -91,6 +91,35 @@ class NowcastInputs {
   std::map<std::string, VentObservation> vents_;
 };
 
+/// What the forecasts run with that may change between two forecasts, the nowcast kept as it is (a live
+/// reconfiguration): every particle of the nowcast stays, only what is forked from it changes.
+struct ForecastSettings {
+  double horizon = 0.0;            ///< [s], > 0: each forecast's span (the settings' duration)
+  double arrival_threshold = 0.1;  ///< [m], > 0: the thickness that counts as arrived
+  int members = 0;                 ///< ensemble members, 0 = none
+  /// Of the forecasts' forks (Auto: the nowcast's own) and of the next nowcast built.
+  Backend backend = Backend::Auto;
+  /// Particle spacing [m] (0 = auto) and wall budget [s] (0 = off; not both set) of the next nowcast built: before
+  /// anything erupts or after a reset. An erupting nowcast keeps its particles and so its spacing.
+  double particle_spacing = 0.0, wall_budget = 0.0;
+};
+
+/// `settings` (a nowcast's: the scene without vents) with `f` in it. Throws InputError naming a value out of its
+/// range.
+Scene withForecastSettings(Scene settings, const ForecastSettings& f);
+
+/// One forecast as asked for (e.g. an action's goal), beside the settings' regular one: the nowcast untouched.
+struct ForecastScenario {
+  double horizon = 0.0;  ///< [s]; 0 = the settings'
+  int members = -1;      ///< ensemble members; < 0 = the settings'
+  /// What-if vents, each erupting its rate() [m3/s] from the forecast's start beside the observed ones (ids no
+  /// observed vent has).
+  std::vector<VentObservation> extra;
+  /// A terrain edit of this forecast alone, in the terrain's CRS, as `role` (terrainAfter); null = none.
+  std::shared_ptr<const Grid<double>> map;
+  MapRole role = MapRole::Patch;
+};
+
 /// One forecast: a fork of the nowcast run to its start + the horizon.
 struct NowcastForecast {
   std::unique_ptr<ForecastDriver> driver;  ///< at the end of the span
@@ -100,6 +129,8 @@ struct NowcastForecast {
   double start = 0.0;                      ///< the nowcast's time it was forked at [s]
   std::shared_ptr<const Terrain> terrain;  ///< the DEM it ran on
   std::vector<Vent> vents;                 ///< the vents it ran with, on the driver's clock
+  double horizon = 0.0;                    ///< its span [s]
+  double threshold = 0.0;                  ///< the thickness that counted as arrived [m]
 };
 
 /// The nowcast as a restart needs it (driver/checkpoint.hpp writes it to a file).
@@ -145,6 +176,16 @@ class Nowcaster {
   /// SolverOptions::wall_budget, chooseResolution), as the first forecast of such an eruption would be. Throws
   /// InputError when `extra` is off the terrain or on no data.
   NowcastForecast whatIf(const VentObservation& extra, const NowcastProgress& progress = {});
+  /// A forecast of `scenario`: the fork of forecast() with its horizon and members; with what-if vents or a terrain
+  /// edit, the fork of whatIf() with those vents (an ensemble only when `scenario.members` asks for one) on the
+  /// edited terrain. The nowcast does not change. Throws InputError naming a what-if vent or an edit that cannot
+  /// run (off the terrain, on no data, an observed vent's id, an edit that leaves a vent on no data).
+  NowcastForecast forecast(const ForecastScenario& scenario, const NowcastProgress& progress = {});
+
+  ForecastSettings forecastSettings() const;
+  /// Takes `s` from the next forecast on; the nowcast is kept. Throws InputError naming a value out of its range
+  /// and changes nothing.
+  void setForecastSettings(const ForecastSettings& s);
 
   /// The nowcast's time [s] (its epoch before anything was applied).
   double time() const;
@@ -173,8 +214,10 @@ class Nowcaster {
   /// A new nowcast at `t` with these vents and terrain; commits nothing when it throws.
   void rebuild(double t, const std::vector<VentObservation>& vents, std::shared_ptr<const Terrain> terrain);
   /// `driver` (at the forecast's start) run over the horizon, with or without the ensemble.
-  NowcastForecast runForecast(std::unique_ptr<ForecastDriver> driver, bool ensemble,
+  NowcastForecast runForecast(std::unique_ptr<ForecastDriver> driver, double horizon, int members,
                               const NowcastProgress& progress) const;
+  /// A fork of the nowcast on the settings' backend.
+  std::unique_ptr<ForecastDriver> fork();
   void advanceTo(double t, const NowcastProgress& progress);
 
   Scene settings_;

@@ -28,5 +28,11 @@ constexpr const char* kRunForecast = "run_forecast"; ///< std_srvs/Trigger: star
 constexpr const char* kReset = "reset";              ///< std_srvs/Trigger: drop vents and lava
 constexpr const char* kSaveState = "save_state";     ///< std_srvs/Trigger: write the nowcast's checkpoint now
 constexpr const char* kLoadTerrain = "load_terrain"; ///< lava_forecast/LoadTerrain: a raster file as patch or DEM
+constexpr const char* kLoadState = "load_state";     ///< lava_forecast/LoadState: the nowcast from a checkpoint
+
+// Action, private (~): lava_forecast/RunForecastAction, one forecast with its own horizon, members, what-if vents
+// and terrain edit; feedback while it runs, the FlowForecast as its result.
+constexpr const char* kForecastAction = "run_forecast_action";
+// Live settings (dynamic_reconfigure, cfg/Forecast.cfg) are served in the node's private namespace.
 
 }  // namespace lava::topics
