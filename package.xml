@@ -19,6 +19,7 @@
   <depend>visualization_msgs</depend>
   <depend>std_srvs</depend>
   <depend>tf2_ros</depend>
+  <depend>message_filters</depend>
   <depend>diagnostic_updater</depend>
   <build_depend>message_generation</build_depend>
   <exec_depend>message_runtime</exec_depend>

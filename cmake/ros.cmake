@@ -3,7 +3,7 @@
 # end of the top-level CMakeLists.txt (cmake_language(DEFER), CMake >= 3.19), once LAVA_HAVE_IO is known.
 
 find_package(catkin REQUIRED COMPONENTS roscpp roslib message_generation std_msgs geometry_msgs nav_msgs sensor_msgs
-             visualization_msgs std_srvs tf2_ros diagnostic_updater)
+             visualization_msgs std_srvs tf2_ros message_filters diagnostic_updater)
 
 add_message_files(DIRECTORY msg FILES TerrainMap.msg VentObservation.msg FlowForecast.msg)
 add_service_files(DIRECTORY srv FILES LoadTerrain.srv)
@@ -12,7 +12,7 @@ generate_messages(DEPENDENCIES std_msgs geometry_msgs nav_msgs)
 catkin_package(
   INCLUDE_DIRS include
   CATKIN_DEPENDS roscpp roslib message_runtime std_msgs geometry_msgs nav_msgs sensor_msgs visualization_msgs std_srvs
-                 tf2_ros diagnostic_updater)
+                 tf2_ros message_filters diagnostic_updater)
 
 catkin_install_python(PROGRAMS scripts/vent_observer.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
@@ -21,7 +21,7 @@ function(_lava_ros_targets)
     message(WARNING "lava_forecast: GDAL/yaml-cpp not found: the ROS node (it loads its DEM through GDAL) is not built")
     return()
   endif()
-  add_library(lava_ros STATIC src/ros/ros_conversions.cpp src/ros/forecast_markers.cpp)
+  add_library(lava_ros STATIC src/ros/ros_conversions.cpp src/ros/forecast_markers.cpp src/ros/terrain_frames.cpp)
   target_include_directories(lava_ros PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR}/src/ros
                              ${CATKIN_DEVEL_PREFIX}/${CATKIN_GLOBAL_INCLUDE_DESTINATION})
   target_include_directories(lava_ros SYSTEM PUBLIC ${catkin_INCLUDE_DIRS})
@@ -57,7 +57,8 @@ function(_lava_ros_targets)
   if(TARGET GTest::gtest_main)
     add_executable(lava_ros_tests test/ros/test_ros_conversions.cpp test/ros/test_georef_conversions.cpp
                    test/ros/test_cloud_conversions.cpp test/ros/test_grid_map_conversion.cpp
-                   test/ros/test_forecast_markers.cpp test/ros/test_node_params.cpp src/ros/node_params.cpp)
+                   test/ros/test_forecast_markers.cpp test/ros/test_node_params.cpp test/ros/test_terrain_frames.cpp
+                   src/ros/node_params.cpp)
     target_link_libraries(lava_ros_tests PRIVATE lava_ros lava_io GTest::gtest_main)
     target_compile_definitions(lava_ros_tests PRIVATE LAVA_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
     gtest_discover_tests(lava_ros_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS rosconv)

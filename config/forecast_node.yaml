@@ -2,7 +2,9 @@
 # dem_file: terrain loaded at start (any raster GDAL reads); empty = the bundled Mount St Helens 30 m DEM
 #           (data/mount_st_helens_1980_30m/mount_st_helens_30m_crop_nodata_free.tif in the package).
 dem_file: ""
-map_frame: map           # frame of the terrain grid, of vent positions and of every output
+map_frame: map           # local frame of every output and of inputs sent in it: the DEM's CRS less map_origin
+crs_frame: utm           # the DEM's CRS itself: tf2 parent of map_frame (crs_frame -> map_frame = map_origin), served by the node
+# map_origin: [557955.0, 5108085.0]  # map_frame's origin in the DEM's CRS [m]; unset = the DEM's south-west corner
 backend: auto            # auto | cpu | cuda (auto takes the GPU when one is usable)
 horizon: 21600.0         # forecast span [s] (6 h)
 forecast_period: 600.0   # a new forecast at least every this many seconds of ROS time [s]; 0 = only on changes
@@ -16,6 +18,7 @@ terrain:                 # how incoming TerrainMaps are checked against the DEM 
   # vertical_offset: 0.0 # [m] added to a map in another vertical datum; unset: such a map is refused
   cloud_min_points: 3    # points of a terrain_cloud a DEM cell needs for their median to replace it
   grid_map_layer: elevation  # the elevation layer of a grid_map_msgs/GridMap on terrain_grid_map (builds with grid_map)
+  tf_wait: 5.0           # wall seconds a TerrainMap waits for its frame's tf2 transform at its stamp before it is refused
 what_if:                 # forecasts of vents nobody observed
   clicked_point_rate: 0.0  # [m3/s] of a what-if vent at each rviz /clicked_point (published on what_if/forecast); 0 = off
 output_dir: ""           # archive each forecast's files in output_dir/<UTC start>/, output_dir/latest the newest ("" = no files)

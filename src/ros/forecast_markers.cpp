@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <utility>
 
 #include "lava_forecast/core/colour_map.hpp"
 #include "lava_forecast/core/contours.hpp"
@@ -144,9 +145,26 @@ void addLegend(MarkerArray& out, const ForecastView& v, const TriangleMesh& lava
   out.markers.push_back(text(v.frame, v.stamp, "legend", 4, x0 + 0.5 * w, y0 + hgt + 0.6 * w, z, th, "lava thickness"));
 }
 
+/// Every marker's points (lists) or position (single shapes) moved into the map frame.
+MarkerArray inMapFrame(MarkerArray a, const MapFrame& map) {
+  for (Marker& m : a.markers) {
+    if (m.action == Marker::DELETEALL) continue;
+    if (m.points.empty()) {
+      m.pose.position.x -= map.origin.x;
+      m.pose.position.y -= map.origin.y;
+    }
+    for (geometry_msgs::Point& p : m.points) {
+      p.x -= map.origin.x;
+      p.y -= map.origin.y;
+    }
+  }
+  return a;
+}
+
 }  // namespace
 
-MarkerArray terrainMarkers(const Terrain& t, const std::string& frame, const ros::Time& stamp, std::size_t max_vertices) {
+MarkerArray terrainMarkers(const Terrain& t, const std::string& frame, const ros::Time& stamp, const MapFrame& map,
+                           std::size_t max_vertices) {
   MarkerArray out;
   out.markers.push_back(deleteAll());
   const TriangleMesh mesh = terrainMesh(t, max_vertices);
@@ -155,7 +173,7 @@ MarkerArray terrainMarkers(const Terrain& t, const std::string& frame, const ros
     const double g = 0.12 + 0.75 * (std::isfinite(shade) ? shade : 0.5);
     return rgba(g, g, 0.97 * g);
   }));
-  return out;
+  return inMapFrame(std::move(out), map);
 }
 
 MarkerArray forecastMarkers(const ForecastView& v) {
@@ -194,7 +212,7 @@ MarkerArray forecastMarkers(const ForecastView& v) {
                isochroneLabel(level));
   // The front at the horizon: where the thickness crosses the inundation threshold.
   addIsoline(out, v, f.thickness, v.threshold, f.thickness, "front", 0, 0.8 * dx, rgba(1.0, 1.0, 0.3), "");
-  return out;
+  return inMapFrame(std::move(out), v.map);
 }
 
 }  // namespace rosviz

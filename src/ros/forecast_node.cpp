@@ -9,6 +9,8 @@
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
+#include <cstdint>
+#include <cstdio>
 #include <deque>
 #include <filesystem>
 #include <memory>
@@ -31,9 +33,11 @@
 #include <std_srvs/Trigger.h>
 #include <tf2/LinearMath/Transform.h>
 #include <tf2_ros/buffer.h>
+#include <tf2_ros/static_transform_broadcaster.h>
 #include <tf2_ros/transform_listener.h>
 #include <visualization_msgs/MarkerArray.h>
 
+#include "lava_forecast/core/map_frame.hpp"
 #include "lava_forecast/driver/checkpoint.hpp"
 #include "lava_forecast/driver/nowcaster.hpp"
 #include "lava_forecast/driver/stamp_check.hpp"
@@ -45,9 +49,12 @@
 #include "flood_gate.hpp"
 #include "forecast_markers.hpp"
 #include "forecast_outputs.hpp"
+#include "map_frame_tf.hpp"
 #include "node_params.hpp"
 #include "node_status.hpp"
 #include "ros_conversions.hpp"
+#include "terrain_frames.hpp"
+#include "tf_wait_queue.hpp"
 
 #ifdef LAVA_HAVE_GRID_MAP_MSGS  // cmake/ros.cmake: only where grid_map_msgs is found
 #include <grid_map_msgs/GridMap.h>
@@ -60,6 +67,7 @@ namespace {
 using lava::rosnode::FloodGate;
 
 constexpr const char* kWhatIfVent = "what_if";  ///< the id of a clicked what-if vent
+constexpr std::uint32_t kTerrainWaiting = 8;    ///< TerrainMaps that wait for their frame's transform at once
 constexpr const char* kDefaultDem = "data/mount_st_helens_1980_30m/mount_st_helens_30m_crop_nodata_free.tif";
 
 struct Cancelled {};
@@ -110,8 +118,12 @@ class ForecastNode {
                    [](const std::string& line) { ROS_INFO("forecast_node: %s", line.c_str()); }) {
     lava::rosnode::logCoreToRosconsole();
     const lava::RasterGeometry& g = inputs_.terrain()->geometry();
-    ROS_INFO("forecast_node: terrain %s: %d x %d cells of %g m, x %.1f .. %.1f, y %.1f .. %.1f; frame '%s'",
-             p_.dem_file.c_str(), g.cols, g.rows, g.dx, g.x_min, g.xMax(), g.yMin(), g.y_max, p_.map_frame.c_str());
+    ROS_INFO("forecast_node: terrain %s: %d x %d cells of %g m, x %.1f .. %.1f, y %.1f .. %.1f", p_.dem_file.c_str(),
+             g.cols, g.rows, g.dx, g.x_min, g.xMax(), g.yMin(), g.y_max);
+    frames_.map_frame = p_.map_frame;
+    frames_.crs_frame = p_.crs_frame;
+    frames_.map = p_.map_origin ? lava::MapFrame{*p_.map_origin} : lava::MapFrame::atSouthWest(g);
+    publishMapFrame();
     forecast_pub_ = nh_.advertise<lava_forecast::FlowForecast>(lava::topics::kForecast, 1, true);
     inundation_pub_ = nh_.advertise<nav_msgs::OccupancyGrid>(lava::topics::kInundation, 1, true);
     terrain_pub_ = nh_.advertise<lava_forecast::TerrainMap>(lava::topics::kTerrainMap, 1, true);
@@ -126,6 +138,10 @@ class ForecastNode {
     // by default): what overflows a roscpp queue is dropped before any callback can count it. With 2 maps, a
     // burst of 10 malformed maps lost 2 unseen in the short soak (test_soak.py).
     terrain_sub_ = nh_.subscribe(lava::topics::kTerrain, 16, &ForecastNode::onTerrain, this);
+    terrain_wait_ = std::make_unique<lava::rosnode::TfWaitQueue<lava_forecast::TerrainMap>>(
+        nh_, tf_buffer_, p_.map_frame, kTerrainWaiting, p_.tf_wait,
+        [this](const lava_forecast::TerrainMap::ConstPtr& m) { onTerrainTransformed(m); },
+        [this](const lava_forecast::TerrainMap::ConstPtr&, const std::string& why) { reject("terrain", why); });
     vents_sub_ = nh_.subscribe(lava::topics::kVents, 50, &ForecastNode::onVent, this);
     // Clouds are large and a survey sends few: a short queue keeps the newest.
     cloud_sub_ = nh_.subscribe(lava::topics::kTerrainCloud, 2, &ForecastNode::onCloud, this);
@@ -210,28 +226,53 @@ class ForecastNode {
     return t.time;
   }
 
+  /// The map frame (crs_frame -> map_frame = the origin) on /tf_static, and in the node's own buffer at once: an
+  /// input in crs_frame, or in a frame below it, is then never refused for a transform still on its way.
+  void publishMapFrame() {
+    const geometry_msgs::TransformStamped t =
+        lava::rosconv::mapFrameTransform(frames_.map, p_.crs_frame, p_.map_frame, ros::Time::now());
+    static_tf_.sendTransform(t);
+    tf_buffer_.setTransform(t, "forecast_node", true);
+    ROS_INFO("forecast_node: frame '%s' is local, its origin at (%.3f, %.3f) of the DEM's CRS, frame '%s' (tf2: "
+             "'%s' -> '%s')", p_.map_frame.c_str(), frames_.map.origin.x, frames_.map.origin.y, p_.crs_frame.c_str(),
+             p_.crs_frame.c_str(), p_.map_frame.c_str());
+  }
+
+  /// A position of the DEM's CRS for the log: in the map frame, and in the CRS.
+  std::string where(const lava::Vec2& crs) const {
+    const lava::Vec2 l = frames_.map.toLocal(crs);
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "(%.1f, %.1f) in '%s' = (%.1f, %.1f) in '%s'", l.x, l.y, p_.map_frame.c_str(), crs.x,
+                  crs.y, p_.crs_frame.c_str());
+    return buf;
+  }
+
   // ------------------------------------------------------------------------------------------- callbacks --
   void onTerrain(const lava_forecast::TerrainMap::ConstPtr& msg) {
     if (!terrain_gate_.admit())
       return status_.flooded("terrain", "terrain maps", terrain_gate_.rate(), "max_terrain_rate");
     try {
-      const double t = stampTime(msg->header.stamp);
-      const tf2::Transform tf = frameTransform(msg->header.frame_id);
-      lava_forecast::TerrainMap m = *msg;
-      const lava::RasterGeometry& dem = inputs_.terrain()->geometry();
-      if (msg->header.frame_id != p_.map_frame && !msg->header.frame_id.empty()) {
-        const tf2::Quaternion q = tf.getRotation();
-        if (std::abs(q.x()) + std::abs(q.y()) + std::abs(q.z()) > 1e-9)
-          return reject("terrain", "the transform from '" + msg->header.frame_id + "' to '" + p_.map_frame +
-                                       "' rotates the grid: only translations are supported");
-        // tf's translation is in the map frame, the DEM's CRS: it cannot move a map whose coordinates are another's.
-        if (!m.crs.empty() && !dem.crs.empty() && !lava::sameCrs(m.crs, dem.crs))
-          return reject("terrain", "a map in another CRS ('" + lava::Crs::parse(m.crs).name() + "') must come in '" +
-                                       p_.map_frame + "' (or an empty frame_id), not '" + msg->header.frame_id + "'");
-        m.info.origin.position.x += tf.getOrigin().x();
-        m.info.origin.position.y += tf.getOrigin().y();
+      // A map in a frame of tf2's waits for that frame's transform at its stamp: a survey may come before it.
+      if (lava::rosconv::needsTf(*msg, frames_, inputs_.terrain()->geometry())) {
+        stampTime(msg->header.stamp);  // a stamp too far ahead is refused now, not after the wait
+        return terrain_wait_->add(msg);
       }
-      applyTerrain(t, lava::placeMap(lava::rosconv::incomingMapFromMsg(m), dem, p_.terrain), "terrain");
+      applyTerrain(stampTime(msg->header.stamp),
+                   lava::rosconv::placeTerrainMsg(*msg, tf2::Transform::getIdentity(), frames_,
+                                                  inputs_.terrain()->geometry(), p_.terrain),
+                   "terrain");
+    } catch (const lava::InputError& e) {
+      reject("terrain", e.what());
+    }
+  }
+
+  /// A TerrainMap whose frame's transform at its stamp has arrived (terrain_wait_).
+  void onTerrainTransformed(const lava_forecast::TerrainMap::ConstPtr& msg) {
+    try {
+      const tf2::Transform to_map = frameTransform(msg->header.frame_id, msg->header.stamp);
+      applyTerrain(stampTime(msg->header.stamp),
+                   lava::rosconv::placeTerrainMsg(*msg, to_map, frames_, inputs_.terrain()->geometry(), p_.terrain),
+                   "terrain in '" + msg->header.frame_id + "'");
     } catch (const lava::InputError& e) {
       reject("terrain", e.what());
     }
@@ -259,7 +300,8 @@ class ForecastNode {
       // Points keep any rotation: each is moved on its own, at the cloud's stamp (a moving sensor's frame).
       const tf2::Transform tf = frameTransform(msg->header.frame_id, msg->header.stamp, ros::WallDuration(0.2));
       const lava::CloudGrid g =
-          lava::gridCloud(lava::rosconv::cloudPointsFromMsg(*msg, tf), inputs_.terrain()->geometry(), p_.cloud);
+          lava::gridCloud(lava::rosconv::cloudPointsFromMsg(*msg, lava::rosconv::crsFrom(frames_.map, tf)),
+                          inputs_.terrain()->geometry(), p_.cloud);
       lava::PlacedMap placed;
       placed.grid = g.grid;
       placed.role = lava::MapRole::Patch;  // a cloud never replaces the DEM: cells it does not cover keep it
@@ -279,14 +321,13 @@ class ForecastNode {
       const std::string& frame = msg->info.header.frame_id;
       const double t = stampTime(msg->info.header.stamp);
       const tf2::Transform tf = frameTransform(frame, msg->info.header.stamp, ros::WallDuration(0.2));
-      const tf2::Quaternion q = tf.getRotation();
-      if (std::abs(q.x()) + std::abs(q.y()) + std::abs(q.z()) > 1e-9)
-        return reject("terrain", "terrain grid map: the transform from '" + frame + "' to '" + p_.map_frame +
-                                     "' rotates the grid: only translations are supported");
+      // Its frame into the DEM's CRS: a translation moves its cells, a turn or tilt resamples them onto the DEM's.
+      const lava::RasterGeometry& dem = inputs_.terrain()->geometry();
       lava::PlacedMap placed;
-      placed.grid = lava::gridFromGridMap(lava::rosconv::gridMapFieldsFromMsg(*msg), p_.grid_map_layer,
-                                          tf.getOrigin().x(), tf.getOrigin().y(), tf.getOrigin().z());
-      placed.grid.geo.crs = inputs_.terrain()->geometry().crs;  // the map frame is the DEM's CRS
+      placed.grid = lava::moveGrid(lava::gridFromGridMap(lava::rosconv::gridMapFieldsFromMsg(*msg), p_.grid_map_layer),
+                                   lava::rosconv::rigidFromTf(lava::rosconv::crsFrom(frames_.map, tf)), dem.dx,
+                                   dem.x_min, dem.y_max);
+      placed.grid.geo.crs = dem.crs;  // tf2's frames share the DEM's CRS
       placed.role = lava::MapRole::Patch;  // an elevation map is local: it never replaces the DEM
       placed.note = "grid map layer '" + p_.grid_map_layer + "' in '" + frame + "'";
       applyTerrain(t, std::move(placed), "terrain grid map");
@@ -314,15 +355,16 @@ class ForecastNode {
   /// An rviz click: a what-if vent of ~what_if/clicked_point_rate there, forecast once beside the current vents.
   void onClickedPoint(const geometry_msgs::PointStamped::ConstPtr& msg) {
     try {
-      const tf2::Vector3 p =
-          frameTransform(msg->header.frame_id) * tf2::Vector3(msg->point.x, msg->point.y, msg->point.z);
+      const tf2::Vector3 p = lava::rosconv::crsFrom(frames_.map, frameTransform(msg->header.frame_id)) *
+                             tf2::Vector3(msg->point.x, msg->point.y, msg->point.z);
       lava::VentObservation o;
       o.time = ros::Time::now().toSec();
       o.vent.id = kWhatIfVent;
       o.vent.position = {p.x(), p.y()};
       o.vent.rate = lava::RateSchedule::constant(p_.what_if_rate);
       inputs_.checkWhatIf(o);
-      ROS_INFO("forecast_node: what-if vent at (%.1f, %.1f), %g m3/s: forecast queued", p.x(), p.y(), p_.what_if_rate);
+      ROS_INFO("forecast_node: what-if vent at %s, %g m3/s: forecast queued", where(o.vent.position).c_str(),
+               p_.what_if_rate);
       {
         std::lock_guard<std::mutex> lk(mutex_);
         what_if_ = o;  // the newest click only: an older one still waiting is dropped
@@ -340,10 +382,11 @@ class ForecastNode {
     try {
       const double t = stampTime(msg->header.stamp);
       // A latitude/longitude is absolute: no frame's transform applies to it.
-      const tf2::Transform to_map =
-          msg->geographic ? tf2::Transform::getIdentity() : frameTransform(msg->header.frame_id);
+      const tf2::Transform to_crs = msg->geographic ? tf2::Transform::getIdentity()
+                                                    : lava::rosconv::crsFrom(frames_.map,
+                                                                             frameTransform(msg->header.frame_id));
       const lava::VentObservation o =
-          lava::rosconv::ventFromMsg(*msg, to_map, t, from_wgs84_ ? &*from_wgs84_ : nullptr);
+          lava::rosconv::ventFromMsg(*msg, to_crs, t, from_wgs84_ ? &*from_wgs84_ : nullptr);
       lava::NowcastEvent e;
       switch (inputs_.observe(o, &e)) {
         case lava::VentChange::NotErupting:
@@ -357,12 +400,11 @@ class ForecastNode {
           break;
         case lava::VentChange::Started:
           if (o.vent.givenByLonLat())
-            ROS_INFO("forecast_node: vent '%s' at latitude %.6f, longitude %.6f = (%.1f, %.1f): %g m3/s from t = %.3f",
-                     o.vent.id.c_str(), o.vent.lonlat.y, o.vent.lonlat.x, o.vent.position.x, o.vent.position.y,
-                     o.rate(), t);
+            ROS_INFO("forecast_node: vent '%s' at latitude %.6f, longitude %.6f = %s: %g m3/s from t = %.3f",
+                     o.vent.id.c_str(), o.vent.lonlat.y, o.vent.lonlat.x, where(o.vent.position).c_str(), o.rate(), t);
           else
-            ROS_INFO("forecast_node: vent '%s' at (%.1f, %.1f): %g m3/s from t = %.3f", o.vent.id.c_str(),
-                     o.vent.position.x, o.vent.position.y, o.rate(), t);
+            ROS_INFO("forecast_node: vent '%s' at %s: %g m3/s from t = %.3f", o.vent.id.c_str(),
+                     where(o.vent.position).c_str(), o.rate(), t);
           break;
       }
       status_.accepted("vent");
@@ -531,8 +573,8 @@ class ForecastNode {
     const ros::Time stamp(f.start);
     const lava::EnsembleResult* members = f.ensemble ? &*f.ensemble : nullptr;
     const double threshold = p_.scene.output.arrival_threshold;
-    lava_forecast::FlowForecast msg = lava::rosconv::forecastToMsg(f.fields, f.summary, threshold, members);
-    lava::rosnode::setForecastVents(msg, f);
+    lava_forecast::FlowForecast msg = lava::rosconv::forecastToMsg(f.fields, f.summary, threshold, frames_.map, members);
+    lava::rosnode::setForecastVents(msg, f, frames_.map);
     msg.header.stamp = stamp;
     msg.header.frame_id = p_.map_frame;
     msg.info.map_load_time = stamp;
@@ -549,10 +591,12 @@ class ForecastNode {
     }
     forecast_pub_.publish(msg);
     inundation_pub_.publish(
-        members ? lava::rosconv::occupancyFromProbability(members->fields.inundation_probability, p_.map_frame, stamp)
-                : lava::rosconv::occupancyFromThickness(f.fields.max_thickness, threshold, p_.map_frame, stamp));
+        members ? lava::rosconv::occupancyFromProbability(members->fields.inundation_probability, p_.map_frame, stamp,
+                                                          frames_.map)
+                : lava::rosconv::occupancyFromThickness(f.fields.max_thickness, threshold, p_.map_frame, stamp,
+                                                        frames_.map));
     if (particles_pub_.getNumSubscribers() > 0)
-      particles_pub_.publish(lava::rosnode::particleCloud(*f.driver, p_.map_frame, stamp));  // the forecast's stamp
+      particles_pub_.publish(lava::rosnode::particleCloud(*f.driver, p_.map_frame, stamp, frames_.map));  // its start
     {
       std::lock_guard<std::mutex> lk(viz_mutex_);
       viz_fields_ = std::make_shared<const lava::ForecastFields>(f.fields);
@@ -580,13 +624,12 @@ class ForecastNode {
     try {
       f = nowcaster_.whatIf(o, cancelHook());
     } catch (const lava::InputError& e) {  // the terrain changed under the click since it was checked
-      ROS_WARN("forecast_node: what-if vent at (%.1f, %.1f) refused: %s", o.vent.position.x, o.vent.position.y,
-               e.what());
+      ROS_WARN("forecast_node: what-if vent at %s refused: %s", where(o.vent.position).c_str(), e.what());
       return;
     }
     const ros::Time stamp(f.start);
     const double threshold = p_.scene.output.arrival_threshold;
-    lava_forecast::FlowForecast msg = lava::rosconv::forecastToMsg(f.fields, f.summary, threshold);
+    lava_forecast::FlowForecast msg = lava::rosconv::forecastToMsg(f.fields, f.summary, threshold, frames_.map);
     msg.header.stamp = stamp;
     msg.header.frame_id = p_.map_frame;
     msg.info.map_load_time = stamp;
@@ -600,11 +643,12 @@ class ForecastNode {
       v.horizon = p_.horizon;
       for (const lava::Vent& vent : f.vents) v.vents.push_back({vent.id, vent.position, vent.rate.maxRate()});
       v.frame = p_.map_frame;
+      v.map = frames_.map;
       v.stamp = stamp;
       what_if_markers_pub_.publish(lava::rosviz::forecastMarkers(v));
     }
-    ROS_INFO("forecast_node: what-if forecast (vent at (%.1f, %.1f), %g m3/s) from t = %.3f over %g s: erupted "
-             "%.6g m3, inundated %.4g km2, %.3g s wall", o.vent.position.x, o.vent.position.y, o.rate(),
+    ROS_INFO("forecast_node: what-if forecast (vent at %s, %g m3/s) from t = %.3f over %g s: erupted "
+             "%.6g m3, inundated %.4g km2, %.3g s wall", where(o.vent.position).c_str(), o.rate(),
              stamp.toSec(), p_.horizon, f.summary.budget.erupted, f.summary.inundated_area * 1e-6,
              f.summary.wall_time);
   }
@@ -644,25 +688,29 @@ class ForecastNode {
     v.horizon = p_.horizon;
     v.vents = viz_vents_;
     v.frame = p_.map_frame;
+    v.map = frames_.map;
     v.stamp = viz_fields_ ? viz_stamp_ : ros::Time::now();
     markers_pub_.publish(lava::rosviz::forecastMarkers(v));
   }
 
   /// The terrain in use on `terrain_map`, with the DEM's vertical datum.
   void publishTerrain() {
-    lava_forecast::TerrainMap m = lava::rosconv::terrainToMsg(*inputs_.terrain(), p_.map_frame, ros::Time::now());
+    lava_forecast::TerrainMap m =
+        lava::rosconv::terrainToMsg(*inputs_.terrain(), p_.map_frame, ros::Time::now(), frames_.map);
     m.vertical_datum = p_.terrain.vertical_datum;
     terrain_pub_.publish(m);
   }
 
   void publishTerrainMarkers() {
     if (terrain_markers_pub_.getNumSubscribers() == 0) return;
-    terrain_markers_pub_.publish(lava::rosviz::terrainMarkers(*inputs_.terrain(), p_.map_frame, ros::Time::now()));
+    terrain_markers_pub_.publish(
+        lava::rosviz::terrainMarkers(*inputs_.terrain(), p_.map_frame, ros::Time::now(), frames_.map));
   }
 
   ros::NodeHandle nh_, pnh_;
   tf2_ros::Buffer tf_buffer_;
   tf2_ros::TransformListener tf_listener_;
+  tf2_ros::StaticTransformBroadcaster static_tf_;
   diagnostic_updater::Updater updater_;
   const lava::rosnode::NodeParams p_;
   lava::rosnode::NodeStatus status_;
@@ -680,6 +728,8 @@ class ForecastNode {
   lava::ClockWatch clock_watch_;
   lava::NowcastInputs inputs_;
   std::optional<lava::CrsTransform> from_wgs84_;  ///< vents given by latitude/longitude into the DEM's CRS
+  lava::rosconv::NodeFrames frames_;              ///< the map frame's name and origin, the CRS's frame
+  std::unique_ptr<lava::rosnode::TfWaitQueue<lava_forecast::TerrainMap>> terrain_wait_;
   std::chrono::steady_clock::time_point last_vent_markers_;
 
   // Shared with the worker (mutex_).

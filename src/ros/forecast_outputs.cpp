@@ -10,7 +10,8 @@
 
 namespace lava::rosnode {
 
-sensor_msgs::PointCloud2 particleCloud(const ForecastDriver& d, const std::string& frame, const ros::Time& stamp) {
+sensor_msgs::PointCloud2 particleCloud(const ForecastDriver& d, const std::string& frame, const ros::Time& stamp,
+                                       const MapFrame& map) {
   const ParticleSet p = d.particles();
   sensor_msgs::PointCloud2 cloud;
   cloud.header.frame_id = frame;
@@ -36,8 +37,9 @@ sensor_msgs::PointCloud2 particleCloud(const ForecastDriver& d, const std::strin
   const Terrain& t = d.terrain();
   for (std::size_t i = 0; i < p.size(); ++i, ++x, ++y, ++z, ++h, ++s) {
     const double bed = t.valid(p.x[i], p.y[i]) ? t.height(p.x[i], p.y[i]) : 0.0;
-    *x = static_cast<float>(p.x[i]);
-    *y = static_cast<float>(p.y[i]);
+    const Vec2 local = map.toLocal({p.x[i], p.y[i]});  // in double: float32 keeps millimetres only locally
+    *x = static_cast<float>(local.x);
+    *y = static_cast<float>(local.y);
     *z = static_cast<float>(bed + p.h[i]);
     *h = static_cast<float>(p.h[i]);
     *s = static_cast<float>(std::hypot(p.ux[i], p.uy[i]));
@@ -45,11 +47,12 @@ sensor_msgs::PointCloud2 particleCloud(const ForecastDriver& d, const std::strin
   return cloud;
 }
 
-void setForecastVents(lava_forecast::FlowForecast& msg, const NowcastForecast& f) {
+void setForecastVents(lava_forecast::FlowForecast& msg, const NowcastForecast& f, const MapFrame& map) {
   for (const Vent& v : f.vents) {
     geometry_msgs::Point p;
-    p.x = v.position.x;
-    p.y = v.position.y;
+    const Vec2 local = map.toLocal(v.position);
+    p.x = local.x;
+    p.y = local.y;
     p.z = f.terrain && f.terrain->valid(v.position.x, v.position.y) ? f.terrain->height(v.position.x, v.position.y) : 0.0;
     msg.vent_ids.push_back(v.id);
     msg.vent_positions.push_back(p);

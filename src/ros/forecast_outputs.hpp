@@ -8,18 +8,20 @@
 #include <ros/time.h>
 #include <sensor_msgs/PointCloud2.h>
 
+#include "lava_forecast/core/map_frame.hpp"
 #include "lava_forecast/driver/forecast_driver.hpp"
 #include "lava_forecast/driver/nowcaster.hpp"
 
 namespace lava::rosnode {
 
-/// The driver's particles: x y z thickness speed (float32; z = bed + thickness), and temperature [K] when the
-/// lava is thermal.
-sensor_msgs::PointCloud2 particleCloud(const ForecastDriver& d, const std::string& frame, const ros::Time& stamp);
+/// The driver's particles: x y z thickness speed (float32; x, y in the map frame `map`, z = bed + thickness), and
+/// temperature [K] when the lava is thermal.
+sensor_msgs::PointCloud2 particleCloud(const ForecastDriver& d, const std::string& frame, const ros::Time& stamp,
+                                       const MapFrame& map);
 
-/// Fills the message's vent arrays with the vents `f` ran with: ids, positions (z = the terrain's elevation, 0 off
-/// it), rates [m3/s] and rate stddevs [m3/s].
-void setForecastVents(lava_forecast::FlowForecast& msg, const NowcastForecast& f);
+/// Fills the message's vent arrays with the vents `f` ran with: ids, positions (in the map frame `map`; z = the
+/// terrain's elevation, 0 off it), rates [m3/s] and rate stddevs [m3/s].
+void setForecastVents(lava_forecast::FlowForecast& msg, const NowcastForecast& f, const MapFrame& map);
 
 /// What the node's archive of forecasts is: its folder and how many forecasts it keeps (0: all).
 struct ForecastArchiveSettings {

@@ -25,6 +25,7 @@ struct NodeOnly {
 const NodeOnly kNodeOnly[] = {
     {"dem_file", &NodeParams::dem_file, nullptr},
     {"map_frame", &NodeParams::map_frame, nullptr},
+    {"crs_frame", &NodeParams::crs_frame, nullptr},
     {"output_dir", &NodeParams::output_dir, nullptr},
     {"output_keep", nullptr, &NodeParams::output_keep},
     {"horizon", nullptr, &NodeParams::horizon},
@@ -49,7 +50,7 @@ double number(const XmlRpcValue& value, const std::string& name, const char* uni
 void readTerrain(const XmlRpcValue& v, NodeParams& out) {
   if (v.getType() != XmlRpcValue::TypeStruct)
     throw InputError("~terrain must be a group of parameters (assume_dem_crs, vertical_datum, vertical_offset, "
-                     "cloud_min_points, grid_map_layer)");
+                     "cloud_min_points, grid_map_layer, tf_wait)");
   TerrainCrsOptions& t = out.terrain;
   for (const auto& [key, value] : v) {
     const std::string name = "~terrain/" + key;
@@ -71,6 +72,10 @@ void readTerrain(const XmlRpcValue& v, NodeParams& out) {
       if (value.getType() != XmlRpcValue::TypeString || static_cast<std::string>(value).empty())
         throw InputError(name + " must be a layer name");
       out.grid_map_layer = static_cast<std::string>(value);
+    } else if (key == "tf_wait") {
+      const double w = number(value, name, "[s]");
+      if (!(std::isfinite(w) && w >= 0 && w <= 3600)) throw InputError(name + " must be in [0, 3600] [s]");
+      out.tf_wait = w;
     } else {
       out.unknown.push_back(name);
     }
@@ -91,6 +96,21 @@ void readWhatIf(const XmlRpcValue& v, NodeParams& out) {
       out.unknown.push_back(name);
     }
   }
+}
+
+/// ~map_origin: [x, y] in the DEM's CRS [m].
+void readMapOrigin(const XmlRpcValue& v, NodeParams& out) {
+  const char* what = "~map_origin must be [x, y], two finite numbers in the DEM's CRS [m]";
+  if (v.getType() != XmlRpcValue::TypeArray || v.size() != 2) throw InputError(what);
+  double xy[2];
+  for (int i = 0; i < 2; ++i) {
+    const XmlRpcValue& e = v[i];
+    if (e.getType() == XmlRpcValue::TypeInt) xy[i] = static_cast<int>(e);
+    else if (e.getType() == XmlRpcValue::TypeDouble) xy[i] = static_cast<double>(e);
+    else throw InputError(what);
+    if (!std::isfinite(xy[i])) throw InputError(what);
+  }
+  out.map_origin = Vec2{xy[0], xy[1]};
 }
 
 /// Node parameters that are a key of a scene section: (node name, section, key).
@@ -210,6 +230,10 @@ NodeParams nodeParams(const XmlRpcValue& tree_in, const std::string& source) {
         readWhatIf(value, p);
         known = true;
       }
+      if (key == "map_origin") {
+        readMapOrigin(value, p);
+        known = true;
+      }
       for (const char* s : kSections)
         if (key == s) {
           sections[s] = toYaml(value);
@@ -239,6 +263,9 @@ NodeParams nodeParams(const XmlRpcValue& tree_in, const std::string& source) {
   // The forecast period is the natural deadline: each forecast should be ready before the next is due.
   if (!has(tree, {"solver", "wall_budget"}))
     s.solver.wall_budget = s.solver.particle_spacing > 0 ? 0.0 : p.forecast_period;
+  if (p.map_frame.empty()) throw InputError("~map_frame must name a frame");
+  if (p.crs_frame.empty() || p.crs_frame == p.map_frame)
+    throw InputError("~crs_frame must name a frame other than ~map_frame ('" + p.map_frame + "')");
   if (!(std::isfinite(p.horizon) && p.horizon > 0)) throw InputError("~horizon must be positive [s]");
   if (!(std::isfinite(p.forecast_period) && p.forecast_period >= 0))
     throw InputError("~forecast_period must be >= 0 [s] (0 = off)");

@@ -3,6 +3,7 @@
 // (io/scene_yaml.hpp), so that keys, defaults, ranges and messages are the CLI's.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -10,6 +11,7 @@
 
 #include "lava_forecast/core/cloud_grid.hpp"
 #include "lava_forecast/core/scene.hpp"
+#include "lava_forecast/core/types.hpp"
 #include "lava_forecast/io/map_georef.hpp"
 
 namespace lava::rosnode {
@@ -18,7 +20,10 @@ struct NodeParams {
   /// The options of every forecast; duration = horizon, no vents.
   Scene scene;
   std::string dem_file;        ///< empty: the bundled DEM
-  std::string map_frame = "map";
+  std::string map_frame = "map";  ///< local: the DEM's CRS less map_origin (core/map_frame.hpp)
+  std::string crs_frame = "utm";  ///< the DEM's CRS itself, parent of map_frame in tf2; differs from map_frame
+  /// ~map_origin [x, y]: the map frame's origin in the DEM's CRS [m]; unset: the DEM's south-west corner.
+  std::optional<Vec2> map_origin;
   std::string output_dir;      ///< empty: no files; else the forecast archive's root (io/forecast_archive.hpp)
   double output_keep = 48.0;   ///< forecast folders kept in output_dir, a whole number; 0 = all
   double horizon = 21600.0;          ///< [s]
@@ -38,6 +43,8 @@ struct NodeParams {
   CloudGridOptions cloud;
   /// ~terrain/grid_map_layer: the layer of a grid_map_msgs/GridMap that holds the elevation (builds with grid_map).
   std::string grid_map_layer = "elevation";
+  /// ~terrain/tf_wait [s] of wall time: how long a TerrainMap waits for its frame's transform at its stamp.
+  double tf_wait = 5.0;
   /// ~what_if/clicked_point_rate [m3/s]: the effusion rate of a what-if vent at an rviz /clicked_point; 0 = off.
   double what_if_rate = 0.0;
   /// Parameters that neither list knows, as the node names them ("~solver/cfll"): ignored, to be warned about.

@@ -121,17 +121,18 @@ IncomingMap incomingMapFromMsg(const lava_forecast::TerrainMap& m) {
   return in;
 }
 
-lava_forecast::TerrainMap terrainToMsg(const Terrain& t, const std::string& frame, const ros::Time& stamp) {
+lava_forecast::TerrainMap terrainToMsg(const Terrain& t, const std::string& frame, const ros::Time& stamp,
+                                       const MapFrame& map) {
   lava_forecast::TerrainMap m;
   m.header.frame_id = frame;
   m.header.stamp = stamp;
-  m.info = infoFromGeometry(t.geometry(), stamp);
+  m.info = infoFromGeometry(map.localGeometry(t.geometry()), stamp);
   m.elevation = toRosOrder(t.elevation());
   m.crs = t.geometry().crs;
   return m;
 }
 
-VentObservation ventFromMsg(const lava_forecast::VentObservation& m, const tf2::Transform& to_map, double time,
+VentObservation ventFromMsg(const lava_forecast::VentObservation& m, const tf2::Transform& to_crs, double time,
                             const CrsTransform* from_wgs84) {
   if (m.active && std::isnan(m.temperature))
     throw InputError("temperature must be finite and positive [K], or 0 when not observed (got nan)");
@@ -146,7 +147,7 @@ VentObservation ventFromMsg(const lava_forecast::VentObservation& m, const tf2::
     v.vent.lonlat = {m.longitude, m.latitude};
     v.vent.position = from_wgs84->apply(v.vent.lonlat);
   } else {
-    const tf2::Vector3 p = to_map * tf2::Vector3(m.position.x, m.position.y, m.position.z);
+    const tf2::Vector3 p = to_crs * tf2::Vector3(m.position.x, m.position.y, m.position.z);
     v.vent.position = {p.x(), p.y()};
   }
   v.time = time;
@@ -212,7 +213,7 @@ double readCoord(const std::uint8_t* p, const CoordField& f, bool swap) {
 }
 }  // namespace
 
-std::vector<CloudPoint> cloudPointsFromMsg(const sensor_msgs::PointCloud2& m, const tf2::Transform& to_map) {
+std::vector<CloudPoint> cloudPointsFromMsg(const sensor_msgs::PointCloud2& m, const tf2::Transform& to_crs) {
   const std::uint64_t n = static_cast<std::uint64_t>(m.width) * m.height;
   if (n == 0) return {};
   const CoordField fx = coordField(m, "x"), fy = coordField(m, "y"), fz = coordField(m, "z");
@@ -234,7 +235,7 @@ std::vector<CloudPoint> cloudPointsFromMsg(const sensor_msgs::PointCloud2& m, co
     for (std::uint32_t c = 0; c < m.width; ++c) {
       const std::uint8_t* p = row + static_cast<std::size_t>(c) * m.point_step;
       const tf2::Vector3 v =
-          to_map * tf2::Vector3(readCoord(p, fx, swap), readCoord(p, fy, swap), readCoord(p, fz, swap));
+          to_crs * tf2::Vector3(readCoord(p, fx, swap), readCoord(p, fy, swap), readCoord(p, fz, swap));
       out.push_back({v.x(), v.y(), v.z()});
     }
   }
@@ -242,9 +243,9 @@ std::vector<CloudPoint> cloudPointsFromMsg(const sensor_msgs::PointCloud2& m, co
 }
 
 lava_forecast::FlowForecast forecastToMsg(const ForecastFields& f, const ForecastSummary& s, double threshold,
-                                          const EnsembleResult* ensemble) {
+                                          const MapFrame& map, const EnsembleResult* ensemble) {
   lava_forecast::FlowForecast m;
-  m.info = infoFromGeometry(f.thickness.geo);
+  m.info = infoFromGeometry(map.localGeometry(f.thickness.geo));
   m.thickness = toRosOrder(f.thickness);
   m.max_thickness = toRosOrder(f.max_thickness);
   m.arrival_time = toRosOrder(f.arrival_time);
@@ -284,11 +285,12 @@ lava_forecast::FlowForecast forecastToMsg(const ForecastFields& f, const Forecas
 namespace {
 /// -1 where `g` is NaN (no data), value(cell) elsewhere, in ROS row order.
 template <class F>
-nav_msgs::OccupancyGrid occupancy(const Grid<float>& g, const std::string& frame, const ros::Time& stamp, F value) {
+nav_msgs::OccupancyGrid occupancy(const Grid<float>& g, const std::string& frame, const ros::Time& stamp,
+                                  const MapFrame& map, F value) {
   nav_msgs::OccupancyGrid o;
   o.header.frame_id = frame;
   o.header.stamp = stamp;
-  o.info = infoFromGeometry(g.geo, stamp);
+  o.info = infoFromGeometry(map.localGeometry(g.geo), stamp);
   const std::vector<float> v = toRosOrder(g);
   o.data.resize(v.size());
   for (std::size_t i = 0; i < v.size(); ++i) o.data[i] = std::isnan(v[i]) ? -1 : static_cast<std::int8_t>(value(v[i]));
@@ -297,13 +299,14 @@ nav_msgs::OccupancyGrid occupancy(const Grid<float>& g, const std::string& frame
 }  // namespace
 
 nav_msgs::OccupancyGrid occupancyFromThickness(const Grid<float>& thickness, double threshold,
-                                               const std::string& frame, const ros::Time& stamp) {
-  return occupancy(thickness, frame, stamp, [&](float h) { return h >= threshold ? 100 : 0; });
+                                               const std::string& frame, const ros::Time& stamp, const MapFrame& map) {
+  return occupancy(thickness, frame, stamp, map, [&](float h) { return h >= threshold ? 100 : 0; });
 }
 
 nav_msgs::OccupancyGrid occupancyFromProbability(const Grid<float>& probability, const std::string& frame,
-                                                 const ros::Time& stamp) {
-  return occupancy(probability, frame, stamp, [](float p) { return std::lround(100.0f * std::clamp(p, 0.0f, 1.0f)); });
+                                                 const ros::Time& stamp, const MapFrame& map) {
+  return occupancy(probability, frame, stamp, map,
+                   [](float p) { return std::lround(100.0f * std::clamp(p, 0.0f, 1.0f)); });
 }
 
 }  // namespace lava::rosconv

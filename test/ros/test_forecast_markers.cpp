@@ -102,7 +102,7 @@ TEST(ForecastMarkers, NoLavaStillShowsTheVentsAndAnEmptyForecastNoSurface) {
 
 TEST(ForecastMarkers, TerrainMeshStaysWithinItsBudget) {
   World w = blobWorld();
-  const visualization_msgs::MarkerArray a = rv::terrainMarkers(*w.terrain, "map", ros::Time(1), 3000);
+  const visualization_msgs::MarkerArray a = rv::terrainMarkers(*w.terrain, "map", ros::Time(1), {}, 3000);
   ASSERT_EQ(a.markers.size(), 2u);
   EXPECT_EQ(a.markers[0].action, Marker::DELETEALL);
   const Marker& m = a.markers[1];
@@ -110,4 +110,44 @@ TEST(ForecastMarkers, TerrainMeshStaysWithinItsBudget) {
   EXPECT_GT(m.points.size(), 0u);
   EXPECT_LE(m.points.size(), 6u * 3000) << "two triangles per vertex at most";
   EXPECT_EQ(m.colors.size(), m.points.size());
+}
+
+TEST(ForecastMarkers, EveryMarkerIsMovedIntoTheMapFrame) {
+  World w = blobWorld();
+  rv::ForecastView v;
+  v.terrain = w.terrain.get();
+  v.fields = &w.fields;
+  v.horizon = 3600;
+  v.vents = {{"north", {700, 500}, 25.0}};
+  const visualization_msgs::MarkerArray crs = rv::forecastMarkers(v);
+  v.map.origin = {600.0, 450.0};
+  const visualization_msgs::MarkerArray local = rv::forecastMarkers(v);
+  ASSERT_EQ(local.markers.size(), crs.markers.size());
+  std::size_t moved = 0;
+  for (std::size_t i = 1; i < crs.markers.size(); ++i) {  // after the DELETEALL
+    const Marker &a = crs.markers[i], &b = local.markers[i];
+    ASSERT_EQ(a.points.size(), b.points.size());
+    if (a.points.empty()) {  // a sphere or a label: its position
+      EXPECT_DOUBLE_EQ(b.pose.position.x, a.pose.position.x - 600.0) << a.ns;
+      EXPECT_DOUBLE_EQ(b.pose.position.y, a.pose.position.y - 450.0) << a.ns;
+      ++moved;
+    } else {  // a list: its points, the pose at the frame's origin
+      EXPECT_EQ(b.pose.position.x, 0.0) << a.ns;
+      for (std::size_t k = 0; k < a.points.size(); ++k) {
+        ASSERT_DOUBLE_EQ(b.points[k].x, a.points[k].x - 600.0) << a.ns;
+        ASSERT_DOUBLE_EQ(b.points[k].y, a.points[k].y - 450.0) << a.ns;
+        ASSERT_EQ(b.points[k].z, a.points[k].z) << a.ns;
+      }
+      moved += a.points.size();
+    }
+  }
+  EXPECT_GT(moved, 100u);
+  const auto vent = byNamespace(local)["vents"];
+  ASSERT_EQ(vent.size(), 1u);
+  EXPECT_DOUBLE_EQ(vent[0]->pose.position.x, 100.0);  // (700, 500) less the origin
+  EXPECT_DOUBLE_EQ(vent[0]->pose.position.y, 50.0);
+  const visualization_msgs::MarkerArray t = rv::terrainMarkers(*w.terrain, "map", ros::Time(1), v.map, 3000);
+  const visualization_msgs::MarkerArray t0 = rv::terrainMarkers(*w.terrain, "map", ros::Time(1), {}, 3000);
+  ASSERT_EQ(t.markers[1].points.size(), t0.markers[1].points.size());
+  EXPECT_DOUBLE_EQ(t.markers[1].points[7].x, t0.markers[1].points[7].x - 600.0);
 }

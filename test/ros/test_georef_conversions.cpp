@@ -60,7 +60,7 @@ std::pair<int, int> bumpCell(const lava_forecast::TerrainMap& m) {
 }
 
 TEST(GeorefConversions, TheMessagesCrsDatumAndReplaceFlagReachTheIncomingMap) {
-  lava_forecast::TerrainMap m = rc::terrainToMsg(lava::Terrain(twin()), "map", ros::Time(1.0));
+  lava_forecast::TerrainMap m = rc::terrainToMsg(lava::Terrain(twin()), "map", ros::Time(1.0), {});
   m.crs = "EPSG:32610";
   m.vertical_datum = "NAVD88";
   m.replace = true;
@@ -74,13 +74,13 @@ TEST(GeorefConversions, TheMessagesCrsDatumAndReplaceFlagReachTheIncomingMap) {
 TEST(GeorefConversions, AWgs84UtmTerrainMapPatchesTheCellsOfItsNad27Twin) {
   const Grid<double> nad27 = twin();
   const lava::RasterGeometry& d = dem().geometry();
-  const lava_forecast::TerrainMap twin_msg = rc::terrainToMsg(lava::Terrain(nad27), "map", ros::Time(1.0));
+  const lava_forecast::TerrainMap twin_msg = rc::terrainToMsg(lava::Terrain(nad27), "map", ros::Time(1.0), {});
   const std::pair<int, int> expect = bumpCell(twin_msg);
   EXPECT_EQ(expect, std::make_pair(d.colOf(kVentX), d.rowOf(kVentY)));
 
   // The survey as a WGS 84 / UTM 10N tool delivers it: its own grid, 215 m from the NAD27 one.
   Grid<double> wgs84 = lava::warpGrid(nad27, lava::suggestedWarpGrid(nad27.geo, lava::Crs::parse("EPSG:32610")));
-  lava_forecast::TerrainMap m = rc::terrainToMsg(lava::Terrain(wgs84), "map", ros::Time(1.0));
+  lava_forecast::TerrainMap m = rc::terrainToMsg(lava::Terrain(wgs84), "map", ros::Time(1.0), {});
   m.crs = "EPSG:32610";
   const std::pair<int, int> got = bumpCell(m);
   EXPECT_LE(std::abs(got.first - expect.first), 1);

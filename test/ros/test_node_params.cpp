@@ -23,6 +23,12 @@ XmlRpcValue fromYaml(const YAML::Node& n) {
     for (const auto& kv : n) v[kv.first.Scalar()] = fromYaml(kv.second);
     return v;
   }
+  if (n.IsSequence()) {
+    XmlRpcValue v;
+    v.setSize(static_cast<int>(n.size()));
+    for (std::size_t i = 0; i < n.size(); ++i) v[static_cast<int>(i)] = fromYaml(n[i]);
+    return v;
+  }
   const std::string s = n.Scalar();
   if (s == "true" || s == "false") return XmlRpcValue(s == "true");
   try {
@@ -59,6 +65,9 @@ TEST(NodeParams, DefaultsAreTheNodesOwn) {
   EXPECT_DOUBLE_EQ(p.max_vent_rate, 100.0);
   EXPECT_DOUBLE_EQ(p.max_terrain_rate, 10.0);
   EXPECT_EQ(p.map_frame, "map");
+  EXPECT_EQ(p.crs_frame, "utm");
+  EXPECT_FALSE(p.map_origin.has_value());  // the DEM's south-west corner
+  EXPECT_DOUBLE_EQ(p.tf_wait, 5.0);
   EXPECT_TRUE(p.dem_file.empty());
   EXPECT_TRUE(p.output_dir.empty());
   EXPECT_DOUBLE_EQ(p.output_keep, 48.0);
@@ -163,6 +172,26 @@ TEST(NodeParams, TerrainSourcesAndWhatIfParameters) {
   EXPECT_NE(error("{what_if: {clicked_point_rate: lots}}").find("~what_if/clicked_point_rate must be a number"),
             std::string::npos);
   EXPECT_NE(error("{what_if: 5}").find("~what_if must be a group"), std::string::npos);
+}
+
+TEST(NodeParams, MapFrameParameters) {
+  const NodeParams p = read("{map_frame: site, crs_frame: nad27_utm10, map_origin: [560000, 5110000.5], "
+                            "terrain: {tf_wait: 0.5}}");
+  EXPECT_EQ(p.map_frame, "site");
+  EXPECT_EQ(p.crs_frame, "nad27_utm10");
+  ASSERT_TRUE(p.map_origin.has_value());
+  EXPECT_DOUBLE_EQ(p.map_origin->x, 560000.0);
+  EXPECT_DOUBLE_EQ(p.map_origin->y, 5110000.5);
+  EXPECT_DOUBLE_EQ(p.tf_wait, 0.5);
+  EXPECT_TRUE(p.unknown.empty());
+  for (const char* bad : {"{map_origin: [1]}", "{map_origin: [1, 2, 3]}", "{map_origin: [1, x]}", "{map_origin: 5}",
+                          "{map_origin: [.nan, 0]}"})
+    EXPECT_NE(error(bad).find("~map_origin must be [x, y]"), std::string::npos) << bad << ": " << error(bad);
+  EXPECT_NE(error("{crs_frame: map}").find("~crs_frame must name a frame other than ~map_frame ('map')"),
+            std::string::npos);
+  EXPECT_NE(error("{map_frame: utm}").find("~crs_frame must name a frame other than"), std::string::npos);
+  EXPECT_NE(error("{crs_frame: ''}").find("~crs_frame must name a frame"), std::string::npos);
+  EXPECT_NE(error("{terrain: {tf_wait: -1}}").find("~terrain/tf_wait must be in [0, 3600]"), std::string::npos);
 }
 
 TEST(NodeParams, BadValuesAreRefusedByTheirNodeNames) {

@@ -49,13 +49,20 @@ TEST(RosConversions, TerrainMapRowsAreFlippedIntoGdalOrder) {
 
 TEST(RosConversions, TerrainRoundTrip) {
   const lava_forecast::TerrainMap in = map3x2();
-  const lava_forecast::TerrainMap out = rc::terrainToMsg(rc::terrainFromMsg(in), "map", ros::Time(5.0));
+  const lava_forecast::TerrainMap out = rc::terrainToMsg(rc::terrainFromMsg(in), "map", ros::Time(5.0), {});
   EXPECT_EQ(out.elevation, in.elevation);
   EXPECT_EQ(out.info.width, 3u);
   EXPECT_EQ(out.info.height, 2u);
   EXPECT_DOUBLE_EQ(out.info.origin.position.x, 100.0);
   EXPECT_DOUBLE_EQ(out.info.origin.position.y, 200.0);
   EXPECT_EQ(out.crs, "EPSG:26710");
+  // In a map frame whose origin is the grid's corner, the corner is (0, 0); the CRS stays the one of its axes.
+  const lava::MapFrame local{{100.0, 200.0}};
+  const lava_forecast::TerrainMap l = rc::terrainToMsg(rc::terrainFromMsg(in), "map", ros::Time(5.0), local);
+  EXPECT_EQ(l.elevation, in.elevation);
+  EXPECT_DOUBLE_EQ(l.info.origin.position.x, 0.0);
+  EXPECT_DOUBLE_EQ(l.info.origin.position.y, 0.0);
+  EXPECT_EQ(l.crs, "EPSG:26710");
 }
 
 TEST(RosConversions, BadMapsAreRejected) {
@@ -156,13 +163,17 @@ TEST(RosConversions, OccupancyFromThickness) {
   h.at(1, 0) = std::numeric_limits<float>::quiet_NaN();   // north-east
   h.at(0, 1) = 0.05f;                                     // south-west
   h.at(1, 1) = 0.1f;                                      // south-east
-  const nav_msgs::OccupancyGrid g = rc::occupancyFromThickness(h, 0.1, "map", ros::Time(1.0));
+  const nav_msgs::OccupancyGrid g = rc::occupancyFromThickness(h, 0.1, "map", ros::Time(1.0), {});
   ASSERT_EQ(g.data.size(), 4u);
   EXPECT_EQ(g.data[0], 0);    // south-west
   EXPECT_EQ(g.data[1], 100);  // south-east, at the threshold
   EXPECT_EQ(g.data[2], 100);  // north-west
   EXPECT_EQ(g.data[3], -1);   // north-east, no data
   EXPECT_DOUBLE_EQ(g.info.origin.position.y, 0.0);
+  const nav_msgs::OccupancyGrid l = rc::occupancyFromThickness(h, 0.1, "map", ros::Time(1.0), {{-5.0, 30.0}});
+  EXPECT_EQ(l.data, g.data);
+  EXPECT_DOUBLE_EQ(l.info.origin.position.x, 5.0);
+  EXPECT_DOUBLE_EQ(l.info.origin.position.y, -30.0);
 }
 
 TEST(RosConversions, ForecastLayersAndBudget) {
@@ -181,7 +192,9 @@ TEST(RosConversions, ForecastLayersAndBudget) {
   s.particles = 3;
   s.sim_time = 100.0;
   s.wall_time = 2.0;
-  const lava_forecast::FlowForecast m = rc::forecastToMsg(f, s, 0.1);
+  const lava_forecast::FlowForecast m = rc::forecastToMsg(f, s, 0.1, {{-100.0, 5.0}});
+  EXPECT_DOUBLE_EQ(m.info.origin.position.x, 100.0);  // the grid's corner (0, 0) in a frame whose origin is (-100, 5)
+  EXPECT_DOUBLE_EQ(m.info.origin.position.y, -5.0);
   ASSERT_EQ(m.thickness.size(), 2u);
   EXPECT_FLOAT_EQ(m.thickness[1], 0.2f);  // ROS row 1 = north
   EXPECT_FLOAT_EQ(m.max_thickness[1], 0.3f);
@@ -202,7 +215,7 @@ TEST(RosConversions, ForecastLayersAndBudget) {
   f.solidified_thickness.at(0, 1) = 0.7f;  // south
   s.budget.resident = 5.0;
   s.budget.solidified = 1.0;
-  const lava_forecast::FlowForecast t = rc::forecastToMsg(f, s, 0.1);
+  const lava_forecast::FlowForecast t = rc::forecastToMsg(f, s, 0.1, {});
   ASSERT_EQ(t.surface_temperature.size(), 2u);
   EXPECT_FLOAT_EQ(t.surface_temperature[1], 1350.0f);
   EXPECT_TRUE(std::isnan(t.surface_temperature[0]));
@@ -222,7 +235,7 @@ TEST(RosConversions, ForecastLayersAndBudget) {
                          &e.fields.thickness_p90})
     *l = Grid<float>::filledNaN(g);
   e.fields.arrival_p50.at(0, 0) = 30.0f;
-  const lava_forecast::FlowForecast p = rc::forecastToMsg(f, s, 0.1, &e);
+  const lava_forecast::FlowForecast p = rc::forecastToMsg(f, s, 0.1, {}, &e);
   EXPECT_EQ(p.ensemble_members, 4u);
   EXPECT_EQ(p.ensemble_seed, 77u);
   ASSERT_EQ(p.inundation_probability.size(), 2u);
@@ -231,7 +244,8 @@ TEST(RosConversions, ForecastLayersAndBudget) {
   ASSERT_EQ(p.arrival_time_p50.size(), 2u);
   EXPECT_FLOAT_EQ(p.arrival_time_p50[1], 30.0f);
   EXPECT_EQ(p.thickness_p90.size(), 2u);
-  const nav_msgs::OccupancyGrid o = rc::occupancyFromProbability(e.fields.inundation_probability, "map", ros::Time(5));
+  const nav_msgs::OccupancyGrid o =
+      rc::occupancyFromProbability(e.fields.inundation_probability, "map", ros::Time(5), {});
   ASSERT_EQ(o.data.size(), 2u);
   EXPECT_EQ(o.data[1], 75);
   EXPECT_EQ(o.data[0], 0);
