@@ -8,6 +8,7 @@
   <arg name="backend" default="auto"/>
   <arg name="horizon" default="1800.0"/>
   <arg name="map_frame" default="map"/>
+  <arg name="crs_frame" default="utm"/>
   <arg name="forecast_period" default="60.0"/>
   <arg name="threads" default="0"/>
   <arg name="particle_spacing" default="30.0"/>
@@ -22,6 +23,7 @@
     <arg name="backend" value="$(arg backend)"/>
     <arg name="horizon" value="$(arg horizon)"/>
     <arg name="map_frame" value="$(arg map_frame)"/>
+    <arg name="crs_frame" value="$(arg crs_frame)"/>
     <arg name="forecast_period" value="$(arg forecast_period)"/>
     <arg name="threads" value="$(arg threads)"/>
     <arg name="particle_spacing" value="$(arg particle_spacing)"/>

@@ -6,6 +6,7 @@
   <arg name="backend" default="auto"/>
   <arg name="horizon" default="21600.0"/>
   <arg name="map_frame" default="map"/>
+  <arg name="crs_frame" default="utm"/>        <!-- the DEM's CRS itself: tf2 parent of map_frame (docs/ros_node.md) -->
   <arg name="forecast_period" default="600.0"/>
   <arg name="use_sim_time" default="false"/>
   <arg name="threads" default="0"/>            <!-- solver/threads: 0 = all cores -->
@@ -22,6 +23,7 @@
     <param name="backend" value="$(arg backend)"/>
     <param name="horizon" value="$(arg horizon)"/>
     <param name="map_frame" value="$(arg map_frame)"/>
+    <param name="crs_frame" value="$(arg crs_frame)"/>
     <param name="forecast_period" value="$(arg forecast_period)"/>
     <param name="solver/threads" value="$(arg threads)"/>
     <param name="solver/particle_spacing" value="$(arg particle_spacing)"/>

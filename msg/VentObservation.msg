@@ -1,5 +1,6 @@
 # One observation of an eruptive vent. The latest accepted observation of a vent_id holds until the next one.
-# header.stamp: time the observation refers to (the rate applies from then on); header.frame_id: frame of position.
+# header.stamp: time the observation refers to (the rate applies from then on); header.frame_id: frame of position
+# (the node's local map_frame, also for an empty frame_id; its crs_frame, the DEM's CRS; or any frame tf2 knows).
 std_msgs/Header header
 # Identifies the vent across observations (non-empty).
 string vent_id

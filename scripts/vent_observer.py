@@ -13,6 +13,9 @@ Private parameters:
                (default false; demo.launch marks the observer required, so roslaunch stops with it)
   ~done_timeout    give up waiting for that forecast after this many wall seconds, exiting 1 (default 600)
 Each message is stamped with the ROS time at which it is sent (the node applies the rate from then on).
+
+A vent observation gives its position as `x`, `y` in the scenario's `frame_id` (or its own `frame_id`), or as `lat`,
+`lon` (WGS 84 [deg]), sent with the message's `geographic` flag: the node places it in its DEM's CRS.
 """
 import math
 import os
@@ -42,6 +45,14 @@ def load(path):
     if not obs:
         raise ValueError('%s: no observations' % path)
     for o in obs:
+        if 'terrain_patch' not in o:
+            geographic = 'lat' in o or 'lon' in o
+            need = ('lat', 'lon') if geographic else ('x', 'y')
+            missing = [k for k in need if k not in o]
+            if missing or (geographic and ('x' in o or 'y' in o)):
+                raise ValueError('%s: vent observation at t = %s needs either x and y or lat and lon (got %s)'
+                                 % (path, o.get('t'), ', '.join(sorted(k for k in ('x', 'y', 'lat', 'lon') if k in o))
+                                    or 'none'))
         if 'terrain_patch' in o and not os.path.isabs(o['terrain_patch']):
             o['terrain_patch'] = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(path)),
                                                                o['terrain_patch']))
@@ -96,9 +107,13 @@ def vent_msg(o, frame_id):
     m.header.stamp = rospy.Time.now()
     m.header.frame_id = o.get('frame_id', frame_id)
     m.vent_id = str(o['vent_id'])
-    m.position.x = float(o['x'])
-    m.position.y = float(o['y'])
-    m.position.z = float(o.get('z', 0.0))
+    if 'lat' in o:  # WGS 84: the node places it in its DEM's CRS, whatever the frame
+        m.geographic = True
+        m.latitude, m.longitude = float(o['lat']), float(o['lon'])
+    else:
+        m.position.x = float(o['x'])
+        m.position.y = float(o['y'])
+        m.position.z = float(o.get('z', 0.0))
     m.effusion_rate = float(o.get('rate', 0.0))
     m.effusion_rate_stddev = float(o.get('stddev', 0.0))
     m.temperature = float(o.get('temperature', 0.0))

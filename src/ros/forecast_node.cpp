@@ -238,6 +238,15 @@ class ForecastNode {
              p_.crs_frame.c_str(), p_.map_frame.c_str());
   }
 
+  /// For a refused position given in the map frame that would lie on the DEM as CRS coordinates: the hint to send
+  /// it in crs_frame; empty otherwise.
+  std::string crsHint(const std::string& frame, double x, double y) const {
+    if ((!frame.empty() && frame != p_.map_frame) || !frames_.map.looksLikeCrs({x, y}, inputs_.terrain()->geometry()))
+      return "";
+    return " (its coordinates look like the DEM's CRS: send them in '" + p_.crs_frame + "'; '" + p_.map_frame +
+           "' is local)";
+  }
+
   /// A position of the DEM's CRS for the log: in the map frame, and in the CRS.
   std::string where(const lava::Vec2& crs) const {
     const lava::Vec2 l = frames_.map.toLocal(crs);
@@ -371,8 +380,9 @@ class ForecastNode {
       }
       cv_.notify_one();
     } catch (const lava::InputError& e) {
-      ROS_WARN("forecast_node: clicked point (%.1f, %.1f) in '%s' refused as a what-if vent: %s", msg->point.x,
-               msg->point.y, msg->header.frame_id.c_str(), e.what());
+      ROS_WARN("forecast_node: clicked point (%.1f, %.1f) in '%s' refused as a what-if vent: %s%s", msg->point.x,
+               msg->point.y, msg->header.frame_id.c_str(), e.what(),
+               crsHint(msg->header.frame_id, msg->point.x, msg->point.y).c_str());
     }
   }
 
@@ -411,7 +421,8 @@ class ForecastNode {
       setVizVents();
       push(std::move(e), "vent observation");
     } catch (const lava::InputError& e) {
-      reject("vent", who + ": " + e.what());
+      reject("vent", who + ": " + e.what() +
+                         (msg->geographic ? "" : crsHint(msg->header.frame_id, msg->position.x, msg->position.y)));
     }
   }
 

@@ -2,6 +2,9 @@
 
 The .test files set /use_sim_time, and the harness publishes a constant /clock at SIM_T: every forecast then
 starts at SIM_T and its erupted volume is exactly (sum of rates) x horizon. set_clock() moves the frozen clock.
+
+Positions are in the node's local map frame ('map': the DEM's NAD27 / UTM 10N coordinates less MAP_ORIGIN, the
+DEM's south-west corner); the *_UTM twins are the same points in the CRS's own frame ('utm', ~crs_frame).
 """
 import math
 import threading
@@ -14,10 +17,21 @@ from lava_forecast.msg import FlowForecast, TerrainMap, VentObservation
 from nav_msgs.msg import OccupancyGrid
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
+from tf2_msgs.msg import TFMessage
 
 SIM_T = 1000.0
-CRATER = (562650.0, 5116370.0)   # crater floor of the bundled Mount St Helens DEM
-FLANK = (562500.0, 5117400.0)
+MAP_ORIGIN = (557955.0, 5108085.0)  # the bundled DEM's south-west corner: 'map' (0, 0) in 'utm'
+CRATER_UTM = (562650.0, 5116370.0)  # crater floor of the bundled Mount St Helens DEM
+FLANK_UTM = (562500.0, 5117400.0)
+
+
+def local(utm):
+    """A point of the CRS ('utm') in the map frame ('map')."""
+    return (utm[0] - MAP_ORIGIN[0], utm[1] - MAP_ORIGIN[1])
+
+
+CRATER = local(CRATER_UTM)  # (4695, 8285)
+FLANK = local(FLANK_UTM)
 NODE = '/forecast_node'
 
 
@@ -38,6 +52,7 @@ class Harness(object):
         self.inundation = None
         self.diag = {}
         self.diag_stamp = -1.0
+        self.tf_static = {}  # (parent, child) -> geometry_msgs/Transform, from /tf_static
         self.sim_t = SIM_T
         self.clock_pub = rospy.Publisher('/clock', Clock, queue_size=1)
         self._stop = False
@@ -51,6 +66,7 @@ class Harness(object):
         rospy.Subscriber('terrain_map', TerrainMap, self._on_terrain, queue_size=2)
         rospy.Subscriber('inundation', OccupancyGrid, self._on_inundation, queue_size=2)
         rospy.Subscriber('/diagnostics', DiagnosticArray, self._on_diag, queue_size=20)
+        rospy.Subscriber('/tf_static', TFMessage, self._on_tf_static, queue_size=20)
         self.wait(lambda: self.vent_pub.get_num_connections() > 0 and self.terrain_pub.get_num_connections() > 0
                   and self.terrain is not None, 60, 'the forecast node to connect')
         if sim_clock:
@@ -89,6 +105,18 @@ class Harness(object):
     def _on_inundation(self, m):
         with self.lock:
             self.inundation = m
+
+    def _on_tf_static(self, m):
+        with self.lock:
+            for t in m.transforms:
+                self.tf_static[(t.header.frame_id, t.child_frame_id)] = t.transform
+
+    def map_frame(self, parent='utm', child='map', timeout=10):
+        """The node's static transform parent -> child (its map frame's origin in the CRS's frame)."""
+        def get():
+            with self.lock:
+                return self.tf_static.get((parent, child))
+        return self.wait(get, timeout, 'the static transform %s -> %s on /tf_static' % (parent, child))
 
     def _on_diag(self, arr):
         with self.lock:

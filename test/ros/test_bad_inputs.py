@@ -9,7 +9,7 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import TransformStamped
 from tf2_msgs.msg import TFMessage
 
-from lava_test_support import CRATER, FLANK, NODE, SIM_T, NodeTest, budget_error, relative
+from lava_test_support import CRATER, CRATER_UTM, FLANK, MAP_ORIGIN, NODE, SIM_T, NodeTest, budget_error, relative
 
 TERRAIN = 'rejected terrain maps'
 VENT = 'rejected vent observations'
@@ -89,8 +89,12 @@ class BadInputs(NodeTest):
         h.vent('v2', FLANK, 5.0)
         self.expect_total(n, 15.0, 'a negative rate')
 
-        # A vent off the map.
-        self.reject_vent(lambda: h.vent('v3', (0.0, 0.0), 5.0), 'vent off the map')
+        # A vent off the map (south-west of its corner, the map frame's origin).
+        self.reject_vent(lambda: h.vent('v3', (-100.0, -100.0), 5.0), 'vent off the map')
+        # UTM coordinates sent in the local map frame: off the map too, with the hint to send them in 'utm'.
+        self.reject_vent(lambda: h.vent('v3', CRATER_UTM, 5.0), 'UTM coordinates in the map frame')
+        h.wait(lambda: "look like the DEM's CRS: send them in 'utm'" in h.diag.get('last rejection', ''), 5,
+               'the hint in the last rejection')
         n = h.count()
         h.vent('v2', FLANK, 7.0)
         self.expect_total(n, 17.0, 'a vent off the map')
@@ -124,23 +128,40 @@ class BadInputs(NodeTest):
         self.assertEqual(h.diag_int(VENT), rejected)
 
         # Coordinate systems (bad_inputs.test sets ~terrain/vertical_datum NGVD29): a map without a CRS, with an
-        # invalid one, in another vertical datum, or missing the DEM (in its CRS or another) is rejected.
+        # invalid one, in another vertical datum, or missing the DEM (in its CRS or another), and a map in another
+        # CRS sent in the local map frame are rejected. Maps in another CRS come in the CRS's frame ('utm'), with
+        # that CRS's coordinates.
         before = copy.deepcopy(h.terrain)
+
+        def utm(b):
+            b.header.frame_id = 'utm'
+            b.info.origin.position.x += MAP_ORIGIN[0]
+            b.info.origin.position.y += MAP_ORIGIN[1]
         for what, edit in (('a map without a CRS', lambda b: setattr(b, 'crs', '')),
                            ('an invalid CRS', lambda b: setattr(b, 'crs', 'EPSG:0')),
                            ('another vertical datum', lambda b: setattr(b, 'vertical_datum', 'EGM96')),
                            ('a patch that misses the DEM',
                             lambda b: setattr(b.info.origin.position, 'x', b.info.origin.position.x + 50000.0)),
                            ('a WGS 84 / UTM patch that misses the DEM',
-                            lambda b: (setattr(b, 'crs', 'EPSG:32610'),
+                            lambda b: (utm(b), setattr(b, 'crs', 'EPSG:32610'),
                                        setattr(b.info.origin.position, 'y', b.info.origin.position.y - 50000.0)))):
             b = copy.deepcopy(patch)
             edit(b)
             self.reject_terrain(b, what)
+        for what, edit, expect in (
+                ('a WGS 84 / UTM patch in the local map frame', lambda b: setattr(b, 'crs', 'EPSG:32610'),
+                 "must come in 'utm' (~crs_frame) or with an empty frame_id, not in 'map'"),
+                ('UTM coordinates in the local map frame', lambda b: (utm(b), setattr(b.header, 'frame_id', 'map')),
+                 "its coordinates look like the DEM's CRS: send such a map in 'utm'")):
+            b = copy.deepcopy(patch)
+            edit(b)
+            self.reject_terrain(b, what)
+            h.wait(lambda: expect in h.diag.get('last rejection', ''), 5, '"%s" in the last rejection' % expect)
         self.assertEqual(h.terrain.elevation, before.elevation, 'a rejected map changed terrain_map')
         # The same south-west block 8 m above the original, surveyed in WGS 84 / UTM 10N: its grid lies at the datum
         # shift (-93 m E, +195 m N here); warped back, it raises the block's own cells.
         b = copy.deepcopy(patch)
+        utm(b)
         b.crs = 'EPSG:32610'
         b.info.origin.position.x += -93.1
         b.info.origin.position.y += 194.6

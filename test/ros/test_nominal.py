@@ -6,7 +6,7 @@ import rospy
 import rostest
 from std_srvs.srv import Trigger
 
-from lava_test_support import CRATER, NODE, SIM_T, NodeTest, budget_error, relative
+from lava_test_support import CRATER, CRATER_UTM, MAP_ORIGIN, NODE, SIM_T, NodeTest, budget_error, relative
 
 RATE = 50.0
 
@@ -26,6 +26,11 @@ class Nominal(NodeTest):
         self.assertAlmostEqual(f.header.stamp.to_sec(), SIM_T, places=6)
         self.assertEqual(f.header.frame_id, 'map')
         t = h.terrain
+        # The map frame is local: its origin is the DEM's south-west corner, served as utm -> map on /tf_static.
+        self.assertEqual((t.info.origin.position.x, t.info.origin.position.y), (0.0, 0.0))
+        origin = h.map_frame('utm', 'map')
+        self.assertEqual((origin.translation.x, origin.translation.y, origin.translation.z), MAP_ORIGIN + (0.0,))
+        self.assertEqual(origin.rotation.w, 1.0)
         self.assertEqual((f.info.width, f.info.height), (t.info.width, t.info.height))
         self.assertAlmostEqual(f.info.origin.position.x, t.info.origin.position.x)
         self.assertAlmostEqual(f.info.origin.position.y, t.info.origin.position.y)
@@ -72,11 +77,13 @@ class Nominal(NodeTest):
         f = h.forecast_after(n, lambda f: f.erupted_volume == 0, what='an empty forecast after ~reset')
         self.assertEqual(f.resident_volume, 0.0)
         self.assertEqual(f.particles, 0)
-        # And the node still serves new vents.
+        # And the node still serves new vents, here one sent in the CRS's frame (through the node's own tf).
         n = h.count()
-        h.vent('crater_floor', CRATER, 0.5 * RATE)
+        h.vent('crater_floor', CRATER_UTM, 0.5 * RATE, frame='utm')
         f = h.forecast_after(n, lambda f: f.erupted_volume > 0)
         self.assertLess(relative(f.erupted_volume, 0.5 * RATE * self.horizon), 1e-6)
+        self.assertAlmostEqual(f.vent_positions[0].x, CRATER[0], places=6)  # published in the map frame
+        self.assertAlmostEqual(f.vent_positions[0].y, CRATER[1], places=6)
 
 
 if __name__ == '__main__':

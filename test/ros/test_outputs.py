@@ -5,6 +5,7 @@ latched and carry the vents, threshold and spacing they ran with; forecast, inun
 one stamp, the forecast's start; ~output_dir keeps a folder per forecast named by its UTC start, `latest` and the
 ~output_keep newest."""
 import json
+import math
 import os
 import shutil
 import threading
@@ -12,11 +13,12 @@ import time
 
 import rospy
 import rostest
+from sensor_msgs import point_cloud2
 from sensor_msgs.msg import PointCloud2
 from visualization_msgs.msg import MarkerArray
 from lava_forecast.msg import FlowForecast
 
-from lava_test_support import CRATER, NODE, SIM_T, NodeTest, relative
+from lava_test_support import CRATER, CRATER_UTM, NODE, SIM_T, NodeTest, relative
 
 RATE = 50.0
 
@@ -43,6 +45,7 @@ class Outputs(NodeTest):
     def _on_cloud(cls, m):
         with cls.lock:
             cls.cloud_stamps.append(m.header.stamp.to_sec())
+            cls.last_cloud = m
 
     @classmethod
     def _on_markers(cls, m):
@@ -95,6 +98,12 @@ class Outputs(NodeTest):
         with self.lock:
             late = [s for s in self.cloud_stamps if s > t + 1e-6]
         self.assertEqual(late, [], 'particle clouds stamped after the forecast start (start + horizon?)')
+        # The particles are in the local map frame (float32 keeps millimetres there), around the vent.
+        with self.lock:
+            cloud = self.last_cloud
+        xy = list(point_cloud2.read_points(cloud, field_names=('x', 'y')))
+        self.assertTrue(xy)
+        self.assertLess(max(math.hypot(x - CRATER[0], y - CRATER[1]) for x, y in xy), 2000.0)
         self.assertAlmostEqual(f.horizon, self.horizon)
 
     def test_4_forecast_is_latched(self):
@@ -129,6 +138,9 @@ class Outputs(NodeTest):
         self.assertEqual(s['provenance']['forecast_start_utc'], '1970-01-01T00:18:40Z')
         self.assertEqual(s['provenance']['dem']['crs_epsg'], 26710)
         self.assertEqual([v['id'] for v in s['provenance']['vents']], ['crater_floor'])
+        # Files are GIS products: in the DEM's CRS, not the node's local map frame.
+        self.assertAlmostEqual(s['provenance']['vents'][0]['x_m'], CRATER_UTM[0], places=6)
+        self.assertAlmostEqual(s['provenance']['vents'][0]['y_m'], CRATER_UTM[1], places=6)
 
 
 if __name__ == '__main__':

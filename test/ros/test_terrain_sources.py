@@ -7,6 +7,9 @@
 * ~load_terrain: a missing path, a file GDAL cannot read, a raster without a CRS and one that misses the DEM get
   success false and a message naming the problem, and change nothing; the bundled 2007 crater survey patches the
   crater.
+* TerrainMap in tf2 frames: a map in a frame turned 30 degrees and lifted 25 m lands where tf2 says (resampled onto
+  the DEM's cells); a map that comes before its frame's transform waits for it and is then taken; one whose
+  transform never comes is refused after ~terrain/tf_wait.
 * /clicked_point: a click off the DEM gives no what-if forecast; a click on it gives one on what_if/forecast with
   the what-if vent's lava added, and the nowcast's own forecasts stay as they were.
 """
@@ -21,20 +24,46 @@ import rospy
 import rostest
 import rospkg
 from geometry_msgs.msg import PointStamped, TransformStamped
-from lava_forecast.msg import FlowForecast
+from lava_forecast.msg import FlowForecast, TerrainMap
 from lava_forecast.srv import LoadTerrain
 from sensor_msgs import point_cloud2
 from std_msgs.msg import Header
 from tf2_msgs.msg import TFMessage
 
-from lava_test_support import CRATER, FLANK, NODE, SIM_T, NodeTest, budget_error, relative
+from lava_test_support import CRATER, FLANK, NODE, SIM_T, NodeTest, budget_error, local, relative
 
 TERRAIN = 'rejected terrain maps'
 RATE = 10.0     # the observed vent [m3/s]
 WHAT_IF = 20.0  # ~what_if/clicked_point_rate [m3/s]
 LIFT = 40.0     # the cloud's cells are this much above the DEM [m]
-# The frame of the cloud: 90 degrees about z from the map frame, 1000 m up.
-DRONE_ORIGIN = (562000.0, 5116000.0, 1000.0)
+# The frame of the cloud: 90 degrees about z from the map frame, 1000 m up (UTM 562000 E, 5116000 N).
+DRONE_ORIGIN = local((562000.0, 5116000.0)) + (1000.0,)
+# The frame of a survey grid: 30 degrees about z from the map frame, 25 m up, near the DEM's south-west corner.
+SURVEY_ORIGIN, SURVEY_YAW, SURVEY_DZ = (1500.0, 1500.0), math.radians(30.0), 25.0
+
+
+def transform(parent, child, xyz, yaw, stamp=SIM_T):
+    t = TransformStamped()
+    t.header.stamp = rospy.Time.from_sec(stamp)
+    t.header.frame_id = parent
+    t.child_frame_id = child
+    t.transform.translation.x, t.transform.translation.y, t.transform.translation.z = xyz
+    t.transform.rotation.z, t.transform.rotation.w = math.sin(yaw / 2), math.cos(yaw / 2)
+    return t
+
+
+def grid_map(frame, stamp, cols, rows, x0, y0, z, crs):
+    """A TerrainMap of cols x rows cells of 30 m from (x0, y0) in `frame`, elevation z(x, y) at cell centres."""
+    m = TerrainMap()
+    m.header.stamp = rospy.Time.from_sec(stamp)
+    m.header.frame_id = frame
+    m.info.resolution = 30.0
+    m.info.width, m.info.height = cols, rows
+    m.info.origin.position.x, m.info.origin.position.y = x0, y0
+    m.info.origin.orientation.w = 1.0
+    m.elevation = [z(x0 + (c + 0.5) * 30.0, y0 + (r + 0.5) * 30.0) for r in range(rows) for c in range(cols)]
+    m.crs = crs
+    return m
 
 
 def cell_of(t, x, y):
@@ -71,6 +100,7 @@ class TerrainSources(NodeTest):
         h.vent('v1', CRATER, RATE)
         self.expect_total(n, RATE, 'the first vent')
         self.clouds()
+        self.frames()
         self.files()
         self.clicks()
 
@@ -90,16 +120,11 @@ class TerrainSources(NodeTest):
 
         self.reject_terrain(send([]), 'an empty cloud', 'the point cloud holds no points')
         self.reject_terrain(send([(nan, nan, nan)] * 100), 'a NaN cloud', '100 points are all NaN or infinite')
-        self.reject_terrain(send([(0.0, 0.0, 10.0)] * 50), 'a cloud off the DEM', 'lies on the terrain')
+        self.reject_terrain(send([(-500.0, -500.0, 10.0)] * 50), 'a cloud off the DEM', 'lies on the terrain')
 
-        tf = TransformStamped()
-        tf.header.stamp = rospy.Time.from_sec(SIM_T)
-        tf.header.frame_id = 'map'
-        tf.child_frame_id = 'drone'
-        tf.transform.translation.x, tf.transform.translation.y, tf.transform.translation.z = DRONE_ORIGIN
-        tf.transform.rotation.z, tf.transform.rotation.w = math.sin(math.pi / 4), math.cos(math.pi / 4)
-        tf_pub = rospy.Publisher('/tf_static', TFMessage, queue_size=1, latch=True)
-        tf_pub.publish(TFMessage(transforms=[tf]))
+        self.tf_static = [transform('map', 'drone', DRONE_ORIGIN, math.pi / 2)]
+        self.tf_pub = rospy.Publisher('/tf_static', TFMessage, queue_size=1, latch=True)
+        self.tf_pub.publish(TFMessage(transforms=self.tf_static))
         time.sleep(1.0)  # the node's tf2 listener takes the latched transform
 
         # 6 x 6 cells on the flank, far from the vent: 7 points a cell on the DEM + LIFT and one 30 m tree; the
@@ -131,6 +156,62 @@ class TerrainSources(NodeTest):
                 else:
                     self.assertEqual(t.elevation[i], base.elevation[i], 'cell %d, %d outside the cloud' % (c, r))
         self.expect_total(n, RATE, 'a terrain cloud')
+
+    def frames(self):
+        h = self.h
+        base = copy.deepcopy(h.terrain)
+        w = base.info.width
+        dyn_pub = rospy.Publisher('/tf', TFMessage, queue_size=4)
+        h.wait(lambda: dyn_pub.get_num_connections() > 0, 20, "the node's tf2 listener on /tf")
+
+        # 8 x 5 cells of 30 m in 'survey', rising 2 m per metre east of its own frame: turned and lifted by tf2.
+        self.tf_static.append(transform('map', 'survey', SURVEY_ORIGIN + (SURVEY_DZ,), SURVEY_YAW))
+        self.tf_pub.publish(TFMessage(transforms=self.tf_static))
+        time.sleep(1.0)
+        seen, n = h.terrain_count, h.count()
+        h.terrain_pub.publish(grid_map('survey', h.sim_t, 8, 5, 0.0, 0.0, lambda x, y: 3000.0 + 2.0 * x, base.crs))
+        t = h.wait(lambda: h.terrain if h.terrain_count > seen else None, 20, 'terrain_map after the turned survey')
+        cos, sin = math.cos(SURVEY_YAW), math.sin(SURVEY_YAW)
+        inside = 0
+        for r in range(40, 70):
+            for c in range(40, 70):
+                X, Y = centre(base, c, r)
+                dx, dy = X - SURVEY_ORIGIN[0], Y - SURVEY_ORIGIN[1]
+                x, y = cos * dx + sin * dy, -sin * dx + cos * dy  # the DEM cell's centre in 'survey'
+                i = r * w + c
+                if 16.0 < x < 240.0 - 16.0 and 16.0 < y < 150.0 - 16.0:  # between the survey's cell centres
+                    self.assertAlmostEqual(t.elevation[i], 3000.0 + 2.0 * x + SURVEY_DZ, delta=0.01,
+                                           msg='cell %d, %d under the survey' % (c, r))
+                    inside += 1
+                elif not (-1.0 < x < 241.0 and -1.0 < y < 151.0):  # off its footprint
+                    self.assertEqual(t.elevation[i], base.elevation[i], 'cell %d, %d off the survey' % (c, r))
+        self.assertGreater(inside, 20)
+        self.expect_total(n, RATE, 'a turned survey')
+
+        # A survey in 'late', whose transform comes after it: it waits (nothing changes, nothing is refused) ...
+        base = copy.deepcopy(h.terrain)
+        before, seen, n = h.diag_int(TERRAIN), h.terrain_count, h.count()
+        h.terrain_pub.publish(grid_map('late', h.sim_t, 3, 3, 0.0, 0.0, lambda x, y: 2900.0, base.crs))
+        time.sleep(1.5)
+        self.assertEqual(h.terrain_count, seen, 'a map whose transform has not come was taken')
+        self.assertEqual(h.diag_int(TERRAIN), before, 'a map whose transform has not come yet was refused')
+        # ... and lands when the transform (at its stamp) arrives: DEM cells 80 .. 82 east, 50 .. 52 north.
+        dyn_pub.publish(TFMessage(transforms=[transform('map', 'late', (2400.0, 1500.0, 0.0), 0.0, h.sim_t)]))
+        t = h.wait(lambda: h.terrain if h.terrain_count > seen else None, 20, 'terrain_map after the late transform')
+        for r in range(49, 54):
+            for c in range(79, 84):
+                i = r * w + c
+                self.assertEqual(t.elevation[i], 2900.0 if 50 <= r <= 52 and 80 <= c <= 82 else base.elevation[i],
+                                 'cell %d, %d of the late survey' % (c, r))
+        self.expect_total(n, RATE, 'a late survey')
+
+        # A map in a frame nobody publishes: refused after ~terrain/tf_wait.
+        wait = rospy.get_param(NODE + '/terrain/tf_wait')
+        t0 = time.time()
+        self.reject_terrain(lambda: h.terrain_pub.publish(grid_map('nowhere', h.sim_t, 3, 3, 0.0, 0.0,
+                                                                   lambda x, y: 100.0, base.crs)),
+                            'a map in an unknown frame', "no transform from 'nowhere' to 'map'")
+        self.assertGreater(time.time() - t0, 0.8 * wait)
 
     def files(self):
         h = self.h
@@ -197,7 +278,7 @@ class TerrainSources(NodeTest):
             p.point.x, p.point.y = x, y
             pub.publish(p)
 
-        click(0.0, 0.0)  # off the DEM: refused with a warning, no forecast
+        click(-500.0, -500.0)  # off the DEM (south-west of its corner): refused with a warning, no forecast
         click(*FLANK)
         f = h.wait(lambda: what_ifs[0] if what_ifs else None, 120, 'a what-if forecast')
         time.sleep(2.0)
