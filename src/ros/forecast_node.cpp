@@ -584,7 +584,8 @@ class ForecastNode {
     const ros::Time stamp(f.start);
     const lava::EnsembleResult* members = f.ensemble ? &*f.ensemble : nullptr;
     const double threshold = p_.scene.output.arrival_threshold;
-    lava_forecast::FlowForecast msg = lava::rosconv::forecastToMsg(f.fields, f.summary, threshold, frames_.map, members);
+    lava_forecast::FlowForecast msg =
+        lava::rosconv::forecastToMsg(f.fields, f.summary, threshold, frames_.map, members);
     lava::rosnode::setForecastVents(msg, f, frames_.map);
     msg.header.stamp = stamp;
     msg.header.frame_id = p_.map_frame;

@@ -62,7 +62,8 @@ lava_forecast::TerrainMap terrainToMsg(const Terrain& t, const std::string& fram
 
 /// One vent observation in the DEM's CRS, at `time` [s]: the message's temperature 0 (not observed) becomes NaN.
 /// Its position is moved by `to_crs` (its frame into the DEM's CRS). A geographic observation is placed by
-/// `from_wgs84` (WGS 84 longitude/latitude into the DEM's CRS) and ignores `to_crs`; without `from_wgs84` (the DEM names no CRS) it is refused, as is a latitude or longitude off the globe.
+/// `from_wgs84` (WGS 84 longitude/latitude into the DEM's CRS) and ignores `to_crs`; without `from_wgs84` (the DEM
+/// names no CRS) it is refused, as is a latitude or longitude off the globe.
 /// Otherwise throws InputError only for an active vent's temperature of NaN, which the message cannot mean (0 is
 /// "not observed"); the values are checked by the nowcast's inputs (core/nowcaster.hpp, checkObservation), once.
 VentObservation ventFromMsg(const lava_forecast::VentObservation& m, const tf2::Transform& to_crs, double time,
