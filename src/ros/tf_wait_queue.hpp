@@ -74,7 +74,8 @@ class TfWaitQueue {
     if (r == tf2_ros::filter_failure_reasons::OutTheBack)
       why << "the stamp is older than tf2's buffer holds";
     else
-      why << "more than " << size_ << " maps were waiting for their transforms (the oldest is dropped)";
+      why << "dropped while waiting (more than " << size_ << " maps waited for their transforms, the oldest goes "
+          << "first; or tf2 failed to transform)";
     refused_(m, why.str());
   }
 
