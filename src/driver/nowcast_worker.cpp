@@ -175,8 +175,11 @@ void NowcastWorker::runWhatIf(const VentObservation& o) {
   try {
     f = nowcaster_.whatIf(o, cancelHook());
   } catch (const InputError& e) {  // the terrain changed under the vent since it was checked
-    logMessage(LogLevel::Warn, format("what-if vent at (%.1f, %.1f) refused: %s", o.vent.position.x,
-                                      o.vent.position.y, e.what()));
+    if (handlers_.what_if_refused)
+      handlers_.what_if_refused(o, e.what());
+    else
+      logMessage(LogLevel::Warn, format("what-if vent at (%.1f, %.1f) refused: %s", o.vent.position.x,
+                                        o.vent.position.y, e.what()));
     return;
   }
   if (handlers_.what_if) handlers_.what_if(f, o);

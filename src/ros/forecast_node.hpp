@@ -6,8 +6,8 @@
 // the nowcast to ROS time and forks the forecasts that the node publishes. Callbacks never wait for the worker.
 // See docs/ros_node.md.
 //
-// The class's members are defined in files by what they handle: forecast_node.cpp (set-up, vents, what-if clicks,
-// the forecast and reset services), node_terrain.cpp (terrain maps, clouds, grid maps, ~load_terrain),
+// The class's members are defined in files by what they handle: forecast_node.cpp (set-up, the map frame, vents,
+// what-if clicks, the forecast and reset services), node_terrain.cpp (terrain maps, clouds, grid maps, ~load_terrain),
 // node_publish.cpp (forecasts and markers out) and node_state.cpp (checkpoints).
 #pragma once
 
@@ -28,6 +28,7 @@
 #include <std_srvs/Trigger.h>
 #include <tf2/LinearMath/Transform.h>
 #include <tf2_ros/buffer.h>
+#include <tf2_ros/static_transform_broadcaster.h>
 #include <tf2_ros/transform_listener.h>
 
 #include "lava_forecast/driver/nowcast_worker.hpp"
@@ -39,6 +40,8 @@
 #include "forecast_markers.hpp"
 #include "node_params.hpp"
 #include "node_status.hpp"
+#include "terrain_frames.hpp"
+#include "tf_wait_queue.hpp"
 
 #ifdef LAVA_HAVE_GRID_MAP_MSGS  // cmake/ros.cmake: only where grid_map_msgs is found
 #include <grid_map_msgs/GridMap.h>
@@ -65,6 +68,14 @@ class ForecastNode {
   /// ROS time at which a message stamped `stamp` takes effect [s] (driver/stamp_check.hpp): a zero stamp and one
   /// older than ~max_past_stamp mean now; InputError when it is too far in the future.
   double stampTime(const ros::Time& stamp);
+  /// The map frame (crs_frame -> map_frame = the origin) on /tf_static, and in the node's own buffer at once: an
+  /// input in crs_frame, or in a frame below it, is then never refused for a transform still on its way.
+  void publishMapFrame();
+  /// For a refused position given in the map frame that would lie on the DEM as CRS coordinates: the hint to send
+  /// it in crs_frame; empty otherwise.
+  std::string crsHint(const std::string& frame, double x, double y) const;
+  /// A position of the DEM's CRS for the log: in the map frame, and in the CRS.
+  std::string where(const lava::Vec2& crs) const;
   void onVent(const lava_forecast::VentObservation::ConstPtr& msg);
   /// An rviz click: a what-if vent of ~what_if/clicked_point_rate there, forecast once beside the current vents.
   void onClickedPoint(const geometry_msgs::PointStamped::ConstPtr& msg);
@@ -73,6 +84,8 @@ class ForecastNode {
 
   // ---------------------------------------------------------------------- node_terrain.cpp: terrain --
   void onTerrain(const lava_forecast::TerrainMap::ConstPtr& msg);
+  /// A TerrainMap whose frame's transform at its stamp has arrived (terrain_wait_).
+  void onTerrainTransformed(const lava_forecast::TerrainMap::ConstPtr& msg);
   void onCloud(const sensor_msgs::PointCloud2::ConstPtr& msg);
 #ifdef LAVA_HAVE_GRID_MAP_MSGS
   /// An elevation map (elevation_mapping's grid_map_msgs/GridMap): its ~terrain/grid_map_layer as a patch.
@@ -106,6 +119,7 @@ class ForecastNode {
   ros::NodeHandle nh_, pnh_;
   tf2_ros::Buffer tf_buffer_;
   tf2_ros::TransformListener tf_listener_;
+  tf2_ros::StaticTransformBroadcaster static_tf_;
   diagnostic_updater::Updater updater_;
   const NodeParams p_;
   NodeStatus status_;
@@ -121,6 +135,8 @@ class ForecastNode {
   lava::ClockWatch clock_watch_;
   lava::NowcastInputs inputs_;
   std::optional<lava::CrsTransform> from_wgs84_;  ///< vents given by latitude/longitude into the DEM's CRS
+  lava::rosconv::NodeFrames frames_;              ///< the map frame's name and origin, the CRS's frame
+  std::unique_ptr<TfWaitQueue<lava_forecast::TerrainMap>> terrain_wait_;
   std::chrono::steady_clock::time_point last_vent_markers_;
 
   // What the markers show (viz_mutex_): set by the spinner (vents) and the worker (each forecast).

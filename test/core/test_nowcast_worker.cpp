@@ -1,5 +1,6 @@
 // The nowcast's worker (driver/nowcast_worker.hpp) on a fake clock: events applied in arrival order, one pending
-// forecast at most, a what-if beside a forecast, a stop that cancels a running forecast, checkpoints on request.
+// forecast at most, a what-if beside a forecast, a refused what-if, a stop that cancels a running forecast,
+// checkpoints on request.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -57,7 +58,7 @@ struct Record {
   std::vector<std::string> reasons;           ///< of each forecast, in order
   std::vector<std::vector<Vent>> vents;       ///< each forecast's vents
   std::vector<double> starts;                 ///< each forecast's start [s]
-  std::vector<std::string> what_ifs, rejected;
+  std::vector<std::string> what_ifs, rejected, what_ifs_refused;
   std::function<void()> in_forecast;          ///< runs inside the forecast handler (a test blocks it there)
 
   NowcastHandlers handlers() {
@@ -78,6 +79,11 @@ struct Record {
     h.rejected = [this](const NowcastEvent& e, const std::string& why) {
       std::lock_guard<std::mutex> lk(mu);
       rejected.push_back(std::string(e.input()) + ": " + why);
+      cv.notify_all();
+    };
+    h.what_if_refused = [this](const VentObservation& o, const std::string& why) {
+      std::lock_guard<std::mutex> lk(mu);
+      what_ifs_refused.push_back(o.vent.id + ": " + why);
       cv.notify_all();
     };
     return h;
@@ -193,6 +199,18 @@ TEST(NowcastWorker, AWhatIfRunsBesideTheForecastAndLeavesTheNowcast) {
   EXPECT_EQ(rec.what_ifs[0], "what_if with 2 vents");
   ASSERT_EQ(rec.vents[1].size(), 1u);  // the forecast of the same cycle: the observed vent alone
   EXPECT_EQ(rec.vents[1][0].id, "a");
+}
+
+TEST(NowcastWorker, AWhatIfTheNowcastRefusesGoesToItsHandler) {
+  Record rec;
+  NowcastInputs in(incline(), settings());
+  NowcastWorker w(in.terrain(), settings(), [] { return 10.0; }, rec.handlers());
+  w.start();
+  w.whatIf(obs("off", 10.0, 5.0, {1000.0, 50.0}));  // the terrain ends at x = 200 m
+  ASSERT_TRUE(rec.waitFor([&] { return !rec.what_ifs_refused.empty(); }));
+  std::lock_guard<std::mutex> lk(rec.mu);
+  EXPECT_TRUE(rec.what_ifs.empty());
+  EXPECT_EQ(rec.what_ifs_refused[0].rfind("off: ", 0), 0u) << rec.what_ifs_refused[0];
 }
 
 TEST(NowcastWorker, StopCancelsARunningForecastWithinASecond) {
