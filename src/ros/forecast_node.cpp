@@ -1,6 +1,8 @@
-// forecast_node: the node's set-up, its vent and what-if inputs and its forecast and reset services; the class
-// and where its other members live: forecast_node.hpp. See docs/ros_node.md.
+// forecast_node: the node's set-up and map frame, its vent and what-if inputs and its forecast and reset services;
+// the class and where its other members live: forecast_node.hpp. See docs/ros_node.md.
 
+#include <cstdint>
+#include <cstdio>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -11,14 +13,17 @@
 #include <ros/package.h>
 #include <visualization_msgs/MarkerArray.h>
 
+#include "lava_forecast/core/map_frame.hpp"
 #include "lava_forecast/io/dem_crs.hpp"
 #include "lava_forecast/ros/topics.hpp"
 #include "forecast_node.hpp"
+#include "map_frame_tf.hpp"
 #include "ros_conversions.hpp"
 
 namespace {
 
 constexpr const char* kWhatIfVent = "what_if";  ///< the id of a clicked what-if vent
+constexpr std::uint32_t kTerrainWaiting = 8;    ///< TerrainMaps that wait for their frame's transform at once
 constexpr const char* kDefaultDem = "data/mount_st_helens_1980_30m/mount_st_helens_30m_crop_nodata_free.tif";
 
 lava::rosnode::NodeParams readParams(const ros::NodeHandle& pnh) {
@@ -74,12 +79,19 @@ ForecastNode::ForecastNode()
                },
                [this](std::uint64_t id, const lava::Progress& p) { goalProgress(id, p); },
                [this](const lava::NowcastEvent& e, const std::string& why) { reject(e.input(), why, false); },
-               [this](const std::string& why) { status_.failed(why); }},
+               [this](const std::string& why) { status_.failed(why); },
+               [this](const lava::VentObservation& o, const std::string& why) {
+                 ROS_WARN("forecast_node: what-if vent at %s refused: %s", where(o.vent.position).c_str(), why.c_str());
+               }},
               {p_.checkpoint_file, p_.checkpoint_interval}) {
   lava::rosnode::logCoreToRosconsole();
   const lava::RasterGeometry& g = inputs_.terrain()->geometry();
-  ROS_INFO("forecast_node: terrain %s: %d x %d cells of %g m, x %.1f .. %.1f, y %.1f .. %.1f; frame '%s'",
-           p_.dem_file.c_str(), g.cols, g.rows, g.dx, g.x_min, g.xMax(), g.yMin(), g.y_max, p_.map_frame.c_str());
+  ROS_INFO("forecast_node: terrain %s: %d x %d cells of %g m, x %.1f .. %.1f, y %.1f .. %.1f", p_.dem_file.c_str(),
+           g.cols, g.rows, g.dx, g.x_min, g.xMax(), g.yMin(), g.y_max);
+  frames_.map_frame = p_.map_frame;
+  frames_.crs_frame = p_.crs_frame;
+  frames_.map = p_.map_origin ? lava::MapFrame{*p_.map_origin} : lava::MapFrame::atSouthWest(g);
+  publishMapFrame();
   forecast_pub_ = nh_.advertise<lava_forecast::FlowForecast>(lava::topics::kForecast, 1, true);
   inundation_pub_ = nh_.advertise<nav_msgs::OccupancyGrid>(lava::topics::kInundation, 1, true);
   terrain_pub_ = nh_.advertise<lava_forecast::TerrainMap>(lava::topics::kTerrainMap, 1, true);
@@ -94,6 +106,10 @@ ForecastNode::ForecastNode()
   // by default): what overflows a roscpp queue is dropped before any callback can count it. With 2 maps, a
   // burst of 10 malformed maps lost 2 unseen in the short soak (test_soak.py).
   terrain_sub_ = nh_.subscribe(lava::topics::kTerrain, 16, &ForecastNode::onTerrain, this);
+  terrain_wait_ = std::make_unique<TfWaitQueue<lava_forecast::TerrainMap>>(
+      nh_, tf_buffer_, p_.map_frame, kTerrainWaiting, p_.tf_wait,
+      [this](const lava_forecast::TerrainMap::ConstPtr& m) { onTerrainTransformed(m); },
+      [this](const lava_forecast::TerrainMap::ConstPtr&, const std::string& why) { reject("terrain", why); });
   vents_sub_ = nh_.subscribe(lava::topics::kVents, 50, &ForecastNode::onVent, this);
   // Clouds are large and a survey sends few: a short queue keeps the newest.
   cloud_sub_ = nh_.subscribe(lava::topics::kTerrainCloud, 2, &ForecastNode::onCloud, this);
@@ -169,21 +185,48 @@ double ForecastNode::stampTime(const ros::Time& stamp) {
   return t.time;
 }
 
+void ForecastNode::publishMapFrame() {
+  const geometry_msgs::TransformStamped t =
+      lava::rosconv::mapFrameTransform(frames_.map, p_.crs_frame, p_.map_frame, ros::Time::now());
+  static_tf_.sendTransform(t);
+  tf_buffer_.setTransform(t, "forecast_node", true);
+  ROS_INFO("forecast_node: frame '%s' is local, its origin at (%.3f, %.3f) of the DEM's CRS, frame '%s' (tf2: "
+           "'%s' -> '%s')", p_.map_frame.c_str(), frames_.map.origin.x, frames_.map.origin.y, p_.crs_frame.c_str(),
+           p_.crs_frame.c_str(), p_.map_frame.c_str());
+}
+
+std::string ForecastNode::crsHint(const std::string& frame, double x, double y) const {
+  if ((!frame.empty() && frame != p_.map_frame) || !frames_.map.looksLikeCrs({x, y}, inputs_.terrain()->geometry()))
+    return "";
+  return " (its coordinates look like the DEM's CRS: send them in '" + p_.crs_frame + "'; '" + p_.map_frame +
+         "' is local)";
+}
+
+std::string ForecastNode::where(const lava::Vec2& crs) const {
+  const lava::Vec2 l = frames_.map.toLocal(crs);
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "(%.1f, %.1f) in '%s' = (%.1f, %.1f) in '%s'", l.x, l.y, p_.map_frame.c_str(), crs.x,
+                crs.y, p_.crs_frame.c_str());
+  return buf;
+}
+
 void ForecastNode::onClickedPoint(const geometry_msgs::PointStamped::ConstPtr& msg) {
   try {
-    const tf2::Vector3 p =
-        frameTransform(msg->header.frame_id) * tf2::Vector3(msg->point.x, msg->point.y, msg->point.z);
+    const tf2::Vector3 p = lava::rosconv::crsFrom(frames_.map, frameTransform(msg->header.frame_id)) *
+                           tf2::Vector3(msg->point.x, msg->point.y, msg->point.z);
     lava::VentObservation o;
     o.time = ros::Time::now().toSec();
     o.vent.id = kWhatIfVent;
     o.vent.position = {p.x(), p.y()};
     o.vent.rate = lava::RateSchedule::constant(p_.what_if_rate);
     inputs_.checkWhatIf(o);
-    ROS_INFO("forecast_node: what-if vent at (%.1f, %.1f), %g m3/s: forecast queued", p.x(), p.y(), p_.what_if_rate);
+    ROS_INFO("forecast_node: what-if vent at %s, %g m3/s: forecast queued", where(o.vent.position).c_str(),
+             p_.what_if_rate);
     worker_.whatIf(o);  // the newest click only: an older one still waiting is dropped
   } catch (const lava::InputError& e) {
-    ROS_WARN("forecast_node: clicked point (%.1f, %.1f) in '%s' refused as a what-if vent: %s", msg->point.x,
-             msg->point.y, msg->header.frame_id.c_str(), e.what());
+    ROS_WARN("forecast_node: clicked point (%.1f, %.1f) in '%s' refused as a what-if vent: %s%s", msg->point.x,
+             msg->point.y, msg->header.frame_id.c_str(), e.what(),
+             crsHint(msg->header.frame_id, msg->point.x, msg->point.y).c_str());
   }
 }
 
@@ -193,10 +236,11 @@ void ForecastNode::onVent(const lava_forecast::VentObservation::ConstPtr& msg) {
   try {
     const double t = stampTime(msg->header.stamp);
     // A latitude/longitude is absolute: no frame's transform applies to it.
-    const tf2::Transform to_map =
-        msg->geographic ? tf2::Transform::getIdentity() : frameTransform(msg->header.frame_id);
+    const tf2::Transform to_crs = msg->geographic ? tf2::Transform::getIdentity()
+                                                  : lava::rosconv::crsFrom(frames_.map,
+                                                                           frameTransform(msg->header.frame_id));
     const lava::VentObservation o =
-        lava::rosconv::ventFromMsg(*msg, to_map, t, from_wgs84_ ? &*from_wgs84_ : nullptr);
+        lava::rosconv::ventFromMsg(*msg, to_crs, t, from_wgs84_ ? &*from_wgs84_ : nullptr);
     lava::NowcastEvent e;
     switch (inputs_.observe(o, &e)) {
       case lava::VentChange::NotErupting:
@@ -210,19 +254,19 @@ void ForecastNode::onVent(const lava_forecast::VentObservation::ConstPtr& msg) {
         break;
       case lava::VentChange::Started:
         if (o.vent.givenByLonLat())
-          ROS_INFO("forecast_node: vent '%s' at latitude %.6f, longitude %.6f = (%.1f, %.1f): %g m3/s from t = %.3f",
-                   o.vent.id.c_str(), o.vent.lonlat.y, o.vent.lonlat.x, o.vent.position.x, o.vent.position.y,
-                   o.rate(), t);
+          ROS_INFO("forecast_node: vent '%s' at latitude %.6f, longitude %.6f = %s: %g m3/s from t = %.3f",
+                   o.vent.id.c_str(), o.vent.lonlat.y, o.vent.lonlat.x, where(o.vent.position).c_str(), o.rate(), t);
         else
-          ROS_INFO("forecast_node: vent '%s' at (%.1f, %.1f): %g m3/s from t = %.3f", o.vent.id.c_str(),
-                   o.vent.position.x, o.vent.position.y, o.rate(), t);
+          ROS_INFO("forecast_node: vent '%s' at %s: %g m3/s from t = %.3f", o.vent.id.c_str(),
+                   where(o.vent.position).c_str(), o.rate(), t);
         break;
     }
     status_.accepted("vent");
     setVizVents();
     worker_.push(std::move(e), "vent observation", true);  // a running periodic forecast starts over with it
   } catch (const lava::InputError& e) {
-    reject("vent", who + ": " + e.what());
+    reject("vent", who + ": " + e.what() +
+                       (msg->geographic ? "" : crsHint(msg->header.frame_id, msg->position.x, msg->position.y)));
   }
 }
 

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "forecast_node.hpp"
+#include "map_frame_tf.hpp"
 #include "ros_conversions.hpp"
 
 namespace lava::rosnode {
@@ -38,8 +39,11 @@ void ForecastNode::onGoal(ForecastAction::GoalHandle gh) {
     for (const lava_forecast::VentObservation& m : g.what_if_vents) {
       const std::string who = "what-if vent '" + m.vent_id + "'";
       try {
-        const tf2::Transform to_map = m.geographic ? tf2::Transform::getIdentity() : frameTransform(m.header.frame_id);
-        lava::VentObservation o = lava::rosconv::ventFromMsg(m, to_map, now, from_wgs84_ ? &*from_wgs84_ : nullptr);
+        // As onVent: a latitude/longitude is absolute; a position comes from its frame into the DEM's CRS.
+        const tf2::Transform to_crs = m.geographic
+                                          ? tf2::Transform::getIdentity()
+                                          : lava::rosconv::crsFrom(frames_.map, frameTransform(m.header.frame_id));
+        lava::VentObservation o = lava::rosconv::ventFromMsg(m, to_crs, now, from_wgs84_ ? &*from_wgs84_ : nullptr);
         inputs_.checkWhatIf(o);
         s.extra.push_back(std::move(o));
       } catch (const lava::InputError& e) {

@@ -15,9 +15,9 @@ namespace lava::rosnode {
 
 lava_forecast::FlowForecast ForecastNode::forecastMsg(const lava::NowcastForecast& f, bool vents) const {
   const ros::Time stamp(f.start);
-  lava_forecast::FlowForecast msg =
-      lava::rosconv::forecastToMsg(f.fields, f.summary, f.threshold, f.ensemble ? &*f.ensemble : nullptr);
-  if (vents) lava::rosnode::setForecastVents(msg, f);
+  lava_forecast::FlowForecast msg = lava::rosconv::forecastToMsg(f.fields, f.summary, f.threshold, frames_.map,
+                                                                 f.ensemble ? &*f.ensemble : nullptr);
+  if (vents) lava::rosnode::setForecastVents(msg, f, frames_.map);
   msg.header.stamp = stamp;
   msg.header.frame_id = p_.map_frame;
   msg.info.map_load_time = stamp;
@@ -42,10 +42,12 @@ void ForecastNode::publishForecast(const lava::NowcastForecast& f, const lava::F
   }
   forecast_pub_.publish(msg);
   inundation_pub_.publish(
-      members ? lava::rosconv::occupancyFromProbability(members->fields.inundation_probability, p_.map_frame, stamp)
-              : lava::rosconv::occupancyFromThickness(f.fields.max_thickness, threshold, p_.map_frame, stamp));
+      members ? lava::rosconv::occupancyFromProbability(members->fields.inundation_probability, p_.map_frame, stamp,
+                                                        frames_.map)
+              : lava::rosconv::occupancyFromThickness(f.fields.max_thickness, threshold, p_.map_frame, stamp,
+                                                      frames_.map));
   if (particles_pub_.getNumSubscribers() > 0)
-    particles_pub_.publish(lava::rosnode::particleCloud(*f.driver, p_.map_frame, stamp));  // the forecast's stamp
+    particles_pub_.publish(lava::rosnode::particleCloud(*f.driver, p_.map_frame, stamp, frames_.map));  // its start
   {
     std::lock_guard<std::mutex> lk(viz_mutex_);
     viz_fields_ = std::make_shared<const lava::ForecastFields>(f.fields);
@@ -80,11 +82,12 @@ void ForecastNode::publishWhatIf(const lava::NowcastForecast& f, const lava::Ven
     v.horizon = f.horizon;
     for (const lava::Vent& vent : f.vents) v.vents.push_back({vent.id, vent.position, vent.rate.maxRate()});
     v.frame = p_.map_frame;
+    v.map = frames_.map;
     v.stamp = stamp;
     what_if_markers_pub_.publish(lava::rosviz::forecastMarkers(v));
   }
-  ROS_INFO("forecast_node: what-if forecast (vent at (%.1f, %.1f), %g m3/s) from t = %.3f over %g s: erupted "
-           "%.6g m3, inundated %.4g km2, %.3g s wall", o.vent.position.x, o.vent.position.y, o.rate(),
+  ROS_INFO("forecast_node: what-if forecast (vent at %s, %g m3/s) from t = %.3f over %g s: erupted "
+           "%.6g m3, inundated %.4g km2, %.3g s wall", where(o.vent.position).c_str(), o.rate(),
            stamp.toSec(), f.horizon, f.summary.budget.erupted, f.summary.inundated_area * 1e-6,
            f.summary.wall_time);
 }
@@ -120,6 +123,7 @@ void ForecastNode::publishMarkers() {
   v.horizon = viz_horizon_;
   v.vents = viz_vents_;
   v.frame = p_.map_frame;
+  v.map = frames_.map;
   v.stamp = viz_fields_ ? viz_stamp_ : ros::Time::now();
   markers_pub_.publish(lava::rosviz::forecastMarkers(v));
 }

@@ -55,6 +55,9 @@ struct NowcastHandlers {
   std::function<void(const NowcastEvent& e, const std::string& why)> rejected;
   /// A cycle failed with `why` (an exception other than a refused event).
   std::function<void(const std::string& why)> failed;
+  /// The nowcast refused what-if vent `o` (Nowcaster::whatIf threw InputError `why`: the terrain changed under it
+  /// since it was checked); empty: a warning with its position in the terrain's CRS.
+  std::function<void(const VentObservation& o, const std::string& why)> what_if_refused;
 };
 
 /// Where and how often the nowcast is written (driver/checkpoint.hpp).
