@@ -115,6 +115,7 @@ ForecastNode::ForecastNode()
   restoreCheckpoint();
 
   publishTerrain();
+  publishMarkers();  // the flow frame from the start: rviz's view targets it
 
   updater_.setHardwareID(std::string("lava_forecast/") + lava::toString(p_.scene.solver.backend));
   updater_.add("forecast", &status_, &lava::rosnode::NodeStatus::diagnose);

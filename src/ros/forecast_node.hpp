@@ -37,6 +37,7 @@
 #include <std_srvs/Trigger.h>
 #include <tf2/LinearMath/Transform.h>
 #include <tf2_ros/buffer.h>
+#include <tf2_ros/static_transform_broadcaster.h>
 #include <tf2_ros/transform_listener.h>
 
 #include "lava_forecast/driver/nowcast_worker.hpp"
@@ -108,7 +109,8 @@ class ForecastNode {
   /// The vents' labels for the markers, from the accepted inputs (spinner thread).
   void setVizVents();
   /// The last forecast's markers (or the vents alone before the first), built only while someone listens.
-  /// Called from the spinner (vents, new subscribers) and from the worker (each forecast).
+  /// Called from the spinner (vents, new subscribers) and from the worker (each forecast). The `flow` frame goes
+  /// out every time, on /tf_static (latched: a late rviz gets it).
   void publishMarkers();
 
   // ------------------------------------------------------------------------ node_state.cpp: checkpoints --
@@ -147,6 +149,9 @@ class ForecastNode {
   NodeStatus status_;
   ros::Publisher forecast_pub_, inundation_pub_, terrain_pub_, markers_pub_, terrain_markers_pub_, particles_pub_;
   ros::Publisher what_if_pub_, what_if_markers_pub_;
+  /// The node's one /tf_static publisher (under viz_mutex_): each broadcaster latches its own list of transforms,
+  /// so a second one in this node would hide the first's from late subscribers. Send every static frame here.
+  tf2_ros::StaticTransformBroadcaster static_tf_;
   ros::Subscriber terrain_sub_, vents_sub_, cloud_sub_, clicked_sub_, grid_map_sub_;
   ros::ServiceServer run_srv_, reset_srv_, load_srv_, save_srv_, load_state_srv_;
   ros::WallTimer diag_timer_;

@@ -105,7 +105,6 @@ void ForecastNode::setVizVents() {
 }
 
 void ForecastNode::publishMarkers() {
-  if (markers_pub_.getNumSubscribers() == 0) return;
   std::lock_guard<std::mutex> lk(viz_mutex_);
   lava::rosviz::ForecastView v;
   const std::shared_ptr<const lava::Terrain> terrain = viz_terrain_ ? viz_terrain_ : inputs_.terrain();
@@ -121,6 +120,9 @@ void ForecastNode::publishMarkers() {
   v.vents = viz_vents_;
   v.frame = p_.map_frame;
   v.stamp = viz_fields_ ? viz_stamp_ : ros::Time::now();
+  v.has_forecast = viz_fields_ != nullptr;
+  static_tf_.sendTransform(lava::rosviz::flowFrame(v));
+  if (markers_pub_.getNumSubscribers() == 0) return;
   markers_pub_.publish(lava::rosviz::forecastMarkers(v));
 }
 
