@@ -34,6 +34,7 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>tf2</exec_depend>
   <exec_depend>rviz</exec_depend>
+  <exec_depend>rosbag</exec_depend>  <!-- demo.launch bag:=FILE records the observer's messages -->
   <depend>libcairo2-dev</depend>
   <test_depend>rostest</test_depend>
   <test_depend>rosbag</test_depend>

@@ -3,7 +3,8 @@
        config/scenarios/st_helens.yaml (time_scale scenario seconds per second of ROS time). The defaults are
        sized for a 2-core CPU: the scenario (3 h) takes 90 s, each forecast looks 30 min ahead with 30 m
        particles, a run takes about 2-3 minutes. rviz:=true opens rviz; exit_when_done:=true (scripts/demo)
-       stops everything after the first forecast that follows the scenario's last observation. -->
+       stops everything after the first forecast that follows the scenario's last observation. bag:=FILE.bag
+       records what the observer sends (vents, terrain) into FILE.bag (data/bags/README.md). -->
   <arg name="dem_file" default="$(find lava_forecast)/data/mount_st_helens_1980_30m/mount_st_helens_30m_crop_nodata_free.tif"/>
   <arg name="backend" default="auto"/>
   <arg name="horizon" default="1800.0"/>
@@ -17,6 +18,7 @@
   <arg name="report" default="true"/>
   <arg name="exit_when_done" default="false"/>
   <arg name="rviz" default="false"/>
+  <arg name="bag" default=""/>
   <include file="$(find lava_forecast)/launch/forecast.launch">
     <arg name="dem_file" value="$(arg dem_file)"/>
     <arg name="backend" value="$(arg backend)"/>
@@ -34,5 +36,7 @@
     <param name="report" value="$(arg report)"/>
     <param name="exit_when_done" value="$(arg exit_when_done)"/>
   </node>
+  <node if="$(eval arg('bag') != '')" pkg="rosbag" type="record" name="record_inputs"
+        args="--output-name=$(arg bag) /vents /terrain"/>
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find lava_forecast)/config/rviz/forecast.rviz"/>
 </launch>
