@@ -161,6 +161,9 @@ tf2::Transform ForecastNode::frameTransform(const std::string& frame, const ros:
 }
 
 double ForecastNode::stampTime(const ros::Time& stamp) {
+  // On sim time an input can come before the first /clock (`rosbag play --clock` publishes a bag's first message
+  // before its clock): wait for the clock rather than take the stamp as one in the future.
+  if (!ros::Time::isValid()) ros::Time::waitForValid(ros::WallDuration(2.0));
   const double now = ros::Time::now().toSec();
   const std::string back = clock_watch_.observe(now);
   if (!back.empty()) ROS_WARN("forecast_node: %s", back.c_str());

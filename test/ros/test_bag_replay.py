@@ -2,23 +2,25 @@
 """A recorded bag replayed with `rosbag play --clock` drives the node on the bag's own time.
 
 data/bags/st_helens_demo.bag holds what the demo's observer sent (data/bags/README.md): four vent observations
-and the crater survey over 36 s. The test reads the bag, stands /clock 1 s before its first message (so that the
-first observation never meets a node whose clock has not started: it would be "in the future"), then plays it
-with `rosbag play --clock`, whose /clock takes over. Every forecast must be stamped within the bag's time (from
-its first message's stamp to its end: the node takes an observation from its stamp, just before it was recorded),
-carry a set of vents (ids, positions, rates) the bag's observations had at some point, the last one the final
-set (the flank vent alone: every observation was applied, the stop included), and inundate a positive area; the
+and the crater survey over 36 s. The test reads the bag and, with the node up on sim time and no /clock yet (as a
+user starts a replay), runs `rosbag play --clock` on it; rosbag publishes the bag's first message before its
+first clock, which the node waits for. Every forecast must be stamped within the bag's time (from its first
+message's stamp to its end: the node takes an observation from its stamp, just before it was recorded), carry
+a set of vents (ids, positions, rates) the bag's observations had at some point, the first one the first set,
+the last one the final set
+(the flank vent alone: every observation was applied, the stop included), and inundate a positive area; the
 crater survey must reach terrain_map.
 """
 import math
 import os
 import subprocess
+import unittest
 
 import rosbag
 import rospy
 import rostest
 
-from lava_test_support import CRATER, NodeTest
+from lava_test_support import CRATER, NODE, Harness
 
 TOL = 1e-6
 
@@ -46,9 +48,11 @@ def inundated_area(f):
     return wet * f.info.resolution ** 2
 
 
-class BagReplay(NodeTest):
+class BagReplay(unittest.TestCase):
     def test_bag_replay(self):
-        h = self.h
+        h = Harness('test_bag_replay', sim_clock=False)
+        self.assertTrue(rospy.get_param('/use_sim_time'))
+        self.assertEqual(rospy.get_param(NODE + '/forecast_period'), 0, 'only the bag may start forecasts')
         path = rospy.get_param('~bag')
         bag = rosbag.Bag(path)
         start, end = bag.get_start_time(), bag.get_end_time()
@@ -62,8 +66,9 @@ class BagReplay(NodeTest):
         self.assertEqual(ids, {'crater_floor', 'north_flank'})
         base = h.terrain
 
-        h.set_clock(start - 1.0)
-        h.stop()  # rosbag play's /clock from here on
+        # As a user replays a bag: the node is up on sim time, its clock not started, when rosbag play begins.
+        h.wait(lambda: h.diag_stamp >= 0, 10, "the node's diagnostics")
+        self.assertEqual(h.diag_stamp, 0.0, 'the node has a clock before the bag')
         log_path = os.path.join(os.environ.get('ROS_HOME', os.path.expanduser('~/.ros')), 'test_bag_replay_play.log')
         with open(log_path, 'w') as log:
             play = subprocess.Popen(['rosbag', 'play', '--clock', path], stdin=subprocess.DEVNULL, stdout=log,
@@ -82,6 +87,9 @@ class BagReplay(NodeTest):
         with h.lock:
             forecasts = list(h.forecasts)
         self.assertGreaterEqual(len(forecasts), 3)
+        # The first observation starts a forecast at once, 12 s before the next: one with the first vent alone
+        # (a node that refused the bag's first message, which comes before its clock, would start with the next).
+        self.assertEqual(forecast_vents(forecasts[0]), states[0], 'the bag\'s first observation is missing')
         seen = set()
         for f in forecasts:
             t = f.header.stamp.to_sec()
