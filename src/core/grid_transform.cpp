@@ -5,6 +5,7 @@
 #include <limits>
 #include <sstream>
 
+#include "lava_forecast/core/terrain_update.hpp"
 #include "lava_forecast/core/types.hpp"
 
 namespace lava {
@@ -37,8 +38,8 @@ double RigidTransform::tilt() const { return std::acos(std::clamp(r[2][2], -1.0,
 
 namespace {
 
-/// A fractional cell position within a millionth of a cell of a whole one, as that whole one (patchGrid's rule:
-/// a target centre on a map centre takes that centre alone).
+/// A fractional cell position within a millionth of a cell of a whole one, as that whole one (sampleBilinear's
+/// rule, for the footprint's edges).
 double snapped(double f) {
   const double w = std::round(f);
   return std::abs(f - w) < 1e-6 ? w : f;
@@ -46,34 +47,14 @@ double snapped(double f) {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-/// `g` at (x, y) of its own frame, bilinear between cell centres as patchGrid samples a patch; NaN off it.
-double sample(const Grid<double>& g, double x, double y) {
-  const RasterGeometry& p = g.geo;
-  if (!(x > p.x_min && x < p.xMax() && y > p.yMin() && y < p.y_max)) return kNaN;
-  const double fr = std::clamp(snapped((p.y_max - y) / p.dy - 0.5), 0.0, p.rows - 1.0);
-  const double fc = std::clamp(snapped((x - p.x_min) / p.dx - 0.5), 0.0, p.cols - 1.0);
-  const int r0 = std::min(static_cast<int>(std::floor(fr)), p.rows - 1), r1 = std::min(r0 + 1, p.rows - 1);
-  const int c0 = std::min(static_cast<int>(std::floor(fc)), p.cols - 1), c1 = std::min(c0 + 1, p.cols - 1);
-  const double wx = fc - c0, wy = fr - r0;
-  const double v[4] = {g.at(c0, r0), g.at(c1, r0), g.at(c0, r1), g.at(c1, r1)};
-  const double w[4] = {(1 - wx) * (1 - wy), wx * (1 - wy), (1 - wx) * wy, wx * wy};
-  double sum = 0, wsum = 0;
-  for (int k = 0; k < 4; ++k) {
-    if (std::isnan(v[k]) || w[k] <= 0) continue;
-    sum += w[k] * v[k];
-    wsum += w[k];
-  }
-  return wsum > 0 ? sum / wsum : kNaN;
-}
+}  // namespace
 
-std::string degrees(double rad) {
+std::string degreesText(double rad) {
   std::ostringstream s;
   s.precision(3);
   s << rad * 180.0 / M_PI;
   return s.str();
 }
-
-}  // namespace
 
 RasterGeometry transformedFootprint(const Grid<double>& map, const RigidTransform& T, double dx, double x0,
                                     double y0) {
@@ -112,8 +93,8 @@ RasterGeometry transformedFootprint(const Grid<double>& map, const RigidTransfor
 Grid<double> resampleTransformed(const Grid<double>& map, const RigidTransform& T, const RasterGeometry& onto) {
   if (map.geo.size() == 0 || onto.size() == 0) throw InputError("an empty grid cannot be resampled");
   if (T.tilt() > kMaxMapTilt)
-    throw InputError("the map's frame is tilted " + degrees(T.tilt()) + " degrees from the vertical (at most " +
-                     degrees(kMaxMapTilt) + "): its grid is no elevation map of the target's ground");
+    throw InputError("the map's frame is tilted " + degreesText(T.tilt()) + " degrees from the vertical (at most " +
+                     degreesText(kMaxMapTilt) + "): its grid is no elevation map of the target's ground");
   // Target (X, Y, s) in the map's frame: R^T ((X, Y, s) - t) = a + s d, with d = R^T e_z, the target's vertical.
   const auto& R = T.r;
   const double d[3] = {R[2][0], R[2][1], R[2][2]};
@@ -136,7 +117,7 @@ Grid<double> resampleTransformed(const Grid<double>& map, const RigidTransform& 
       const double a[3] = {R[0][0] * X + R[1][0] * Y + R[2][0] * Z, R[0][1] * X + R[1][1] * Y + R[2][1] * Z,
                            R[0][2] * X + R[1][2] * Y + R[2][2] * Z};
       if (!tilted) {  // the vertical is the map's own: one sample, the surface lifted by t.z (d = (0, 0, +-1))
-        const double h = sample(map, a[0], a[1]);
+        const double h = sampleBilinear(map, a[0], a[1]);
         out.at(c, r) = (h - a[2]) / d[2];
         continue;
       }
@@ -147,12 +128,12 @@ Grid<double> resampleTransformed(const Grid<double>& map, const RigidTransform& 
       bool converged = false;
       for (int k = 0; k < 50 && !converged && std::isfinite(s); ++k) {
         const double x = std::clamp(a[0] + s * d[0], x_lo, x_hi), y = std::clamp(a[1] + s * d[1], y_lo, y_hi);
-        const double next = (sample(map, x, y) - a[2]) / d[2];
+        const double next = (sampleBilinear(map, x, y) - a[2]) / d[2];
         converged = std::abs(next - s) < 1e-6;
         s = next;
       }
       // No fixed point (a cliff steeper than the tilt allows), no data, or the line passes beside the map.
-      if (!converged || std::isnan(sample(map, a[0] + s * d[0], a[1] + s * d[1])))
+      if (!converged || std::isnan(sampleBilinear(map, a[0] + s * d[0], a[1] + s * d[1])))
         s = kNaN;
       out.at(c, r) = s;
     }

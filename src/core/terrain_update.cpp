@@ -27,37 +27,37 @@ double snapped(double f) {
 }
 }  // namespace
 
+double sampleBilinear(const Grid<double>& g, double x, double y) {
+  const RasterGeometry& p = g.geo;
+  if (!(x > p.x_min && x < p.xMax() && y > p.yMin() && y < p.y_max)) return std::nan("");
+  // Fractional row and column, measured between cell centres, clamped at the edges.
+  const double fr = std::clamp(snapped((p.y_max - y) / p.dy - 0.5), 0.0, p.rows - 1.0);
+  const double fc = std::clamp(snapped((x - p.x_min) / p.dx - 0.5), 0.0, p.cols - 1.0);
+  const int r0 = std::min(static_cast<int>(std::floor(fr)), p.rows - 1), r1 = std::min(r0 + 1, p.rows - 1);
+  const int c0 = std::min(static_cast<int>(std::floor(fc)), p.cols - 1), c1 = std::min(c0 + 1, p.cols - 1);
+  const double wx = fc - c0, wy = fr - r0;
+  const double v[4] = {g.at(c0, r0), g.at(c1, r0), g.at(c0, r1), g.at(c1, r1)};
+  const double w[4] = {(1 - wx) * (1 - wy), wx * (1 - wy), (1 - wx) * wy, wx * wy};
+  double sum = 0, wsum = 0;
+  for (int k = 0; k < 4; ++k) {
+    if (std::isnan(v[k]) || w[k] <= 0) continue;
+    sum += w[k] * v[k];
+    wsum += w[k];
+  }
+  return wsum > 0 ? sum / wsum : std::nan("");
+}
+
 Grid<double> patchGrid(const Grid<double>& base, const Grid<double>& patch, std::size_t* changed) {
   Grid<double> out = base;
   const RasterGeometry& b = base.geo;
-  const RasterGeometry& p = patch.geo;
   std::size_t n = 0;
-  for (int r = 0; r < b.rows; ++r) {
-    const double y = b.cellCentreY(r);
-    if (!(y > p.yMin() && y < p.y_max)) continue;
-    // Fractional row in the patch, measured between cell centres, clamped at the edges.
-    const double fr = std::clamp(snapped((p.y_max - y) / p.dy - 0.5), 0.0, p.rows - 1.0);
-    const int r0 = std::min(static_cast<int>(std::floor(fr)), p.rows - 1), r1 = std::min(r0 + 1, p.rows - 1);
-    const double wy = fr - r0;
+  for (int r = 0; r < b.rows; ++r)
     for (int c = 0; c < b.cols; ++c) {
-      const double x = b.cellCentreX(c);
-      if (!(x > p.x_min && x < p.xMax())) continue;
-      const double fc = std::clamp(snapped((x - p.x_min) / p.dx - 0.5), 0.0, p.cols - 1.0);
-      const int c0 = std::min(static_cast<int>(std::floor(fc)), p.cols - 1), c1 = std::min(c0 + 1, p.cols - 1);
-      const double wx = fc - c0;
-      const double v[4] = {patch.at(c0, r0), patch.at(c1, r0), patch.at(c0, r1), patch.at(c1, r1)};
-      const double w[4] = {(1 - wx) * (1 - wy), wx * (1 - wy), (1 - wx) * wy, wx * wy};
-      double sum = 0, wsum = 0;
-      for (int k = 0; k < 4; ++k) {
-        if (std::isnan(v[k]) || w[k] <= 0) continue;
-        sum += w[k] * v[k];
-        wsum += w[k];
-      }
-      if (wsum <= 0) continue;  // no finite patch value with weight here: the base value stays
-      out.at(c, r) = sum / wsum;
+      const double v = sampleBilinear(patch, b.cellCentreX(c), b.cellCentreY(r));
+      if (std::isnan(v)) continue;  // off the patch, or no finite patch value with weight here: the base value stays
+      out.at(c, r) = v;
       ++n;
     }
-  }
   if (changed) *changed = n;
   return out;
 }

@@ -22,13 +22,6 @@ bool inAnotherCrs(const lava_forecast::TerrainMap& m, const RasterGeometry& dem)
 
 bool inMapFrame(const std::string& frame, const NodeFrames& f) { return frame.empty() || frame == f.map_frame; }
 
-std::string degrees(double rad) {
-  std::ostringstream s;
-  s.precision(3);
-  s << rad * 180.0 / M_PI;
-  return s.str();
-}
-
 }  // namespace
 
 bool needsTf(const lava_forecast::TerrainMap& m, const NodeFrames& f, const RasterGeometry& dem) {
@@ -58,8 +51,8 @@ PlacedMap placeTerrainMsg(const lava_forecast::TerrainMap& m, const tf2::Transfo
                       : moveGrid(std::move(in.grid), T, dem.dx, dem.x_min, dem.y_max);
   std::ostringstream note;
   if (T.rotates()) {
-    note << "turned " << degrees(std::atan2(T.r[1][0], T.r[0][0])) << " degrees";
-    if (T.tilt() > 1e-9) note << ", tilted " << degrees(T.tilt()) << " degrees";
+    note << "turned " << degreesText(std::atan2(T.r[1][0], T.r[0][0])) << " degrees";
+    if (T.tilt() > 1e-9) note << ", tilted " << degreesText(T.tilt()) << " degrees";
     note << " from '" << frame << "' and resampled onto " << in.grid.geo.cols << " x " << in.grid.geo.rows
          << " cells";
   }

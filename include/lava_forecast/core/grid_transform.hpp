@@ -3,6 +3,8 @@
 // onto the north-up cells of the DEM. ROS-free: the node turns the tf2 transform into a RigidTransform.
 #pragma once
 
+#include <string>
+
 #include "lava_forecast/core/raster.hpp"
 
 namespace lava {
@@ -22,6 +24,9 @@ struct RigidTransform {
   /// The angle between the vertical of the source frame moved by R and the target's vertical [rad], in [0, pi].
   double tilt() const;
 };
+
+/// An angle [rad] in degrees, to three significant digits, for messages.
+std::string degreesText(double rad);
 
 /// The largest tilt a map's frame may have [rad] (30 degrees): beyond it an elevation grid stops being a surface
 /// over the target's horizontal plane, and the resampling's fixed point (below) may not converge on steep terrain.

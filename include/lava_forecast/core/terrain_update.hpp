@@ -24,6 +24,11 @@ bool covers(const RasterGeometry& outer, const RasterGeometry& inner);
 /// written.
 Grid<double> patchGrid(const Grid<double>& base, const Grid<double>& patch, std::size_t* changed = nullptr);
 
+/// `g` at (x, y) [m] as patchGrid samples a patch: bilinear between cell centres (clamped to the nearest centre
+/// within half a cell of the edge), renormalised over the finite corners, snapped to a centre within a millionth
+/// of a cell; NaN off the grid or with no finite corner of positive weight.
+double sampleBilinear(const Grid<double>& g, double x, double y);
+
 /// What a map that arrives is meant to be.
 enum class MapRole {
   Auto,         ///< by its extent: a patch where it overlaps the terrain without covering it, a replacement where
