@@ -491,11 +491,9 @@ std::vector<int> dealMembersByCost(const std::vector<MemberCost>& cost, int grou
   }
   // Fewer runs than batches: halve the costliest run that has two members, until every batch has one. Halving
   // never makes a run costlier, so the costliest batch stays within the limit.
-  auto runCost = [&](std::size_t a, std::size_t b) {
-    double v = 0.0;
-    for (std::size_t i = a; i < b; ++i) v += cost[order[i]].volume;
-    return cost[order[b - 1]].mobility * v;
-  };
+  std::vector<double> before(order.size() + 1, 0.0);  // volume of the members before each place in `order`
+  for (std::size_t i = 0; i < order.size(); ++i) before[i + 1] = before[i] + cost[order[i]].volume;
+  auto runCost = [&](std::size_t a, std::size_t b) { return cost[order[b - 1]].mobility * (before[b] - before[a]); };
   std::vector<std::size_t> bounds{0};
   bounds.insert(bounds.end(), starts.begin(), starts.end());
   bounds.push_back(order.size());
