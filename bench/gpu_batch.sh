@@ -14,7 +14,8 @@
 #              ENSEMBLE_THREADS (e.g. 1,4,16), each under ENSEMBLE_TIMEOUT, to OUTDIR/ensemble.log
 #   multigpu   members per second of the default scene's ensemble (MULTIGPU_MEMBERS, e.g. 100,1000, over
 #              MULTIGPU_DURATION s) on 1, 2, 4, ... GPUs up to every GPU of the host, to OUTDIR/multigpu.log
-#              (MULTIGPU_TIMEOUT each)
+#              (MULTIGPU_TIMEOUT each); then particle-steps per second of one forecast of SPLIT_SIZES particles
+#              (default 4e6,16e6) on one GPU and split over 2, 4, ... strips, one per GPU (lava_bench --strips)
 #   validate   the CUDA validation sweep, VALIDATE_ARGS, to OUTDIR/validation_cuda.csv (VALIDATE_TIMEOUT)
 #   terrain    the real-terrain ladders of docs/benchmarks/terrain_accuracy.md on the GPU: TERRAIN_CASES (flank),
 #              TERRAIN_SPACINGS (30,15,7.5,3.75), under TERRAIN_TIMEOUT each, scored against the GPU's finest
@@ -89,6 +90,13 @@ stage_multigpu() {
       grep -E "^# cuda ensemble" "$OUT/multigpu.log" | tail -1
     done
   done
+  local strips=""
+  for ((g = 2; g <= all; g *= 2)); do strips="${strips:+$strips,}$g"; done
+  [ -n "$strips" ] || strips=2  # one GPU: two strips on it, the split's own cost
+  echo "-- split forecasts of ${SPLIT_SIZES:-4e6,16e6} particles, strips $strips of $all GPUs" >> "$OUT/multigpu.log"
+  inb ${MULTIGPU_TIMEOUT:-300} ./lava_bench --sizes ${SPLIT_SIZES:-4e6,16e6} --gpu-steps 10 --cpu-max 0 \
+      --strips "$strips" >> "$OUT/multigpu.log"
+  grep -E "^\| (flat|cone) .*cuda" "$OUT/multigpu.log" | cut -d'|' -f2-7,20
 }
 stage_validate() {
   [ -n "${VALIDATE_ARGS:-}" ] || return 0

@@ -3,8 +3,10 @@
 // pass so the timed pass carries no extra synchronisation). A benchmark, not a test: prints a markdown table.
 //
 //   lava_bench [--sizes 1e4,1e5,1e6,4e6] [--gpu-steps 20] [--cpu-steps 3] [--cpu-max 1e5] [--thermal]
+//              [--strips 2,4]
 // --thermal runs every world with the thermal terms on (exponential viscosity, Dragoni yield strength, cooling),
-// to measure what they cost per step.
+// to measure what they cost per step. --strips adds rows of each world split over that many CUDA strips
+// (core/split_solver.hpp), one per GPU round the usable ones: the split forecast's throughput against one GPU.
 //
 // Builds without GDAL or ROS; without CUDA it runs the CPU rows and prints 'skipped' for the GPU.
 #include <algorithm>
@@ -22,6 +24,7 @@
 #include "lava_forecast/core/kedadry_cordonnier_cpu.hpp"
 #include "lava_forecast/core/numerics.hpp"
 #include "lava_forecast/core/solver.hpp"
+#include "lava_forecast/core/split_solver.hpp"
 #include "lava_forecast/core/terrain.hpp"
 #ifdef LAVA_HAVE_CUDA
 #include "lava_forecast/cuda/cuda_solver.hpp"
@@ -129,6 +132,7 @@ std::vector<double> parseList(const char* s) {
 
 int main(int argc, char** argv) {
   std::vector<double> sizes = {1e4, 1e5, 1e6, 4e6};
+  std::vector<double> strips;
   int gpu_steps = 20, cpu_steps = 3;
   double cpu_max = 1e5;
   bool thermal = false;
@@ -138,8 +142,9 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--cpu-steps") && i + 1 < argc) cpu_steps = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--cpu-max") && i + 1 < argc) cpu_max = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--thermal")) thermal = true;
+    else if (!std::strcmp(argv[i], "--strips") && i + 1 < argc) strips = parseList(argv[++i]);
     else {
-      std::fprintf(stderr, "usage: %s [--sizes 1e4,1e5,...] [--gpu-steps K] [--cpu-steps K] [--cpu-max N] [--thermal]\n",
+      std::fprintf(stderr, "usage: %s [--sizes 1e4,1e5,...] [--gpu-steps K] [--cpu-steps K] [--cpu-max N] [--thermal] [--strips 2,4]\n",
                    argv[0]);
       return 2;
     }
@@ -208,6 +213,38 @@ int main(int argc, char** argv) {
       g.note = "skipped (no CUDA in this build)";
 #endif
       rows.push_back(g);
+#ifdef LAVA_HAVE_CUDA
+      // ---- GPU, split into strips
+      for (double sd : strips) {
+        Row r;
+        r.scene = kind;
+        r.n = w.pos.size();
+        const int k = static_cast<int>(sd);
+        r.backend = "cuda/" + std::to_string(k);
+        if (!gpu || k < 1) continue;
+        try {
+          const int gpus = std::max(1, cudaDeviceCount());
+          SplitSolver s(k, w.num, w.terrain, [gpus](int strip, const Numerics& num, std::shared_ptr<const Terrain> t,
+                                                    Halo* halo) {
+            auto c = std::make_unique<KedadryCordonnier2024Cuda>(num, std::move(t), strip % gpus);
+            c->setHalo(halo);
+            return std::unique_ptr<Solver>(std::move(c));
+          });
+          s.addParticles(w.pos, w.vol);
+          s.advance(std::max(dt_gpu, 1e-6));  // places the edges, supports settle
+          const auto [steps, secs] = timeSteps(s, gpu_steps, dt_gpu > 0 ? dt_gpu : 1e-3, noSync);
+          r.steps = steps;
+          r.ms_per_step = 1e3 * secs / std::max<std::size_t>(steps, 1);
+          r.psps = static_cast<double>(r.n) * steps / secs;
+          std::string sizes;
+          for (std::size_t c : s.stripSizes()) sizes += (sizes.empty() ? "" : "/") + std::to_string(c);
+          r.note = std::to_string(k) + " strips on " + std::to_string(std::min(k, gpus)) + " GPU(s), " + sizes;
+        } catch (const std::exception& e) {
+          r.note = std::string("failed: ") + e.what();
+        }
+        rows.push_back(r);
+      }
+#endif
       // ---- CPU
       Row c;
       c.scene = kind;

@@ -10,6 +10,7 @@
 #endif
 
 #include "lava_forecast/core/kedadry_cordonnier_cpu.hpp"
+#include "lava_forecast/core/split_solver.hpp"
 
 #ifdef LAVA_HAVE_CUDA
 #include "lava_forecast/cuda/cuda_solver.hpp"
@@ -54,8 +55,30 @@ Backend chooseBackend(const Workload& work, int cpu_threads, bool gpu_usable, st
   return b;
 }
 
+namespace {
+/// The strips of a split forecast on `backend` (Cpu or Cuda, usable).
+SplitSolver::StripMaker stripMaker(Backend backend) {
+#ifdef LAVA_HAVE_CUDA
+  if (backend == Backend::Cuda) {
+    const int gpus = std::max(1, cudaDeviceCount());
+    return [gpus](int k, const Numerics& num, std::shared_ptr<const Terrain> t, Halo* halo) {
+      auto s = std::make_unique<KedadryCordonnier2024Cuda>(num, std::move(t), k % gpus);
+      s->setHalo(halo);
+      return std::unique_ptr<Solver>(std::move(s));
+    };
+  }
+#endif
+  (void)backend;
+  return [](int, const Numerics& num, std::shared_ptr<const Terrain> t, Halo* halo) {
+    auto s = std::make_unique<KedadryCordonnier2024Cpu>(num, std::move(t));
+    s->setHalo(halo);
+    return std::unique_ptr<Solver>(std::move(s));
+  };
+}
+}  // namespace
+
 std::unique_ptr<Solver> makeSolver(Backend backend, const Numerics& num, std::shared_ptr<const Terrain> terrain,
-                                   std::string* log, const Workload* work) {
+                                   std::string* log, const Workload* work, int strips) {
   std::string why;
   if (backend == Backend::Auto) {
     const bool gpu = cudaAvailable(&why);
@@ -70,12 +93,15 @@ std::unique_ptr<Solver> makeSolver(Backend backend, const Numerics& num, std::sh
   } else if (log) {
     *log = backend == Backend::Cuda ? "backend: cuda" : "backend: cpu";
   }
-  if (backend == Backend::Cuda) {
-    if (!cudaAvailable(&why)) throw InputError("backend 'cuda' asked for, but no GPU is usable: " + why);
-#ifdef LAVA_HAVE_CUDA
-    return makeCudaSolver(num, std::move(terrain));
-#endif
+  if (backend == Backend::Cuda && !cudaAvailable(&why))
+    throw InputError("backend 'cuda' asked for, but no GPU is usable: " + why);
+  if (strips > 1) {
+    if (log) *log += ", split into " + std::to_string(strips) + " strips";
+    return std::make_unique<SplitSolver>(strips, num, std::move(terrain), stripMaker(backend));
   }
+#ifdef LAVA_HAVE_CUDA
+  if (backend == Backend::Cuda) return makeCudaSolver(num, std::move(terrain));
+#endif
   return std::make_unique<KedadryCordonnier2024Cpu>(num, std::move(terrain));
 }
 

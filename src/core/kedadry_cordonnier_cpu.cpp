@@ -89,7 +89,7 @@ double KedadryCordonnier2024Cpu::computeFields(double horizon) {
 template <bool kThermal>
 double KedadryCordonnier2024Cpu::fields(double horizon) {
   const std::size_t n = p_.size();
-  if (n == 0) return kInf;
+  if (n == 0 && !halo_) return kInf;  // a strip runs every pass, empty or not: each exchange is a meeting point
   area_.resize(n); rs_.resize(n); s_.resize(n); cgx_.resize(n); cgy_.resize(n); gsx_.resize(n); gsy_.resize(n); q0x_.resize(n); q0y_.resize(n); u0_.resize(n); dif_.resize(n);
   if constexpr (kThermal) mob_.resize(n);
   grid_.build(p_.x.data(), p_.y.data(), n, num_.support, periodicity());
@@ -128,10 +128,16 @@ double KedadryCordonnier2024Cpu::fields(double horizon) {
     if (count < kMinNeighbours) next = std::max(next, 1.3 * R);
     RS[i] = std::clamp(next, num_.min_support, num_.max_support);
   }
+  if (halo_) halo_->exchange({H, rs_.data(), area_.data(), s_.data()});
 
   // 2. Surface gradient and flux; a step longer than the explicit diffusive limit takes them from the
   //    backward-Euler surface instead (docs/method.md, "Semi-implicit surface step").
-  const DiffusiveLimits lim = gradients<kThermal>(s_.data(), true);
+  DiffusiveLimits lim = gradients<kThermal>(s_.data(), true);
+  if (halo_) {
+    halo_->exchange({dif_.data(), q0x_.data(), q0y_.data(), u0_.data()});
+    lim.explicit_step = halo_->min(lim.explicit_step);
+    lim.implicit_step = halo_->min(lim.implicit_step);
+  }
   const double dt_diff = lim.explicit_step;
   const bool implicit = num_.implicit_gain > 1;
   const double dt_free = implicit ? lim.semiImplicitStep(dt_prev_) : dt_diff;
@@ -140,6 +146,7 @@ double KedadryCordonnier2024Cpu::fields(double horizon) {
   if (solve) {
     relaxSurface(dt_solve);
     gradients<kThermal>(sstar_.data(), false);
+    if (halo_) halo_->exchange({q0x_.data(), q0y_.data(), u0_.data()});
   }
 
   // 3. Velocity. Green: the flux is the Shepard-normalised Green-kernel average of q0 (docs/method.md), with
@@ -186,6 +193,7 @@ double KedadryCordonnier2024Cpu::fields(double horizon) {
     dt_adv = std::min(dt_adv, advectionStep(num_.cfl, area_[i], std::hypot(ux, uy)));
   }
   pairs_ = pairs;
+  if (halo_) dt_adv = halo_->min(dt_adv);
   if (implicit) dt_prev_ = std::min(dt_free, dt_adv);
   return std::min(solve ? dt_solve : dt_diff, dt_adv);
 }
@@ -297,6 +305,7 @@ void KedadryCordonnier2024Cpu::relaxSurface(double dt) {
       });
       d_out[i] = dt * sum / (1.0 + dt * diag);
     }
+    if (halo_) halo_->exchange({d_out});
     da_.swap(db_);
   }
   for (std::size_t i = 0; i < n; ++i) sstar_[i] = s_[i] + da_[i];
@@ -361,11 +370,22 @@ void KedadryCordonnier2024Cpu::removeOutflow() {
   p_.resize(n);
 }
 
+void KedadryCordonnier2024Cpu::keepOwn() {
+  auto keep = [&](std::vector<double>& v) {
+    if (v.empty()) return;
+    v.erase(v.begin() + own_last_, v.end());
+    v.erase(v.begin(), v.begin() + own_first_);
+  };
+  for (auto* v : {&p_.x, &p_.y, &p_.volume, &p_.h, &p_.ux, &p_.uy, &p_.support, &p_.T}) keep(*v);
+}
+
 StepStats KedadryCordonnier2024Cpu::advance(double t_target) {
   StepStats st;
   st.dt_min = kInf;
   removeOutflow();
+  if (halo_ && observer_) throw std::logic_error("solver: a strip of a split forecast has no step observer");
   while (t_ < t_target) {
+    if (halo_) halo_->beginStep(p_, own_first_, own_last_);
     const double remaining = t_target - t_;
     const double dt_stable = computeFields(remaining);
     if (!(dt_stable > 0)) throw std::runtime_error("solver: non-positive or NaN time step at t = " + std::to_string(t_));
@@ -386,6 +406,7 @@ StepStats KedadryCordonnier2024Cpu::advance(double t_target) {
       p_.y[i] = w.y;
     }
     if (num_.thermal.enabled) cool(dt);
+    if (halo_) keepOwn();
     removeOutflow();
     t_ = dt == remaining ? t_target : t_ + dt;
     ++st.steps;

@@ -110,6 +110,7 @@ void validateScene(const Scene& s) {
           "solver.relaxation_floor must be >= 0 [s] (0 = off) or auto");
   require(o.implicit_gain >= 1 && o.implicit_gain <= 1000, "solver.implicit_gain must lie in [1, 1000] (1 = explicit)");
   require(o.implicit_sweeps >= 1 && o.implicit_sweeps <= 200, "solver.implicit_sweeps must lie in [1, 200]");
+  require(o.strips >= 1 && o.strips <= 64, "solver.strips must lie in [1, 64]");
   require(o.merge_ratio >= 0 && o.merge_ratio <= 1, "solver.merge_ratio must lie in [0, 1] (0 = no merging)");
   require(o.max_particles >= 1, "solver.max_particles must be at least 1");
   require(o.threads >= 0, "solver.threads must be >= 0");

@@ -10,8 +10,8 @@ namespace lava {
 namespace {
 
 // ------------------------------------------------------------------ small device helpers (std:: semantics) --
-__device__ __forceinline__ double dmin(double a, double b) { return b < a ? b : a; }  // std::min
-__device__ __forceinline__ double dmax(double a, double b) { return a < b ? b : a; }  // std::max
+__host__ __device__ __forceinline__ double dmin(double a, double b) { return b < a ? b : a; }  // std::min
+__host__ __device__ __forceinline__ double dmax(double a, double b) { return a < b ? b : a; }  // std::max
 __device__ __forceinline__ double dclamp(double v, double lo, double hi) { return v < lo ? lo : (hi < v ? hi : v); }
 __device__ __forceinline__ int iclamp(int v, int lo, int hi) { return v < lo ? lo : (hi < v ? hi : v); }
 

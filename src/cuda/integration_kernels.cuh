@@ -13,8 +13,9 @@ namespace lava {
 namespace {
 
 /// The step controller's semi-implicit part, on one thread, from the reduced explicit and raised-floor limits
-/// (the CPU's fields()): the step the surface is relaxed for, and whether it is relaxed at all.
-__device__ __forceinline__ void implicitControl(const double* dt_min, const NumParams& np, StepState* st) {
+/// (the CPU's fields()): the step the surface is relaxed for, and whether it is relaxed at all. On the host too,
+/// for split forecasts, whose limits are reduced over all strips there.
+__host__ __device__ __forceinline__ void implicitControl(const double* dt_min, const NumParams& np, StepState* st) {
   if (finished(st)) return;
   DiffusiveLimits lim;
   lim.explicit_step = dt_min[kExplicitLimit];
@@ -26,7 +27,7 @@ __device__ __forceinline__ void implicitControl(const double* dt_min, const NumP
 }
 
 /// The CPU's step logic, on one thread: dt from the reduced stable step, time, statistics, error flag.
-__device__ __forceinline__ void stepControl(const double* dt_min_p, const NumParams& np, StepState* st) {
+__host__ __device__ __forceinline__ void stepControl(const double* dt_min_p, const NumParams& np, StepState* st) {
   st->active = 0;
   if (st->error || !(st->t < st->t_target)) return;
   const double dt_adv = dt_min_p[kAdvectionLimit], dt_explicit = dt_min_p[kExplicitLimit];
@@ -61,11 +62,13 @@ __device__ __forceinline__ void mergeFindAt(std::size_t i, const Pass& c) {
   const double* A = c.f.area;
   if (!p.alive[i] || !overStacked(A[i], m)) return;
   const unsigned ui = static_cast<unsigned>(i);
-  unsigned best = kNoPartner;
+  unsigned best = kNoPartner, best_rank = kNoPartner;
   double best_r2 = m * m, bx = 0.0, by = 0.0;
   forEachNeighbour(*c.grid, c.cstart, c.cend, p.x, p.y, p.x[i], p.y[i], m, [&](unsigned j, double dx, double dy, double r2) {
-    if (j == ui || !overStacked(A[j], m) || !nearerPartner(r2, j, best_r2, best)) return;
+    const unsigned rj = c.rank ? c.rank[j] : j;
+    if (j == ui || !overStacked(A[j], m) || !nearerPartner(r2, rj, best_r2, best_rank)) return;
     best = j;
+    best_rank = rj;
     best_r2 = r2;
     bx = dx;
     by = dy;
@@ -75,14 +78,15 @@ __device__ __forceinline__ void mergeFindAt(std::size_t i, const Pass& c) {
   c.pdy[i] = by;
 }
 
-/// Part 2: the lower index of each mutually nearest pair absorbs the other (pairs are disjoint, so no races);
+/// Part 2: the lower rank of each mutually nearest pair absorbs the other (pairs are disjoint, so no races);
 /// the absorbed one dies without outflow and sorts away at the next step.
 __device__ __forceinline__ void mergeApplyAt(std::size_t i, const Pass& c) {
   const Arrays& p = c.p;
   const unsigned* partner = c.partner;
   if (i >= c.n || !c.st->active) return;
   const unsigned j = partner[i];
-  if (j == kNoPartner || j <= i || partner[j] != static_cast<unsigned>(i)) return;
+  if (j == kNoPartner || partner[j] != static_cast<unsigned>(i)) return;
+  if (c.rank ? c.rank[j] <= c.rank[i] : j <= i) return;
   const double vi = p.vol[i], vj = p.vol[j];
   double x = p.x[i] - volumeMean(vi, 0.0, vj, c.pdx[i]), y = p.y[i] - volumeMean(vi, 0.0, vj, c.pdy[i]);
   c.terrain.wrap(x, y);

@@ -61,6 +61,7 @@
 
 #include "cuda_check.cuh"
 #include "device_terrain.cuh"
+#include "halo_kernels.cuh"
 #include "integration_kernels.cuh"
 #include "interaction_kernels.cuh"
 #include "neighbour_search.cuh"
@@ -163,6 +164,14 @@ struct KedadryCordonnier2024Cuda::Impl {
   int persistent_blocks_per_sm[2] = {0, 0};  // occupancy of the isothermal and thermal loops (0: not yet read)
   DBuf<unsigned> d_cursor{&buffers}, d_block_sums{&buffers};
   DBuf<double> d_partials{&buffers};
+
+  // Split forecasts (core/split_solver.hpp): the strips beside this one, and this step's send and ghost slots
+  // in sorted order.
+  Halo* halo = nullptr;
+  DBuf<unsigned> d_send_pos{&buffers}, d_ghost_pos{&buffers};
+  DBuf<double> d_halo_send{&buffers}, d_halo_recv{&buffers};
+  std::vector<double> h_send, h_recv;
+  std::vector<unsigned> h_order, h_inv, h_pos;
 
   bool profiling = false;
   std::array<double, kPhaseCount> ms{};
@@ -608,6 +617,189 @@ struct KedadryCordonnier2024Cuda::Impl {
     compact();
     h_outflow = hostState().outflow;
   }
+
+  /// The host copy of the particles, in slot order.
+  void download(ParticleSet& ps) {
+    ps = ParticleSet{};
+    if (thermal()) ps.T.resize(n);
+    ps.resize(n);
+    auto get = [&](std::vector<double>& dst, const double* src) { toHost(dst.data(), src, n); };
+    get(ps.x, d_p.x.p);
+    get(ps.y, d_p.y.p);
+    get(ps.volume, d_p.vol.p);
+    get(ps.h, d_p.h.p);
+    get(ps.ux, d_p.ux.p);
+    get(ps.uy, d_p.uy.p);
+    get(ps.support, d_p.rs.p);
+    if (thermal()) get(ps.T, d_p.T.p);
+  }
+  /// Replaces the particles by `ps`, all alive; the step controller's memory stays.
+  void upload(const ParticleSet& ps) {
+    const std::size_t m = ps.x.size();
+    n = 0;
+    reserveParticles(std::max<std::size_t>(m, 1));
+    auto put = [&](double* dst, const std::vector<double>& src, double fill_value = 0.0) {
+      std::vector<double> v(src.begin(), src.begin() + std::min(src.size(), m));
+      v.resize(m, fill_value);  // diagnostics missing from the caller's set start at zero, temperatures at eruption
+      toDevice(dst, v.data(), m);
+    };
+    put(d_p.x.p, ps.x);
+    put(d_p.y.p, ps.y);
+    put(d_p.vol.p, ps.volume);
+    put(d_p.h.p, ps.h);
+    put(d_p.ux.p, ps.ux);
+    put(d_p.uy.p, ps.uy);
+    put(d_p.rs.p, ps.support);
+    if (thermal()) put(d_p.T.p, ps.T, num.thermal.eruption_temperature);
+    fill(d_p.alive.p, 1, m);
+    n = m;
+  }
+
+  /// The device positions of local slots `slots` after the step's sort, into `to`.
+  void sortedPositions(const std::vector<std::uint32_t>& slots, DBuf<unsigned>& to) {
+    h_pos.resize(slots.size());
+    for (std::size_t k = 0; k < slots.size(); ++k) h_pos[k] = h_inv[slots[k]];
+    to.reserve(std::max<std::size_t>(h_pos.size(), 1), stream);
+    toDevice(to.p, h_pos.data(), h_pos.size());
+  }
+
+  /// Ghosts take their owners' values of `f` (halo.hpp): one pack, copy, exchange, copy and unpack.
+  void haloExchange(const HaloFields& f) {
+    const std::size_t ns = halo->sendSlots().size(), ng = halo->ghostSlots().size(), nf = f.count;
+    h_send.resize(nf * ns);
+    h_recv.resize(nf * ng);
+    if (n > 0 && ns > 0) {
+      d_halo_send.reserve(nf * ns, stream);
+      haloPackDevice<<<blocksFor(ns), kBlock, 0, stream>>>(ns, d_send_pos.p, f, d_halo_send.p);
+      LAVA_CUDA_LAUNCH_CHECK();
+      toHost(h_send.data(), d_halo_send.p, nf * ns);
+    }
+    halo->exchangePacked(f.count, h_send.data(), h_recv.data());
+    if (n > 0 && ng > 0) {
+      d_halo_recv.reserve(nf * ng, stream);
+      toDevice(d_halo_recv.p, h_recv.data(), nf * ng);
+      haloUnpackDevice<<<blocksFor(ng), kBlock, 0, stream>>>(ng, d_ghost_pos.p, f, d_halo_recv.p);
+      LAVA_CUDA_LAUNCH_CHECK();
+    }
+  }
+
+  /// The step limit in d_dtmin[slot] reduced over `in` and then over all strips, back on the device.
+  double haloMin(const double* in, int slot) {
+    double v = kInf;
+    if (n > 0) {
+      reduceMin(in, slot);
+      toHost(&v, d_dtmin.p + slot, 1);
+    }
+    v = halo->min(v);
+    toDevice(d_dtmin.p + slot, &v, 1);
+    return v;
+  }
+
+  /// One step of a strip of a split forecast: the launch-per-pass step with the halo's meeting points between
+  /// the passes, and the step controller on the host (`hs`), where the limits of all strips meet. An empty strip
+  /// launches nothing but meets the others all the same.
+  template <bool kThermal>
+  void haloStep(StepState& hs) {
+    ParticleSet local;
+    download(local);
+    std::size_t first = 0, last = 0;
+    halo->beginStep(local, first, last);
+    upload(local);
+    reserveScratch(std::max<std::size_t>(n, 1));
+    hs.active = 0;
+    putState(hs);
+    if (n > 0) {
+      sortStep<kThermal>();
+      h_order.resize(n);
+      toHost(h_order.data(), d_order.p, n);
+      h_inv.resize(n);
+      for (std::size_t i = 0; i < n; ++i) h_inv[h_order[i]] = static_cast<unsigned>(i);
+      sortedPositions(halo->sendSlots(), d_send_pos);
+      sortedPositions(halo->ghostSlots(), d_ghost_pos);
+    }
+    Pass c = pass(d_state.p);
+    c.rank = d_order.p;
+    const unsigned grid = blocksFor(std::max<std::size_t>(n, 1) * c.lanes);
+    auto launch = [&](auto kernel, auto... args) {
+      if (n == 0) return;
+      kernel<<<grid, kBlock, 0, stream>>>(c, args...);
+      LAVA_CUDA_LAUNCH_CHECK();
+    };
+    HaloFields thickness, gradient, flux;
+    thickness.add(d_rsu.p);
+    thickness.add(d_area.p);
+    thickness.add(d_s.p);
+    gradient.add(d_dif.p);
+    flux.add(d_q0x.p);
+    flux.add(d_q0y.p);
+    flux.addRecord(d_conv.p);
+    for (int k = 0; k < flux.count; ++k) gradient.add(flux.base[k], flux.stride[k], flux.word[k]);
+
+    launch(thicknessDevice);
+    haloExchange(thickness);
+    launch(gradientDevice<kThermal>, static_cast<const double*>(nullptr));
+    haloExchange(gradient);
+    double lim[3];
+    lim[kExplicitLimit] = haloMin(d_dtp.p, kExplicitLimit);
+    lim[kImplicitLimit] = haloMin(d_dti.p, kImplicitLimit);
+    implicitControl(lim, np, &hs);
+    putState(hs);
+    if (hs.solve) {
+      const double* in = nullptr;
+      for (int k = 0; k < num.implicit_sweeps; ++k) {
+        double* out = d_relax[k % 2].p;
+        launch(relaxDevice, in, out);
+        HaloFields sweep;
+        sweep.add(out);
+        haloExchange(sweep);
+        in = out;
+      }
+      launch(gradientDevice<kThermal>, in);
+      haloExchange(flux);
+    }
+    launch(velocityDevice<kThermal>);
+    lim[kAdvectionLimit] = haloMin(d_dtp.p, kAdvectionLimit);
+    stepControl(lim, np, &hs);
+    putState(hs);
+    if (n == 0) return;
+    if (hs.active && num.merge_spacing > 0) {
+      mergeFindDevice<<<blocksFor(n), kBlock, 0, stream>>>(c);
+      LAVA_CUDA_LAUNCH_CHECK();
+      mergeApplyDevice<<<blocksFor(n), kBlock, 0, stream>>>(c);
+      LAVA_CUDA_LAUNCH_CHECK();
+    }
+    dropGhostsDevice<<<blocksFor(n), kBlock, 0, stream>>>(n, d_order.p, static_cast<unsigned>(first),
+                                                           static_cast<unsigned>(last), d_p.alive.p);
+    LAVA_CUDA_LAUNCH_CHECK();
+    advectDevice<kThermal><<<blocksFor(n), kBlock, 0, stream>>>(c);
+    LAVA_CUDA_LAUNCH_CHECK();
+    compact();
+    hs.outflow = hostState().outflow;
+  }
+
+  /// advance() of a strip: one host-driven step after another (the limits of all strips meet on the host).
+  StepStats haloAdvance(double t_target) {
+    removeOutflow();
+    StepState hs{};
+    hs.t = t;
+    hs.t_target = t_target;
+    hs.dt_min = kInf;
+    hs.dt_max = 0.0;
+    hs.outflow = h_outflow;
+    hs.dt_prev = dt_prev;
+    while (hs.t < t_target) {
+      thermal() ? haloStep<true>(hs) : haloStep<false>(hs);
+      if (hs.error) throw std::runtime_error("solver: non-positive or NaN time step at t = " + std::to_string(hs.error_t));
+    }
+    t = hs.t;
+    h_outflow = hs.outflow;
+    dt_prev = hs.dt_prev;
+    StepStats st;
+    st.steps = static_cast<std::size_t>(hs.steps);
+    st.dt_min = hs.dt_min == kInf ? 0.0 : hs.dt_min;
+    st.dt_max = hs.dt_max;
+    return st;
+  }
 };
 
 // ================================================================== public API ==============================
@@ -717,45 +909,20 @@ void KedadryCordonnier2024Cuda::addParticles(const std::vector<Vec2>& pos, const
 
 void KedadryCordonnier2024Cuda::setParticles(const ParticleSet& ps) {
   const DeviceScope scope(d_->device);
-  Impl& d = *d_;
-  const std::size_t m = ps.x.size();
-  d.n = 0;
-  d.reserveParticles(std::max<std::size_t>(m, 1));
-  auto put = [&](double* dst, const std::vector<double>& src, double fill = 0.0) {
-    std::vector<double> v(src.begin(), src.begin() + std::min(src.size(), m));
-    v.resize(m, fill);  // diagnostics missing from the caller's set start at zero, temperatures at eruption
-    d.toDevice(dst, v.data(), m);
-  };
-  put(d.d_p.x.p, ps.x);
-  put(d.d_p.y.p, ps.y);
-  put(d.d_p.vol.p, ps.volume);
-  put(d.d_p.h.p, ps.h);
-  put(d.d_p.ux.p, ps.ux);
-  put(d.d_p.uy.p, ps.uy);
-  put(d.d_p.rs.p, ps.support);
-  if (d.thermal()) put(d.d_p.T.p, ps.T, num_.thermal.eruption_temperature);
-  d.fill(d.d_p.alive.p, 1, m);
-  d.n = m;
-  d.dt_prev = 0.0;
+  d_->upload(ps);
+  d_->dt_prev = 0.0;
 }
 
 ParticleSet KedadryCordonnier2024Cuda::particles() const {
   const DeviceScope scope(d_->device);
-  Impl& d = *d_;
   ParticleSet ps;
-  if (d.thermal()) ps.T.resize(d.n);
-  ps.resize(d.n);
-  if (d.n == 0) return ps;
-  auto get = [&](std::vector<double>& dst, const double* src) { d.toHost(dst.data(), src, d.n); };
-  get(ps.x, d.d_p.x.p);
-  get(ps.y, d.d_p.y.p);
-  get(ps.volume, d.d_p.vol.p);
-  get(ps.h, d.d_p.h.p);
-  get(ps.ux, d.d_p.ux.p);
-  get(ps.uy, d.d_p.uy.p);
-  get(ps.support, d.d_p.rs.p);
-  if (d.thermal()) get(ps.T, d.d_p.T.p);
+  d_->download(ps);
   return ps;
+}
+
+void KedadryCordonnier2024Cuda::setHalo(Halo* halo) {
+  if (halo && d_->tiles.members > 1) throw std::logic_error("cuda: a batched ensemble cannot be a strip of a split forecast");
+  d_->halo = halo;
 }
 
 std::size_t KedadryCordonnier2024Cuda::size() const { return d_->n; }
@@ -801,6 +968,7 @@ double KedadryCordonnier2024Cuda::computeFields() {
 StepStats KedadryCordonnier2024Cuda::advance(double t_target) {
   const DeviceScope scope(d_->device);
   Impl& d = *d_;
+  if (d.halo) return d.haloAdvance(t_target);
   StepStats st;
   st.dt_min = kInf;
   d.removeOutflow();

@@ -79,6 +79,9 @@ struct Pass {
   unsigned lanes = 1;                   ///< threads per particle in the neighbour loops
   unsigned* partner = nullptr;          ///< merging: nearest over-stacked neighbour
   double *pdx = nullptr, *pdy = nullptr;  ///< merging: displacement from it [m]
+  /// Split forecasts: each slot's place in the order all strips share (its slot before the sort), so that the
+  /// strips on both sides of an edge break merge ties alike; null: the slot itself.
+  const unsigned* rank = nullptr;
 };
 
 /// The global index of this thread in a one-launch-per-pass kernel.
@@ -86,7 +89,7 @@ __device__ __forceinline__ std::size_t globalThread() {
   return blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
 }
 
-__device__ __forceinline__ bool finished(const StepState* st) { return st && (st->error || !(st->t < st->t_target)); }
+__host__ __device__ __forceinline__ bool finished(const StepState* st) { return st && (st->error || !(st->t < st->t_target)); }
 
 /// The scene's mobility [1/(m s)] times the member's factor (a batched member's perturbed viscosity).
 __device__ __forceinline__ double mobilityFactor(const NumParams& np, double x) {

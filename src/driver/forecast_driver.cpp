@@ -57,7 +57,7 @@ ForecastDriver::ForecastDriver(std::shared_ptr<const Terrain> terrain, const Sce
   num_ = deriveNumerics(scene_, *terrain_);
   Workload work;  // what the whole forecast erupts, in particles: the count the step cost grows to
   for (const Vent& v : scene_.vents) work.particles += v.rate.volume(0.0, scene_.duration) / num_.particle_volume;
-  solver_ = makeSolver(scene_.solver.backend, num_, terrain_, log, &work);
+  solver_ = makeSolver(scene_.solver.backend, num_, terrain_, log, &work, scene_.solver.strips);
   for (const Vent& v : scene_.vents) vents_.push_back({v, 0.0, seedingSites(v.position, num_.spacing, 1.5 * num_.spacing, *terrain_)});
   monitor_interval_ = scene_.output.monitor_interval > 0 ? scene_.output.monitor_interval : kAutoMonitorInterval;
   resetOutputs();
@@ -150,7 +150,10 @@ std::unique_ptr<ForecastDriver> ForecastDriver::fork() const { return fork(Backe
 
 std::unique_ptr<ForecastDriver> ForecastDriver::fork(Backend backend) const {
   if (backend == Backend::Auto) backend = std::string(solver_->name()) == "cuda" ? Backend::Cuda : Backend::Cpu;
-  return fork([backend](const Numerics& num, std::shared_ptr<const Terrain> t) { return makeSolver(backend, num, t); });
+  const int strips = scene_.solver.strips;
+  return fork([backend, strips](const Numerics& num, std::shared_ptr<const Terrain> t) {
+    return makeSolver(backend, num, t, nullptr, nullptr, strips);
+  });
 }
 
 std::unique_ptr<ForecastDriver> ForecastDriver::fork(const SolverMaker& make) const {

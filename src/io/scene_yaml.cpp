@@ -317,7 +317,7 @@ class SceneParser {
                                 {"backend", "velocity", "kernel", "alpha", "particle_spacing", "reference_thickness",
                                  "smoothing_ratio", "kernel_tail", "max_kernel_ratio", "cfl", "diffusion_number",
                                  "min_thickness", "shifting", "relaxation_floor", "implicit_gain", "implicit_sweeps",
-                                 "merge_ratio", "max_particles", "threads", "wall_budget"});
+                                 "merge_ratio", "max_particles", "threads", "wall_budget", "strips"});
     if (const YAML::Node* v = find(c, "backend")) o.backend = backend(*v, "solver.backend");
     if (const YAML::Node* v = find(c, "velocity"))
       o.velocity = choice<VelocityModel>(*v, "solver.velocity",
@@ -337,6 +337,7 @@ class SceneParser {
            {"merge_ratio", &SolverOptions::merge_ratio}});
     if (const YAML::Node* v = find(c, "implicit_sweeps"))
       o.implicit_sweeps = static_cast<int>(integer(*v, "solver.implicit_sweeps", 1, 200));
+    if (const YAML::Node* v = find(c, "strips")) o.strips = static_cast<int>(integer(*v, "solver.strips", 1, 64));
     if (const YAML::Node* v = find(c, "relaxation_floor")) {
       o.relaxation_floor = v->IsScalar() && v->Scalar() == "auto" ? -1.0 : number(*v, "solver.relaxation_floor");
     }

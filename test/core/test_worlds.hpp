@@ -235,6 +235,26 @@ inline std::vector<std::size_t> byPosition(const ParticleSet& p) {
   return idx;
 }
 
+/// Split forecasts' world: a 230 x 32 m map on a 10% incline falling in +x, and a 180 x 16 m sheet, 1 m deep,
+/// with an over-stacked patch that merges, so that the flow thickens, thins, merges and crosses strip edges
+/// (each strip at least 50 m wide at 1 m spacing).
+inline std::shared_ptr<Terrain> splitIncline() {
+  return makeTerrain(230, 32, 1.0, 0.0, 0.0, [](double x, double) { return 23.0 - 0.1 * x; });
+}
+inline void fillSplitSheet(Solver& s) {
+  fillJitteredLattice(s, 10, 190, 8, 24, 1.0, 1.0, 0.1, 20261218);
+  fillLattice(s, 60, 120, 12, 20, 0.5, 1.0);
+}
+
+/// Largest position difference [m] between two particle sets of one size, matched by position (byPosition).
+inline double largestPositionDifference(const ParticleSet& a, const ParticleSet& b) {
+  const std::vector<std::size_t> ia = byPosition(a), ib = byPosition(b);
+  double d = 0;
+  for (std::size_t k = 0; k < ia.size(); ++k)
+    d = std::max({d, std::abs(a.x[ia[k]] - b.x[ib[k]]), std::abs(a.y[ia[k]] - b.y[ib[k]])});
+  return d;
+}
+
 /// sum |a - b| / sum |a| over cells with data in both: how far one forecast layer lies from another.
 inline double relativeL1(const Grid<float>& a, const Grid<float>& b) {
   double d = 0, n = 0;

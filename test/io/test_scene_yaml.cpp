@@ -225,6 +225,9 @@ TEST_F(SceneYaml, SemiImplicitStepKeys) {
   EXPECT_EQ(parse(kValid).solver.implicit_gain, 40.0);
   EXPECT_THROW(lava::validateScene(parse(kValid + "solver: {implicit_gain: 0.5}\n")), lava::InputError);
   EXPECT_THROW(parse(kValid + "solver: {implicit_sweeps: 0}\n"), lava::InputError);
+  EXPECT_EQ(parse(kValid + "solver: {strips: 4}\n").solver.strips, 4);
+  EXPECT_EQ(parse(kValid).solver.strips, 1) << "one forecast on one solver unless asked";
+  EXPECT_THROW(parse(kValid + "solver: {strips: 0}\n"), lava::InputError);
 }
 
 TEST_F(SceneYaml, MergeRatioKey) {

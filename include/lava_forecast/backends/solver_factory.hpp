@@ -40,10 +40,11 @@ Backend chooseBackend(const Workload& work, int cpu_threads, bool gpu_usable, st
                       const BackendCosts& costs = {});
 
 /// Builds the solver for `backend`. Auto takes the cheaper backend for `work` (chooseBackend; without a
-/// workload, CUDA whenever a GPU is usable) and says which and why in `log`.
+/// workload, CUDA whenever a GPU is usable) and says which and why in `log`. `strips` > 1 splits the forecast by
+/// space over that many solvers of the backend (SplitSolver), CUDA strips dealt round the usable GPUs.
 /// Throws InputError when `Cuda` is asked for and none is usable.
 std::unique_ptr<Solver> makeSolver(Backend backend, const Numerics& num, std::shared_ptr<const Terrain> terrain,
-                                   std::string* log = nullptr, const Workload* work = nullptr);
+                                   std::string* log = nullptr, const Workload* work = nullptr, int strips = 1);
 
 /// The CUDA batch, spread over min(gpus, usable GPUs, members) GPUs (gpus 0: all of them), one tiled batch on
 /// each: null where no GPU is usable or the terrain is periodic (`why` says which). With `costs` (one per member)

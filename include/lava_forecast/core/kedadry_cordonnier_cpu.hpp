@@ -7,6 +7,7 @@
 #include <memory>
 #include <vector>
 
+#include "lava_forecast/core/halo.hpp"
 #include "lava_forecast/core/neighbor_grid.hpp"
 #include "lava_forecast/core/solver.hpp"
 
@@ -32,6 +33,9 @@ class KedadryCordonnier2024Cpu final : public Solver {
   std::vector<double> clearance(const std::vector<Vec2>& points, double radius) const override;
   void depositVolume(const RasterGeometry& geo, std::vector<double>& cell_volume) const override;
   void setStepObserver(StepObserver observer) override { observer_ = std::move(observer); }
+  /// Holds one strip of a forecast split by space (split_solver.hpp): every step meets the other strips through
+  /// `halo` (null: a whole forecast). Between advances the solver holds only its own particles.
+  void setHalo(Halo* halo) { halo_ = halo; }
 
   /// One evaluation of thickness, surface gradient and velocity at the current positions for a step of at most
   /// `horizon` [s]; returns the stable step [s]. Public so tests can check fields without moving particles.
@@ -59,6 +63,8 @@ class KedadryCordonnier2024Cpu final : public Solver {
   void mergeOverStacked();
   NeighborGrid::Periodicity periodicity() const;
   void removeOutflow();
+  /// Split forecasts: drops the ghosts at the end of a step, keeping this strip's own particles in order.
+  void keepOwn();
 
   std::shared_ptr<const Terrain> terrain_;
   ParticleSet p_;
@@ -79,6 +85,8 @@ class KedadryCordonnier2024Cpu final : public Solver {
   std::size_t pairs_ = 0;
   bool fork_ = true;
   StepObserver observer_;
+  Halo* halo_ = nullptr;
+  std::size_t own_first_ = 0, own_last_ = 0;  ///< split forecasts: this strip's own particles in p_ this step
 };
 
 }  // namespace lava

@@ -82,6 +82,9 @@ struct SolverOptions {
   double merge_ratio = 0.35;
   std::size_t max_particles = 2000000;
   int threads = 0;                  ///< CPU threads; 0 = all cores
+  /// One forecast split by space over this many solvers, each a strip of x (docs/method.md, "One forecast over
+  /// several GPUs"): with the CUDA backend, one strip per GPU [-].
+  int strips = 1;
   /// Wall-clock budget of the forecast [s]: with particle_spacing auto, the spacing is the finest the backend is
   /// predicted to finish within it (driver/resolution.hpp); 0 = off, the automatic spacing.
   double wall_budget = 0.0;

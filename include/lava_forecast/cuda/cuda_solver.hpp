@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "lava_forecast/core/halo.hpp"
 #include "lava_forecast/core/solver_batch.hpp"
 
 namespace lava {
@@ -79,6 +80,9 @@ class KedadryCordonnier2024Cuda final : public TiledSolver {
   std::array<double, kPhaseCount> phaseMilliseconds() const;
   std::uint64_t pairInteractions() const;
   void resetProfile();
+  /// Holds one strip of a forecast split by space (core/split_solver.hpp): each step is launched pass by pass,
+  /// meeting the other strips through `halo` between the passes (null: a whole forecast).
+  void setHalo(Halo* halo);
   /// Device name, for reports.
   std::string deviceName() const;
 

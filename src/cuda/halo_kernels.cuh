@@ -1,0 +1,57 @@
+// Split forecasts (core/split_solver.hpp): the values the strips beside this one read, packed on the device for
+// one copy to the host; the ghosts' values, unpacked from one copy; and the ghosts dropped before they move.
+// Included only by kedadry_cordonnier_cuda.cu: the backend is one translation unit (device code without
+// relocatable linking), split into headers by role.
+#pragma once
+
+#include <cuda_runtime.h>
+
+#include "step_state.cuh"
+
+namespace lava {
+namespace {
+
+/// Up to kMax per-slot values of a pass, each word `word` of `stride` doubles per slot (the convolution's
+/// float4 record is two words, moved as bits).
+struct HaloFields {
+  static constexpr int kMax = 6;
+  double* base[kMax];
+  int stride[kMax];
+  int word[kMax];
+  int count = 0;
+  void add(double* b, int s = 1, int w = 0) {
+    base[count] = b;
+    stride[count] = s;
+    word[count] = w;
+    ++count;
+  }
+  void addRecord(float4* r) {  // two 8-byte words of 16-byte records
+    add(reinterpret_cast<double*>(r), 2, 0);
+    add(reinterpret_cast<double*>(r), 2, 1);
+  }
+};
+
+/// out[f * count + s] = field f at slot pos[s].
+__global__ void haloPackDevice(std::size_t count, const unsigned* pos, HaloFields f, double* out) {
+  const std::size_t s = globalThread();
+  if (s >= count) return;
+  for (int k = 0; k < f.count; ++k) out[k * count + s] = f.base[k][static_cast<std::size_t>(pos[s]) * f.stride[k] + f.word[k]];
+}
+
+/// Field f at slot pos[g] = in[f * count + g].
+__global__ void haloUnpackDevice(std::size_t count, const unsigned* pos, HaloFields f, const double* in) {
+  const std::size_t g = globalThread();
+  if (g >= count) return;
+  for (int k = 0; k < f.count; ++k) f.base[k][static_cast<std::size_t>(pos[g]) * f.stride[k] + f.word[k]] = in[k * count + g];
+}
+
+/// Ghosts (slots whose place before the sort, `order`, lies outside [first, last)) die without outflow: their
+/// owners move them, and count what leaves the map.
+__global__ void dropGhostsDevice(std::size_t n, const unsigned* order, unsigned first, unsigned last,
+                                 unsigned char* alive) {
+  const std::size_t i = globalThread();
+  if (i < n && (order[i] < first || order[i] >= last)) alive[i] = 0;
+}
+
+}  // namespace
+}  // namespace lava
