@@ -225,8 +225,6 @@ void SplitSolver::addParticles(const std::vector<Vec2>& positions, const std::ve
 }
 
 void SplitSolver::setParticles(const ParticleSet& particles) {
-  failed_.clear();
-  ex_->meeting.repair();
   placeEdges(particles.x);
   std::vector<ParticleSet> parts(solvers_.size());
   for (std::size_t i = 0; i < particles.size(); ++i) parts[ex_->stripOf(particles.x[i])].append(particles, i);
@@ -291,9 +289,15 @@ void SplitSolver::placeEdges(std::vector<double> xs) {
 }
 
 StepStats SplitSolver::advance(double t_target) {
-  if (!failed_.empty()) throw std::runtime_error("split forecast: a strip failed earlier (" + failed_ + ")");
   rebalance();
   const int K = ex_->K;
+  // The last good state, for a strip that fails half way (its device lost): every strip goes back to it.
+  struct Saved {
+    ParticleSet particles;
+    double time, outflow;
+  };
+  std::vector<Saved> saved;
+  for (const auto& s : solvers_) saved.push_back({s->particles(), s->time(), s->outflowVolume()});
   std::vector<StepStats> stats(static_cast<std::size_t>(K));
   std::vector<std::exception_ptr> error(static_cast<std::size_t>(K));
   std::vector<std::thread> threads;
@@ -310,14 +314,22 @@ StepStats SplitSolver::advance(double t_target) {
   for (auto& t : threads) t.join();
   for (int k = 0; k < K; ++k) {
     if (!error[k]) continue;
+    std::string what = "unknown error";
     try {
       std::rethrow_exception(error[k]);
     } catch (const std::exception& e) {
-      failed_ = "strip " + std::to_string(k + 1) + " of " + std::to_string(K) + " (" + name() + "): " + e.what();
+      what = e.what();
     } catch (...) {
-      failed_ = "strip " + std::to_string(k + 1) + " of " + std::to_string(K) + " (" + name() + "): unknown error";
     }
-    throw std::runtime_error("split forecast: " + failed_);
+    ex_->meeting.repair();
+    for (int s = 0; s < K; ++s) {
+      solvers_[s]->setParticles(saved[s].particles);
+      solvers_[s]->setTime(saved[s].time);
+      solvers_[s]->setOutflowVolume(saved[s].outflow);
+    }
+    throw std::runtime_error("split forecast: strip " + std::to_string(k + 1) + " of " + std::to_string(K) + " (" +
+                             name() + ") failed at t = " + std::to_string(time()) + " s or after: " + what +
+                             "; the forecast is back at its state before this advance");
   }
   StepStats all = stats.front();  // every strip took the same steps; the extremes of those that held lava
   for (const StepStats& st : stats) {

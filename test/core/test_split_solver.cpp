@@ -26,7 +26,7 @@ SplitSolver::StripMaker cpuStrips() {
   };
 }
 
-/// A halo that throws at its third exchange once `armed`: a device failing in the middle of a step.
+/// A halo that throws at its third exchange once `armed`, once: a device failing in the middle of a step.
 class FailingHalo final : public Halo {
  public:
   FailingHalo(Halo* inner, const std::atomic<bool>* armed) : inner_(inner), armed_(armed) {}
@@ -135,7 +135,7 @@ TEST(SplitSolver, ParticlesMoveToTheirStripsAndVentsLandInTheirs) {
   EXPECT_NEAR(split.residentVolume() + split.outflowVolume(), v + 0.5, 1e-12 * v);
 }
 
-TEST(SplitSolver, AStripThatFailsStopsTheOthersAndNamesItself) {
+TEST(SplitSolver, AStripThatFailsStopsTheOthersNamesItselfAndLosesNothing) {
   auto t = splitIncline();
   const Numerics num = makeNumerics(1.0, 1.0);
   std::vector<std::unique_ptr<FailingHalo>> halos;
@@ -149,22 +149,24 @@ TEST(SplitSolver, AStripThatFailsStopsTheOthersAndNamesItself) {
   fillSplitSheet(split);
   split.advance(0.5);  // the strips take their shares
   const ParticleSet good = split.particles();
-  const double volume = good.totalVolume() + split.outflowVolume(), outflow = split.outflowVolume();
+  const double outflow = split.outflowVolume();
   armed = true;
   try {
     split.advance(60.0);
     FAIL() << "strip 2 lost its device";
   } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("strip 2 of 3 (cpu): device lost"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("strip 2 of 3 (cpu)"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("device lost"), std::string::npos) << e.what();
   }
-  EXPECT_THROW(split.advance(61.0), std::runtime_error) << "a strip cut short holds ghosts: no further steps";
-  // A caller that kept the last good state starts again from it (a failed device stays failed: disarm it).
-  armed = false;
-  split.setParticles(good);
-  split.setOutflowVolume(outflow);
-  split.setTime(0.5);
+  EXPECT_EQ(split.time(), 0.5) << "back at the last good state";
+  const ParticleSet back = split.particles();
+  ASSERT_EQ(back.size(), good.size()) << "no ghost of the step cut short is left";
+  EXPECT_EQ(largestPositionDifference(back, good), 0.0);
+  EXPECT_EQ(split.outflowVolume(), outflow);
+  // The device comes back (the halo disarms after its one failure): the forecast goes on.
   split.advance(2.0);
-  EXPECT_NEAR(split.residentVolume() + split.outflowVolume(), volume, 1e-12 * volume);
+  EXPECT_EQ(split.time(), 2.0);
+  EXPECT_NEAR(split.residentVolume() + split.outflowVolume(), good.totalVolume() + outflow, 1e-12 * good.totalVolume());
 }
 
 TEST(SplitSolver, StHelensFlankForecastIsTheSameOnTwoStrips) {

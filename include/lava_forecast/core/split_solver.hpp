@@ -35,8 +35,8 @@ class SplitSolver final : public Solver {
   std::size_t size() const override;
   double time() const override;
   void setTime(double t) override;
-  /// Each strip steps on a thread of its own; the first strip to fail names itself in the error, and the split
-  /// solver refuses to step again (its strips may hold ghosts of a step cut short).
+  /// Each strip steps on a thread of its own. A strip that fails (a device lost) stops the others; every strip
+  /// then goes back to its state before this advance, and the error names the strip. Nothing is lost.
   StepStats advance(double t_target) override;
   double residentVolume() const override;
   double outflowVolume() const override;
@@ -69,7 +69,6 @@ class SplitSolver final : public Solver {
   std::shared_ptr<const Terrain> terrain_;
   std::unique_ptr<Exchange> ex_;
   std::vector<std::unique_ptr<Solver>> solvers_;
-  std::string failed_;  ///< why an advance failed (empty: none did)
 };
 
 }  // namespace lava
