@@ -224,12 +224,7 @@ int main(int argc, char** argv) {
         if (!gpu || k < 1) continue;
         try {
           const int gpus = std::max(1, cudaDeviceCount());
-          SplitSolver s(k, w.num, w.terrain, [gpus](int strip, const Numerics& num, std::shared_ptr<const Terrain> t,
-                                                    Halo* halo) {
-            auto c = std::make_unique<KedadryCordonnier2024Cuda>(num, std::move(t), strip % gpus);
-            c->setHalo(halo);
-            return std::unique_ptr<Solver>(std::move(c));
-          });
+          SplitSolver s(k, w.num, w.terrain, makeStripMaker(Backend::Cuda));
           s.addParticles(w.pos, w.vol);
           s.advance(std::max(dt_gpu, 1e-6));  // places the edges, supports settle
           const auto [steps, secs] = timeSteps(s, gpu_steps, dt_gpu > 0 ? dt_gpu : 1e-3, noSync);

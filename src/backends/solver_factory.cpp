@@ -10,7 +10,6 @@
 #endif
 
 #include "lava_forecast/core/kedadry_cordonnier_cpu.hpp"
-#include "lava_forecast/core/split_solver.hpp"
 
 #ifdef LAVA_HAVE_CUDA
 #include "lava_forecast/cuda/cuda_solver.hpp"
@@ -55,9 +54,7 @@ Backend chooseBackend(const Workload& work, int cpu_threads, bool gpu_usable, st
   return b;
 }
 
-namespace {
-/// The strips of a split forecast on `backend` (Cpu or Cuda, usable).
-SplitSolver::StripMaker stripMaker(Backend backend) {
+SplitSolver::StripMaker makeStripMaker(Backend backend) {
 #ifdef LAVA_HAVE_CUDA
   if (backend == Backend::Cuda) {
     const int gpus = std::max(1, cudaDeviceCount());
@@ -75,7 +72,6 @@ SplitSolver::StripMaker stripMaker(Backend backend) {
     return std::unique_ptr<Solver>(std::move(s));
   };
 }
-}  // namespace
 
 std::unique_ptr<Solver> makeSolver(Backend backend, const Numerics& num, std::shared_ptr<const Terrain> terrain,
                                    std::string* log, const Workload* work, int strips) {
@@ -97,7 +93,7 @@ std::unique_ptr<Solver> makeSolver(Backend backend, const Numerics& num, std::sh
     throw InputError("backend 'cuda' asked for, but no GPU is usable: " + why);
   if (strips > 1) {
     if (log) *log += ", split into " + std::to_string(strips) + " strips";
-    return std::make_unique<SplitSolver>(strips, num, std::move(terrain), stripMaker(backend));
+    return std::make_unique<SplitSolver>(strips, num, std::move(terrain), makeStripMaker(backend));
   }
 #ifdef LAVA_HAVE_CUDA
   if (backend == Backend::Cuda) return makeCudaSolver(num, std::move(terrain));

@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "lava_forecast/backends/solver_factory.hpp"
 #include "lava_forecast/core/split_solver.hpp"
 #include "test_worlds.hpp"
 
@@ -17,14 +18,6 @@ using namespace lava;
 using namespace lava::testing_worlds;
 
 namespace {
-
-SplitSolver::StripMaker cpuStrips() {
-  return [](int, const Numerics& num, std::shared_ptr<const Terrain> t, Halo* halo) {
-    auto s = std::make_unique<KedadryCordonnier2024Cpu>(num, std::move(t));
-    s->setHalo(halo);
-    return s;
-  };
-}
 
 /// A halo that throws at its third exchange once `armed`, once: a device failing in the middle of a step.
 class FailingHalo final : public Halo {
@@ -53,7 +46,7 @@ TEST(SplitSolver, OneStripIsTheSolverToTheBit) {
   auto t = splitIncline();
   const Numerics num = makeNumerics(1.0, 1.0);
   KedadryCordonnier2024Cpu one(num, t);
-  SplitSolver split(1, num, t, cpuStrips());
+  SplitSolver split(1, num, t, makeStripMaker(Backend::Cpu));
   fillSplitSheet(one);
   fillSplitSheet(split);
   one.advance(20.0);
@@ -75,7 +68,7 @@ TEST_P(SplitStrips, AgreeWithOneSolver) {
   Numerics num = makeNumerics(1.0, 1.0);
   if (thermal) num = thermalNumerics(num);
   KedadryCordonnier2024Cpu one(num, t);
-  SplitSolver split(3, num, t, cpuStrips());
+  SplitSolver split(3, num, t, makeStripMaker(Backend::Cpu));
   fillSplitSheet(one);
   fillSplitSheet(split);
   const double v0 = one.residentVolume();
@@ -117,7 +110,7 @@ INSTANTIATE_TEST_SUITE_P(BothModels, SplitStrips, ::testing::Values(false, true)
 TEST(SplitSolver, ParticlesMoveToTheirStripsAndVentsLandInTheirs) {
   auto t = splitIncline();
   const Numerics num = makeNumerics(1.0, 1.0);
-  SplitSolver split(4, num, t, cpuStrips());
+  SplitSolver split(4, num, t, makeStripMaker(Backend::Cpu));
   fillSplitSheet(split);
   split.advance(1.0);
   const std::vector<double> edges = split.edges();

@@ -16,21 +16,13 @@ using namespace lava::testing_worlds;
 
 namespace {
 
-SplitSolver::StripMaker cudaStrips() {
-  return [](int, const Numerics& num, std::shared_ptr<const Terrain> t, Halo* halo) {
-    auto s = std::make_unique<KedadryCordonnier2024Cuda>(num, std::move(t));
-    s->setHalo(halo);
-    return std::unique_ptr<Solver>(std::move(s));
-  };
-}
-
 /// The split and the whole forecast after 30 s of splitIncline's sheet, compared.
 void expectSplitAgrees(int strips, bool thermal, double position_tolerance) {
   auto t = splitIncline();
   Numerics num = makeNumerics(1.0, 1.0);
   if (thermal) num = thermalNumerics(num);
   KedadryCordonnier2024Cuda one(num, t);
-  SplitSolver split(strips, num, t, cudaStrips());
+  SplitSolver split(strips, num, t, makeStripMaker(Backend::Cuda));
   fillSplitSheet(one);
   fillSplitSheet(split);
   const double v0 = one.residentVolume();

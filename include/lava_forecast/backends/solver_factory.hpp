@@ -10,6 +10,7 @@
 #include "lava_forecast/core/scene.hpp"
 #include "lava_forecast/core/solver.hpp"
 #include "lava_forecast/core/solver_batch.hpp"
+#include "lava_forecast/core/split_solver.hpp"
 #include "lava_forecast/core/terrain.hpp"
 
 namespace lava {
@@ -45,6 +46,10 @@ Backend chooseBackend(const Workload& work, int cpu_threads, bool gpu_usable, st
 /// Throws InputError when `Cuda` is asked for and none is usable.
 std::unique_ptr<Solver> makeSolver(Backend backend, const Numerics& num, std::shared_ptr<const Terrain> terrain,
                                    std::string* log = nullptr, const Workload* work = nullptr, int strips = 1);
+
+/// The strips of a split forecast on `backend` (Cpu or Cuda, usable): CUDA strip k on device k mod the usable
+/// GPUs.
+SplitSolver::StripMaker makeStripMaker(Backend backend);
 
 /// The CUDA batch, spread over min(gpus, usable GPUs, members) GPUs (gpus 0: all of them), one tiled batch on
 /// each: null where no GPU is usable or the terrain is periodic (`why` says which). With `costs` (one per member)
