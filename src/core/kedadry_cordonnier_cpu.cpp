@@ -190,7 +190,7 @@ double KedadryCordonnier2024Cpu::fields(double horizon) {
     }
     p_.ux[i] = ux;
     p_.uy[i] = uy;
-    dt_adv = std::min(dt_adv, advectionStep(num_.cfl, area_[i], std::hypot(ux, uy)));
+    if (ownsLimits(i)) dt_adv = std::min(dt_adv, advectionStep(num_.cfl, area_[i], std::hypot(ux, uy)));
   }
   pairs_ = pairs;
   if (halo_) dt_adv = halo_->min(dt_adv);
@@ -264,8 +264,10 @@ DiffusiveLimits KedadryCordonnier2024Cpu::gradients(const double* S, bool first)
       const double l_eff = greenSmoothingLength(green, hk, sqa, num_.kernel_extent, num_.max_green_radius, series);
       const double Dk = (kThermal ? mob_[i] : c) * hk * hk * hk;
       const DiffusiveLimits li = particleDiffusiveLimits(num_.diffusion_number, R, l_eff, Dk, floor, num_.implicit_gain);
-      dt_explicit = std::min(dt_explicit, li.explicit_step);
-      dt_implicit = std::min(dt_implicit, li.implicit_step);
+      if (ownsLimits(i)) {
+        dt_explicit = std::min(dt_explicit, li.explicit_step);
+        dt_implicit = std::min(dt_implicit, li.implicit_step);
+      }
     }
     // 0-th order lubrication flux q0 = -D grad S and speed |ubar0| = D/h |grad S| (docs/physics.md A).
     const double D = dif_[i];

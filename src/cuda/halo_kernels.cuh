@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cuda_runtime.h>
+#include <math_constants.h>
 
 #include "step_state.cuh"
 
@@ -51,6 +52,15 @@ __global__ void dropGhostsDevice(std::size_t n, const unsigned* order, unsigned 
                                  unsigned char* alive) {
   const std::size_t i = globalThread();
   if (i < n && (order[i] < first || order[i] >= last)) alive[i] = 0;
+}
+
+/// Ghosts' step limits do not count (one at the halo's outer edge misses part of its neighbourhood): +inf.
+__global__ void maskGhostLimitsDevice(std::size_t n, const unsigned* order, unsigned first, unsigned last,
+                                      double* a, double* b) {
+  const std::size_t i = globalThread();
+  if (i >= n || (order[i] >= first && order[i] < last)) return;
+  a[i] = CUDART_INF;
+  if (b) b[i] = CUDART_INF;
 }
 
 }  // namespace

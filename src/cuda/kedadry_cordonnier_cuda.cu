@@ -739,6 +739,13 @@ struct KedadryCordonnier2024Cuda::Impl {
     haloExchange(thickness);
     launch(gradientDevice<kThermal>, static_cast<const double*>(nullptr));
     haloExchange(gradient);
+    const auto maskGhosts = [&](double* a, double* b) {
+      if (n == 0) return;
+      maskGhostLimitsDevice<<<blocksFor(n), kBlock, 0, stream>>>(n, d_order.p, static_cast<unsigned>(first),
+                                                                 static_cast<unsigned>(last), a, b);
+      LAVA_CUDA_LAUNCH_CHECK();
+    };
+    maskGhosts(d_dtp.p, d_dti.p);
     double lim[3];
     lim[kExplicitLimit] = haloMin(d_dtp.p, kExplicitLimit);
     lim[kImplicitLimit] = haloMin(d_dti.p, kImplicitLimit);
@@ -758,6 +765,7 @@ struct KedadryCordonnier2024Cuda::Impl {
       haloExchange(flux);
     }
     launch(velocityDevice<kThermal>);
+    maskGhosts(d_dtp.p, nullptr);
     lim[kAdvectionLimit] = haloMin(d_dtp.p, kAdvectionLimit);
     stepControl(lim, np, &hs);
     putState(hs);

@@ -65,6 +65,11 @@ class KedadryCordonnier2024Cpu final : public Solver {
   void removeOutflow();
   /// Split forecasts: drops the ghosts at the end of a step, keeping this strip's own particles in order.
   void keepOwn();
+  /// Whether particle i's step limits count: a ghost's do not, since a ghost at the halo's outer edge misses
+  /// part of its neighbourhood; its owner's count.
+  bool ownsLimits(std::ptrdiff_t i) const {
+    return !halo_ || (static_cast<std::size_t>(i) >= own_first_ && static_cast<std::size_t>(i) < own_last_);
+  }
 
   std::shared_ptr<const Terrain> terrain_;
   ParticleSet p_;
