@@ -82,6 +82,7 @@ struct SplitSolver::Exchange {
       ex_.exchange(k_, fields, send, recv);
     }
     double min(double v) override { return ex_.min(k_, v); }
+    Bounds bounds() const override { return {ex_.edge[k_], ex_.edge[k_ + 1], ex_.width}; }
 
    private:
     Exchange& ex_;

@@ -46,6 +46,17 @@ __global__ void haloUnpackDevice(std::size_t count, const unsigned* pos, HaloFie
   for (int k = 0; k < f.count; ++k) f.base[k][static_cast<std::size_t>(pos[g]) * f.stride[k] + f.word[k]] = in[k * count + g];
 }
 
+/// Splits a strip's own particles: interior ones (Halo::Bounds) stay on the device, the rest go through the
+/// host's exchange with the other strips.
+__global__ void interiorFlagsDevice(std::size_t n, const double* x, double lo, double hi, unsigned char* interior,
+                                    unsigned char* boundary) {
+  const std::size_t i = globalThread();
+  if (i >= n) return;
+  const bool in = x[i] >= lo && x[i] < hi;
+  interior[i] = in;
+  boundary[i] = !in;
+}
+
 /// Ghosts (slots whose place before the sort, `order`, lies outside [first, last)) die without outflow: their
 /// owners move them, and count what leaves the map.
 __global__ void dropGhostsDevice(std::size_t n, const unsigned* order, unsigned first, unsigned last,

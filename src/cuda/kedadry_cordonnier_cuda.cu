@@ -170,6 +170,7 @@ struct KedadryCordonnier2024Cuda::Impl {
   Halo* halo = nullptr;
   DBuf<unsigned> d_send_pos{&buffers}, d_ghost_pos{&buffers};
   DBuf<double> d_halo_send{&buffers}, d_halo_recv{&buffers};
+  DBuf<unsigned char> d_flags[2]{DBuf<unsigned char>{&buffers}, DBuf<unsigned char>{&buffers}};  // interior, not
   std::vector<double> h_send, h_recv;
   std::vector<unsigned> h_order, h_inv, h_pos;
 
@@ -618,47 +619,119 @@ struct KedadryCordonnier2024Cuda::Impl {
     h_outflow = hostState().outflow;
   }
 
-  /// The host copy of the particles, in slot order.
-  void download(ParticleSet& ps) {
-    ps = ParticleSet{};
-    if (thermal()) ps.T.resize(n);
-    ps.resize(n);
-    auto get = [&](std::vector<double>& dst, const double* src) { toHost(dst.data(), src, n); };
-    get(ps.x, d_p.x.p);
-    get(ps.y, d_p.y.p);
-    get(ps.volume, d_p.vol.p);
-    get(ps.h, d_p.h.p);
-    get(ps.ux, d_p.ux.p);
-    get(ps.uy, d_p.uy.p);
-    get(ps.support, d_p.rs.p);
-    if (thermal()) get(ps.T, d_p.T.p);
+  static constexpr int kFields = 8;  // x, y, vol, h, ux, uy, rs, T (thermal only)
+  static void fieldsOf(Arrays a, double* f[kFields]) {
+    double* v[kFields] = {a.x, a.y, a.vol, a.h, a.ux, a.uy, a.rs, a.T};
+    std::copy(v, v + kFields, f);
   }
+  template <class Set, class Vec>  // ParticleSet -> std::vector<double>*, const ParticleSet -> const ...*
+  static void fieldsOf(Set& ps, Vec* f[kFields]) {
+    Vec* v[kFields] = {&ps.x, &ps.y, &ps.volume, &ps.h, &ps.ux, &ps.uy, &ps.support, &ps.T};
+    std::copy(v, v + kFields, f);
+  }
+  int fieldCount() const { return thermal() ? kFields : kFields - 1; }
+
+  /// Slots [from, from + count) of `src` into a new host set.
+  void downloadRange(Arrays src, std::size_t from, std::size_t count, ParticleSet& ps) {
+    ps = ParticleSet{};
+    if (thermal()) ps.T.resize(count);
+    ps.resize(count);
+    double* d[kFields];
+    std::vector<double>* h[kFields];
+    fieldsOf(src, d);
+    fieldsOf(ps, h);
+    for (int k = 0; k < fieldCount(); ++k) toHost(h[k]->data(), d[k] + from, count);
+  }
+  /// Host particles [from, from + count) of `ps` into slots [at, at + count) of `dst`, alive; fields missing from
+  /// `ps` start at zero, temperatures at eruption.
+  void uploadRange(const ParticleSet& ps, std::size_t from, std::size_t count, Arrays dst, std::size_t at) {
+    double* d[kFields];
+    const std::vector<double>* h[kFields];
+    fieldsOf(dst, d);
+    fieldsOf(ps, h);
+    std::vector<double> v;
+    for (int k = 0; k < fieldCount(); ++k) {
+      const std::vector<double>& src = *h[k];
+      const double fill_value = k == kFields - 1 ? num.thermal.eruption_temperature : 0.0;
+      v.assign(count, fill_value);
+      for (std::size_t i = 0; i < count && from + i < src.size(); ++i) v[i] = src[from + i];
+      toDevice(d[k] + at, v.data(), count);
+    }
+    fill(dst.alive + at, 1, count);
+  }
+  /// The host copy of the particles, in slot order.
+  void download(ParticleSet& ps) { downloadRange(d_p.arrays(), 0, n, ps); }
   /// Replaces the particles by `ps`, all alive; the step controller's memory stays.
   void upload(const ParticleSet& ps) {
     const std::size_t m = ps.x.size();
     n = 0;
     reserveParticles(std::max<std::size_t>(m, 1));
-    auto put = [&](double* dst, const std::vector<double>& src, double fill_value = 0.0) {
-      std::vector<double> v(src.begin(), src.begin() + std::min(src.size(), m));
-      v.resize(m, fill_value);  // diagnostics missing from the caller's set start at zero, temperatures at eruption
-      toDevice(dst, v.data(), m);
-    };
-    put(d_p.x.p, ps.x);
-    put(d_p.y.p, ps.y);
-    put(d_p.vol.p, ps.volume);
-    put(d_p.h.p, ps.h);
-    put(d_p.ux.p, ps.ux);
-    put(d_p.uy.p, ps.uy);
-    put(d_p.rs.p, ps.support);
-    if (thermal()) put(d_p.T.p, ps.T, num.thermal.eruption_temperature);
-    fill(d_p.alive.p, 1, m);
+    uploadRange(ps, 0, m, d_p.arrays(), 0);
     n = m;
   }
+
+  /// The start of a strip's step (Halo::beginStep): interior particles stay on the device; the others (near an
+  /// edge, or leaving) go through the host's exchange and come back with the ghosts. The local slots are then
+  /// [left ghosts][interior][the other own particles][right ghosts]; `first`, `last` bound the own ones, and
+  /// `slot_shift` maps the halo's slots (counted without the interior) onto them.
+  void haloBegin(std::size_t& first, std::size_t& last) {
+    const Halo::Bounds b = halo->bounds();
+    std::size_t interior = 0;
+    ParticleSet edge;
+    if (n > 0) {
+      reserveScratch(n);
+      d_flags[0].reserve(n, stream);
+      d_flags[1].reserve(n, stream);
+      interiorFlagsDevice<<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.x.p, b.lo + b.width, b.hi - b.width,
+                                                               d_flags[0].p, d_flags[1].p);
+      LAVA_CUDA_LAUNCH_CHECK();
+      double* src[kFields];
+      double* dst[kFields];
+      fieldsOf(d_p.arrays(), src);
+      fieldsOf(d_alt.arrays(), dst);
+      int count[2] = {0, 0};
+      for (int side = 0; side < 2; ++side) {  // interior first, then the rest after it, both in slot order
+        for (int k = 0; k < fieldCount(); ++k) {
+          std::size_t bytes = d_temp.cap;
+          LAVA_CUDA_CHECK(cub::DeviceSelect::Flagged(d_temp.p, bytes, src[k], d_flags[side].p,
+                                                     dst[k] + (side ? interior : 0), d_nsel.p, static_cast<int>(n), stream));
+        }
+        toHost(&count[side], d_nsel.p, 1);
+        if (side == 0) interior = static_cast<std::size_t>(count[0]);
+      }
+      downloadRange(d_alt.arrays(), interior, static_cast<std::size_t>(count[1]), edge);
+      d_p.swap(d_alt);  // the interior is d_p[0, interior)
+    }
+    std::size_t f = 0, l = 0;
+    halo->beginStep(edge, f, l);
+    const std::size_t m = interior + edge.size();
+    n = interior;
+    reserveParticles(std::max<std::size_t>(m, 1));  // keeps the interior
+    Arrays from = d_p.arrays(), to = d_alt.arrays();
+    double* src[kFields];
+    double* dst[kFields];
+    fieldsOf(from, src);
+    fieldsOf(to, dst);
+    for (int k = 0; k < fieldCount(); ++k)
+      if (interior)
+        LAVA_CUDA_CHECK(cudaMemcpyAsync(dst[k] + f, src[k], interior * sizeof(double), cudaMemcpyDeviceToDevice, stream));
+    fill(to.alive + f, 1, interior);
+    uploadRange(edge, 0, f, to, 0);
+    uploadRange(edge, f, edge.size() - f, to, f + interior);
+    d_p.swap(d_alt);
+    n = m;
+    first = f;
+    last = interior + l;
+    slot_shift_at = f;
+    slot_shift = interior;
+  }
+  std::size_t slot_shift_at = 0, slot_shift = 0;  // halo slot s is local slot s + (s >= slot_shift_at ? shift : 0)
 
   /// The device positions of local slots `slots` after the step's sort, into `to`.
   void sortedPositions(const std::vector<std::uint32_t>& slots, DBuf<unsigned>& to) {
     h_pos.resize(slots.size());
-    for (std::size_t k = 0; k < slots.size(); ++k) h_pos[k] = h_inv[slots[k]];
+    for (std::size_t k = 0; k < slots.size(); ++k)
+      h_pos[k] = h_inv[slots[k] + (slots[k] >= slot_shift_at ? slot_shift : 0)];
     to.reserve(std::max<std::size_t>(h_pos.size(), 1), stream);
     toDevice(to.p, h_pos.data(), h_pos.size());
   }
@@ -700,11 +773,8 @@ struct KedadryCordonnier2024Cuda::Impl {
   /// launches nothing but meets the others all the same.
   template <bool kThermal>
   void haloStep(StepState& hs) {
-    ParticleSet local;
-    download(local);
     std::size_t first = 0, last = 0;
-    halo->beginStep(local, first, last);
-    upload(local);
+    haloBegin(first, last);
     reserveScratch(std::max<std::size_t>(n, 1));
     hs.active = 0;
     putState(hs);

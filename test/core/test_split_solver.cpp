@@ -33,6 +33,7 @@ class FailingHalo final : public Halo {
     inner_->exchangePacked(fields, send, recv);
   }
   double min(double v) override { return inner_->min(v); }
+  Bounds bounds() const override { return inner_->bounds(); }
 
  private:
   Halo* inner_;

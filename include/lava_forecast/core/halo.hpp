@@ -15,10 +15,19 @@ namespace lava {
 class Halo {
  public:
   virtual ~Halo() = default;
+  /// This step's strip [lo, hi) [m] and the halo width [m]: particles with lo + width <= x < hi - width are
+  /// interior, seen by no other strip. Read at the start of a step, before beginStep.
+  struct Bounds {
+    double lo, hi, width;
+    bool interior(double x) const { return x >= lo + width && x < hi - width; }
+  };
+  virtual Bounds bounds() const = 0;
   /// At the start of a step, with the strip's own particles in `p` (it may gain or lose some to the strips
   /// beside it): `p` becomes its own particles with, around them, copies (ghosts) of the neighbouring strips'
   /// particles within one interaction radius [m] of its edges, lower strips' first, so that the local order is
   /// the global one. Its own particles are [first, last); the ghosts are the slots before and after them.
+  /// A backend may keep its interior particles (bounds()) out of `p`: no other strip sees them, and they go
+  /// between its left ghosts and the rest of its own particles.
   virtual void beginStep(ParticleSet& p, std::size_t& first, std::size_t& last) = 0;
   /// The step's local slots whose values the strips beside it read, in the order exchangePacked sends them.
   const std::vector<std::uint32_t>& sendSlots() const { return send_; }
