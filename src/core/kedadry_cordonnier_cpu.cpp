@@ -128,7 +128,7 @@ double KedadryCordonnier2024Cpu::fields(double horizon) {
     if (count < kMinNeighbours) next = std::max(next, 1.3 * R);
     RS[i] = std::clamp(next, num_.min_support, num_.max_support);
   }
-  if (halo_) halo_->exchange({H, rs_.data(), area_.data(), s_.data()});
+  if (halo_) halo_->exchange({rs_.data(), area_.data(), s_.data()});
 
   // 2. Surface gradient and flux; a step longer than the explicit diffusive limit takes them from the
   //    backward-Euler surface instead (docs/method.md, "Semi-implicit surface step").
