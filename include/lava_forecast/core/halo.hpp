@@ -19,7 +19,6 @@ class Halo {
   /// interior, seen by no other strip. Read at the start of a step, before beginStep.
   struct Bounds {
     double lo, hi, width;
-    bool interior(double x) const { return x >= lo + width && x < hi - width; }
   };
   virtual Bounds bounds() const = 0;
   /// At the start of a step, with the strip's own particles in `p` (it may gain or lose some to the strips
