@@ -104,9 +104,8 @@ struct SplitSolver::Exchange {
       strip[s].to.resize(static_cast<std::size_t>(K));
       strip[s].halo = std::make_unique<StripHalo>(*this, s);
     }
-    edge.assign(static_cast<std::size_t>(K) + 1, kInf);
+    edge.assign(static_cast<std::size_t>(K) + 1, kInf);  // until the first rebalance, strip 0 holds everything
     edge[0] = -kInf;
-    for (int s = 1; s < K; ++s) edge[s] = kInf;  // until the first rebalance, strip 0 holds everything
   }
 
   /// The strip whose [edge[s], edge[s+1]) holds x.
