@@ -66,11 +66,7 @@ class SplitStrips : public ::testing::TestWithParam<bool> {};
 TEST_P(SplitStrips, AgreeWithOneSolver) {
   const bool thermal = GetParam();
   auto t = splitIncline();
-  Numerics num = makeNumerics(1.0, 1.0);
-  if (thermal) {  // a viscosity that rises as the lava cools, so that temperatures steer the flow
-    num = thermalNumerics(num);
-    num.thermal.viscosity.law = rheology::ViscosityLaw::Exponential;
-  }
+  const Numerics num = splitNumerics(thermal);
   KedadryCordonnier2024Cpu one(num, t);
   SplitSolver split(3, num, t, makeStripMaker(Backend::Cpu));
   fillSplitSheet(one);

@@ -241,6 +241,15 @@ inline std::vector<std::size_t> byPosition(const ParticleSet& p) {
 inline std::shared_ptr<Terrain> splitIncline() {
   return makeTerrain(230, 32, 1.0, 0.0, 0.0, [](double x, double) { return 23.0 - 0.1 * x; });
 }
+/// 1 m numerics; thermal ones with a viscosity that rises as the lava cools, so that temperatures steer the flow.
+inline Numerics splitNumerics(bool thermal) {
+  Numerics num = makeNumerics(1.0, 1.0);
+  if (thermal) {
+    num = thermalNumerics(num);
+    num.thermal.viscosity.law = rheology::ViscosityLaw::Exponential;
+  }
+  return num;
+}
 inline void fillSplitSheet(Solver& s) {
   fillJitteredLattice(s, 10, 190, 8, 24, 1.0, 1.0, 0.1, 20261218);
   fillLattice(s, 60, 120, 12, 20, 0.5, 1.0);

@@ -19,11 +19,7 @@ namespace {
 /// The split and the whole forecast after 30 s of splitIncline's sheet, compared.
 void expectSplitAgrees(int strips, bool thermal, double position_tolerance) {
   auto t = splitIncline();
-  Numerics num = makeNumerics(1.0, 1.0);
-  if (thermal) {  // a viscosity that rises as the lava cools, so that temperatures steer the flow
-    num = thermalNumerics(num);
-    num.thermal.viscosity.law = rheology::ViscosityLaw::Exponential;
-  }
+  const Numerics num = splitNumerics(thermal);
   KedadryCordonnier2024Cuda one(num, t);
   SplitSolver split(strips, num, t, makeStripMaker(Backend::Cuda));
   fillSplitSheet(one);
