@@ -12,6 +12,7 @@
 #include <functional>
 #include <iterator>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -293,71 +294,78 @@ struct Goals {
     std::unique_lock<std::mutex> lk(mu);
     return cv.wait_for(lk, std::chrono::duration<double>(seconds), [&] { return ended.count(id) > 0; });
   }
+  /// Goal `id`'s report so far, copied under the lock.
+  struct Report {
+    std::string ended;
+    double horizon = 0, erupted = 0;
+    std::size_t vents = 0, progress = 0;
+  };
+  Report of(std::uint64_t id) {
+    std::lock_guard<std::mutex> lk(mu);
+    return {ended[id], horizon[id], erupted[id], vents[id], progress[id]};
+  }
+};
+
+/// A started worker whose nowcast holds vent 'a' at 2 m3/s from t = 10 s, reporting forecasts and goals.
+struct GoalRig {
+  Record rec;
+  Goals goals;
+  NowcastInputs in{incline(), settings()};
+  std::unique_ptr<NowcastWorker> w;  // last: stops before what its handlers write to
+  GoalRig() {
+    NowcastHandlers h = rec.handlers();
+    goals.attach(h);
+    w = std::make_unique<NowcastWorker>(in.terrain(), settings(), [] { return 10.0; }, h);
+    w->push(ventEvent(in, obs("a", 10.0, 2.0)), "a");
+    w->start();
+  }
 };
 
 }  // namespace
 
 TEST(NowcastWorker, AGoalRunsItsScenarioAndLeavesTheNowcast) {
-  Record rec;
-  Goals goals;
-  NowcastHandlers h = rec.handlers();
-  goals.attach(h);
-  NowcastInputs in(incline(), settings());
-  NowcastWorker w(in.terrain(), settings(), [] { return 10.0; }, h);
-  w.push(ventEvent(in, obs("a", 10.0, 2.0)), "a");
-  w.start();
-  ASSERT_TRUE(rec.waitFor([&] { return rec.reasons.size() == 1; }));
+  GoalRig r;
+  ASSERT_TRUE(r.rec.waitFor([&] { return r.rec.reasons.size() == 1; }));
   ForecastScenario s;
   s.horizon = 60.0;
   s.extra = {obs("x", 0.0, 3.0, {100.0, 50.0})};
-  const std::uint64_t id = w.runGoal(s);
-  ASSERT_TRUE(goals.waitEnded(id));
-  std::lock_guard<std::mutex> lk(goals.mu);
-  EXPECT_EQ(goals.ended[id], "");
-  EXPECT_DOUBLE_EQ(goals.horizon[id], 60.0);
-  EXPECT_EQ(goals.vents[id], 2u);
-  EXPECT_NEAR(goals.erupted[id], (2.0 + 3.0) * 60.0, 1e-6);
-  EXPECT_GE(goals.progress[id], 1u);  // at least the report at the end of the run
+  const std::uint64_t id = r.w->runGoal(s);
+  ASSERT_TRUE(r.goals.waitEnded(id));
+  const Goals::Report g = r.goals.of(id);
+  EXPECT_EQ(g.ended, "");
+  EXPECT_DOUBLE_EQ(g.horizon, 60.0);
+  EXPECT_EQ(g.vents, 2u);
+  EXPECT_NEAR(g.erupted, (2.0 + 3.0) * 60.0, 1e-6);
+  EXPECT_GE(g.progress, 1u);  // at least the report at the end of the run
   // A what-if vent with an observed vent's id is refused by name.
   s.extra = {obs("a", 0.0, 3.0)};
-  const std::uint64_t bad = w.runGoal(s);
-  goals.mu.unlock();
-  ASSERT_TRUE(goals.waitEnded(bad));
-  goals.mu.lock();
-  EXPECT_NE(goals.ended[bad].find("'a' is an observed vent's"), std::string::npos) << goals.ended[bad];
+  const std::uint64_t bad = r.w->runGoal(s);
+  ASSERT_TRUE(r.goals.waitEnded(bad));
+  const std::string why = r.goals.of(bad).ended;
+  EXPECT_NE(why.find("'a' is an observed vent's"), std::string::npos) << why;
 }
 
 TEST(NowcastWorker, ACancelledGoalStopsWithinASecond) {
-  Goals goals;
-  NowcastHandlers h;
-  goals.attach(h);
-  NowcastInputs in(incline(), settings());
-  NowcastWorker w(in.terrain(), settings(), [] { return 10.0; }, h);
-  w.push(ventEvent(in, obs("a", 10.0, 2.0)), "a");
-  w.start();
+  GoalRig r;
   ForecastScenario day;
   day.horizon = 86400.0;
-  const std::uint64_t running = w.runGoal(day);
-  const std::uint64_t waiting = w.runGoal(day);  // replaces the first: reported cancelled
-  ASSERT_TRUE(goals.waitEnded(running));
-  EXPECT_EQ(goals.ended[running].rfind("cancelled", 0), 0u) << goals.ended[running];
+  const std::uint64_t running = r.w->runGoal(day);
+  const std::uint64_t waiting = r.w->runGoal(day);  // replaces the first: reported cancelled
+  ASSERT_TRUE(r.goals.waitEnded(running));
+  const std::string first = r.goals.of(running).ended;
+  EXPECT_EQ(first.rfind("cancelled", 0), 0u) << first;
   std::this_thread::sleep_for(std::chrono::milliseconds(500));  // the second is under way
   const auto t0 = std::chrono::steady_clock::now();
-  EXPECT_FALSE(w.cancelGoal(waiting));  // running: it reports
-  ASSERT_TRUE(goals.waitEnded(waiting, 1.0));
+  EXPECT_FALSE(r.w->cancelGoal(waiting));  // running: it reports
+  ASSERT_TRUE(r.goals.waitEnded(waiting, 1.0));
   EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 1.0);
-  EXPECT_EQ(goals.ended[waiting], "cancelled");
+  EXPECT_EQ(r.goals.of(waiting).ended, "cancelled");
 }
 
 TEST(NowcastWorker, AVentPreemptsAPeriodicForecastButNotAGoal) {
-  Record rec;
-  Goals goals;
-  NowcastHandlers h = rec.handlers();
-  goals.attach(h);
-  NowcastInputs in(incline(), settings());
-  NowcastWorker w(in.terrain(), settings(), [] { return 10.0; }, h);
-  w.push(ventEvent(in, obs("a", 10.0, 2.0)), "a");
-  w.start();
+  GoalRig r;
+  Record& rec = r.rec;
+  NowcastWorker& w = *r.w;
   ASSERT_TRUE(rec.waitFor([&] { return rec.reasons.size() == 1; }));
   ForecastSettings s0 = w.settings(), day = s0;
   day.horizon = 86400.0;  // a periodic forecast of a day: it runs until preempted
@@ -366,7 +374,7 @@ TEST(NowcastWorker, AVentPreemptsAPeriodicForecastButNotAGoal) {
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   w.setSettings(s0);  // the forecast that starts over is a quick one again
   const auto t0 = std::chrono::steady_clock::now();
-  w.push(ventEvent(in, obs("a", 10.0, 4.0)), "vent observation", true);
+  w.push(ventEvent(r.in, obs("a", 10.0, 4.0)), "vent observation", true);
   ASSERT_TRUE(rec.waitFor([&] { return rec.reasons.size() == 2; }));
   EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 2.0);
   {
@@ -378,15 +386,15 @@ TEST(NowcastWorker, AVentPreemptsAPeriodicForecastButNotAGoal) {
   ForecastScenario s;
   s.horizon = 20.0;
   const std::uint64_t kept = w.runGoal(s, false);
-  w.push(ventEvent(in, obs("a", 10.0, 5.0)), "vent observation", true);
-  ASSERT_TRUE(goals.waitEnded(kept));
-  EXPECT_EQ(goals.ended[kept], "");
+  w.push(ventEvent(r.in, obs("a", 10.0, 5.0)), "vent observation", true);
+  ASSERT_TRUE(r.goals.waitEnded(kept));
+  EXPECT_EQ(r.goals.of(kept).ended, "");
   const std::uint64_t redone = w.runGoal(s, true);
-  w.push(ventEvent(in, obs("a", 10.0, 6.0)), "vent observation", true);
-  ASSERT_TRUE(goals.waitEnded(redone));
-  EXPECT_EQ(goals.ended[redone], "");
+  w.push(ventEvent(r.in, obs("a", 10.0, 6.0)), "vent observation", true);
+  ASSERT_TRUE(r.goals.waitEnded(redone));
+  EXPECT_EQ(r.goals.of(redone).ended, "");
   // Erupting 6 m3/s over its 20 s, as the vent asked, whichever the run that ended it.
-  EXPECT_NEAR(goals.erupted[redone], 6.0 * 20.0, 1e-6);
+  EXPECT_NEAR(r.goals.of(redone).erupted, 6.0 * 20.0, 1e-6);
 }
 
 TEST(NowcastWorker, NewSettingsChangeTheNextForecastAndKeepTheNowcast) {
