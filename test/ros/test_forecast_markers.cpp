@@ -24,6 +24,16 @@ World blobWorld() {
   return lava_test::blobWorld(120, 100, {700, 500}, 200, 4.0, 6.0, [](double x, double) { return 1000 + 0.1 * x; });
 }
 
+/// A view of `w`'s forecast over `horizon` [s], with the vent that fed its blob.
+rv::ForecastView viewOf(const World& w, double horizon) {
+  rv::ForecastView v;
+  v.terrain = w.terrain.get();
+  v.fields = &w.fields;
+  v.horizon = horizon;
+  v.vents = {{"north", {700, 500}, 25.0}};
+  return v;
+}
+
 /// Where an Orbit camera of `view` looking at `focus` shows `p`: (x right, y up) in half screen heights from the
 /// centre, and the depth along the view [m]; an independent pinhole model of rviz's Orbit view.
 struct Screen {
@@ -50,12 +60,8 @@ std::map<std::string, std::vector<const Marker*>> byNamespace(const visualizatio
 
 TEST(ForecastMarkers, OneForecastDrawsEveryLayerAfterADeleteAll) {
   World w = blobWorld();
-  rv::ForecastView v;
-  v.terrain = w.terrain.get();
-  v.fields = &w.fields;
+  rv::ForecastView v = viewOf(w, 3600);
   v.threshold = 0.1;
-  v.horizon = 3600;
-  v.vents = {{"north", {700, 500}, 25.0}};
   v.stamp = ros::Time(100);
   const visualization_msgs::MarkerArray a = rv::forecastMarkers(v);
   ASSERT_FALSE(a.markers.empty());
@@ -111,10 +117,7 @@ TEST(ForecastMarkers, NoLavaStillShowsTheVentsAndAnEmptyForecastNoSurface) {
   World w = blobWorld();
   w.fields.thickness = w.fields.max_thickness = lava::Grid<float>(w.fields.thickness.geo, 0.0f);
   w.fields.arrival_time = lava::Grid<float>::filledNaN(w.fields.thickness.geo);
-  rv::ForecastView v;
-  v.terrain = w.terrain.get();
-  v.fields = &w.fields;
-  v.horizon = 3600;
+  rv::ForecastView v = viewOf(w, 3600);
   v.vents = {{"a", {100, 100}, 1.0}, {"b", {200, 200}, 2.0}};
   const visualization_msgs::MarkerArray a = rv::forecastMarkers(v);  // byNamespace points into it
   auto ns = byNamespace(a);
@@ -148,11 +151,7 @@ TEST(ForecastMarkers, TerrainMeshStaysWithinItsBudget) {
 
 TEST(ForecastMarkers, EveryMarkerIsMovedIntoTheMapFrame) {
   World w = blobWorld();
-  rv::ForecastView v;
-  v.terrain = w.terrain.get();
-  v.fields = &w.fields;
-  v.horizon = 3600;
-  v.vents = {{"north", {700, 500}, 25.0}};
+  rv::ForecastView v = viewOf(w, 3600);
   const visualization_msgs::MarkerArray crs = rv::forecastMarkers(v);
   v.map.origin = {600.0, 450.0};
   const visualization_msgs::MarkerArray local = rv::forecastMarkers(v);
@@ -199,11 +198,7 @@ TEST(ForecastMarkers, EveryMarkerIsMovedIntoTheMapFrame) {
 
 TEST(ForecastMarkers, TitleAndLegendLieOnTheShippedViewsScreenInFrontOfTheTerrain) {
   World w = blobWorld();
-  rv::ForecastView v;
-  v.terrain = w.terrain.get();
-  v.fields = &w.fields;
-  v.horizon = 1800;
-  v.vents = {{"north", {700, 500}, 25.0}};
+  rv::ForecastView v = viewOf(w, 1800);
   v.stamp = ros::Time(1797516300);  // 2026-12-17T14:05:00Z
   const visualization_msgs::MarkerArray a = rv::forecastMarkers(v);
   auto ns = byNamespace(a);
