@@ -75,8 +75,8 @@ struct SplitSolver::Exchange {
       for (const auto& band : me.band)
         for (std::uint32_t i : band) send_.push_back(static_cast<std::uint32_t>(first + i));
       ghosts_.clear();
-      for (std::size_t g = 0; g < p.size(); ++g)
-        if (g < first || g >= last) ghosts_.push_back(static_cast<std::uint32_t>(g));
+      for (std::size_t g = 0; g < first; ++g) ghosts_.push_back(static_cast<std::uint32_t>(g));
+      for (std::size_t g = last; g < p.size(); ++g) ghosts_.push_back(static_cast<std::uint32_t>(g));
     }
     void exchangePacked(int fields, const double* send, double* recv) override {
       ex_.exchange(k_, fields, send, recv);

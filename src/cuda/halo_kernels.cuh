@@ -57,6 +57,18 @@ __global__ void interiorFlagsDevice(std::size_t n, const double* x, double lo, d
   boundary[i] = !in;
 }
 
+/// inv[order[i]] = i: the sorted position of each slot before the sort.
+__global__ void inverseOrderDevice(std::size_t n, const unsigned* order, unsigned* inv) {
+  const std::size_t i = globalThread();
+  if (i < n) inv[order[i]] = static_cast<unsigned>(i);
+}
+
+/// Local slots, in place, to their sorted positions.
+__global__ void sortedSlotsDevice(std::size_t count, const unsigned* inv, unsigned* slots) {
+  const std::size_t k = globalThread();
+  if (k < count) slots[k] = inv[slots[k]];
+}
+
 /// Ghosts (slots whose place before the sort, `order`, lies outside [first, last)) die without outflow: their
 /// owners move them, and count what leaves the map.
 __global__ void dropGhostsDevice(std::size_t n, const unsigned* order, unsigned first, unsigned last,

@@ -172,7 +172,8 @@ struct KedadryCordonnier2024Cuda::Impl {
   DBuf<double> d_halo_send{&buffers}, d_halo_recv{&buffers};
   DBuf<unsigned char> d_flags[2]{DBuf<unsigned char>{&buffers}, DBuf<unsigned char>{&buffers}};  // interior, not
   std::vector<double> h_send, h_recv;
-  std::vector<unsigned> h_order, h_inv, h_pos;
+  std::vector<unsigned> h_pos;
+  DBuf<unsigned> d_inv{&buffers};  // sorted position of each local slot (the inverse of d_order)
 
   bool profiling = false;
   std::array<double, kPhaseCount> ms{};
@@ -727,13 +728,16 @@ struct KedadryCordonnier2024Cuda::Impl {
   }
   std::size_t slot_shift_at = 0, slot_shift = 0;  // halo slot s is local slot s + (s >= slot_shift_at ? shift : 0)
 
-  /// The device positions of local slots `slots` after the step's sort, into `to`.
+  /// The sorted positions of the halo's slots `slots` (counted without the interior), into `to`: shifted past
+  /// the interior here, mapped through d_inv on the device (only the O(boundary) slots cross the bus).
   void sortedPositions(const std::vector<std::uint32_t>& slots, DBuf<unsigned>& to) {
     h_pos.resize(slots.size());
-    for (std::size_t k = 0; k < slots.size(); ++k)
-      h_pos[k] = h_inv[slots[k] + (slots[k] >= slot_shift_at ? slot_shift : 0)];
+    for (std::size_t k = 0; k < slots.size(); ++k) h_pos[k] = slots[k] + (slots[k] >= slot_shift_at ? slot_shift : 0);
     to.reserve(std::max<std::size_t>(h_pos.size(), 1), stream);
     toDevice(to.p, h_pos.data(), h_pos.size());
+    if (h_pos.empty()) return;
+    sortedSlotsDevice<<<blocksFor(h_pos.size()), kBlock, 0, stream>>>(h_pos.size(), d_inv.p, to.p);
+    LAVA_CUDA_LAUNCH_CHECK();
   }
 
   /// Ghosts take their owners' values of `f` (halo.hpp): one pack, copy, exchange, copy and unpack.
@@ -780,10 +784,9 @@ struct KedadryCordonnier2024Cuda::Impl {
     putState(hs);
     if (n > 0) {
       sortStep<kThermal>();
-      h_order.resize(n);
-      toHost(h_order.data(), d_order.p, n);
-      h_inv.resize(n);
-      for (std::size_t i = 0; i < n; ++i) h_inv[h_order[i]] = static_cast<unsigned>(i);
+      d_inv.reserve(n, stream);
+      inverseOrderDevice<<<blocksFor(n), kBlock, 0, stream>>>(n, d_order.p, d_inv.p);
+      LAVA_CUDA_LAUNCH_CHECK();
       sortedPositions(halo->sendSlots(), d_send_pos);
       sortedPositions(halo->ghostSlots(), d_ghost_pos);
     }
