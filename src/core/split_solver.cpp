@@ -259,20 +259,16 @@ void SplitSolver::setTime(double t) {
   for (auto& s : solvers_) s->setTime(t);
 }
 
-void SplitSolver::rebalance() {
-  const std::vector<std::size_t> n = stripSizes();
+void SplitSolver::rebalance(const std::vector<ParticleSet>& held) {
   std::size_t total = 0, largest = 0;
-  for (std::size_t c : n) {
-    total += c;
-    largest = std::max(largest, c);
+  for (const ParticleSet& p : held) {
+    total += p.size();
+    largest = std::max(largest, p.size());
   }
   if (static_cast<double>(largest) * ex_->K <= kImbalance * static_cast<double>(total)) return;
   std::vector<double> xs;
   xs.reserve(total);
-  for (const auto& s : solvers_) {
-    const ParticleSet p = s->particles();
-    xs.insert(xs.end(), p.x.begin(), p.x.end());
-  }
+  for (const ParticleSet& p : held) xs.insert(xs.end(), p.x.begin(), p.x.end());
   placeEdges(std::move(xs));
 }
 
@@ -289,15 +285,19 @@ void SplitSolver::placeEdges(std::vector<double> xs) {
 }
 
 StepStats SplitSolver::advance(double t_target) {
-  rebalance();
   const int K = ex_->K;
-  // The last good state, for a strip that fails half way (its device lost): every strip goes back to it.
+  // The last good state, for a strip that fails half way (its device lost): every strip goes back to it. Its
+  // copy of the particles also places the edges.
   struct Saved {
     ParticleSet particles;
     double time, outflow;
   };
   std::vector<Saved> saved;
-  for (const auto& s : solvers_) saved.push_back({s->particles(), s->time(), s->outflowVolume()});
+  std::vector<ParticleSet> held;
+  for (const auto& s : solvers_) held.push_back(s->particles());
+  rebalance(held);
+  for (std::size_t k = 0; k < solvers_.size(); ++k)
+    saved.push_back({std::move(held[k]), solvers_[k]->time(), solvers_[k]->outflowVolume()});
   std::vector<StepStats> stats(static_cast<std::size_t>(K));
   std::vector<std::exception_ptr> error(static_cast<std::size_t>(K));
   std::vector<std::thread> threads;

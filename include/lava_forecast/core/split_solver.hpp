@@ -62,8 +62,8 @@ class SplitSolver final : public Solver {
  private:
   struct Exchange;
   /// Moves the strip edges to the particles' x quantiles when the largest strip holds over a fifth more than
-  /// its share; particles move to their new strips at the next step.
-  void rebalance();
+  /// its share (`held`: each strip's particles); particles move to their new strips at the next step.
+  void rebalance(const std::vector<ParticleSet>& held);
   /// Strip edges at the quantiles of the particles' x [m], each strip at least twice haloWidth wide.
   void placeEdges(std::vector<double> xs);
   std::shared_ptr<const Terrain> terrain_;
