@@ -22,6 +22,7 @@
 #include <vector>
 
 #include <actionlib/server/action_server.h>
+#include <boost/thread/recursive_mutex.hpp>
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <dynamic_reconfigure/server.h>
 #include <geometry_msgs/PointStamped.h>
@@ -192,6 +193,7 @@ class ForecastNode {
   std::unique_ptr<ForecastAction> action_;
 
   // Live settings (spinner thread).
+  boost::recursive_mutex reconfigure_mutex_;  // the server's, so that updateConfig() cannot deadlock with a callback
   std::unique_ptr<dynamic_reconfigure::Server<lava_forecast::ForecastConfig>> reconfigure_;
   lava_forecast::ForecastConfig config_;  ///< the settings in use
 

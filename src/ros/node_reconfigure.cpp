@@ -34,7 +34,7 @@ lava::Backend backendOf(const std::string& name) {
 
 void ForecastNode::startReconfigure() {
   config_ = configOf(worker_.settings(), p_.forecast_period);
-  reconfigure_ = std::make_unique<dynamic_reconfigure::Server<lava_forecast::ForecastConfig>>(pnh_);
+  reconfigure_ = std::make_unique<dynamic_reconfigure::Server<lava_forecast::ForecastConfig>>(reconfigure_mutex_, pnh_);
   // The server starts from the parameter server's values under its names; the node's ~ parameters, as read at
   // start (node_params.cpp), are what it runs with.
   reconfigure_->updateConfig(config_);
