@@ -24,6 +24,7 @@
 #              a change, carried under build/): lava_bench (GPU at OVERHEAD_SIZES, CPU at 1e5) and the default
 #              scene for OVERHEAD_SCENE_S seconds on the GPU, alternated OVERHEAD_ROUNDS times; then lava_bench
 #              --thermal once, for what the thermal terms cost
+# TARGETS narrows the build to the stages' binaries (default: every one), for a first call that must fit its limit.
 # The build lives under the ignored build/device, so a later call on the same warm machine rebuilds only what changed.
 set -o pipefail
 OUT=${1:-/tmp/lava_out}; shift || true
@@ -38,8 +39,8 @@ configure() {  # build dir, extra CUDA flags[, source dir]
 {
   date -u; nvidia-smi --query-gpu=name,memory.total,driver_version,clocks.sm,clocks.max.sm --format=csv; nproc
   configure $B "" || exit 1
-  cmake --build $B -j16 --target lava_gpu_tests lava_core_tests lava_bench lava_scene_bench lava_validate \
-    lava_terrain_accuracy || exit 1
+  cmake --build $B -j16 --target ${TARGETS:-lava_gpu_tests lava_core_tests lava_bench lava_scene_bench lava_validate \
+    lava_terrain_accuracy} || exit 1
 } > "$OUT/build.log" 2>&1 || { tail -50 "$OUT/build.log"; exit 1; }
 tail -2 "$OUT/build.log"
 inb() { (cd "$B" && timeout "$@" 2>&1); }
