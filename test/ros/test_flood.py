@@ -16,6 +16,7 @@ N = 1000
 RATES = (20.0, 30.0)   # alternating on vent 'flood'
 BASE = 10.0            # vent 'steady', opened before the flood
 FINAL = 25.0
+GATE = 100.0           # ~max_vent_rate of flood.test [1/s]: a token bucket with bursts of as many
 
 
 class Flood(NodeTest):
@@ -60,7 +61,14 @@ class Flood(NodeTest):
         self.assertTrue(res.success, res.message)
         self.assertLess(took, 3.0, '~run_forecast took %.2f s during the flood' % took)
         th.join()
-        self.assertLess(sent['seconds'], 1.5, 'the flood took %.2f s to send' % sent['seconds'])
+        # The harness shares the CPU with the node and decodes its forecasts of a few MB each, so on two cores the
+        # flood takes longer than its second to send. The gate admits at most GATE * (1 + seconds) of it; the
+        # flood must outrun that by far for its drops to show, and at least half of the excess is dropped
+        # (subscriber queues may lose some before the gate counts them).
+        admitted = GATE * (1.0 + sent['seconds'])
+        self.assertLess(admitted, 0.75 * N, 'the flood took %.2f s to send: no flood for a gate of %g/s'
+                        % (sent['seconds'], GATE))
+        must_drop = int((N - admitted) / 2)
 
         # Forecasts still come; each describes a state of accepted observations only.
         allowed = [self.total(BASE + r) for r in (0.0,) + RATES]
@@ -68,8 +76,8 @@ class Flood(NodeTest):
         res, took = h.service('run_forecast')   # right after the flood
         self.assertTrue(res.success, res.message)
         self.assertLess(took, 3.0, '~run_forecast took %.2f s after the flood' % took)
-        h.wait(lambda: h.diag_int('vent observations dropped (flood)') > dropped0 + N // 2, 10,
-               'more than half the flood dropped (diagnostics)')
+        h.wait(lambda: h.diag_int('vent observations dropped (flood)') > dropped0 + must_drop, 10,
+               'more than %d of the flood (sent in %.2f s) dropped (diagnostics)' % (must_drop, sent['seconds']))
         self.assertIn('flood', h.diag.get('last rejection', ''))
         time.sleep(1.5)  # the token bucket refills
         with h.lock:

@@ -33,7 +33,9 @@ class Operations(NodeTest):
         cls.h.forecast_after(n, lambda f: f.erupted_volume > 0, what='the first forecast with lava')
 
     def wait_state(self, states, timeout, what):
-        return self.h.wait(lambda: self.action.get_state() in states, timeout, what)
+        # The status topic can announce the end of a goal before its result message arrives: wait for both.
+        return self.h.wait(lambda: self.action.get_state() in states and self.action.get_result() is not None,
+                           timeout, what)
 
     def test_1_action_gives_feedback_and_a_result(self):
         feedback = []
