@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # One complete GPU batch for the device machine, as a plain CMake build (no catkin, no GDAL there).
 # Usage (from the repository root, with .gtest/ carried): bench/gpu_batch.sh OUTDIR [lava_bench args]
+# .gtest/ is Debian's googletest source tree (cp -r /usr/src/googletest .gtest): the device has no registry.
 # STAGES lists what runs, in that order (default: all, as below). Logs go straight to OUTDIR, so a run cut short
 # by its time limit still returns what it finished; put the stages that matter most first.
 #   tests      the GPU suite without the default scene (GPU_TEST_TIMEOUT)
