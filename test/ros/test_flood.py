@@ -10,13 +10,12 @@ import rospy
 import rostest
 from lava_forecast.msg import VentObservation
 
-from lava_test_support import CRATER, FLANK, NodeTest, budget_error, relative
+from lava_test_support import CRATER, FLANK, NODE, NodeTest, budget_error, relative
 
 N = 1000
 RATES = (20.0, 30.0)   # alternating on vent 'flood'
 BASE = 10.0            # vent 'steady', opened before the flood
 FINAL = 25.0
-GATE = 100.0           # ~max_vent_rate of flood.test [1/s]: a token bucket with bursts of as many
 
 
 class Flood(NodeTest):
@@ -62,12 +61,13 @@ class Flood(NodeTest):
         self.assertLess(took, 3.0, '~run_forecast took %.2f s during the flood' % took)
         th.join()
         # The harness shares the CPU with the node and decodes its forecasts of a few MB each, so on two cores the
-        # flood takes longer than its second to send. The gate admits at most GATE * (1 + seconds) of it; the
+        # flood takes longer than its second to send. The gate admits at most its rate * (1 + seconds) of it; the
         # flood must outrun that by far for its drops to show, and at least half of the excess is dropped
         # (subscriber queues may lose some before the gate counts them).
-        admitted = GATE * (1.0 + sent['seconds'])
+        gate = rospy.get_param(NODE + '/max_vent_rate')  # [1/s], a token bucket with bursts of as many
+        admitted = gate * (1.0 + sent['seconds'])
         self.assertLess(admitted, 0.75 * N, 'the flood took %.2f s to send: no flood for a gate of %g/s'
-                        % (sent['seconds'], GATE))
+                        % (sent['seconds'], gate))
         must_drop = int((N - admitted) / 2)
 
         # Forecasts still come; each describes a state of accepted observations only.
