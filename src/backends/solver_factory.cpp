@@ -37,7 +37,8 @@ bool cudaAvailable(std::string* why) {
 }
 
 double BackendCosts::cpuStep(double particles, int threads) const {
-  return particles * cpu_particle_step / std::max(1, threads);
+  const double s = cpu_serial_fraction;
+  return particles * cpu_particle_step * (s + (1.0 - s) / std::max(1, threads));
 }
 double BackendCosts::gpuStep(double particles) const { return gpu_step_floor + particles * gpu_particle_step; }
 

@@ -13,11 +13,20 @@ TEST(BackendChoice, FewParticlesStayOnTheCpuManyGoToTheGpu) {
   // With the measured costs a step's GPU floor outweighs the CPU's work for a handful of particles on two
   // cores; from the crossover count on, the GPU is cheaper, and more so with fewer cores.
   const BackendCosts c;
-  const double crossover = c.gpu_step_floor / (c.cpu_particle_step / 2 - c.gpu_particle_step);
+  const double cpu_two_cores = c.cpu_particle_step * (c.cpu_serial_fraction + (1 - c.cpu_serial_fraction) / 2);
+  const double crossover = c.gpu_step_floor / (cpu_two_cores - c.gpu_particle_step);
   EXPECT_EQ(chooseBackend({0.5 * crossover}, 2, true), Backend::Cpu);
   EXPECT_EQ(chooseBackend({2.0 * crossover}, 2, true), Backend::Cuda);
   EXPECT_EQ(chooseBackend({2.0 * crossover}, 16, true), Backend::Cpu) << "16 cores move the crossover up";
   EXPECT_EQ(chooseBackend({1e6}, 16, true), Backend::Cuda);
+}
+
+TEST(BackendChoice, PicksTheFasterOfTheMeasuredH200HostsBackends) {
+  // lava_bench on an H200 and its host's 16 cores in one run (docs/benchmarks/gpu.md, 2026-12-24): 100 particles
+  // 0.283 ms a step on the GPU, 0.233 ms on the CPU; 1000 particles 0.187 ms, 0.436 ms; 1e4 0.320 ms, 4.06 ms.
+  EXPECT_EQ(chooseBackend({100}, 16, true), Backend::Cpu);
+  EXPECT_EQ(chooseBackend({1000}, 16, true), Backend::Cuda);
+  EXPECT_EQ(chooseBackend({1e4}, 16, true), Backend::Cuda);
 }
 
 TEST(BackendChoice, NoUsableGpuMeansTheCpuAndSaysSo) {

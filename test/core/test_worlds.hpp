@@ -255,25 +255,40 @@ inline void fillSplitSheet(Solver& s) {
   fillLattice(s, 60, 120, 12, 20, 0.5, 1.0);
 }
 
-/// Largest position difference [m] between two particle sets of one size, matched by position (byPosition).
+/// Largest position difference [m] between two particle sets of one size, each particle of `a` matched to the
+/// nearest particle of `b` not matched yet. Sorting by position (byPosition) cannot match sets that differ at all:
+/// particles of one lattice column share x to the last bits, and noise of 1e-6 m reorders them, which reads as a
+/// move of metres. Nearest matching is exact while the sets differ by much less than the particle spacing; a
+/// particle moved further shows as a distance of about its move.
 inline double largestPositionDifference(const ParticleSet& a, const ParticleSet& b) {
-  const std::vector<std::size_t> ia = byPosition(a), ib = byPosition(b);
+  std::vector<bool> taken(b.size(), false);
   double d = 0;
-  for (std::size_t k = 0; k < ia.size(); ++k)
-    d = std::max({d, std::abs(a.x[ia[k]] - b.x[ib[k]]), std::abs(a.y[ia[k]] - b.y[ib[k]])});
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    std::size_t best = b.size();
+    double best_d2 = INFINITY;
+    for (std::size_t j = 0; j < b.size(); ++j) {
+      const double dx = a.x[i] - b.x[j], dy = a.y[i] - b.y[j], d2 = dx * dx + dy * dy;
+      if (!taken[j] && d2 < best_d2) best_d2 = d2, best = j;
+    }
+    if (best == b.size()) return INFINITY;
+    taken[best] = true;
+    d = std::max(d, std::sqrt(best_d2));
+  }
   return d;
 }
 
 /// sum |a - b| / sum |a| over cells with data in both: how far one forecast layer lies from another.
-inline double relativeL1(const Grid<float>& a, const Grid<float>& b) {
+template <class T>
+double relativeL1(const std::vector<T>& a, const std::vector<T>& b) {
   double d = 0, n = 0;
-  for (std::size_t i = 0; i < a.data.size(); ++i) {
-    if (std::isnan(a.data[i]) || std::isnan(b.data[i])) continue;
-    d += std::abs(a.data[i] - b.data[i]);
-    n += std::abs(a.data[i]);
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (std::isnan(a[i]) || std::isnan(b[i])) continue;
+    d += std::abs(double(a[i]) - double(b[i]));
+    n += std::abs(double(a[i]));
   }
   return d / n;
 }
+inline double relativeL1(const Grid<float>& a, const Grid<float>& b) { return relativeL1(a.data, b.data); }
 
 }  // namespace testing_worlds
 }  // namespace lava

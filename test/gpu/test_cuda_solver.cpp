@@ -219,10 +219,15 @@ TEST_P(CudaBothModels, UniformSheetOnAnInclineAgreesWithTheCpu) {
     EXPECT_NEAR(cg.y, cc.y, 0.05);
     EXPECT_NEAR(gpu.residentVolume() + gpu.outflowVolume(), V0, 1e-6 * V0);
     EXPECT_NEAR(gpu.outflowVolume(), cpu.outflowVolume(), 0.02 * V0);
+    // The thickness rasters compared as a whole, not cell by cell: the lattice amplifies rounding. On the CPU
+    // alone, moving the particles by 1e-9 m at the start moves a cell by 0.24 m by t_end (0.30 m for 1e-8 m),
+    // at a relative L1 of 0.004 (0.014 for 1e-8 m, 0.049 for 1e-6 m); the GPU's float32 Green weights are such
+    // a perturbation.
     std::vector<double> vc, vg;
     cpu.depositVolume(t->geometry(), vc);
     gpu.depositVolume(t->geometry(), vg);
-    EXPECT_LT(maxAbsDiff(vc, vg), 0.1 * h0) << "t = " << time;  // cell area 1 m2: volume = thickness
+    EXPECT_LT(relativeL1(vc, vg), 0.05) << "t = " << time << ", largest cell difference " << maxAbsDiff(vc, vg)
+                                        << " m";  // cell area 1 m2: volume = thickness
   }
   EXPECT_GT(cpu.outflowVolume(), 0.01 * V0) << "the sheet must reach the low edge";
   EXPECT_GT(gpu.outflowVolume(), 0.01 * V0) << "the sheet must reach the low edge";

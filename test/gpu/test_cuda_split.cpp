@@ -2,6 +2,12 @@
 // for GPUs: each strip steps pass by pass and meets the others between the passes, so the split forecast is the
 // one-solver forecast but for the order of sums (float32 in the Green convolution), with the same merges, the
 // same steps and every cubic metre. Skips where no GPU is usable.
+//
+// Position tolerances, with why: this world amplifies a perturbation about a thousandfold over its 30 s (on the
+// CPU, particles moved by 1e-9 m at the start end 1e-6 m apart, 1.3e-6 m with the thermal viscosity), and float32
+// sums taken in another order perturb every step's displacement in its last bits. Measured on an H200: 3e-7 m
+// with one strip, 2.2e-5 m with three (thermal). A ghost missing from a pass changes its neighbours' sums by its
+// whole share, not in their last bits.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -44,14 +50,13 @@ void expectSplitAgrees(int strips, bool thermal, double position_tolerance) {
 }  // namespace
 
 TEST(CudaSplit, OneStripAgreesWithTheSolver) {
-  // The same kernels in the same order, launched pass by pass instead of from a graph: rounding apart, the same.
+  // The same kernels, launched pass by pass instead of from a graph, over the strip's own particle order.
   REQUIRE_GPU();
-  expectSplitAgrees(1, false, 1e-9);
+  expectSplitAgrees(1, false, 1e-5);
 }
 
 TEST(CudaSplit, ThreeStripsAgreeWithOneSolver) {
-  // Float32 Shepard sums in another order move particles by about 1e-7 of a step's displacement a step.
   REQUIRE_GPU();
-  expectSplitAgrees(3, false, 1e-5);
-  expectSplitAgrees(3, true, 1e-5);
+  expectSplitAgrees(3, false, 1e-4);
+  expectSplitAgrees(3, true, 1e-4);
 }

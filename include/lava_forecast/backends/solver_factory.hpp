@@ -28,6 +28,9 @@ struct Workload {
 /// any count, so the step is linear in the count beyond the floor.
 struct BackendCosts {
   double cpu_particle_step = 2.0e-6;  ///< [s] per particle-step on one core (2-core VM: 1e6 particle-steps/s)
+  /// [1] share of a CPU step that more cores do not speed up (Amdahl): the H200 host's 16 cores gave 2.3e6
+  /// particle-steps/s from 1e3 to 1e5 particles, 4.5 cores' worth
+  double cpu_serial_fraction = 0.17;
   double gpu_step_floor = 1.9e-4;     ///< [s] per step at any count (latency of launches and barriers)
   double gpu_particle_step = 3.6e-9;  ///< [s] per particle-step beyond the floor (H100, 1e6 particles)
   /// Seconds per step of `particles` on the CPU with `threads` cores, and on the GPU.
