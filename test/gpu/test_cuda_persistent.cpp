@@ -98,7 +98,7 @@ TEST(CudaPersistent, CraterForecastIsTheSameOnBothSidesOfTheThreshold) {
 TEST(CudaPersistent, ThermalForecastIsTheSameOnBothSidesOfTheThreshold) {
   // Cooling, a yield strength and solidification (the bed rebuilt under the flow) on both paths. At 850 s the
   // first pulse (50 particles) is rock and the second holds 37 particles on it (CPU), so the count crosses the
-  // threshold four times; by the scene's 1500 s every particle has solidified and there would be none to compare.
+  // threshold three times; by the scene's 1500 s every particle has solidified and there would be none to compare.
   REQUIRE_GPU();
   Scene s = solidifyingScene(Backend::Cuda);
   s.duration = 850.0;

@@ -50,7 +50,7 @@ void expectSplitAgrees(int strips, bool thermal, double position_tolerance) {
 }  // namespace
 
 TEST(CudaSplit, OneStripAgreesWithTheSolver) {
-  // The same kernels, launched pass by pass instead of from a graph, over the strip's own particle order.
+  // The same kernels launched pass by pass instead of from a graph: the solver's forecast to float32 rounding.
   REQUIRE_GPU();
   expectSplitAgrees(1, false, 1e-5);
 }
