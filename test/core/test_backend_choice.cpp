@@ -13,8 +13,7 @@ TEST(BackendChoice, FewParticlesStayOnTheCpuManyGoToTheGpu) {
   // With the measured costs a step's GPU floor outweighs the CPU's work for a handful of particles on two
   // cores; from the crossover count on, the GPU is cheaper, and more so with fewer cores.
   const BackendCosts c;
-  const double cpu_two_cores = c.cpu_particle_step * (c.cpu_serial_fraction + (1 - c.cpu_serial_fraction) / 2);
-  const double crossover = c.gpu_step_floor / (cpu_two_cores - c.gpu_particle_step);
+  const double crossover = c.gpu_step_floor / (c.cpuStep(1, 2) - c.gpu_particle_step);
   EXPECT_EQ(chooseBackend({0.5 * crossover}, 2, true), Backend::Cpu);
   EXPECT_EQ(chooseBackend({2.0 * crossover}, 2, true), Backend::Cuda);
   EXPECT_EQ(chooseBackend({2.0 * crossover}, 16, true), Backend::Cpu) << "16 cores move the crossover up";
