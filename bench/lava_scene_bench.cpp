@@ -5,13 +5,14 @@
 //
 //   lava_scene_bench [--duration S] [--spacing M] [--max-kernel-ratio R] [--implicit-gain G (1: explicit)]
 //                    [--merge-ratio R (0: no merging)] [--reference-thickness H]
-//                    [--backends cuda,cpu] [--dem FILE.asc]
+//                    [--backends cuda,cpu] [--dem FILE.asc] [--profile]
 //                    [--ensemble N [--ensemble-threads K] [--ensemble-streams] [--ensemble-only] [--gpus G]]
 // --ensemble N: after each backend's deterministic run, an ensemble of N members of the same scene (rate 20%,
 // viscosity 0.2 in log10, vent position 30 m, DEM noise 1 m over 90 m): its wall time and members per second.
 // CUDA members run as one batch, or with --ensemble-streams each on its own solver and stream, K at once (0: one
 // per core). --ensemble-only skips the deterministic runs. --gpus G spreads a batch over G GPUs (0: every usable
-// one; ensemble.gpus), its members dealt by cost.
+// one; ensemble.gpus), its members dealt by cost. --profile times the CUDA run's phases with events (no graphs, a
+// host wait per step, so its wall time is not the benchmark's) and prints ms per step by phase and pairs per step.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -30,6 +31,9 @@
 #include "lava_forecast/driver/ensemble.hpp"
 #include "lava_forecast/driver/forecast_driver.hpp"
 #include "lava_forecast/formats/ascii_grid.hpp"
+#ifdef LAVA_HAVE_CUDA
+#include "lava_forecast/cuda/cuda_solver.hpp"
+#endif
 
 using namespace lava;
 
@@ -78,7 +82,7 @@ int main(int argc, char** argv) {
   double duration = 21600.0;
   Overrides o;
   int members = 0, ensemble_threads = 0, gpus = 0;
-  bool ensemble_only = false, batch = true;
+  bool ensemble_only = false, batch = true, profile = false;
   std::string backends = "cuda,cpu";
   std::string dem = std::string(LAVA_SOURCE_DIR) + "/data/mount_st_helens_1980_30m/mount_st_helens_30m_crop_nodata_free.asc";
   for (int i = 1; i < argc; ++i) {
@@ -93,12 +97,13 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--ensemble") && i + 1 < argc) members = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--ensemble-threads") && i + 1 < argc) ensemble_threads = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--ensemble-only")) ensemble_only = true;
+    else if (!std::strcmp(argv[i], "--profile")) profile = true;
     else if (!std::strcmp(argv[i], "--ensemble-streams")) batch = false;
     else if (!std::strcmp(argv[i], "--gpus") && i + 1 < argc) gpus = std::atoi(argv[++i]);
     else {
       std::fprintf(stderr, "usage: %s [--duration S] [--spacing M] [--max-kernel-ratio R] [--implicit-gain G] [--merge-ratio R] "
                    "[--reference-thickness H] [--backends cuda,cpu] "
-                   "[--dem FILE.asc] [--ensemble N [--ensemble-threads K] [--ensemble-streams] [--ensemble-only] [--gpus G]]\n",
+                   "[--dem FILE.asc] [--profile] [--ensemble N [--ensemble-threads K] [--ensemble-streams] [--ensemble-only] [--gpus G]]\n",
                    argv[0]);
       return 2;
     }
@@ -121,11 +126,25 @@ int main(int argc, char** argv) {
                 nm.max_green_radius, nm.relaxation_floor, nm.merge_spacing);
     std::fflush(stdout);
     if (!ensemble_only) {
+#ifdef LAVA_HAVE_CUDA
+      auto* cuda = profile ? dynamic_cast<KedadryCordonnier2024Cuda*>(&d.solver()) : nullptr;
+      if (cuda) cuda->setProfiling(true);
+#endif
       d.run(duration, [](const Progress& p) {
         std::printf("#   sim %7.0f s  particles %zu  speed %.0fx\n", p.sim_time, p.particles, p.speedup());
         std::fflush(stdout);
       }, 30.0);
       results.push_back({d.solver().name(), d.summary(), d.fields()});
+#ifdef LAVA_HAVE_CUDA
+      if (cuda) {
+        const double steps = std::max<double>(1.0, static_cast<double>(d.summary().steps));
+        std::printf("# %s profile, ms per step:", cuda->deviceName().c_str());
+        const auto ms = cuda->phaseMilliseconds();
+        for (int k = 0; k < KedadryCordonnier2024Cuda::kPhaseCount; ++k)
+          std::printf(" %s %.4f", KedadryCordonnier2024Cuda::phaseName(k), ms[k] / steps);
+        std::printf("; neighbour pairs per step %.0f\n", static_cast<double>(cuda->pairInteractions()) / steps);
+      }
+#endif
     }
     if (members > 0) {
       Scene es = defaultScene(duration, o, b);

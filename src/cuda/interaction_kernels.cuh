@@ -49,6 +49,9 @@ __device__ __forceinline__ void thicknessAt(std::size_t t, const Pass& c) {
   const double area = V[i] / h;
   f.area[i] = area;
   f.s[i] = c.terrain.height(xi, yi) + h;
+  const CellOffset o = cellOffset(g, xi, yi);
+  f.off[i] = o.off;
+  f.cx[i] = o.ci;
   double next = np.eta * sqrt(area);
   if (count < kMinNeighbours) next = dmax(next, 1.3 * R);
   p.rs[i] = dclamp(next, np.min_support, np.max_support);
@@ -169,9 +172,11 @@ __device__ __forceinline__ void relaxAt(std::size_t t, const Pass& c, const doub
 }
 
 // Minimum resident blocks per SM asked of the compiler for the Green convolution (0: no bound). The register
-// count, not memory, limits this kernel's occupancy (docs/benchmarks/gpu.md); the benchmark builds both.
+// count, not memory, limits this kernel's occupancy: 8 blocks of 128 cap it at 64 registers, which spills a little
+// and measures 3-5% faster a step on the H100 and the H200 (docs/benchmarks/gpu.md); the `variant` stage of
+// bench/gpu_batch.sh builds the other bounds.
 #ifndef LAVA_VELOCITY_MIN_BLOCKS
-#define LAVA_VELOCITY_MIN_BLOCKS 0
+#define LAVA_VELOCITY_MIN_BLOCKS 8
 #endif
 #if LAVA_VELOCITY_MIN_BLOCKS > 0
 #define LAVA_VELOCITY_BOUNDS __launch_bounds__(kBlock, LAVA_VELOCITY_MIN_BLOCKS)
@@ -205,18 +210,19 @@ __device__ __forceinline__ void velocityAt(std::size_t t, const Pass& c) {
     const double k = np.sqa / h;
     const double Rg = greenSupportRadius(k, np.kernel_extent, np.max_green_radius, np.kernel == KernelKind::Series);
     // float32 weights (docs/physics.md B: A&S polynomials, the disc series below ka = 0.5): the Bessel functions are
-    // most of this kernel's arithmetic, and a Shepard ratio needs no more than float's 1e-7. Distances come
-    // from double positions (map coordinates of 5e6 m have a float spacing of 0.5 m).
+    // most of this kernel's arithmetic, and a Shepard ratio needs no more than float's 1e-7. Distances are float
+    // too, from the offsets within cells the thickness pass leaves (map coordinates of 5e6 m would have a float
+    // spacing of 0.5 m; offsets within a cell keep 1e-7 of it).
     const green::TruncatedWeights<float> w(static_cast<float>(k), static_cast<float>(Rg), np.kernel);
     const float4 ci = C[i];
     float sum = lane.rank ? 0.0f : w.self(ci.x);  // the self-term once per group
     float qx = sum * ci.y, qy = sum * ci.z;
     float umax = ci.w;
-    forEachNeighbour(g, c.cstart, c.cend, p.x, p.y, p.x[i], p.y[i], Rg, [&](unsigned j, double, double, double r2) {
+    forEachNeighbourNear(g, c.cstart, c.cend, f.off, f.cx, p.x[i], p.y[i], Rg, [&](unsigned j, float r2) {
       ++visited;
       if (j == ui) return;
       const float4 cj = C[j];
-      const float wij = w.neighbour(sqrtf(static_cast<float>(r2)), cj.x);
+      const float wij = w.neighbour(sqrtf(r2), cj.x);
       if (wij <= 0.0f) return;
       sum += wij;
       qx += wij * cj.y;

@@ -19,7 +19,7 @@
 // One step on the device (no host round trip):
 //   sort        bbox (cub::DeviceReduce) -> gridSetupDevice -> keysDevice -> cub::DeviceRadixSort::SortPairs ->
 //               gatherDevice (particle arrays into cell order, so neighbour loops read contiguous memory) ->
-//               cellRangesDevice (start/end of each cell in the sorted order)
+//               cellStartsDevice (start/end of each cell in the sorted order, empty cells included)
 //   thickness   thicknessDevice   Wendland summation, int64 fixed point, adaptive support with the min-neighbour rule
 //   gradient    gradientDevice    corrected surface gradient, fallback, spiky concentration gradient, q0, u0
 //   convolution velocityDevice    Green-kernel Shepard flux, velocity cap, per-particle stable dt
@@ -118,6 +118,8 @@ struct KedadryCordonnier2024Cuda::Impl {
   DBuf<unsigned> d_partner{&buffers};             // merging: nearest over-stacked neighbour
   DBuf<double> d_pdx{&buffers}, d_pdy{&buffers};  // merging: displacement from it [m]
   DBuf<float4> d_conv{&buffers};
+  DBuf<float2> d_off{&buffers};
+  DBuf<int> d_cx{&buffers};
   DBuf<unsigned> d_key{&buffers}, d_key_sorted{&buffers}, d_iota{&buffers}, d_order{&buffers};
   DBuf<unsigned> d_cstart{&buffers}, d_cend{&buffers};
   DBuf<unsigned char> d_temp{&buffers};
@@ -311,6 +313,8 @@ struct KedadryCordonnier2024Cuda::Impl {
       d_pdy.reserve(m, stream);
     }
     d_conv.reserve(m, stream);
+    d_off.reserve(m, stream);
+    d_cx.reserve(m, stream);
     d_key.reserve(m, stream);
     d_key_sorted.reserve(m, stream);
     d_order.reserve(m, stream);
@@ -403,15 +407,14 @@ struct KedadryCordonnier2024Cuda::Impl {
     gatherDevice<kThermal><<<blocksFor(n), kBlock, 0, stream>>>(n, d_order.p, d_p.arrays(), d_alt.arrays());
     LAVA_CUDA_LAUNCH_CHECK();
     d_p.swap(d_alt);
-    LAVA_CUDA_CHECK(cudaMemsetAsync(d_cstart.p, 0, (cap_cells + 1) * sizeof(unsigned), stream));
-    LAVA_CUDA_CHECK(cudaMemsetAsync(d_cend.p, 0, (cap_cells + 1) * sizeof(unsigned), stream));
-    cellRangesDevice<<<blocksFor(n), kBlock, 0, stream>>>(n, d_key_sorted.p, cap_cells, d_cstart.p, d_cend.p);
+    cellStartsDevice<<<blocksFor(cap_cells + 1), kBlock, 0, stream>>>(n, d_key_sorted.p, d_grid.p, d_cstart.p,
+                                                                     d_cend.p);
     LAVA_CUDA_LAUNCH_CHECK();
   }
 
   Scratch scratch() {
     return {d_rsu.p, d_area.p, d_s.p, d_cgx.p, d_cgy.p, d_gsx.p, d_gsy.p, d_q0x.p, d_q0y.p, d_dtp.p,
-            d_dif.p, d_dti.p, d_conv.p, d_mob.p};
+            d_dif.p, d_dti.p, d_conv.p, d_mob.p, d_off.p, d_cx.p};
   }
 
   void reduceMin(const double* in, int slot) {

@@ -87,30 +87,62 @@ __device__ __forceinline__ float groupMax(const Lane& lane, float v) {
   return v;
 }
 
+/// The cells ilo..ihi of a row (ilo <= ihi, unwrapped indices) as runs of cells stored one after another: run k
+/// (0 or 1) is stored cells first..last (empty when first > last), whose unwrapped index is the stored one plus
+/// shift. A bounded axis gives one run clamped to the grid; a periodic one gives two where the row wraps (its
+/// loop spans at most one period), one where it spans the whole axis (shift 0: the minimum image is the
+/// caller's). Computed per run inside one loop, so that the neighbour loop's body is compiled once.
+struct Run {
+  int first, last, shift;
+};
+__device__ __forceinline__ Run rowRun(int k, int ilo, int ihi, int n, bool periodic) {
+  if (!periodic) return k ? Run{0, -1, 0} : Run{max(ilo, 0), min(ihi, n - 1), 0};
+  if (ilo < 0) return k ? Run{0, ihi, 0} : Run{ilo + n, n - 1, -n};
+  if (ihi >= n) return k ? Run{0, ihi - n, n} : Run{ilo, n - 1, 0};
+  return k ? Run{0, -1, 0} : Run{ilo, ihi, 0};
+}
+
+/// The cells of the neighbour loop around (px, py) for `radius`: rows jlo..jhi and cells ilo..ihi of each, as
+/// unwrapped indices, with `all_x`/`all_y` where the loop spans a whole periodic axis.
+struct LoopCells {
+  int ilo, ihi, jlo, jhi;
+  bool all_x, all_y;
+  std::size_t base;  // the member's first cell
+};
+__device__ __forceinline__ LoopCells loopCells(const GridParams& g, int ci, int cj, double px, double radius) {
+  const int rx = static_cast<int>(ceil(radius / g.wx)), ry = static_cast<int>(ceil(radius / g.wy));
+  LoopCells l;
+  l.base = static_cast<std::size_t>(memberOf(g.tiles, px)) * g.nx * g.ny;
+  l.all_y = g.py && 2 * ry + 1 > g.ny;
+  l.all_x = g.px && 2 * rx + 1 > g.nx;
+  l.jlo = l.all_y ? 0 : cj - ry;
+  l.jhi = l.all_y ? g.ny - 1 : cj + ry;
+  l.ilo = l.all_x ? 0 : ci - rx;
+  l.ihi = l.all_x ? g.nx - 1 : ci + rx;
+  return l;
+}
+
 /// NeighborGrid::forEach over sorted arrays: f(j, dx, dy, r2) with j the sorted index. No __restrict__ here or in
-/// the passes: the persistent step loop writes these arrays within its launch, where read-only loads are wrong. With a group of lanes,
-/// each lane visits every size-th particle of each cell, so the group visits each neighbour exactly once.
+/// the passes: the persistent step loop writes these arrays within its launch, where read-only loads are wrong.
+/// The cells of a row follow each other in the sorted order (cellStartsDevice), so each run of them is one loop
+/// over consecutive particles, in the order a loop over the cells one by one visits them. With a group of lanes,
+/// each lane visits every size-th particle of each run, so the group visits each neighbour exactly once.
 template <class F>
 __device__ __forceinline__ void forEachNeighbour(const GridParams& g, const unsigned* cstart, const unsigned* cend,
                                                  const double* X, const double* Y, double px, double py,
                                                  double radius, F&& f, Lane lane = Lane{}) {
-  const int rx = static_cast<int>(ceil(radius / g.wx)), ry = static_cast<int>(ceil(radius / g.wy));
-  const int member = memberOf(g.tiles, px);
-  const std::size_t base = static_cast<std::size_t>(member) * g.nx * g.ny;
-  const int ci = cellX(g, px - member * g.tiles.stride), cj = cellY(g, py);
+  const int ci = cellX(g, px - memberOf(g.tiles, px) * g.tiles.stride), cj = cellY(g, py);
+  const LoopCells l = loopCells(g, ci, cj, px, radius);
   const double r2max = radius * radius;
-  const bool all_y = g.py && 2 * ry + 1 > g.ny, all_x = g.px && 2 * rx + 1 > g.nx;
-  const int jlo = all_y ? 0 : cj - ry, jhi = all_y ? g.ny - 1 : cj + ry;
-  const int ilo = all_x ? 0 : ci - rx, ihi = all_x ? g.nx - 1 : ci + rx;
-  for (int jj = jlo; jj <= jhi; ++jj) {
+  for (int jj = l.jlo; jj <= l.jhi; ++jj) {
     const int j = wrapCell(jj, g.ny, g.py);
     if (j < 0) continue;
-    for (int ii = ilo; ii <= ihi; ++ii) {
-      const int i = wrapCell(ii, g.nx, g.px);
-      if (i < 0) continue;
-      const std::size_t c = base + static_cast<std::size_t>(j) * g.nx + i;
-      const unsigned s1 = cend[c];
-      for (unsigned s = cstart[c] + lane.rank; s < s1; s += lane.size) {
+    const std::size_t row = l.base + static_cast<std::size_t>(j) * g.nx;
+    for (int k = 0; k < 2; ++k) {
+      const Run run = rowRun(k, l.ilo, l.ihi, g.nx, g.px && !l.all_x);
+      if (run.first > run.last) continue;
+      const unsigned s1 = cend[row + run.last];
+      for (unsigned s = cstart[row + run.first] + lane.rank; s < s1; s += lane.size) {
         double dx = px - X[s], dy = py - Y[s];
         if (g.px) dx -= g.lx * rint(dx / g.lx);  // std::round rounds half away from zero; see below
         if (g.py) dy -= g.ly * rint(dy / g.ly);
@@ -122,6 +154,59 @@ __device__ __forceinline__ void forEachNeighbour(const GridParams& g, const unsi
 }
 // Note on the minimum image: the CPU uses std::round (half away from zero), rint is half to even; they differ only
 // for |dx| exactly half a period, which the radius limit (<= half the period) excludes from every sum.
+
+/// The position of (px, py) from the origin of its cell [m], in float, and that cell. Offsets within a cell are
+/// small, so float keeps them to about 1e-7 of a cell whatever the map coordinates (5e6 m in UTM, where a float
+/// coordinate would be 0.5 m coarse).
+struct CellOffset {
+  int ci, cj;  // the cell, in the member's grid
+  float2 off;  // [m]
+};
+__device__ __forceinline__ CellOffset cellOffset(const GridParams& g, double px, double py) {
+  const double lx = px - memberOf(g.tiles, px) * g.tiles.stride;
+  CellOffset o;
+  o.ci = cellX(g, lx);
+  o.cj = cellY(g, py);
+  double ox = lx - (g.x0 + o.ci * g.wx), oy = py - (g.y0 + o.cj * g.wy);
+  if (g.px) ox -= g.lx * floor((lx - g.x0) / g.lx);  // a coordinate a period away lies in the wrapped cell
+  if (g.py) oy -= g.ly * floor((py - g.y0) / g.ly);
+  o.off = make_float2(static_cast<float>(ox), static_cast<float>(oy));
+  return o;
+}
+
+/// forEachNeighbour in float: f(j, r2) with r2 [m2] from the cell offsets `off` and the cells along x `cx`
+/// (cellOffset() of every sorted particle). The distance to a neighbour in cell (ii, jj) of the unwrapped loop
+/// is (ci - ii, cj - jj) w + (off_i - off_j), the image the loop reaches it by; where the loop spans a whole
+/// periodic axis, the minimum image.
+template <class F>
+__device__ __forceinline__ void forEachNeighbourNear(const GridParams& g, const unsigned* cstart, const unsigned* cend,
+                                                     const float2* off, const int* cx, double px, double py,
+                                                     double radius, F&& f, Lane lane = Lane{}) {
+  const CellOffset me = cellOffset(g, px, py);
+  const LoopCells l = loopCells(g, me.ci, me.cj, px, radius);
+  const float r2max = static_cast<float>(radius * radius);
+  const float wx = static_cast<float>(g.wx), lxf = static_cast<float>(g.lx), lyf = static_cast<float>(g.ly);
+  for (int jj = l.jlo; jj <= l.jhi; ++jj) {
+    const int j = wrapCell(jj, g.ny, g.py);
+    if (j < 0) continue;
+    const float sy = static_cast<float>((me.cj - jj) * g.wy) + me.off.y;
+    const std::size_t row = l.base + static_cast<std::size_t>(j) * g.nx;
+    for (int k = 0; k < 2; ++k) {
+      const Run run = rowRun(k, l.ilo, l.ihi, g.nx, g.px && !l.all_x);
+      if (run.first > run.last) continue;
+      const int ci = me.ci - run.shift;  // ci - ii = (ci - shift) - stored index
+      const unsigned s1 = cend[row + run.last];
+      for (unsigned s = cstart[row + run.first] + lane.rank; s < s1; s += lane.size) {
+        const float2 o = off[s];
+        float dx = static_cast<float>(ci - cx[s]) * wx + (me.off.x - o.x), dy = sy - o.y;
+        if (l.all_x) dx -= lxf * rintf(dx / lxf);
+        if (l.all_y) dy -= lyf * rintf(dy / lyf);
+        const float r2 = dx * dx + dy * dy;
+        if (r2 < r2max) f(s, r2);
+      }
+    }
+  }
+}
 
 }  // namespace
 }  // namespace lava

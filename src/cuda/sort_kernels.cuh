@@ -122,14 +122,25 @@ __global__ void gatherDevice(std::size_t n, const unsigned* __restrict__ order, 
   if (s < n) gatherAt<kThermal>(s, order, src, dst);
 }
 
-__global__ void cellRangesDevice(std::size_t n, const unsigned* __restrict__ key, unsigned sentinel,
+/// Cell ranges as offsets into the sorted order, empty cells included: cstart[c] is the first sorted index whose
+/// key is at least c, and cend[c] = cstart[c + 1]. So the cells of a row, which follow each other in the order,
+/// are one range from the start of its first to the end of its last (forEachNeighbour). One thread per cell of
+/// the step's grid and one past it, a binary search in the sorted keys (dead particles carry the sentinel, at
+/// least every cell); `cap` threads are launched, the grid's cells on the device.
+__global__ void cellStartsDevice(std::size_t n, const unsigned* __restrict__ key, const GridParams* gp,
                                  unsigned* __restrict__ cstart, unsigned* __restrict__ cend) {
-  const std::size_t s = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
-  if (s >= n) return;
-  const unsigned k = key[s];
-  if (k >= sentinel) return;
-  if (s == 0 || key[s - 1] != k) cstart[k] = static_cast<unsigned>(s);
-  if (s == n - 1 || key[s + 1] != k) cend[k] = static_cast<unsigned>(s + 1);
+  const std::size_t t = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
+  const unsigned cells = static_cast<unsigned>(gp->nx) * gp->ny * gp->tiles.members;
+  if (t > cells) return;
+  const unsigned c = static_cast<unsigned>(t);
+  std::size_t lo = 0, hi = n;
+  while (lo < hi) {
+    const std::size_t mid = (lo + hi) / 2;
+    if (key[mid] < c) lo = mid + 1;
+    else hi = mid;
+  }
+  if (c < cells) cstart[c] = static_cast<unsigned>(lo);
+  if (c > 0) cend[c - 1] = static_cast<unsigned>(lo);
 }
 
 }  // namespace

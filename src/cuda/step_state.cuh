@@ -61,6 +61,8 @@ struct Scratch {  // per-step fields
   double *dif, *dti;  // capped diffusivity D_i [m2/s]; the particle's semi-implicit diffusive limit [s]
   float4* conv;  // what the Green convolution reads of each neighbour, in one 16-byte load: area, q0x, q0y, u0
   double* mob;   // thermal only: c(T) times the plug factor [1/(m s)]
+  float2* off;   // position from the origin of its cell [m], in float: the Green convolution's distances
+  int* cx;       // that cell's index along x in its member's grid
 };
 
 /// Everything a per-particle pass of a step reads: one value for every kernel of the step, so that the

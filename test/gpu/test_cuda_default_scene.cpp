@@ -19,6 +19,10 @@ namespace {
 constexpr double kVolumeTol = 1e-6;      // relative, resident and outflow
 constexpr double kAreaTol = 0.03;        // relative, inundated area (front position)
 constexpr double kThicknessTol = 0.15;   // of the peak thickness, cell by cell
+// Relative, particles at the end: merging pairs over-stacked particles by thresholds, so the count follows the
+// chaotic state. On the CPU alone, moving the vent by 1e-9 m or 1e-6 m takes the hour's 402 particles to 406 or
+// 409; the GPU gave 399 (H200).
+constexpr double kParticleTol = 0.03;
 
 Scene craterScene(Backend b, double duration) {
   Scene s;
@@ -44,7 +48,7 @@ TEST(CudaDefaultScene, FirstHourAgreesWithTheCpu) {
   EXPECT_NEAR(sg.budget.erupted, 50.0 * T, 1e-9 * 50.0 * T);
   EXPECT_NEAR(sg.budget.resident, sc.budget.resident, kVolumeTol * sc.budget.erupted);
   EXPECT_NEAR(sg.budget.outflow, sc.budget.outflow, kVolumeTol * sc.budget.erupted);
-  EXPECT_EQ(sg.particles, sc.particles);
+  EXPECT_NEAR(double(sg.particles), double(sc.particles), kParticleTol * sc.particles);
   EXPECT_NEAR(sg.inundated_area / sc.inundated_area, 1.0, kAreaTol);
   const ForecastFields fc = cpu.fields(), fg = gpu.fields();
   double worst = 0;

@@ -45,11 +45,13 @@ ParticleSet huppertDisc(const Numerics& num, const std::shared_ptr<Terrain>& t, 
 /// the fields compared particle by particle. Thickness is fixed point on both sides; gradients are double
 /// arithmetic summed in another order (and with FMA on the GPU), so they agree to round-off; the GPU's Green
 /// weights are float32 (docs/physics.md B approximations, about 1e-6 relative), so velocities agree to 2e-5 of the
-/// largest.
-void expectOneEvaluationAsOnTheCpu(VelocityModel model) {
+/// largest. `origin` [m] places the map: at UTM coordinates a float position is 0.5 m coarse, so the convolution's
+/// float distances must come from offsets within cells, not from the coordinates.
+void expectOneEvaluationAsOnTheCpu(VelocityModel model, Vec2 origin = {0.0, 0.0}) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> jitter(-0.25, 0.25);
-  auto t = makeTerrain(60, 60, 1.0, 0.0, 0.0, [](double x, double y) { return 0.05 * x + 0.02 * y; });
+  auto t = makeTerrain(60, 60, 1.0, origin.x, origin.y,
+                       [&](double x, double y) { return 0.05 * (x - origin.x) + 0.02 * (y - origin.y); });
   const Numerics num = makeNumerics(1.0, 1.0, model);
   KedadryCordonnier2024Cpu cpu(num, t);
   KedadryCordonnier2024Cuda gpu(num, t);
@@ -58,7 +60,7 @@ void expectOneEvaluationAsOnTheCpu(VelocityModel model) {
   for (int j = 0; j < 40; ++j)
     for (int i = 0; i < 40; ++i)
       if ((i - 20) * (i - 20) + (j - 20) * (j - 20) < 380) {
-        pos.push_back({10 + i + 0.5 + jitter(rng), 10 + j + 0.5 + jitter(rng)});
+        pos.push_back({origin.x + 10 + i + 0.5 + jitter(rng), origin.y + 10 + j + 0.5 + jitter(rng)});
         vol.push_back(0.5 + 0.01 * ((i * 7 + j * 3) % 50));
       }
   cpu.addParticles(pos, vol);
@@ -128,6 +130,11 @@ TEST_P(CudaBothModels, FlatPeriodicLatticeGivesExactlyZeroVelocity) {
 TEST_P(CudaBothModels, OneEvaluationMatchesTheCpuParticleByParticle) {
   REQUIRE_GPU();
   expectOneEvaluationAsOnTheCpu(GetParam());  // 1200 particles: the solver gives each a group of lanes
+}
+
+TEST_P(CudaBothModels, OneEvaluationAtUtmCoordinatesMatchesTheCpu) {
+  REQUIRE_GPU();
+  expectOneEvaluationAsOnTheCpu(GetParam(), {562000.0, 5120000.0});  // St Helens, UTM zone 10N
 }
 
 TEST_P(CudaBothModels, EveryLaneCountMatchesTheCpu) {

@@ -143,6 +143,7 @@ class ForecastDriver {
   /// The DEM given (setTerrain), without solidified lava.
   const std::shared_ptr<const Terrain>& dem() const { return base_terrain_; }
   const Solver& solver() const { return *solver_; }
+  Solver& solver() { return *solver_; }  ///< for benchmarks that profile the backend
   ParticleSet particles() const { return solver_->particles(); }
 
   /// Thickness [m] on the DEM grid now (volume-conserving splat, vents' pending volume included).
