@@ -9,6 +9,7 @@
 #include <cstddef>
 
 #include "device_terrain.cuh"
+#include "lava_forecast/core/cell_runs.hpp"
 
 namespace lava {
 namespace {
@@ -87,21 +88,6 @@ __device__ __forceinline__ float groupMax(const Lane& lane, float v) {
   return v;
 }
 
-/// The cells ilo..ihi of a row (ilo <= ihi, unwrapped indices) as runs of cells stored one after another: run k
-/// (0 or 1) is stored cells first..last (empty when first > last), whose unwrapped index is the stored one plus
-/// shift. A bounded axis gives one run clamped to the grid; a periodic one gives two where the row wraps (its
-/// loop spans at most one period), one where it spans the whole axis (shift 0: the minimum image is the
-/// caller's). Computed per run inside one loop, so that the neighbour loop's body is compiled once.
-struct Run {
-  int first, last, shift;
-};
-__device__ __forceinline__ Run rowRun(int k, int ilo, int ihi, int n, bool periodic) {
-  if (!periodic) return k ? Run{0, -1, 0} : Run{max(ilo, 0), min(ihi, n - 1), 0};
-  if (ilo < 0) return k ? Run{0, ihi, 0} : Run{ilo + n, n - 1, -n};
-  if (ihi >= n) return k ? Run{0, ihi - n, n} : Run{ilo, n - 1, 0};
-  return k ? Run{0, -1, 0} : Run{ilo, ihi, 0};
-}
-
 /// The cells of the neighbour loop around (px, py) for `radius`: rows jlo..jhi and cells ilo..ihi of each, as
 /// unwrapped indices, with `all_x`/`all_y` where the loop spans a whole periodic axis.
 struct LoopCells {
@@ -139,7 +125,7 @@ __device__ __forceinline__ void forEachNeighbour(const GridParams& g, const unsi
     if (j < 0) continue;
     const std::size_t row = l.base + static_cast<std::size_t>(j) * g.nx;
     for (int k = 0; k < 2; ++k) {
-      const Run run = rowRun(k, l.ilo, l.ihi, g.nx, g.px && !l.all_x);
+      const CellRun run = rowRun(k, l.ilo, l.ihi, g.nx, g.px && !l.all_x);
       if (run.first > run.last) continue;
       const unsigned s1 = cend[row + run.last];
       for (unsigned s = cstart[row + run.first] + lane.rank; s < s1; s += lane.size) {
@@ -192,7 +178,7 @@ __device__ __forceinline__ void forEachNeighbourNear(const GridParams& g, const 
     const float sy = static_cast<float>((me.cj - jj) * g.wy) + me.off.y;
     const std::size_t row = l.base + static_cast<std::size_t>(j) * g.nx;
     for (int k = 0; k < 2; ++k) {
-      const Run run = rowRun(k, l.ilo, l.ihi, g.nx, g.px && !l.all_x);
+      const CellRun run = rowRun(k, l.ilo, l.ihi, g.nx, g.px && !l.all_x);
       if (run.first > run.last) continue;
       const int ci = me.ci - run.shift;  // ci - ii = (ci - shift) - stored index
       const unsigned s1 = cend[row + run.last];

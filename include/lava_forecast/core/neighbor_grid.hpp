@@ -5,6 +5,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "lava_forecast/core/cell_runs.hpp"
+
 namespace lava {
 
 /// Bins points into rectangular cells of sides >= `cell` [m]. Along periodic axes the grid tiles the period
@@ -36,11 +38,12 @@ class NeighborGrid {
     for (int jj = jlo; jj <= jhi; ++jj) {
       int j = jj;
       if (per_.y) { j %= ny_; if (j < 0) j += ny_; } else if (j < 0 || j >= ny_) continue;
-      for (int ii = ilo; ii <= ihi; ++ii) {
-        int i = ii;
-        if (per_.x) { i %= nx_; if (i < 0) i += nx_; } else if (i < 0 || i >= nx_) continue;
-        const std::size_t c = static_cast<std::size_t>(j) * nx_ + i;
-        for (std::uint32_t s = start_[c]; s < start_[c + 1]; ++s) {
+      const std::size_t row = static_cast<std::size_t>(j) * nx_;
+      for (int k = 0; k < 2; ++k) {  // the row's cells, one range of the cell order per run (cell_runs.hpp)
+        const CellRun run = rowRun(k, ilo, ihi, nx_, per_.x && !all_x);
+        if (run.first > run.last) continue;
+        const std::uint32_t s1 = start_[row + run.last + 1];
+        for (std::uint32_t s = start_[row + run.first]; s < s1; ++s) {
           const std::uint32_t k = order_[s];
           double dx = px - xs_[k], dy = py - ys_[k];
           if (per_.x) dx -= per_.lx * std::round(dx / per_.lx);
