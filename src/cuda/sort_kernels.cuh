@@ -125,8 +125,9 @@ __global__ void gatherDevice(std::size_t n, const unsigned* __restrict__ order, 
 /// Cell ranges as offsets into the sorted order, empty cells included: cstart[c] is the first sorted index whose
 /// key is at least c, and cend[c] = cstart[c + 1]. So the cells of a row, which follow each other in the order,
 /// are one range from the start of its first to the end of its last (forEachNeighbour). One thread per cell of
-/// the step's grid and one past it, a binary search in the sorted keys (dead particles carry the sentinel, at
-/// least every cell); `cap` threads are launched, the grid's cells on the device.
+/// the step's grid and one past it, each a binary search in the sorted keys (dead particles carry the sentinel,
+/// above every cell). The launch covers the cells allocated; the grid, known only on the device, says how many
+/// the step uses.
 __global__ void cellStartsDevice(std::size_t n, const unsigned* __restrict__ key, const GridParams* gp,
                                  unsigned* __restrict__ cstart, unsigned* __restrict__ cend) {
   const std::size_t t = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;

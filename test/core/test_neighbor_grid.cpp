@@ -1,6 +1,6 @@
 // The CPU neighbour grid against brute force: every point within the radius exactly once, with the minimum
-// image on periodic axes, and in the order of a loop over the window's cells one by one (the order the
-// backends' sums depend on). The runs of cells (core/cell_runs.hpp) are what the CUDA loops share.
+// image on periodic axes. And the runs of cells both backends' loops walk (core/cell_runs.hpp): they cover a
+// window in the order of a loop over its cells one by one, the order the backends' sums depend on.
 #include <gtest/gtest.h>
 
 #include <cmath>
