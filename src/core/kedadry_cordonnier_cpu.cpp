@@ -284,10 +284,44 @@ DiffusiveLimits KedadryCordonnier2024Cpu::gradients(const double* S, bool first)
 void KedadryCordonnier2024Cpu::relaxSurface(double dt) {
   // Jacobi on (1 + dt sum_j a_ij) d_i = dt sum_j a_ij (S_j + d_j - S_i), d = S* - S, from d = 0. The matrix is
   // diagonally dominant, so every sweep contracts; the stiff short waves, which limit the explicit step, are
-  // the ones the first sweeps settle.
+  // the ones the first sweeps settle. The couplings a_ij do not change between sweeps: they are found once, in
+  // the grid's visiting order, and every sweep sums the same terms in the same order as a sweep that searched
+  // the neighbours itself would, without the search and the kernel derivatives (12 bytes a coupling).
   const std::size_t n = p_.size();
   const double* X = p_.x.data();
   const double* Y = p_.y.data();
+  // f(j, r2, Rm) for the neighbours j that particle i couples to: within the smaller of the two supports.
+  auto eachCoupled = [&](std::ptrdiff_t i, auto&& f) {
+    const double Ri = rs_[i];
+    grid_.forEach(X[i], Y[i], Ri, [&](std::uint32_t j, double, double, double r2) {
+      const double Rm = std::min(Ri, rs_[j]);
+      if (j != static_cast<std::uint32_t>(i) && r2 < Rm * Rm) f(j, r2, Rm);
+    });
+  };
+  row_.assign(n + 1, 0);
+#pragma omp parallel for schedule(static) if (fork_)
+  for (std::ptrdiff_t i = 0; i < static_cast<std::ptrdiff_t>(n); ++i) {
+    std::size_t count = 0;
+    eachCoupled(i, [&](std::uint32_t, double, double) { ++count; });
+    row_[i + 1] = count;
+  }
+  for (std::size_t i = 0; i < n; ++i) row_[i + 1] += row_[i];
+  col_.resize(row_[n]);
+  a_.resize(row_[n]);
+  diag_.resize(n);
+#pragma omp parallel for schedule(static) if (fork_)
+  for (std::ptrdiff_t i = 0; i < static_cast<std::ptrdiff_t>(n); ++i) {
+    const double Di = dif_[i];
+    std::size_t k = row_[i];
+    double diag = 0.0;
+    eachCoupled(i, [&](std::uint32_t j, double r2, double Rm) {
+      const double a = surfaceCoupling(area_[j], Di, dif_[j], wendland::derivOverR(std::sqrt(r2), Rm));
+      col_[k] = j;
+      a_[k++] = a;
+      diag += a;
+    });
+    diag_[i] = diag;
+  }
   da_.assign(n, 0.0);
   db_.resize(n);
   sstar_.resize(n);
@@ -296,16 +330,10 @@ void KedadryCordonnier2024Cpu::relaxSurface(double dt) {
     double* d_out = db_.data();
 #pragma omp parallel for schedule(static) if (fork_)
     for (std::ptrdiff_t i = 0; i < static_cast<std::ptrdiff_t>(n); ++i) {
-      const double si = s_[i], Ri = rs_[i], Di = dif_[i];
-      double diag = 0.0, sum = 0.0;
-      grid_.forEach(X[i], Y[i], Ri, [&](std::uint32_t j, double, double, double r2) {
-        const double Rm = std::min(Ri, rs_[j]);
-        if (j == static_cast<std::uint32_t>(i) || r2 >= Rm * Rm) return;
-        const double a = surfaceCoupling(area_[j], Di, dif_[j], wendland::derivOverR(std::sqrt(r2), Rm));
-        diag += a;
-        sum += a * (s_[j] + d_in[j] - si);
-      });
-      d_out[i] = dt * sum / (1.0 + dt * diag);
+      const double si = s_[i];
+      double sum = 0.0;
+      for (std::size_t k = row_[i]; k < row_[i + 1]; ++k) sum += a_[k] * (s_[col_[k]] + d_in[col_[k]] - si);
+      d_out[i] = dt * sum / (1.0 + dt * diag_[i]);
     }
     if (halo_) halo_->exchange({d_out});
     da_.swap(db_);

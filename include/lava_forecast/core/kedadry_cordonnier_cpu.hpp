@@ -80,6 +80,11 @@ class KedadryCordonnier2024Cpu final : public Solver {
   std::vector<double> mob_;  ///< thermal only: c(T_i) times the Bingham plug factor [1/(m s)]
   std::vector<double> dif_;  ///< capped lubrication diffusivity D_i [m2/s]
   std::vector<double> sstar_, da_, db_;  ///< semi-implicit surface [m] and its Jacobi iterates of S* - S [m]
+  /// The Jacobi sweeps' matrix, one row per particle in the grid's visiting order: row i is couplings
+  /// [row_[i], row_[i + 1]) of neighbours col_ with weights a_ [1/s per m of surface], and its diagonal diag_.
+  std::vector<std::size_t> row_;
+  std::vector<std::uint32_t> col_;
+  std::vector<double> a_, diag_;
   std::vector<std::uint32_t> partner_;   ///< merging: nearest over-stacked neighbour, or kNoPartner
   std::vector<double> pdx_, pdy_;        ///< merging: position minus the partner's (minimum image) [m]
   /// The last stable step before any output time clipped it [s] (0: none yet): a semi-implicit step grows from
