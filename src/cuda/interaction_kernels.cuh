@@ -173,7 +173,7 @@ __device__ __forceinline__ void relaxAt(std::size_t t, const Pass& c, const doub
 
 // Minimum resident blocks per SM asked of the compiler for the Green convolution (0: no bound). The register
 // count, not memory, limits this kernel's occupancy: 8 blocks of 128 cap it at 64 registers, which spills a little
-// and measures 3-5% faster a step on the H100 and the H200 (docs/benchmarks/gpu.md); the `variant` stage of
+// and measures 1-5% faster a step on the H100 and the H200 (docs/benchmarks/gpu.md); the `variant` stage of
 // bench/gpu_batch.sh builds the other bounds.
 #ifndef LAVA_VELOCITY_MIN_BLOCKS
 #define LAVA_VELOCITY_MIN_BLOCKS 8
