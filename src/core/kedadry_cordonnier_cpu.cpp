@@ -108,25 +108,49 @@ double KedadryCordonnier2024Cpu::fields(double horizon) {
   const double eta = num_.support / num_.spacing;
   fork_ = (pairs_ > 0 ? pairs_ : n * 20) >= kMinPairsToFork;  // before the first pass: pi eta^2 each
   std::size_t pairs = 0;
-#pragma omp parallel for schedule(static) if (fork_) reduction(+ : pairs)
-  for (std::ptrdiff_t i = 0; i < static_cast<std::ptrdiff_t>(n); ++i) {
-    const double R = RS[i] > 0 ? RS[i] : num_.support;
-    std::int64_t acc = 0;
-    int count = 0;
-    const double distinct2 = 0.0025 * R * R;  // neighbours closer than R/20 count as the same place
-    grid_.forEach(X[i], Y[i], R, [&](std::uint32_t j, double, double, double r2) {
-      acc += fixedpoint::toFixed(V[j] * wendland::value(std::sqrt(r2), R));
-      count += (r2 > distinct2 || j == static_cast<std::uint32_t>(i)) ? 1 : 0;
-      ++pairs;
-    });
-    const double h = fixedpoint::toDouble(acc) / num_.thickness_quadrature;
-    H[i] = h;
-    rs_[i] = R;
-    area_[i] = V[i] / h;
-    s_[i] = terrain.height(X[i], Y[i]) + h;
-    double next = eta * std::sqrt(area_[i]);
-    if (count < kMinNeighbours) next = std::max(next, 1.3 * R);
-    RS[i] = std::clamp(next, num_.min_support, num_.max_support);
+#ifdef _OPENMP
+  nbr_.resize(static_cast<std::size_t>(omp_get_max_threads()));
+#else
+  nbr_.resize(1);
+#endif
+  nbr_thread_.resize(n);
+  nbr_count_.resize(n);
+  nbr_first_.resize(n);
+  nbr_radius_.resize(n);
+#pragma omp parallel if (fork_) reduction(+ : pairs)
+  {
+#ifdef _OPENMP
+    const auto thread = static_cast<std::uint32_t>(omp_get_thread_num());
+#else
+    const std::uint32_t thread = 0;
+#endif
+    std::vector<std::uint32_t>& list = nbr_[thread];
+    list.clear();
+#pragma omp for schedule(static)
+    for (std::ptrdiff_t i = 0; i < static_cast<std::ptrdiff_t>(n); ++i) {
+      const double R = RS[i] > 0 ? RS[i] : num_.support;
+      std::int64_t acc = 0;
+      int count = 0;
+      const double distinct2 = 0.0025 * R * R;  // neighbours closer than R/20 count as the same place
+      nbr_thread_[i] = thread;
+      nbr_first_[i] = list.size();
+      nbr_radius_[i] = R;
+      grid_.forEach(X[i], Y[i], R, [&](std::uint32_t j, double, double, double r2) {
+        acc += fixedpoint::toFixed(V[j] * wendland::value(std::sqrt(r2), R));
+        count += (r2 > distinct2 || j == static_cast<std::uint32_t>(i)) ? 1 : 0;
+        list.push_back(j);
+      });
+      nbr_count_[i] = static_cast<std::uint32_t>(list.size() - nbr_first_[i]);
+      pairs += nbr_count_[i];
+      const double h = fixedpoint::toDouble(acc) / num_.thickness_quadrature;
+      H[i] = h;
+      rs_[i] = R;
+      area_[i] = V[i] / h;
+      s_[i] = terrain.height(X[i], Y[i]) + h;
+      double next = eta * std::sqrt(area_[i]);
+      if (count < kMinNeighbours) next = std::max(next, 1.3 * R);
+      RS[i] = std::clamp(next, num_.min_support, num_.max_support);
+    }
   }
   if (halo_) halo_->exchange({rs_.data(), area_.data(), s_.data()});
 
@@ -198,6 +222,14 @@ double KedadryCordonnier2024Cpu::fields(double horizon) {
   return std::min(solve ? dt_solve : dt_diff, dt_adv);
 }
 
+template <class F>
+void KedadryCordonnier2024Cpu::forEachWithin(std::size_t i, double R, F&& f) const {
+  if (i < nbr_radius_.size() && nbr_radius_[i] == R)
+    grid_.forEachOf(p_.x[i], p_.y[i], nbr_[nbr_thread_[i]].data() + nbr_first_[i], nbr_count_[i], f);
+  else
+    grid_.forEach(p_.x[i], p_.y[i], R, f);
+}
+
 template <bool kThermal>
 DiffusiveLimits KedadryCordonnier2024Cpu::gradients(const double* S, bool first) {
   // Zero-order consistent (exactly zero where S_j == S_i) and corrected to be exact for linear surfaces; where
@@ -219,7 +251,7 @@ DiffusiveLimits KedadryCordonnier2024Cpu::gradients(const double* S, bool first)
     double cx = 0, cy = 0;
     const double si = S[i], R = rs_[i];
     const auto ui = static_cast<std::uint32_t>(i);
-    grid_.forEach(X[i], Y[i], R, [&](std::uint32_t j, double dx, double dy, double r2) {
+    forEachWithin(static_cast<std::size_t>(i), R, [&](std::uint32_t j, double dx, double dy, double r2) {
       if (j == ui) return;
       const double r = std::sqrt(r2);
       cg.add(area_[j] * wendland::derivOverR(r, R), dx, dy, S[j] - si);
@@ -234,7 +266,7 @@ DiffusiveLimits KedadryCordonnier2024Cpu::gradients(const double* S, bool first)
       // point slope would pull particles onto the kinks of the bilinear DEM) plus the slope of the
       // reconstructed lava thickness, sum_j V_j grad W_ij, which pushes away from piled-up lava.
       Vec2 gh = smoothedBedGradient(terrain, X[i], Y[i], 0.5 * R);
-      grid_.forEach(X[i], Y[i], R, [&](std::uint32_t j, double dx, double dy, double r2) {
+      forEachWithin(static_cast<std::size_t>(i), R, [&](std::uint32_t j, double dx, double dy, double r2) {
         const double w = V[j] * wendland::derivOverR(std::sqrt(r2), R);
         gh.x += w * dx;
         gh.y += w * dy;
@@ -288,12 +320,10 @@ void KedadryCordonnier2024Cpu::relaxSurface(double dt) {
   // the grid's visiting order, and every sweep sums the same terms in the same order as a sweep that searched
   // the neighbours itself would, without the search and the kernel derivatives (12 bytes a coupling).
   const std::size_t n = p_.size();
-  const double* X = p_.x.data();
-  const double* Y = p_.y.data();
   // f(j, r2, Rm) for the neighbours j that particle i couples to: within the smaller of the two supports.
   auto eachCoupled = [&](std::ptrdiff_t i, auto&& f) {
     const double Ri = rs_[i];
-    grid_.forEach(X[i], Y[i], Ri, [&](std::uint32_t j, double, double, double r2) {
+    forEachWithin(static_cast<std::size_t>(i), Ri, [&](std::uint32_t j, double, double, double r2) {
       const double Rm = std::min(Ri, rs_[j]);
       if (j != static_cast<std::uint32_t>(i) && r2 < Rm * Rm) f(j, r2, Rm);
     });

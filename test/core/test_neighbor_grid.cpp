@@ -90,3 +90,47 @@ TEST(CellRuns, RunsCoverTheWindowInLoopOrderWithItsUnwrappedIndices) {
           ASSERT_EQ(got, want) << "n " << n << " periodic " << periodic << " cell " << ci << " radius " << r;
         }
 }
+
+TEST(NeighborGrid, AListReplaysTheSearchThatFoundItExactly) {
+  // The CPU solver records each particle's neighbours in its thickness pass and replays them in the gradient
+  // passes and the sweeps' couplings: the same points, in the same order, with the same bits of dx, dy and r2.
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(0.0, 30.0);
+  std::vector<double> x(300), y(300);
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    x[i] = 562000.0 + u(rng);
+    y[i] = 5120000.0 + u(rng);
+  }
+  for (bool periodic : {false, true}) {
+    Periodicity per;
+    per.x = per.y = periodic;
+    per.x_min = 562000.0;
+    per.y_min = 5120000.0;
+    per.lx = per.ly = 30.0;
+    NeighborGrid g;
+    g.build(x.data(), y.data(), x.size(), 2.0, per);
+    for (std::size_t i = 0; i < x.size(); i += 13) {
+      struct Call {
+        std::uint32_t j;
+        double dx, dy, r2;
+      };
+      std::vector<Call> searched, replayed;
+      std::vector<std::uint32_t> list;
+      g.forEach(x[i], y[i], 4.0, [&](std::uint32_t j, double dx, double dy, double r2) {
+        searched.push_back({j, dx, dy, r2});
+        list.push_back(j);
+      });
+      g.forEachOf(x[i], y[i], list.data(), list.size(), [&](std::uint32_t j, double dx, double dy, double r2) {
+        replayed.push_back({j, dx, dy, r2});
+      });
+      ASSERT_EQ(searched.size(), replayed.size());
+      ASSERT_FALSE(searched.empty());
+      for (std::size_t k = 0; k < searched.size(); ++k) {
+        EXPECT_EQ(searched[k].j, replayed[k].j);
+        EXPECT_EQ(searched[k].dx, replayed[k].dx);
+        EXPECT_EQ(searched[k].dy, replayed[k].dy);
+        EXPECT_EQ(searched[k].r2, replayed[k].r2);
+      }
+    }
+  }
+}

@@ -80,6 +80,17 @@ class KedadryCordonnier2024Cpu final : public Solver {
   std::vector<double> mob_;  ///< thermal only: c(T_i) times the Bingham plug factor [1/(m s)]
   std::vector<double> dif_;  ///< capped lubrication diffusivity D_i [m2/s]
   std::vector<double> sstar_, da_, db_;  ///< semi-implicit surface [m] and its Jacobi iterates of S* - S [m]
+  /// Each particle's neighbours within its support, as the thickness pass found them (the gradient passes and
+  /// the sweeps' couplings replay them): particle i's are nbr_[nbr_thread_[i]][nbr_first_[i] ...] (count
+  /// nbr_count_[i]), one buffer per thread, found with radius nbr_radius_[i] [m].
+  std::vector<std::vector<std::uint32_t>> nbr_;
+  std::vector<std::uint32_t> nbr_thread_, nbr_count_;
+  std::vector<std::size_t> nbr_first_;
+  std::vector<double> nbr_radius_;
+  /// f(j, dx, dy, r2) for particle i's neighbours within radius R: the thickness pass's list where it used R
+  /// (a strip's ghosts take their owners' supports after it), else a search.
+  template <class F>
+  void forEachWithin(std::size_t i, double R, F&& f) const;
   /// The Jacobi sweeps' matrix, one row per particle in the grid's visiting order: row i is couplings
   /// [row_[i], row_[i + 1]) of neighbours col_ with weights a_ [1/s per m of surface], and its diagonal diag_.
   std::vector<std::size_t> row_;

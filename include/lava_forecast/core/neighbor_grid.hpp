@@ -45,9 +45,8 @@ class NeighborGrid {
         const std::uint32_t s1 = start_[row + run.last + 1];
         for (std::uint32_t s = start_[row + run.first]; s < s1; ++s) {
           const std::uint32_t k = order_[s];
-          double dx = px - xs_[k], dy = py - ys_[k];
-          if (per_.x) dx -= per_.lx * std::round(dx / per_.lx);
-          if (per_.y) dy -= per_.ly * std::round(dy / per_.ly);
+          double dx, dy;
+          offset(px, py, k, dx, dy);
           const double r2 = dx * dx + dy * dy;
           if (r2 < r2max) f(k, dx, dy, r2);
         }
@@ -55,9 +54,27 @@ class NeighborGrid {
     }
   }
 
+  /// Calls f(j, dx, dy, r2) for the points js[0..count), with (dx, dy) and r2 as forEach gives them: a list
+  /// forEach found for the same point replays its calls, in its order, without the search.
+  template <class F>
+  void forEachOf(double px, double py, const std::uint32_t* js, std::size_t count, F&& f) const {
+    for (std::size_t m = 0; m < count; ++m) {
+      double dx, dy;
+      offset(px, py, js[m], dx, dy);
+      f(js[m], dx, dy, dx * dx + dy * dy);
+    }
+  }
+
   std::size_t size() const { return n_; }
 
  private:
+  /// p - x_k [m], the minimum image on periodic axes.
+  void offset(double px, double py, std::uint32_t k, double& dx, double& dy) const {
+    dx = px - xs_[k];
+    dy = py - ys_[k];
+    if (per_.x) dx -= per_.lx * std::round(dx / per_.lx);
+    if (per_.y) dy -= per_.ly * std::round(dy / per_.ly);
+  }
   int cellX(double x) const;
   int cellY(double y) const;
 
