@@ -20,7 +20,8 @@
 #   validate   the CUDA validation sweep, VALIDATE_ARGS, to OUTDIR/validation_cuda.csv (VALIDATE_TIMEOUT)
 #   terrain    the real-terrain ladders of docs/benchmarks/terrain_accuracy.md on the GPU: TERRAIN_CASES (flank),
 #              TERRAIN_SPACINGS (30,15,7.5,3.75), under TERRAIN_TIMEOUT each, scored against the GPU's finest
-#              level into OUTDIR/scores_gpu.csv (docs/benchmarks/terrain_accuracy/ takes it for the report)
+#              level into OUTDIR/scores_gpu.csv (docs/benchmarks/terrain_accuracy/ takes it for the report), with
+#              its rasters in OUTDIR/terrain_gpu.tgz
 #   overhead   the isothermal cost against an older tree in BASELINE_SRC (e.g. `git archive` of the commit before
 #              a change, carried under build/): lava_bench (GPU at OVERHEAD_SIZES, CPU at 1e5) and the default
 #              scene for OVERHEAD_SCENE_S seconds on the GPU, alternated OVERHEAD_ROUNDS times; then lava_bench
@@ -113,6 +114,7 @@ stage_terrain() {
       --spacings ${TERRAIN_SPACINGS:-30,15,7.5,3.75} --out "$B/terrain" | tail -6
   done
   inb 120 ./lava_terrain_accuracy score --out "$B/terrain" && cp "$B/terrain/scores.csv" "$OUT/scores_gpu.csv"
+  tar -czf "$OUT/terrain_gpu.tgz" -C "$B" terrain  # the rasters, for the report's maps
 }
 stage_overhead() {
   [ -d "${BASELINE_SRC:-}" ] || { echo "no BASELINE_SRC"; return 0; }

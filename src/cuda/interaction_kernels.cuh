@@ -142,29 +142,57 @@ __device__ __forceinline__ void gradientAt(std::size_t t, const Pass& c, const d
 }
 
 /// One Jacobi sweep of the backward-Euler surface (the CPU's relaxSurface): d_out = S* - S from d_in (null: 0).
+/// The first sweep of a step (d_in null) searches the neighbours and stores this thread's row of couplings; the
+/// later ones read it (Couplings). Both sum the same terms in the same order, so storing changes no bit.
 __device__ __forceinline__ void relaxAt(std::size_t t, const Pass& c, const double* d_in, double* d_out) {
   Lane lane;
   const std::size_t i = particleOf(t, c.lanes, lane);
   const Arrays& p = c.p;
   const StepState* st = c.st;
   if (i >= c.n || finished(st) || !st->solve || !p.alive[i]) return;
-  const GridParams g = *c.grid;
   const double* A = c.f.area;
   const double* S = c.f.s;
   const double* D = c.f.dif;
   const double* RS = c.f.rsu;
+  const Couplings& cp = c.cp;
+  const bool has_row = t < cp.stride;
   const unsigned ui = static_cast<unsigned>(i);
-  const double si = S[i], Ri = RS[i], Di = D[i], dt = st->dt_solve;
+  const double si = S[i], dt = st->dt_solve;
   double diag = 0.0, sum = 0.0;
   unsigned long long visited = 0;
-  forEachNeighbour(g, c.cstart, c.cend, p.x, p.y, p.x[i], p.y[i], Ri, [&](unsigned j, double, double, double r2) {
-    ++visited;
-    const double Rm = dmin(Ri, RS[j]);
-    if (j == ui || r2 >= Rm * Rm) return;
-    const double a = surfaceCoupling(A[j], Di, D[j], wendland::derivOverR(sqrt(r2), Rm));
-    diag += a;
-    sum += a * (S[j] + (d_in ? d_in[j] : 0.0) - si);
-  }, lane);
+  const unsigned stored = d_in && has_row ? cp.count[t] : Couplings::kUnstored;
+  if (stored != Couplings::kUnstored) {
+    for (unsigned k = 0; k < stored; ++k) {
+      const std::size_t q = k * cp.stride + t;
+      const unsigned j = cp.j[q];
+      sum += cp.a[q] * (S[j] + d_in[j] - si);
+    }
+    diag = cp.diag[t];
+    visited = stored;
+  } else {
+    const GridParams g = *c.grid;
+    const double Ri = RS[i], Di = D[i];
+    const bool store = !d_in && has_row;
+    unsigned row = 0;
+    forEachNeighbour(g, c.cstart, c.cend, p.x, p.y, p.x[i], p.y[i], Ri, [&](unsigned j, double, double, double r2) {
+      ++visited;
+      const double Rm = dmin(Ri, RS[j]);
+      if (j == ui || r2 >= Rm * Rm) return;
+      const double a = surfaceCoupling(A[j], Di, D[j], wendland::derivOverR(sqrt(r2), Rm));
+      diag += a;
+      sum += a * (S[j] + (d_in ? d_in[j] : 0.0) - si);
+      if (store && row < cp.slots) {
+        cp.j[row * cp.stride + t] = j;
+        cp.a[row * cp.stride + t] = a;
+      }
+      ++row;
+    }, lane);
+    if (store) {
+      cp.count[t] = row <= cp.slots ? row : Couplings::kUnstored;
+      cp.diag[t] = diag;
+      if (row > cp.slots) atomicMax(cp.longest, row);
+    }
+  }
   addPairs(c.pairs, visited);
   diag = groupSum(lane, diag);
   sum = groupSum(lane, sum);

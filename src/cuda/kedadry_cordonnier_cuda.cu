@@ -85,18 +85,32 @@ inline unsigned lanesFromEnvironment() {
   throw std::invalid_argument("LAVA_CUDA_LANES must be 1, 2, 4, 8, 16 or 32, not '" + s + "'");
 }
 
-/// LAVA_CUDA_PERSISTENT_MAX overrides the particle count up to which steps run in the persistent loop
-/// (benchmarks: 0 never, a large number always).
-inline std::size_t persistentMaxFromEnvironment(std::size_t fallback) {
-  const char* v = std::getenv("LAVA_CUDA_PERSISTENT_MAX");
+/// LAVA_CUDA_COUPLING_SLOTS fixes the slots of each thread's row of stored couplings (Couplings; tests and
+/// benchmarks: 0 stores none, so every Jacobi sweep searches); unset or empty, the rows grow to the longest the
+/// forecast needs. Returns -1 where unset.
+inline long couplingSlotsFromEnvironment() {
+  const char* v = std::getenv("LAVA_CUDA_COUPLING_SLOTS");
+  if (!v || !*v) return -1;
+  char* end = nullptr;
+  const long x = std::strtol(v, &end, 10);
+  if (end == v || *end || x < 0 || x > 4096)
+    throw std::invalid_argument(std::string("LAVA_CUDA_COUPLING_SLOTS must be a slot count from 0 to 4096, not '") + v +
+                                "'");
+  return x;
+}
+
+/// A particle-count threshold from the environment (benchmarks and tests: 0 never, a large number always), or
+/// `fallback` where `name` is unset or empty: LAVA_CUDA_PERSISTENT_MAX, up to which steps run in the persistent
+/// loop; LAVA_CUDA_SMALL_SORT_MAX, up to which the launch-per-pass path sorts in one block.
+inline std::size_t countFromEnvironment(const char* name, std::size_t fallback) {
+  const char* v = std::getenv(name);
   if (!v || !*v) return fallback;
   char* end = nullptr;
   const double x = std::strtod(v, &end);
   if (end == v || *end || !(x >= 0))
-    throw std::invalid_argument(std::string("LAVA_CUDA_PERSISTENT_MAX must be a particle count, not '") + v + "'");
-  return static_cast<std::size_t>(x);
+    throw std::invalid_argument(std::string(name) + " must be a particle count, not '" + v + "'");
+  return static_cast<std::size_t>(std::min(x, 1e18));
 }
-
 
 }  // namespace
 
@@ -115,6 +129,13 @@ struct KedadryCordonnier2024Cuda::Impl {
   // Semi-implicit surface: D_i, the raised-floor limit, the Jacobi iterates.
   DBuf<double> d_dif{&buffers}, d_dti{&buffers};
   DBuf<double> d_relax[2]{DBuf<double>{&buffers}, DBuf<double>{&buffers}};
+  // The sweeps' stored couplings (Couplings): rows of `coupling_slots` slots, grown after a batch to the longest
+  // row that did not fit (a captured graph cannot allocate), up to kMaxCouplingSlots.
+  static constexpr unsigned kInitialCouplingSlots = 8, kMaxCouplingSlots = 512;
+  DBuf<unsigned> d_cj{&buffers}, d_ccount{&buffers}, d_clongest{&buffers};
+  DBuf<double> d_ca{&buffers}, d_cdiag{&buffers};
+  long coupling_override = -1;  // LAVA_CUDA_COUPLING_SLOTS; -1: grown
+  unsigned coupling_slots = kInitialCouplingSlots;
   DBuf<unsigned> d_partner{&buffers};             // merging: nearest over-stacked neighbour
   DBuf<double> d_pdx{&buffers}, d_pdy{&buffers};  // merging: displacement from it [m]
   DBuf<float4> d_conv{&buffers};
@@ -163,6 +184,8 @@ struct KedadryCordonnier2024Cuda::Impl {
   bool cooperative = false;  // the device can launch cooperative kernels
   std::size_t persistent_max = KedadryCordonnier2024Cuda::kPersistentMaxParticles;
   bool last_persistent = false;
+  // Up to this many particles the launch-per-pass path sorts in one block (smallSortDevice).
+  std::size_t small_sort_max = KedadryCordonnier2024Cuda::kSmallSortMaxParticles;
   int persistent_blocks_per_sm[2] = {0, 0};  // occupancy of the isothermal and thermal loops (0: not yet read)
   DBuf<unsigned> d_cursor{&buffers}, d_block_sums{&buffers};
   DBuf<double> d_partials{&buffers};
@@ -184,7 +207,10 @@ struct KedadryCordonnier2024Cuda::Impl {
 
   explicit Impl(int dev)  // with `dev` current (DeviceScope)
       : device(dev), lanes_override(lanesFromEnvironment()),
-        persistent_max(persistentMaxFromEnvironment(KedadryCordonnier2024Cuda::kPersistentMaxParticles)) {
+        persistent_max(countFromEnvironment("LAVA_CUDA_PERSISTENT_MAX", KedadryCordonnier2024Cuda::kPersistentMaxParticles)) {
+    coupling_override = couplingSlotsFromEnvironment();
+    small_sort_max = countFromEnvironment("LAVA_CUDA_SMALL_SORT_MAX", small_sort_max);
+    if (coupling_override >= 0) coupling_slots = static_cast<unsigned>(coupling_override);
     LAVA_CUDA_CHECK(cudaDeviceGetAttribute(&multiprocessors, cudaDevAttrMultiProcessorCount, dev));
     int coop = 0;
     LAVA_CUDA_CHECK(cudaDeviceGetAttribute(&coop, cudaDevAttrCooperativeLaunch, dev));
@@ -197,8 +223,10 @@ struct KedadryCordonnier2024Cuda::Impl {
     d_state.reserve(1, stream);
     d_pairs.reserve(1, stream);
     d_nsel.reserve(1, stream);
+    d_clongest.reserve(1, stream);
     for (auto& e : ev) LAVA_CUDA_CHECK(cudaEventCreate(&e));
     zero(d_pairs.p, 1);
+    zero(d_clongest.p, 1);
   }
   // Copies in the stream's order. From the host: returns once the (pageable) source is staged. To the host:
   // returns once the copy is done.
@@ -266,11 +294,12 @@ struct KedadryCordonnier2024Cuda::Impl {
   /// multiprocessor kThreadsPerSm threads. A million particles get one each, as before; the deep crater pond's
   /// few hundred, or a batch of 100 small members, get 8 to 32. n is in the graph key, so a captured graph keeps
   /// the lanes it was captured with.
-  unsigned lanesPerParticle() const {
+  unsigned lanesPerParticle() const { return lanesFor(n); }
+  unsigned lanesFor(std::size_t count) const {
     if (lanes_override) return lanes_override;
     constexpr std::size_t kThreadsPerSm = 1024;
     unsigned lanes = 1;
-    while (lanes < 32 && n * lanes < static_cast<std::size_t>(multiprocessors) * kThreadsPerSm) lanes *= 2;
+    while (lanes < 32 && count * lanes < static_cast<std::size_t>(multiprocessors) * kThreadsPerSm) lanes *= 2;
     return lanes;
   }
 
@@ -304,8 +333,16 @@ struct KedadryCordonnier2024Cuda::Impl {
   void reserveScratch(std::size_t m) {
     for (DBuf<double>* b : {&d_rsu, &d_area, &d_s, &d_cgx, &d_cgy, &d_gsx, &d_gsy, &d_q0x, &d_q0y, &d_dtp, &d_dif, &d_dti})
       b->reserve(m, stream);
-    if (num.implicit_gain > 1)
+    if (num.implicit_gain > 1) {
       for (DBuf<double>& b : d_relax) b.reserve(m, stream);
+      if (coupling_slots > 0) {  // a row per (particle, lane) thread of m particles
+        const std::size_t threads = m * lanesFor(m);
+        d_ccount.reserve(threads, stream);
+        d_cdiag.reserve(threads, stream);
+        d_cj.reserve(d_ccount.cap * coupling_slots, stream);
+        d_ca.reserve(d_ccount.cap * coupling_slots, stream);
+      }
+    }
     if (thermal()) d_mob.reserve(m, stream);
     if (num.merge_spacing > 0) {
       d_partner.reserve(m, stream);
@@ -349,6 +386,7 @@ struct KedadryCordonnier2024Cuda::Impl {
                                                static_cast<int>(m)));
     bytes = std::max(bytes, b);
     d_temp.reserve(bytes + 256, stream);
+    if (m <= small_sort_max) reservePersistent(1);
   }
 
   void mark(int phase) {
@@ -382,6 +420,13 @@ struct KedadryCordonnier2024Cuda::Impl {
   /// Grid, sort by cell key, gather into sorted order, cell ranges.
   template <bool kThermal>
   void sortStep() {
+    if (n <= small_sort_max && d_cursor.cap >= static_cast<std::size_t>(cap_cells) + 2 && d_partials.cap >= 4 &&
+        d_block_sums.cap >= 1) {  // reserveScratch reserved the one block's buffers
+      smallSortDevice<kThermal><<<1, kBlock, 0, stream>>>(persistentArgs(pass(d_state.p)));
+      LAVA_CUDA_LAUNCH_CHECK();
+      d_p.swap(d_alt);
+      return;
+    }
     const int m = static_cast<int>(n);
     std::size_t bytes = d_temp.cap;
     const double* x = d_p.x.p;  // the bounding box of one member's grid: tile coordinates in a batch
@@ -412,6 +457,28 @@ struct KedadryCordonnier2024Cuda::Impl {
     LAVA_CUDA_LAUNCH_CHECK();
   }
 
+  /// The stored couplings' rows as the buffers now hold them (none on explicit forecasts).
+  Couplings couplings() {
+    Couplings cp;
+    if (num.implicit_gain <= 1 || coupling_slots == 0 || d_ccount.cap == 0) return cp;
+    cp.j = d_cj.p;
+    cp.a = d_ca.p;
+    cp.count = d_ccount.p;
+    cp.diag = d_cdiag.p;
+    cp.longest = d_clongest.p;
+    cp.stride = d_ccount.cap;
+    cp.slots = static_cast<unsigned>(std::min(d_cj.cap, d_ca.cap) / d_ccount.cap);
+    return cp;
+  }
+  /// After a batch: rows that did not fit grow the next batch's to the longest of them and a quarter more, for the
+  /// supports that keep growing.
+  void growCouplings() {
+    if (coupling_override >= 0 || num.implicit_gain <= 1) return;
+    unsigned longest = 0;
+    toHost(&longest, d_clongest.p, 1);
+    if (longest > coupling_slots) coupling_slots = std::min(kMaxCouplingSlots, longest + longest / 4);
+  }
+
   Scratch scratch() {
     return {d_rsu.p, d_area.p, d_s.p, d_cgx.p, d_cgy.p, d_gsx.p, d_gsy.p, d_q0x.p, d_q0y.p, d_dtp.p,
             d_dif.p, d_dti.p, d_conv.p, d_mob.p, d_off.p, d_cx.p};
@@ -436,6 +503,7 @@ struct KedadryCordonnier2024Cuda::Impl {
     c.st = st;
     c.pairs = pairsPtr();
     c.lanes = lanesPerParticle();
+    c.cp = couplings();
     c.partner = d_partner.p;
     c.pdx = d_pdx.p;
     c.pdy = d_pdy.p;
@@ -530,9 +598,28 @@ struct KedadryCordonnier2024Cuda::Impl {
     const Pass c = pass(d_state.p);
     const unsigned want = blocksFor(std::max<std::size_t>(1, n * c.lanes));
     const unsigned blocks = std::min<unsigned>(want, static_cast<unsigned>(per_sm * multiprocessors));
+    reservePersistent(blocks);
+    Persistent a = persistentArgs(c);
+    a.dt_min = d_dtmin.p;
+    a.relax[0] = d_relax[0].p;
+    a.relax[1] = d_relax[1].p;
+    a.sweeps = num.implicit_gain > 1 ? num.implicit_sweeps : 0;
+    a.merge = num.merge_spacing > 0;
+    a.steps = static_cast<unsigned>((count + 1) & ~static_cast<std::size_t>(1));
+    void* args[] = {&a};
+    LAVA_CUDA_CHECK(cudaLaunchCooperativeKernel(reinterpret_cast<const void*>(&persistentStepsDevice<kThermal>),
+                                                dim3(blocks), dim3(kBlock), args, 0, stream));
+    LAVA_CUDA_LAUNCH_CHECK();
+    // An even step count gathers back into the set it started from: d_p is current again.
+  }
+  /// The persistent loop's sort buffers for `blocks` blocks (never within a graph capture: they allocate).
+  void reservePersistent(unsigned blocks) {
     d_partials.reserve(4 * static_cast<std::size_t>(blocks), stream);
     d_block_sums.reserve(blocks, stream);
     d_cursor.reserve(static_cast<std::size_t>(cap_cells) + 2, stream);
+  }
+  /// The persistent loop's sort over the pass `c` (set 0: d_p) into d_alt (set 1), in the buffers reserved.
+  Persistent persistentArgs(const Pass& c) {
     Persistent a;
     a.pass[0] = c;
     a.pass[1] = c;
@@ -547,17 +634,7 @@ struct KedadryCordonnier2024Cuda::Impl {
     a.cursor = d_cursor.p;
     a.block_sums = d_block_sums.p;
     a.partials = d_partials.p;
-    a.dt_min = d_dtmin.p;
-    a.relax[0] = d_relax[0].p;
-    a.relax[1] = d_relax[1].p;
-    a.sweeps = num.implicit_gain > 1 ? num.implicit_sweeps : 0;
-    a.merge = num.merge_spacing > 0;
-    a.steps = static_cast<unsigned>((count + 1) & ~static_cast<std::size_t>(1));
-    void* args[] = {&a};
-    LAVA_CUDA_CHECK(cudaLaunchCooperativeKernel(reinterpret_cast<const void*>(&persistentStepsDevice<kThermal>),
-                                                dim3(blocks), dim3(kBlock), args, 0, stream));
-    LAVA_CUDA_LAUNCH_CHECK();
-    // An even step count gathers back into the set it started from: d_p is current again.
+    return a;
   }
   bool persistentPath() const { return cooperative && !profiling && n <= persistent_max; }
 
@@ -859,6 +936,7 @@ struct KedadryCordonnier2024Cuda::Impl {
     LAVA_CUDA_LAUNCH_CHECK();
     compact();
     hs.outflow = hostState().outflow;
+    growCouplings();
   }
 
   /// advance() of a strip: one host-driven step after another (the limits of all strips meet on the host).
@@ -1085,6 +1163,7 @@ StepStats KedadryCordonnier2024Cuda::advance(double t_target) {
     d.mark(kPhaseCount);
     d.collect(kCompaction, kPhaseCount);
     s = d.hostState();
+    d.growCouplings();
     d.t = s.t;
     d.h_outflow = s.outflow;
     d.dt_prev = s.dt_prev;
@@ -1228,6 +1307,7 @@ void KedadryCordonnier2024Cuda::numericsChanged() {
 void KedadryCordonnier2024Cuda::setGraphs(bool on) { d_->use_graphs = on; }
 void KedadryCordonnier2024Cuda::setPersistentMaxParticles(std::size_t n) { d_->persistent_max = n; }
 bool KedadryCordonnier2024Cuda::lastAdvancePersistent() const { return d_->last_persistent; }
+unsigned KedadryCordonnier2024Cuda::couplingSlots() const { return d_->coupling_slots; }
 
 std::array<double, KedadryCordonnier2024Cuda::kPhaseCount> KedadryCordonnier2024Cuda::phaseMilliseconds() const {
   return d_->ms;

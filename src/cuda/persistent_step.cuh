@@ -83,11 +83,18 @@ __device__ __forceinline__ void finishMin(PersistentShared& s, const Persistent&
   if (threadIdx.x == 0) a.dt_min[to] = v;
 }
 
+/// One block as the group of persistentSort (smallSortDevice): its barrier is the block's.
+struct BlockGroup {
+  __device__ unsigned long long thread_rank() const { return threadIdx.x; }
+  __device__ unsigned long long size() const { return blockDim.x; }
+  __device__ void sync() const { __syncthreads(); }
+};
+
 /// Sort: bounding box, grid, keys, counting sort into buckets, buckets in source order, gather, cell ranges.
-/// Returns the step's grid (every thread computes the same from the same box).
-template <bool kThermal>
-__device__ __forceinline__ void persistentSort(cooperative_groups::grid_group& grid, PersistentShared& s,
-                                               const Persistent& a, const Pass& src, const Pass& dst) {
+/// `grid` is the whole cooperative grid (the persistent loop) or one block (BlockGroup).
+template <bool kThermal, class Group>
+__device__ __forceinline__ void persistentSort(Group& grid, PersistentShared& s, const Persistent& a,
+                                               const Pass& src, const Pass& dst) {
   __shared__ double box[4];
   const std::size_t n = src.n, tid = grid.thread_rank(), threads = grid.size();
   const Tiling& tiles = a.spec.tiles;
@@ -202,6 +209,16 @@ __device__ __forceinline__ void eachLane(cooperative_groups::grid_group& grid, c
     body(t);
     if ((t & (c.lanes - 1)) == 0) after(t / c.lanes);
   }
+}
+
+/// The persistent loop's sort as one launch of one block, for the launch-per-pass path's small counts: it replaces
+/// CUB's four reductions and radix sort and the kernels around them (about ten dependent launches) and gives the
+/// same order and cell ranges.
+template <bool kThermal>
+__global__ void __launch_bounds__(kBlock) smallSortDevice(const __grid_constant__ Persistent a) {
+  __shared__ PersistentShared s;
+  BlockGroup block;
+  persistentSort<kThermal>(block, s, a, a.pass[0], a.pass[1]);
 }
 
 template <bool kThermal>

@@ -65,6 +65,22 @@ struct Scratch {  // per-step fields
   int* cx;       // that cell's index along x in its member's grid
 };
 
+/// The semi-implicit surface's couplings a_ij of one step: the step's first Jacobi sweep searches the neighbours
+/// and stores each thread's terms, in the order it visits them, for the later sweeps to read (the CPU's
+/// relaxSurface stores them alike). Slot k of thread t lies at k * stride + t, so that a warp's loads of one slot
+/// are coalesced. A thread whose row does not fit, or that has none (t >= stride), searches in every sweep: its
+/// sums are then the same terms in the same order either way.
+struct Couplings {
+  static constexpr unsigned kUnstored = 0xffffffffu;  ///< count of a thread whose row did not fit
+  unsigned* j = nullptr;      ///< [slots * stride] each slot's neighbour (sorted index)
+  double* a = nullptr;        ///< [slots * stride] each slot's a_ij [1/s]
+  unsigned* count = nullptr;  ///< [stride] slots the thread filled, or kUnstored
+  double* diag = nullptr;     ///< [stride] the thread's share of sum_j a_ij [1/s]
+  unsigned* longest = nullptr;  ///< [1] the longest row that did not fit, for the host to grow the rows to
+  std::size_t stride = 0;     ///< threads with a row (0: none stored)
+  unsigned slots = 0;         ///< slots a row holds
+};
+
 /// Everything a per-particle pass of a step reads: one value for every kernel of the step, so that the
 /// one-launch-per-pass path and the persistent step loop (persistent_step.cuh) call the same bodies.
 struct Pass {
@@ -84,6 +100,7 @@ struct Pass {
   /// Split forecasts: each slot's place in the order all strips share (its slot before the sort), so that the
   /// strips on both sides of an edge break merge ties alike; null: the slot itself.
   const unsigned* rank = nullptr;
+  Couplings cp{};  ///< semi-implicit steps: the rows of the Jacobi sweeps
 };
 
 /// The global index of this thread in a one-launch-per-pass kernel.

@@ -15,6 +15,7 @@
 #include "lava_forecast/driver/forecast_driver.hpp"
 #include "field_agreement.hpp"
 #include "require_gpu.hpp"
+#include "scoped_env.hpp"
 
 using namespace lava;
 using namespace lava::testing_worlds;
@@ -75,15 +76,6 @@ void expectOneEvaluationAsOnTheCpu(VelocityModel model, Vec2 origin = {0.0, 0.0}
   expectSameFields(cpu.particles(), gpu.particles(), utol);
 }
 
-/// Sets LAVA_CUDA_LANES for one scope.
-class LanesOverride {
- public:
-  explicit LanesOverride(const std::string& v) { setenv("LAVA_CUDA_LANES", v.c_str(), 1); }
-  ~LanesOverride() { unsetenv("LAVA_CUDA_LANES"); }
-  LanesOverride(const LanesOverride&) = delete;
-  LanesOverride& operator=(const LanesOverride&) = delete;
-};
-
 }  // namespace
 
 TEST(CudaSolver, FactoryGivesTheCudaBackend) {
@@ -142,7 +134,7 @@ TEST_P(CudaBothModels, EveryLaneCountMatchesTheCpu) {
   REQUIRE_GPU();
   for (const char* lanes : {"1", "2", "8", "32"}) {
     SCOPED_TRACE(std::string("LAVA_CUDA_LANES=") + lanes);
-    LanesOverride fixed(lanes);
+    ScopedEnv fixed("LAVA_CUDA_LANES", lanes);
     expectOneEvaluationAsOnTheCpu(GetParam());
   }
 }
@@ -150,7 +142,7 @@ TEST_P(CudaBothModels, EveryLaneCountMatchesTheCpu) {
 TEST(CudaSolver, LaneCountThatIsNotAPowerOfTwoIsRefusedByName) {
   REQUIRE_GPU();
   auto t = makeTerrain(10, 10, 1.0, 0.0, 0.0, [](double, double) { return 0.0; });
-  LanesOverride bad("3");
+  ScopedEnv bad("LAVA_CUDA_LANES", "3");
   try {
     KedadryCordonnier2024Cuda s(makeNumerics(1.0, 1.0), t);
     FAIL() << "a lane count of 3 was accepted";

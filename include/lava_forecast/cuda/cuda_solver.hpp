@@ -72,11 +72,19 @@ class KedadryCordonnier2024Cuda final : public TiledSolver {
   void setPersistentMaxParticles(std::size_t n);
   /// Whether the last advance() ran its steps in the persistent loop (for tests and the benchmark).
   bool lastAdvancePersistent() const;
+  /// Slots of each thread's row of stored Jacobi couplings (src/cuda/step_state.cuh, Couplings): grown after each
+  /// batch of steps to the longest row that did not fit; LAVA_CUDA_COUPLING_SLOTS fixes it (0: none stored).
+  unsigned couplingSlots() const;
   /// 0: the persistent loop runs only where asked for (LAVA_CUDA_PERSISTENT_MAX, setPersistentMaxParticles)
   /// until the CudaPersistent tests and lava_bench's crossover have run on a GPU (docs/benchmarks/gpu.md).
   static constexpr std::size_t kPersistentMaxParticles = 0;
+  /// Up to this many particles the launch-per-pass path sorts each step in one block, one launch in place of
+  /// about ten (LAVA_CUDA_SMALL_SORT_MAX overrides it): the persistent loop's sort, the same order as CUB's.
+  /// lava_bench on an H200 (docs/benchmarks/gpu.md): 5-25% faster steps from 100 to 1000 particles, slower from
+  /// 2000 on, where one block's loops outlast CUB's launches.
+  static constexpr std::size_t kSmallSortMaxParticles = 1000;
   /// Accumulated milliseconds per phase since the last resetProfile(); and neighbour pairs visited (r < radius)
-  /// by the thickness, gradient and convolution loops.
+  /// by the neighbour loops (a Jacobi sweep that reads stored couplings counts the terms it reads).
   std::array<double, kPhaseCount> phaseMilliseconds() const;
   std::uint64_t pairInteractions() const;
   void resetProfile();

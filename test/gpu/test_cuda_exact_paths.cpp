@@ -1,0 +1,124 @@
+// Paths of the CUDA backend that must give the same forecast to the bit, since they compute the same terms in the
+// same order: the Jacobi sweeps' stored couplings (src/cuda/step_state.cuh, Couplings) against sweeps that search
+// the neighbours every time, and the one-block sort of small counts (smallSortDevice) against CUB's radix sort.
+// Skips where no GPU is usable.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <memory>
+#include <string>
+
+#include "../core/test_worlds.hpp"
+#include "lava_forecast/cuda/cuda_solver.hpp"
+#include "lava_forecast/driver/forecast_driver.hpp"
+#include "require_gpu.hpp"
+#include "scoped_env.hpp"
+
+using namespace lava;
+using namespace lava::testing_worlds;
+
+namespace {
+
+/// The crater's first 20 minutes (0 to about 200 particles; semi-implicit surface and merging at their
+/// defaults), with `slots` stored couplings a row ("" : grown), `lanes` threads a particle ("" : chosen), the
+/// persistent loop if asked and the one-block sort up to `small_sort` particles ("" : the default).
+std::unique_ptr<ForecastDriver> crater(const std::string& slots, const std::string& lanes, bool persistent,
+                                       const std::string& small_sort = "") {
+  Scene s;
+  s.duration = 1200.0;
+  s.vents.push_back({"crater_floor", {562650.0, 5116370.0}, RateSchedule::constant(50.0, 0.0, 21600.0)});
+  s.solver.backend = Backend::Cuda;
+  std::unique_ptr<ForecastDriver> d;
+  {
+    ScopedEnv a("LAVA_CUDA_COUPLING_SLOTS", slots), b("LAVA_CUDA_LANES", lanes),
+        c("LAVA_CUDA_PERSISTENT_MAX", persistent ? "1e9" : "0"), e("LAVA_CUDA_SMALL_SORT_MAX", small_sort);
+    d = std::make_unique<ForecastDriver>(bundledDem(), s);
+  }
+  d->run(s.duration);
+  return d;
+}
+
+const KedadryCordonnier2024Cuda& gpuOf(const ForecastDriver& d) {
+  return dynamic_cast<const KedadryCordonnier2024Cuda&>(d.solver());
+}
+
+bool identical(const ForecastDriver& a, const ForecastDriver& b) {
+  const ParticleSet pa = a.solver().particles(), pb = b.solver().particles();
+  if (pa.size() != pb.size()) return false;
+  for (std::size_t i = 0; i < pa.size(); ++i)
+    if (pa.x[i] != pb.x[i] || pa.y[i] != pb.y[i] || pa.h[i] != pb.h[i] || pa.volume[i] != pb.volume[i]) return false;
+  const ForecastFields fa = a.fields(), fb = b.fields();
+  for (std::size_t i = 0; i < fa.thickness.data.size(); ++i) {
+    const float u = fa.thickness.data[i], v = fb.thickness.data[i];
+    if (std::isnan(u) != std::isnan(v) || (!std::isnan(u) && u != v)) return false;
+  }
+  return true;
+}
+
+/// Searching sweeps (0 slots) against rows that hold one term (most threads search: stored and searching lanes
+/// mix within a particle) and grown rows. A GPU forecast that does not repeat itself to the bit would make the
+/// comparison meaningless, so the searching run is repeated first.
+void expectStoringChangesNothing(const std::string& lanes, bool persistent) {
+  const auto search = crater("0", lanes, persistent), again = crater("0", lanes, persistent);
+  ASSERT_STREQ(search->solver().name(), "cuda");
+  ASSERT_TRUE(identical(*search, *again)) << "the searching sweeps do not repeat their own forecast";
+  EXPECT_EQ(gpuOf(*search).lastAdvancePersistent(), persistent);
+  for (const char* slots : {"1", ""}) {
+    const auto stored = crater(slots, lanes, persistent);
+    std::printf("[ couplings ] lanes %s, %s, slots %s (now %u): %zu particles, %s\n", lanes.empty() ? "chosen" : lanes.c_str(),
+                persistent ? "persistent" : "graph", *slots ? slots : "grown", gpuOf(*stored).couplingSlots(),
+                stored->solver().size(), identical(*search, *stored) ? "bit-identical" : "DIFFERENT");
+    EXPECT_TRUE(identical(*search, *stored)) << "slots " << (*slots ? slots : "grown");
+  }
+}
+
+}  // namespace
+
+TEST(CudaCouplings, StoredRowsGiveTheSearchedForecastToTheBit) {
+  REQUIRE_GPU();
+  expectStoringChangesNothing("", false);
+}
+
+TEST(CudaCouplings, OneLaneRowsGrowToTheirLongestAndChangeNoBit) {
+  // One thread a particle: a particle of the crater's pond has tens of couplings, more than the first rows hold,
+  // so the rows grow after the first batch.
+  REQUIRE_GPU();
+  expectStoringChangesNothing("1", false);
+  const auto grown = crater("", "1", false);
+  EXPECT_GT(gpuOf(*grown).couplingSlots(), 8u) << "the rows must have grown past their first 8 slots";
+}
+
+TEST(CudaCouplings, PersistentLoopReadsTheRowsAlike) {
+  REQUIRE_GPU();
+  expectStoringChangesNothing("", true);
+}
+
+TEST(CudaSmallSort, OneBlockSortGivesTheRadixSortsForecastToTheBit) {
+  // CUB's sort throughout, the one-block sort up to 50 particles (the count passes it mid-run) and throughout.
+  REQUIRE_GPU();
+  const auto radix = crater("", "", false, "0");
+  ASSERT_TRUE(identical(*radix, *crater("", "", false, "0"))) << "the radix-sorted run does not repeat itself";
+  for (const char* max : {"50", "1e9"}) {
+    const auto small = crater("", "", false, max);
+    ASSERT_GT(small->solver().size(), 50u);
+    std::printf("[ small sort ] up to %s particles: %zu particles, %s\n", max, small->solver().size(),
+                identical(*radix, *small) ? "bit-identical" : "DIFFERENT");
+    EXPECT_TRUE(identical(*radix, *small)) << "one-block sort up to " << max;
+  }
+}
+
+TEST(CudaCouplings, MalformedSlotCountIsRefusedByName) {
+  REQUIRE_GPU();
+  auto t = makeTerrain(10, 10, 1.0, 0.0, 0.0, [](double, double) { return 0.0; });
+  for (const char* bad : {"-1", "many", "5000"}) {
+    ScopedEnv e("LAVA_CUDA_COUPLING_SLOTS", bad);
+    try {
+      KedadryCordonnier2024Cuda s(makeNumerics(1.0, 1.0), t);
+      ADD_FAILURE() << "LAVA_CUDA_COUPLING_SLOTS=" << bad << " was accepted";
+    } catch (const std::invalid_argument& ex) {
+      EXPECT_NE(std::string(ex.what()).find("LAVA_CUDA_COUPLING_SLOTS"), std::string::npos) << ex.what();
+    }
+  }
+}
