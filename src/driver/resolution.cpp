@@ -24,7 +24,7 @@ constexpr double kMaxExtrapolation = kProbeStep;
 
 /// expectedThicknessError's power law: the L1 error at one DEM cell and its order in the spacing
 /// (docs/benchmarks/terrain_accuracy.md, "Error model").
-constexpr double kErrorAtOneCell = 0.82, kErrorOrder = 1.0;
+constexpr double kErrorAtOneCell = 0.915, kErrorOrder = 1.14;
 
 /// Runs the whole forecast at `spacing` [m]; `finished` receives it.
 ResolutionProbe probe(const Scene& scene, const std::shared_ptr<const Terrain>& terrain, double spacing,
