@@ -23,8 +23,8 @@
 #              level into OUTDIR/scores_gpu.csv (docs/benchmarks/terrain_accuracy/ takes it for the report), with
 #              its rasters in OUTDIR/terrain_gpu.tgz
 #   toggles    each solver path against the path it replaces, same build, alternated TOGGLE_ROUNDS (2) times:
-#              TOGGLES, ';'-separated sets of environment (default: the stored couplings, the one-block sort
-#              and both off), against the defaults, on the default scene's hour (graph and --profile), its 6 h
+#              TOGGLES, ';'-separated sets of environment (default: the step loop on one cluster, the
+#              persistent loop, the stored couplings off, the one-block sort off), against the defaults, on the default scene's hour (graph and --profile), its 6 h
 #              and lava_bench at TOGGLE_SIZES (1e2,3e2,1e3,2e3,4e3), to OUTDIR/toggles.log
 #   overhead   the isothermal cost against an older tree in BASELINE_SRC (e.g. `git archive` of the commit before
 #              a change, carried under build/): lava_bench (GPU at OVERHEAD_SIZES, CPU at 1e5) and the default
@@ -121,7 +121,7 @@ stage_terrain() {
   tar -czf "$OUT/terrain_gpu.tgz" -C "$B" terrain  # the rasters, for the report's maps
 }
 stage_toggles() {
-  local sets=() list=${TOGGLES:-LAVA_CUDA_COUPLING_SLOTS=0;LAVA_CUDA_SMALL_SORT_MAX=0;LAVA_CUDA_COUPLING_SLOTS=0 LAVA_CUDA_SMALL_SORT_MAX=0}
+  local sets=() list=${TOGGLES:-LAVA_CUDA_CLUSTER_MAX=1e9;LAVA_CUDA_PERSISTENT_MAX=1e9;LAVA_CUDA_COUPLING_SLOTS=0;LAVA_CUDA_SMALL_SORT_MAX=0}
   IFS=';' read -ra sets <<< "$list"
   sets=("default" "${sets[@]}")
   for r in $(seq ${TOGGLE_ROUNDS:-2}); do

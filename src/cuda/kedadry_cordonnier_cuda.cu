@@ -101,7 +101,8 @@ inline long couplingSlotsFromEnvironment() {
 
 /// A particle-count threshold from the environment (benchmarks and tests: 0 never, a large number always), or
 /// `fallback` where `name` is unset or empty: LAVA_CUDA_PERSISTENT_MAX, up to which steps run in the persistent
-/// loop; LAVA_CUDA_SMALL_SORT_MAX, up to which the launch-per-pass path sorts in one block.
+/// loop; LAVA_CUDA_CLUSTER_MAX, up to which they run in it on one cluster of blocks; LAVA_CUDA_SMALL_SORT_MAX, up
+/// to which the launch-per-pass path sorts in one block.
 inline std::size_t countFromEnvironment(const char* name, std::size_t fallback) {
   const char* v = std::getenv(name);
   if (!v || !*v) return fallback;
@@ -184,6 +185,11 @@ struct KedadryCordonnier2024Cuda::Impl {
   bool cooperative = false;  // the device can launch cooperative kernels
   std::size_t persistent_max = KedadryCordonnier2024Cuda::kPersistentMaxParticles;
   bool last_persistent = false;
+  // The step loop on one thread-block cluster (sm_90): up to cluster_max particles, where the device can.
+  bool cluster_launch = false;
+  std::size_t cluster_max = KedadryCordonnier2024Cuda::kClusterMaxParticles;
+  unsigned cluster_blocks[2] = {0, 0};  // the largest cluster of the isothermal and thermal loops (0: not yet read)
+  bool last_cluster = false;
   // Up to this many particles the launch-per-pass path sorts in one block (smallSortDevice).
   std::size_t small_sort_max = KedadryCordonnier2024Cuda::kSmallSortMaxParticles;
   int persistent_blocks_per_sm[2] = {0, 0};  // occupancy of the isothermal and thermal loops (0: not yet read)
@@ -210,11 +216,15 @@ struct KedadryCordonnier2024Cuda::Impl {
         persistent_max(countFromEnvironment("LAVA_CUDA_PERSISTENT_MAX", KedadryCordonnier2024Cuda::kPersistentMaxParticles)) {
     coupling_override = couplingSlotsFromEnvironment();
     small_sort_max = countFromEnvironment("LAVA_CUDA_SMALL_SORT_MAX", small_sort_max);
+    cluster_max = countFromEnvironment("LAVA_CUDA_CLUSTER_MAX", cluster_max);
     if (coupling_override >= 0) coupling_slots = static_cast<unsigned>(coupling_override);
     LAVA_CUDA_CHECK(cudaDeviceGetAttribute(&multiprocessors, cudaDevAttrMultiProcessorCount, dev));
     int coop = 0;
     LAVA_CUDA_CHECK(cudaDeviceGetAttribute(&coop, cudaDevAttrCooperativeLaunch, dev));
     cooperative = coop != 0;
+    int clusters = 0;
+    LAVA_CUDA_CHECK(cudaDeviceGetAttribute(&clusters, cudaDevAttrClusterLaunch, dev));
+    cluster_launch = clusters != 0;
     LAVA_CUDA_CHECK(cudaStreamCreateWithFlags(&stream, cudaStreamNonBlocking));
     d_bbox.reserve(4, stream);
     d_dtmin.reserve(3, stream);
@@ -296,10 +306,14 @@ struct KedadryCordonnier2024Cuda::Impl {
   /// the lanes it was captured with.
   unsigned lanesPerParticle() const { return lanesFor(n); }
   unsigned lanesFor(std::size_t count) const {
-    if (lanes_override) return lanes_override;
     constexpr std::size_t kThreadsPerSm = 1024;
+    return lanesFor(count, static_cast<std::size_t>(multiprocessors) * kThreadsPerSm);
+  }
+  /// The fewest lanes that give `count` particles `threads` threads (LAVA_CUDA_LANES where set).
+  unsigned lanesFor(std::size_t count, std::size_t threads) const {
+    if (lanes_override) return lanes_override;
     unsigned lanes = 1;
-    while (lanes < 32 && count * lanes < static_cast<std::size_t>(multiprocessors) * kThreadsPerSm) lanes *= 2;
+    while (lanes < 32 && count * lanes < threads) lanes *= 2;
     return lanes;
   }
 
@@ -599,6 +613,49 @@ struct KedadryCordonnier2024Cuda::Impl {
     const unsigned want = blocksFor(std::max<std::size_t>(1, n * c.lanes));
     const unsigned blocks = std::min<unsigned>(want, static_cast<unsigned>(per_sm * multiprocessors));
     reservePersistent(blocks);
+    Persistent a = stepLoopArgs(c, count);
+    void* args[] = {&a};
+    LAVA_CUDA_CHECK(cudaLaunchCooperativeKernel(reinterpret_cast<const void*>(&persistentStepsDevice<kThermal>),
+                                                dim3(blocks), dim3(kBlock), args, 0, stream));
+    LAVA_CUDA_LAUNCH_CHECK();
+    // An even step count gathers back into the set it started from: d_p is current again.
+  }
+  /// `count` steps in one launch of one cluster of blocks, the largest the device co-schedules (at most 16). The
+  /// lanes fill the cluster's threads (fewer than the whole device's), so they differ from the other paths' unless
+  /// LAVA_CUDA_LANES fixes them.
+  template <bool kThermal>
+  void clusterSteps(std::size_t count) {
+    const void* kernel = reinterpret_cast<const void*>(&clusterStepsDevice<kThermal>);
+    unsigned& blocks = cluster_blocks[kThermal ? 1 : 0];
+    cudaLaunchConfig_t cfg = {};
+    cfg.blockDim = dim3(kBlock);
+    cfg.stream = stream;
+    if (!blocks) {
+      LAVA_CUDA_CHECK(cudaFuncSetAttribute(kernel, cudaFuncAttributeNonPortableClusterSizeAllowed, 1));
+      cfg.gridDim = dim3(16);
+      int most = 0;
+      LAVA_CUDA_CHECK(cudaOccupancyMaxPotentialClusterSize(&most, kernel, &cfg));
+      if (most < 1) throw std::runtime_error("cuda: the step loop's cluster does not fit on this device");
+      blocks = static_cast<unsigned>(std::min(most, 16));
+    }
+    Pass c = pass(d_state.p);
+    c.lanes = lanesFor(n, static_cast<std::size_t>(blocks) * kBlock);
+    reservePersistent(blocks);
+    Persistent a = stepLoopArgs(c, count);
+    cudaLaunchAttribute attr[1];
+    attr[0].id = cudaLaunchAttributeClusterDimension;
+    attr[0].val.clusterDim.x = blocks;
+    attr[0].val.clusterDim.y = 1;
+    attr[0].val.clusterDim.z = 1;
+    cfg.gridDim = dim3(blocks);
+    cfg.attrs = attr;
+    cfg.numAttrs = 1;
+    void* args[] = {&a};
+    LAVA_CUDA_CHECK(cudaLaunchKernelExC(&cfg, kernel, args));
+    LAVA_CUDA_LAUNCH_CHECK();
+  }
+  /// The step loop's arguments for `count` steps (rounded up to even, as the graph path) over the pass `c`.
+  Persistent stepLoopArgs(const Pass& c, std::size_t count) {
     Persistent a = persistentArgs(c);
     a.dt_min = d_dtmin.p;
     a.relax[0] = d_relax[0].p;
@@ -606,11 +663,7 @@ struct KedadryCordonnier2024Cuda::Impl {
     a.sweeps = num.implicit_gain > 1 ? num.implicit_sweeps : 0;
     a.merge = num.merge_spacing > 0;
     a.steps = static_cast<unsigned>((count + 1) & ~static_cast<std::size_t>(1));
-    void* args[] = {&a};
-    LAVA_CUDA_CHECK(cudaLaunchCooperativeKernel(reinterpret_cast<const void*>(&persistentStepsDevice<kThermal>),
-                                                dim3(blocks), dim3(kBlock), args, 0, stream));
-    LAVA_CUDA_LAUNCH_CHECK();
-    // An even step count gathers back into the set it started from: d_p is current again.
+    return a;
   }
   /// The persistent loop's sort buffers for `blocks` blocks (never within a graph capture: they allocate).
   void reservePersistent(unsigned blocks) {
@@ -637,10 +690,16 @@ struct KedadryCordonnier2024Cuda::Impl {
     return a;
   }
   bool persistentPath() const { return cooperative && !profiling && n <= persistent_max; }
+  bool clusterPath() const { return cluster_launch && !profiling && n <= cluster_max; }
 
   /// `count` steps (rounded up to even when replaying the graph: steps past t_target do nothing).
   void steps(std::size_t count) {
-    last_persistent = persistentPath();
+    last_cluster = clusterPath();
+    last_persistent = !last_cluster && persistentPath();
+    if (last_cluster) {
+      thermal() ? clusterSteps<true>(count) : clusterSteps<false>(count);
+      return;
+    }
     if (last_persistent) {
       thermal() ? persistentSteps<true>(count) : persistentSteps<false>(count);
       return;
@@ -1307,6 +1366,7 @@ void KedadryCordonnier2024Cuda::numericsChanged() {
 void KedadryCordonnier2024Cuda::setGraphs(bool on) { d_->use_graphs = on; }
 void KedadryCordonnier2024Cuda::setPersistentMaxParticles(std::size_t n) { d_->persistent_max = n; }
 bool KedadryCordonnier2024Cuda::lastAdvancePersistent() const { return d_->last_persistent; }
+bool KedadryCordonnier2024Cuda::lastAdvanceCluster() const { return d_->last_cluster; }
 unsigned KedadryCordonnier2024Cuda::couplingSlots() const { return d_->coupling_slots; }
 
 std::array<double, KedadryCordonnier2024Cuda::kPhaseCount> KedadryCordonnier2024Cuda::phaseMilliseconds() const {

@@ -2,7 +2,9 @@
 // between the passes instead of kernel boundaries. Small forecasts (a few hundred to a few thousand particles)
 // are bound by launches, not arithmetic: a step of the one-launch-per-pass path is some thirty dependent
 // launches (CUB's sort and reductions included), about 0.2 ms whatever the particle count. Here a step costs
-// about fifteen grid barriers.
+// about fifteen grid barriers plus one a Jacobi sweep. The loop runs over the whole cooperative grid, whose
+// barriers cost microseconds over hundreds of blocks, or over one cluster of up to 16 blocks (sm_90), whose
+// barrier is the hardware's.
 //
 // It computes what the launch-per-pass path computes, to the bit where that path is deterministic: the same
 // pass bodies; the same neighbour grid; the same sorted order (a counting sort by cell whose buckets are then
@@ -201,9 +203,8 @@ __device__ __forceinline__ void persistentSort(Group& grid, PersistentShared& s,
 
 /// A neighbour pass over every (particle, lane) thread; `after(i)` runs on each particle's first lane once the
 /// pass body returned (to fold the limits it wrote into this thread's partial minimum).
-template <class Body, class After>
-__device__ __forceinline__ void eachLane(cooperative_groups::grid_group& grid, const Pass& c, Body body,
-                                         After after) {
+template <class Group, class Body, class After>
+__device__ __forceinline__ void eachLane(Group& grid, const Pass& c, Body body, After after) {
   const std::size_t total = c.n * c.lanes, threads = grid.size();
   for (std::size_t t = grid.thread_rank(); t < total; t += threads) {
     body(t);
@@ -221,9 +222,10 @@ __global__ void __launch_bounds__(kBlock) smallSortDevice(const __grid_constant_
   persistentSort<kThermal>(block, s, a, a.pass[0], a.pass[1]);
 }
 
-template <bool kThermal>
-__global__ void __launch_bounds__(kBlock) persistentStepsDevice(const __grid_constant__ Persistent a) {
-  cooperative_groups::grid_group grid = cooperative_groups::this_grid();
+/// The step loop over `grid`: the whole cooperative grid (persistentStepsDevice) or one cluster of blocks
+/// (clusterStepsDevice).
+template <bool kThermal, class Group>
+__device__ __forceinline__ void stepLoop(Group& grid, const Persistent& a) {
   __shared__ PersistentShared s;
   const std::size_t n = a.pass[0].n, tid = grid.thread_rank(), threads = grid.size();
   StepState* st = a.pass[0].st;
@@ -290,6 +292,37 @@ __global__ void __launch_bounds__(kBlock) persistentStepsDevice(const __grid_con
     for (std::size_t i = tid; i < n; i += threads) advectAt<kThermal>(i, c);
     grid.sync();
   }
+}
+
+template <bool kThermal>
+__global__ void __launch_bounds__(kBlock) persistentStepsDevice(const __grid_constant__ Persistent a) {
+  cooperative_groups::grid_group grid = cooperative_groups::this_grid();
+  stepLoop<kThermal>(grid, a);
+}
+
+/// A grid of one thread-block cluster (sm_90) as the step loop's group: its barrier is the cluster's, in hardware,
+/// where the cooperative grid's is a software barrier through global memory over every block of the device. The
+/// barrier releases and acquires at cluster scope, which orders the blocks' global-memory writes and reads.
+struct ClusterGroup {
+  __device__ unsigned long long thread_rank() const { return blockIdx.x * static_cast<unsigned long long>(blockDim.x) + threadIdx.x; }
+  __device__ unsigned long long size() const { return gridDim.x * static_cast<unsigned long long>(blockDim.x); }
+  __device__ void sync() const {
+#if defined(__CUDA_ARCH__) && __CUDA_ARCH__ >= 900
+    cooperative_groups::this_cluster().sync();
+#endif
+  }
+};
+
+/// The step loop on one cluster of blocks, the whole grid (launched with the grid's size as its cluster size).
+/// Devices before sm_90 have no clusters; the host never launches it there.
+template <bool kThermal>
+__global__ void __launch_bounds__(kBlock) clusterStepsDevice(const __grid_constant__ Persistent a) {
+#if defined(__CUDA_ARCH__) && __CUDA_ARCH__ >= 900
+  ClusterGroup cluster;
+  stepLoop<kThermal>(cluster, a);
+#else
+  __trap();
+#endif
 }
 
 }  // namespace

@@ -13,6 +13,7 @@
 #include "lava_forecast/driver/ensemble.hpp"
 #include "lava_forecast/driver/forecast_driver.hpp"
 #include "require_gpu.hpp"
+#include "scoped_env.hpp"
 
 using namespace lava;
 using namespace lava::testing_worlds;
@@ -82,7 +83,67 @@ void expectSameForecast(const char* what, std::shared_ptr<const Terrain> terrain
   }
 }
 
+/// The crater's first ten minutes with the loop on one cluster up to `cluster_max` particles (0: the graph), with
+/// `lanes` threads a particle ("": chosen).
+std::unique_ptr<ForecastDriver> craterOnCluster(const std::string& cluster_max, const std::string& lanes) {
+  Scene s;
+  s.duration = 600.0;
+  s.vents.push_back({"crater_floor", {562650.0, 5116370.0}, RateSchedule::constant(50.0, 0.0, 21600.0)});
+  s.solver.backend = Backend::Cuda;
+  std::unique_ptr<ForecastDriver> d;
+  {
+    ScopedEnv a("LAVA_CUDA_CLUSTER_MAX", cluster_max), b("LAVA_CUDA_LANES", lanes);
+    d = std::make_unique<ForecastDriver>(bundledDem(), s);
+  }
+  d->run(s.duration);
+  return d;
+}
+bool ranOnCluster(const ForecastDriver& d) {
+  return dynamic_cast<const KedadryCordonnier2024Cuda&>(d.solver()).lastAdvanceCluster();
+}
+
 }  // namespace
+
+TEST(CudaPersistent, ClusterLoopWithTheGraphsLanesGivesTheGraphsForecast) {
+  // The same lanes on both paths, so the same sums: only a multiply-add contracted differently could differ.
+  REQUIRE_GPU();
+  const auto graph = craterOnCluster("0", "8"), cluster = craterOnCluster("1e9", "8");
+  if (!ranOnCluster(*cluster)) GTEST_SKIP() << "this device has no thread-block clusters (sm_90 and later)";
+  EXPECT_FALSE(ranOnCluster(*graph));
+  const Difference d = compare(*graph, *cluster);
+  std::printf("[ cluster ] crater, 10 min, 8 lanes, %zu particles: max |dx| %.3g m, max |dh| %.3g m, %s; wall %.2f s "
+              "(graph %.2f s)\n", cluster->solver().size(), d.position, d.thickness,
+              d.identical ? "bit-identical" : "not bit-identical", cluster->summary().wall_time,
+              graph->summary().wall_time);
+  EXPECT_LT(d.position, kPositionTol);
+  EXPECT_LT(d.thickness, kThicknessTol);
+}
+
+TEST(CudaPersistent, ClusterLoopWithItsOwnLanesAgreesWithTheGraph) {
+  // The cluster's lanes fill its few thousand threads, not the device's, so its sums split differently; merging
+  // then makes the particle count chaotic (CudaDefaultScene states why), so the forecast agrees to the default
+  // scene's tolerances, not to rounding.
+  REQUIRE_GPU();
+  const auto graph = craterOnCluster("0", ""), cluster = craterOnCluster("1e9", "");
+  if (!ranOnCluster(*cluster)) GTEST_SKIP() << "this device has no thread-block clusters (sm_90 and later)";
+  const double n_graph = static_cast<double>(graph->solver().size()), n_cluster = static_cast<double>(cluster->solver().size());
+  EXPECT_NEAR(n_cluster, n_graph, 0.03 * n_graph);
+  const VolumeBudget bg = graph->budget(), bc = cluster->budget();
+  EXPECT_NEAR(bc.resident, bg.resident, kVolumeTol * bg.erupted);
+  EXPECT_LT(bc.relativeError(), 1e-9);
+  const ForecastFields fg = graph->fields(), fc = cluster->fields();
+  double peak = 0, worst = 0;
+  for (std::size_t i = 0; i < fg.max_thickness.data.size(); ++i) {
+    const double a = fg.max_thickness.data[i], b = fc.max_thickness.data[i];
+    if (std::isnan(a) || std::isnan(b)) continue;
+    peak = std::max(peak, a);
+    worst = std::max(worst, std::abs(a - b));
+  }
+  std::printf("[ cluster ] crater, 10 min, own lanes: %zu against %zu particles, max |dh_max| %.3g m of %.3g m; wall "
+              "%.2f s (graph %.2f s)\n", cluster->solver().size(), graph->solver().size(), worst, peak,
+              cluster->summary().wall_time, graph->summary().wall_time);
+  EXPECT_LT(worst, 0.15 * peak);
+}
 
 TEST(CudaPersistent, CraterForecastIsTheSameOnBothSidesOfTheThreshold) {
   // The default scene's first ten minutes: 0 to about 100 particles of 15 m, merging and the semi-implicit

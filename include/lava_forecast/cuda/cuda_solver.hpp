@@ -70,14 +70,21 @@ class KedadryCordonnier2024Cuda final : public TiledSolver {
   /// (src/cuda/persistent_step.cuh) instead of a launch per pass; 0 never. The default is
   /// kPersistentMaxParticles, or LAVA_CUDA_PERSISTENT_MAX where set.
   void setPersistentMaxParticles(std::size_t n);
-  /// Whether the last advance() ran its steps in the persistent loop (for tests and the benchmark).
+  /// Whether the last advance() ran its steps in the persistent loop over the whole device, or in the same loop on
+  /// one thread-block cluster (for tests and the benchmark).
   bool lastAdvancePersistent() const;
+  bool lastAdvanceCluster() const;
   /// Slots of each thread's row of stored Jacobi couplings (src/cuda/step_state.cuh, Couplings): grown after each
   /// batch of steps to the longest row that did not fit; LAVA_CUDA_COUPLING_SLOTS fixes it (0: none stored).
   unsigned couplingSlots() const;
   /// 0: the persistent loop runs only where asked for (LAVA_CUDA_PERSISTENT_MAX, setPersistentMaxParticles)
   /// until the CudaPersistent tests and lava_bench's crossover have run on a GPU (docs/benchmarks/gpu.md).
   static constexpr std::size_t kPersistentMaxParticles = 0;
+  /// Up to this many particles, on devices with thread-block clusters (sm_90), a batch of steps runs as the
+  /// persistent loop on one cluster of up to 16 blocks, whose barriers are the hardware's
+  /// (LAVA_CUDA_CLUSTER_MAX overrides it). 0 until CudaPersistent.Cluster* and the toggles stage of
+  /// bench/gpu_batch.sh have run on a GPU.
+  static constexpr std::size_t kClusterMaxParticles = 0;
   /// Up to this many particles the launch-per-pass path sorts each step in one block, one launch in place of
   /// about ten (LAVA_CUDA_SMALL_SORT_MAX overrides it): the persistent loop's sort, the same order as CUB's.
   /// lava_bench on an H200 (docs/benchmarks/gpu.md): 5-25% faster steps from 100 to 1000 particles, slower from
