@@ -22,10 +22,11 @@
 #              TERRAIN_SPACINGS (30,15,7.5,3.75), under TERRAIN_TIMEOUT each, scored against the GPU's finest
 #              level into OUTDIR/scores_gpu.csv (docs/benchmarks/terrain_accuracy/ takes it for the report), with
 #              its rasters in OUTDIR/terrain_gpu.tgz
-#   toggles    each solver path against the path it replaces, same build, alternated TOGGLE_ROUNDS (2) times:
-#              TOGGLES, ';'-separated sets of environment (default: the step loop on one cluster, the
-#              persistent loop, the stored couplings off, the one-block sort off), against the defaults, on the default scene's hour (graph and --profile), its 6 h
-#              and lava_bench at TOGGLE_SIZES (1e2,3e2,1e3,2e3,4e3), to OUTDIR/toggles.log
+#   toggles    solver paths against the defaults, same build, alternated TOGGLE_ROUNDS (2) times: TOGGLES,
+#              ';'-separated sets of environment (default: the step loop on one cluster, the persistent loop,
+#              the stored couplings off, the one-block sort off), on the default scene's hour (also with
+#              --profile, which launches pass by pass), its 6 h and lava_bench at TOGGLE_SIZES
+#              (1e2,3e2,1e3,2e3,4e3), to OUTDIR/toggles.log
 #   overhead   the isothermal cost against an older tree in BASELINE_SRC (e.g. `git archive` of the commit before
 #              a change, carried under build/): lava_bench (GPU at OVERHEAD_SIZES, CPU at 1e5) and the default
 #              scene for OVERHEAD_SCENE_S seconds on the GPU, alternated OVERHEAD_ROUNDS times; then lava_bench
@@ -130,9 +131,9 @@ stage_toggles() {
       run() { (cd "$B" && env "${envs[@]}" timeout 120 "$@" 2>&1); }
       {
         echo "-- $set, round $r"
-        run ./lava_scene_bench --backends cuda --duration 3600 | grep -E "^\| cuda" | sed 's/^/1 h graph /'
+        run ./lava_scene_bench --backends cuda --duration 3600 | grep -E "^\| cuda" | sed 's/^/1 h /'
         run ./lava_scene_bench --backends cuda --duration 3600 --profile | grep -E "profile"
-        run ./lava_scene_bench --backends cuda | grep -E "^\| cuda" | sed 's/^/6 h graph /'
+        run ./lava_scene_bench --backends cuda | grep -E "^\| cuda" | sed 's/^/6 h /'
         run ./lava_bench --sizes ${TOGGLE_SIZES:-1e2,3e2,1e3,2e3,4e3} --gpu-steps 50 --cpu-max 0 | grep -E "^\| (flat|cone) .*cuda" | cut -d'|' -f2-6
       } >> "$OUT/toggles.log"
       grep -E "^(--|1 h|6 h)" "$OUT/toggles.log" | tail -3
