@@ -628,7 +628,7 @@ struct KedadryCordonnier2024Cuda::Impl {
     const void* kernel = reinterpret_cast<const void*>(&clusterStepsDevice<kThermal>);
     unsigned& blocks = cluster_blocks[kThermal ? 1 : 0];
     cudaLaunchConfig_t cfg = {};
-    cfg.blockDim = dim3(kBlock);
+    cfg.blockDim = dim3(kClusterBlock);
     cfg.stream = stream;
     if (!blocks) {
       LAVA_CUDA_CHECK(cudaFuncSetAttribute(kernel, cudaFuncAttributeNonPortableClusterSizeAllowed, 1));
@@ -639,7 +639,7 @@ struct KedadryCordonnier2024Cuda::Impl {
       blocks = static_cast<unsigned>(std::min(most, 16));
     }
     Pass c = pass(d_state.p);
-    c.lanes = lanesFor(n, static_cast<std::size_t>(blocks) * kBlock);
+    c.lanes = lanesFor(n, static_cast<std::size_t>(blocks) * kClusterBlock);
     reservePersistent(blocks);
     Persistent a = stepLoopArgs(c, count);
     cudaLaunchAttribute attr[1];

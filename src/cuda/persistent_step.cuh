@@ -49,13 +49,18 @@ struct Persistent {
   unsigned steps = 0;                 ///< steps of this launch (finished ones only sort)
 };
 
-using BlockReduceD = cub::BlockReduce<double, kBlock>;
-using BlockScanU = cub::BlockScan<unsigned, kBlock>;
-using BlockReduceU = cub::BlockReduce<unsigned, kBlock>;
+/// CUB's block collectives for blocks of kThreads threads, and their shared storage.
+template <int kThreads>
+struct BlockCub {
+  using ReduceD = cub::BlockReduce<double, kThreads>;
+  using ScanU = cub::BlockScan<unsigned, kThreads>;
+  using ReduceU = cub::BlockReduce<unsigned, kThreads>;
+};
+template <int kThreads>
 union PersistentShared {
-  typename BlockReduceD::TempStorage reduce;
-  typename BlockReduceU::TempStorage reduce_u;
-  typename BlockScanU::TempStorage scan;
+  typename BlockCub<kThreads>::ReduceD::TempStorage reduce;
+  typename BlockCub<kThreads>::ReduceU::TempStorage reduce_u;
+  typename BlockCub<kThreads>::ScanU::TempStorage scan;
 };
 
 struct MinOp {
@@ -66,19 +71,23 @@ struct MaxOp {
 };
 
 /// The block's minimum (maximum), valid in thread 0; the shared storage is free again on return.
-__device__ __forceinline__ double blockMin(PersistentShared& s, double v) {
-  const double r = BlockReduceD(s.reduce).Reduce(v, MinOp{});
+template <int kThreads>
+__device__ __forceinline__ double blockMin(PersistentShared<kThreads>& s, double v) {
+  const double r = typename BlockCub<kThreads>::ReduceD(s.reduce).Reduce(v, MinOp{});
   __syncthreads();
   return r;
 }
-__device__ __forceinline__ double blockMax(PersistentShared& s, double v) {
-  const double r = BlockReduceD(s.reduce).Reduce(v, MaxOp{});
+template <int kThreads>
+__device__ __forceinline__ double blockMax(PersistentShared<kThreads>& s, double v) {
+  const double r = typename BlockCub<kThreads>::ReduceD(s.reduce).Reduce(v, MaxOp{});
   __syncthreads();
   return r;
 }
 
 /// Block 0 reduces the blocks' partial minima partials[stride b + slot] into dt_min[to] (thread 0 holds it).
-__device__ __forceinline__ void finishMin(PersistentShared& s, const Persistent& a, int stride, int slot, int to) {
+template <int kThreads>
+__device__ __forceinline__ void finishMin(PersistentShared<kThreads>& s, const Persistent& a, int stride, int slot,
+                                          int to) {
   double v = CUDART_INF;
   for (unsigned b = threadIdx.x; b < gridDim.x; b += blockDim.x) v = dmin(v, a.partials[stride * b + slot]);
   v = blockMin(s, v);
@@ -94,8 +103,8 @@ struct BlockGroup {
 
 /// Sort: bounding box, grid, keys, counting sort into buckets, buckets in source order, gather, cell ranges.
 /// `grid` is the whole cooperative grid (the persistent loop) or one block (BlockGroup).
-template <bool kThermal, class Group>
-__device__ __forceinline__ void persistentSort(Group& grid, PersistentShared& s, const Persistent& a,
+template <bool kThermal, class Group, int kThreads>
+__device__ __forceinline__ void persistentSort(Group& grid, PersistentShared<kThreads>& s, const Persistent& a,
                                                const Pass& src, const Pass& dst) {
   __shared__ double box[4];
   const std::size_t n = src.n, tid = grid.thread_rank(), threads = grid.size();
@@ -151,14 +160,14 @@ __device__ __forceinline__ void persistentSort(Group& grid, PersistentShared& s,
   const unsigned first = min(buckets, blockIdx.x * chunk), last = min(buckets, first + chunk);
   unsigned part = 0;
   for (unsigned b = first + threadIdx.x; b < last; b += blockDim.x) part += a.cursor[b];
-  part = BlockReduceU(s.reduce_u).Sum(part);
+  part = typename BlockCub<kThreads>::ReduceU(s.reduce_u).Sum(part);
   __syncthreads();
   if (threadIdx.x == 0) a.block_sums[blockIdx.x] = part;
   grid.sync();
 
   unsigned offset = 0;
   for (unsigned b = threadIdx.x; b < blockIdx.x; b += blockDim.x) offset += a.block_sums[b];
-  offset = BlockReduceU(s.reduce_u).Sum(offset);
+  offset = typename BlockCub<kThreads>::ReduceU(s.reduce_u).Sum(offset);
   __syncthreads();
   __shared__ unsigned running;
   if (threadIdx.x == 0) running = offset;
@@ -167,7 +176,7 @@ __device__ __forceinline__ void persistentSort(Group& grid, PersistentShared& s,
     const unsigned b = base + threadIdx.x;
     const unsigned count = b < last ? a.cursor[b] : 0u;
     unsigned before = 0, tile = 0;
-    BlockScanU(s.scan).ExclusiveSum(count, before, tile);
+    typename BlockCub<kThreads>::ScanU(s.scan).ExclusiveSum(count, before, tile);
     const unsigned start = running + before;
     if (b < last) {
       a.cstart[b] = start;
@@ -217,16 +226,16 @@ __device__ __forceinline__ void eachLane(Group& grid, const Pass& c, Body body, 
 /// same order and cell ranges.
 template <bool kThermal>
 __global__ void __launch_bounds__(kBlock) smallSortDevice(const __grid_constant__ Persistent a) {
-  __shared__ PersistentShared s;
+  __shared__ PersistentShared<kBlock> s;
   BlockGroup block;
   persistentSort<kThermal>(block, s, a, a.pass[0], a.pass[1]);
 }
 
-/// The step loop over `grid`: the whole cooperative grid (persistentStepsDevice) or one cluster of blocks
-/// (clusterStepsDevice).
-template <bool kThermal, class Group>
+/// The step loop over `grid`, in blocks of kThreads: the whole cooperative grid (persistentStepsDevice) or one
+/// cluster of blocks (clusterStepsDevice).
+template <bool kThermal, int kThreads, class Group>
 __device__ __forceinline__ void stepLoop(Group& grid, const Persistent& a) {
-  __shared__ PersistentShared s;
+  __shared__ PersistentShared<kThreads> s;
   const std::size_t n = a.pass[0].n, tid = grid.thread_rank(), threads = grid.size();
   StepState* st = a.pass[0].st;
   const NumParams& np = a.pass[0].np;
@@ -297,7 +306,7 @@ __device__ __forceinline__ void stepLoop(Group& grid, const Persistent& a) {
 template <bool kThermal>
 __global__ void __launch_bounds__(kBlock) persistentStepsDevice(const __grid_constant__ Persistent a) {
   cooperative_groups::grid_group grid = cooperative_groups::this_grid();
-  stepLoop<kThermal>(grid, a);
+  stepLoop<kThermal, kBlock>(grid, a);
 }
 
 /// A grid of one thread-block cluster (sm_90) as the step loop's group: its barrier is the cluster's, in hardware,
@@ -313,13 +322,17 @@ struct ClusterGroup {
   }
 };
 
+/// Threads of a block of the cluster loop. A cluster holds at most 16 blocks, so its blocks are large: 512 threads
+/// give 8192 in all, 16 warps an SM to hide the neighbour loops' latency, and still 128 registers a thread.
+constexpr int kClusterBlock = 512;
+
 /// The step loop on one cluster of blocks, the whole grid (launched with the grid's size as its cluster size).
 /// Devices before sm_90 have no clusters; the host never launches it there.
 template <bool kThermal>
-__global__ void __launch_bounds__(kBlock) clusterStepsDevice(const __grid_constant__ Persistent a) {
+__global__ void __launch_bounds__(kClusterBlock) clusterStepsDevice(const __grid_constant__ Persistent a) {
 #if defined(__CUDA_ARCH__) && __CUDA_ARCH__ >= 900
   ClusterGroup cluster;
-  stepLoop<kThermal>(cluster, a);
+  stepLoop<kThermal, kClusterBlock>(cluster, a);
 #else
   __trap();
 #endif
