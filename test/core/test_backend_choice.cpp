@@ -37,10 +37,7 @@ TEST(BackendChoice, NoUsableGpuMeansTheCpuAndSaysSo) {
 
 TEST(BackendChoice, TheDriverAsksForTheWholeEruption) {
   // The driver's workload is the forecast's erupted volume in particles, and auto's log line names the choice.
-  Scene s;
-  s.duration = 600.0;
-  s.solver.backend = Backend::Auto;
-  s.vents.push_back({"crater_floor", {562650.0, 5116370.0}, RateSchedule::constant(50.0, 0.0, 21600.0)});
+  const Scene s = testing_worlds::craterScene(Backend::Auto, 600.0);
   std::string log;
   const ForecastDriver d(testing_worlds::bundledDem(), s, &log);
   EXPECT_EQ(log.rfind("backend: ", 0), 0u) << log;

@@ -27,6 +27,16 @@ inline std::shared_ptr<const Terrain> bundledDem() {
                                    "/data/mount_st_helens_1980_30m/mount_st_helens_30m_crop_nodata_free.asc"));
 }
 
+/// The default scene's vent on the bundled DEM: 50 m3/s on the crater floor for 6 h, run for `duration` [s] on
+/// `backend`.
+inline Scene craterScene(Backend backend, double duration) {
+  Scene s;
+  s.duration = duration;
+  s.vents.push_back({"crater_floor", {562650.0, 5116370.0}, RateSchedule::constant(50.0, 0.0, 21600.0)});
+  s.solver.backend = backend;
+  return s;
+}
+
 /// A terrain z = f(x, y) [m] on cols x rows cells of size dx [m], lower-left corner at (x0, y0).
 inline std::shared_ptr<Terrain> makeTerrain(int cols, int rows, double dx, double x0, double y0,
                                             const std::function<double(double, double)>& f) {

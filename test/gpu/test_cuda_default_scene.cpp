@@ -5,11 +5,12 @@
 #include <cmath>
 #include <memory>
 
+#include "../core/test_worlds.hpp"
 #include "lava_forecast/driver/forecast_driver.hpp"
-#include "lava_forecast/formats/ascii_grid.hpp"
 #include "require_gpu.hpp"
 
 using namespace lava;
+using namespace lava::testing_worlds;
 
 namespace {
 
@@ -24,20 +25,11 @@ constexpr double kThicknessTol = 0.15;   // of the peak thickness, cell by cell
 // 409; the GPU gave 399 (H200).
 constexpr double kParticleTol = 0.03;
 
-Scene craterScene(Backend b, double duration) {
-  Scene s;
-  s.duration = duration;
-  s.vents.push_back({"crater_floor", {562650.0, 5116370.0}, RateSchedule::constant(50.0, 0.0, 21600.0)});
-  s.solver.backend = b;
-  return s;
-}
-
 }  // namespace
 
 TEST(CudaDefaultScene, FirstHourAgreesWithTheCpu) {
   REQUIRE_GPU();
-  auto terrain = std::make_shared<const Terrain>(readAsciiGrid(
-      std::string(LAVA_SOURCE_DIR) + "/data/mount_st_helens_1980_30m/mount_st_helens_30m_crop_nodata_free.asc"));
+  const auto terrain = bundledDem();
   const double T = 3600.0;
   ForecastDriver cpu(terrain, craterScene(Backend::Cpu, T)), gpu(terrain, craterScene(Backend::Cuda, T));
   ASSERT_STREQ(gpu.solver().name(), "cuda");

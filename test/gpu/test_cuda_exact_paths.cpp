@@ -26,10 +26,7 @@ namespace {
 /// persistent loop if asked and the one-block sort up to `small_sort` particles ("" : the default).
 std::unique_ptr<ForecastDriver> crater(const std::string& slots, const std::string& lanes, bool persistent,
                                        const std::string& small_sort = "") {
-  Scene s;
-  s.duration = 1200.0;
-  s.vents.push_back({"crater_floor", {562650.0, 5116370.0}, RateSchedule::constant(50.0, 0.0, 21600.0)});
-  s.solver.backend = Backend::Cuda;
+  const Scene s = craterScene(Backend::Cuda, 1200.0);
   std::unique_ptr<ForecastDriver> d;
   {
     ScopedEnv a("LAVA_CUDA_COUPLING_SLOTS", slots), b("LAVA_CUDA_LANES", lanes),

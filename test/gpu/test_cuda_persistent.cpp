@@ -86,10 +86,7 @@ void expectSameForecast(const char* what, std::shared_ptr<const Terrain> terrain
 /// The crater's first ten minutes with the loop on one cluster up to `cluster_max` particles (0: the graph), with
 /// `lanes` threads a particle ("": chosen).
 std::unique_ptr<ForecastDriver> craterOnCluster(const std::string& cluster_max, const std::string& lanes) {
-  Scene s;
-  s.duration = 600.0;
-  s.vents.push_back({"crater_floor", {562650.0, 5116370.0}, RateSchedule::constant(50.0, 0.0, 21600.0)});
-  s.solver.backend = Backend::Cuda;
+  const Scene s = craterScene(Backend::Cuda, 600.0);
   std::unique_ptr<ForecastDriver> d;
   {
     ScopedEnv a("LAVA_CUDA_CLUSTER_MAX", cluster_max), b("LAVA_CUDA_LANES", lanes);
@@ -149,10 +146,7 @@ TEST(CudaPersistent, CraterForecastIsTheSameOnBothSidesOfTheThreshold) {
   // The default scene's first ten minutes: 0 to about 100 particles of 15 m, merging and the semi-implicit
   // surface at their defaults; the persistent loop up to 50 particles, then launches per pass.
   REQUIRE_GPU();
-  Scene s;
-  s.duration = 600.0;
-  s.vents.push_back({"crater_floor", {562650.0, 5116370.0}, RateSchedule::constant(50.0, 0.0, 21600.0)});
-  s.solver.backend = Backend::Cuda;
+  const Scene s = craterScene(Backend::Cuda, 600.0);
   expectSameForecast("crater, 10 min", bundledDem(), s, 50);
 }
 

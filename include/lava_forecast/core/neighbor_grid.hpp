@@ -44,11 +44,11 @@ class NeighborGrid {
         if (run.first > run.last) continue;
         const std::uint32_t s1 = start_[row + run.last + 1];
         for (std::uint32_t s = start_[row + run.first]; s < s1; ++s) {
-          const std::uint32_t k = order_[s];
+          const std::uint32_t q = order_[s];
           double dx, dy;
-          offset(px, py, k, dx, dy);
+          offset(px, py, q, dx, dy);
           const double r2 = dx * dx + dy * dy;
-          if (r2 < r2max) f(k, dx, dy, r2);
+          if (r2 < r2max) f(q, dx, dy, r2);
         }
       }
     }
