@@ -4,7 +4,7 @@
 # .gtest/ is Debian's googletest source tree (cp -r /usr/src/googletest .gtest): the device has no registry.
 # STAGES lists what runs, in that order (default: all, as below). Logs go straight to OUTDIR, so a run cut short
 # by its time limit still returns what it finished; put the stages that matter most first.
-#   tests      the GPU suite without the default scene (GPU_TEST_TIMEOUT)
+#   tests      the GPU suite without the default scene, or GPU_TEST_FILTER's tests (GPU_TEST_TIMEOUT)
 #   scenetest  the default-scene CPU/GPU comparison, an hour of St Helens on both backends (GPU_SCENE_TEST_TIMEOUT)
 #   core       the core suite on the device host (CORE_TEST_TIMEOUT)
 #   bench      lava_bench with the given arguments (BENCH_TIMEOUT)
@@ -52,7 +52,7 @@ configure() {  # build dir, extra CUDA flags[, source dir]
 tail -2 "$OUT/build.log"
 inb() { (cd "$B" && timeout "$@" 2>&1); }
 stage_tests() {
-  inb ${GPU_TEST_TIMEOUT:-240} ./lava_gpu_tests --gtest_filter='-CudaDefaultScene.*' > "$OUT/gpu_tests.log"
+  inb ${GPU_TEST_TIMEOUT:-240} ./lava_gpu_tests --gtest_filter="${GPU_TEST_FILTER:--CudaDefaultScene.*}" > "$OUT/gpu_tests.log"
   grep -E "^\[  (PASSED|FAILED) |FAILED" "$OUT/gpu_tests.log" | head -20
 }
 stage_scenetest() {

@@ -6,19 +6,25 @@
 //   lava_scene_bench [--duration S] [--spacing M] [--max-kernel-ratio R] [--implicit-gain G (1: explicit)]
 //                    [--merge-ratio R (0: no merging)] [--reference-thickness H]
 //                    [--backends cuda,cpu] [--dem FILE.asc] [--profile]
-//                    [--ensemble N [--ensemble-threads K] [--ensemble-streams] [--ensemble-only] [--gpus G]]
+//                    [--ensemble N [--ensemble-threads K] [--ensemble-streams] [--ensemble-only] [--ensemble-host]
+//                    [--gpus G] [--batches K]]
 // --ensemble N: after each backend's deterministic run, an ensemble of N members of the same scene (rate 20%,
 // viscosity 0.2 in log10, vent position 30 m, DEM noise 1 m over 90 m): its wall time and members per second.
 // CUDA members run as one batch, or with --ensemble-streams each on its own solver and stream, K at once (0: one
 // per core). --ensemble-only skips the deterministic runs. --gpus G spreads a batch over G GPUs (0: every usable
-// one; ensemble.gpus), its members dealt by cost. --profile times the CUDA run's phases with events (no graphs, a
-// host wait per step, so its wall time is not the benchmark's) and prints ms per step by phase and pairs per step.
+// one; ensemble.gpus), its members dealt by cost; --batches K runs K batches on each GPU (0: automatic;
+// ensemble.batches_per_gpu). --profile times the CUDA run's phases with events (no graphs, a host wait per step,
+// so its wall time is not the benchmark's) and prints ms per step by phase and pairs per step.
+// --ensemble-host: the ensemble's batch on a stand-in whose particles stay where they erupted and which takes no
+// steps, on any machine: what a batch of N members costs the host beyond its steps (the members' releases,
+// samples and rounds).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <limits>
 #include <memory>
 #include <mutex>
 #include <sstream>
@@ -26,7 +32,9 @@
 #include <vector>
 
 #include "lava_forecast/backends/solver_factory.hpp"
+#include "lava_forecast/core/deposit.hpp"
 #include "lava_forecast/core/solver.hpp"
+#include "lava_forecast/core/solver_batch.hpp"
 #include "lava_forecast/core/terrain.hpp"
 #include "lava_forecast/driver/ensemble.hpp"
 #include "lava_forecast/driver/forecast_driver.hpp"
@@ -67,6 +75,69 @@ Scene defaultScene(double duration, const Overrides& o, Backend backend) {
   return s;
 }
 
+/// A TiledSolver that keeps its particles still and takes no steps (--ensemble-host).
+class StillTiles final : public TiledSolver {
+ public:
+  StillTiles(const Numerics& num, std::shared_ptr<const Terrain> t) : TiledSolver(num), terrain_(std::move(t)) {}
+  const char* name() const override { return "still"; }
+  void setTerrain(std::shared_ptr<const Terrain> t) override { terrain_ = std::move(t); }
+  void addParticles(const std::vector<Vec2>& pos, const std::vector<double>& vol, double) override {
+    for (std::size_t i = 0; i < pos.size() && i < vol.size(); ++i) p_.push(pos[i].x, pos[i].y, vol[i]);
+  }
+  void setParticles(const ParticleSet& p) override { p_ = p; }
+  ParticleSet particles() const override { return p_; }
+  std::size_t size() const override { return p_.size(); }
+  double time() const override { return t_; }
+  void setTime(double t) override { t_ = t; }
+  StepStats advance(double t) override {
+    ++rounds_;
+    t_ = t;
+    return {1, 1.0, 1.0};
+  }
+  double residentVolume() const override { return p_.totalVolume(); }
+  double outflowVolume() const override { return 0.0; }
+  void setOutflowVolume(double) override {}
+  std::vector<double> clearance(const std::vector<Vec2>& q, double r) const override {
+    std::vector<double> out(q.size(), std::numeric_limits<double>::infinity());
+    for (std::size_t k = 0; k < q.size(); ++k)
+      for (std::size_t i = 0; i < p_.size(); ++i) {
+        const double d = std::hypot(q[k].x - p_.x[i], q[k].y - p_.y[i]);
+        if (d < r) out[k] = std::min(out[k], d);
+      }
+    return out;
+  }
+  void depositVolume(const RasterGeometry& g, std::vector<double>& v) const override {
+    depositParticles(p_, num_.support, *terrain_, g, v);
+  }
+  void setMembers(int members, double x0, double stride) override {
+    members_ = members;
+    x0_ = x0;
+    stride_ = stride;
+  }
+  void setMemberMobility(const std::vector<double>&) override {}
+  MemberTotals memberTotals() const override {
+    MemberTotals m;
+    m.count.assign(members_, 0);
+    m.resident.assign(members_, 0.0);
+    m.outflow.assign(members_, 0.0);
+    for (std::size_t i = 0; i < p_.size(); ++i) {
+      const int k = std::clamp(static_cast<int>(std::floor((p_.x[i] - x0_) / stride_)), 0, members_ - 1);
+      ++m.count[k];
+      m.resident[k] += p_.volume[i];
+    }
+    return m;
+  }
+  void dropMember(int) override {}
+  long rounds() const { return rounds_; }
+
+ private:
+  std::shared_ptr<const Terrain> terrain_;
+  ParticleSet p_;
+  double t_ = 0.0, x0_ = 0.0, stride_ = 1.0;
+  int members_ = 1;
+  long rounds_ = 0;
+};
+
 double maxAbsDiff(const Grid<float>& a, const Grid<float>& b) {
   double m = 0;
   for (std::size_t i = 0; i < a.data.size(); ++i) {
@@ -81,8 +152,8 @@ double maxAbsDiff(const Grid<float>& a, const Grid<float>& b) {
 int main(int argc, char** argv) {
   double duration = 21600.0;
   Overrides o;
-  int members = 0, ensemble_threads = 0, gpus = 0;
-  bool ensemble_only = false, batch = true, profile = false;
+  int members = 0, ensemble_threads = 0, gpus = 0, batches = 0;
+  bool ensemble_only = false, batch = true, profile = false, host_only = false;
   std::string backends = "cuda,cpu";
   std::string dem = std::string(LAVA_SOURCE_DIR) + "/data/mount_st_helens_1980_30m/mount_st_helens_30m_crop_nodata_free.asc";
   for (int i = 1; i < argc; ++i) {
@@ -99,11 +170,13 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--ensemble-only")) ensemble_only = true;
     else if (!std::strcmp(argv[i], "--profile")) profile = true;
     else if (!std::strcmp(argv[i], "--ensemble-streams")) batch = false;
+    else if (!std::strcmp(argv[i], "--ensemble-host")) host_only = true;
     else if (!std::strcmp(argv[i], "--gpus") && i + 1 < argc) gpus = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--batches") && i + 1 < argc) batches = std::atoi(argv[++i]);
     else {
       std::fprintf(stderr, "usage: %s [--duration S] [--spacing M] [--max-kernel-ratio R] [--implicit-gain G] [--merge-ratio R] "
                    "[--reference-thickness H] [--backends cuda,cpu] "
-                   "[--dem FILE.asc] [--profile] [--ensemble N [--ensemble-threads K] [--ensemble-streams] [--ensemble-only] [--gpus G]]\n",
+                   "[--dem FILE.asc] [--profile] [--ensemble N [--ensemble-threads K] [--ensemble-streams] [--ensemble-only] [--ensemble-host] [--gpus G] [--batches K]]\n",
                    argv[0]);
       return 2;
     }
@@ -152,6 +225,7 @@ int main(int argc, char** argv) {
       es.ensemble.threads = ensemble_threads;
       es.ensemble.batch = batch;
       es.ensemble.gpus = gpus;
+      es.ensemble.batches_per_gpu = batches;
       es.ensemble.viscosity_log10_stddev = 0.2;
       es.ensemble.vent_position_stddev = 30.0;
       es.ensemble.dem_noise_amplitude = 1.0;
@@ -162,6 +236,14 @@ int main(int argc, char** argv) {
       auto since = [&t0]() { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
       std::mutex mu;
       double last = 0.0;
+      std::shared_ptr<SolverBatch> still;
+      const StillTiles* tiles = nullptr;
+      if (host_only)
+        still = makeTiledBatch(members, base.solver().numerics(), [&tiles](const Numerics& n, std::shared_ptr<const Terrain> t) {
+          auto s = std::make_unique<StillTiles>(n, std::move(t));
+          tiles = s.get();
+          return s;
+        }, "still");
       const EnsembleResult e = runEnsemble(base, duration, [&](int done, int total) {
         std::printf("#   ensemble: %d / %d members at %.1f s\n", done, total, since());
         std::fflush(stdout);
@@ -171,7 +253,11 @@ int main(int argc, char** argv) {
         last = since();
         std::printf("#   ensemble at %.0f s: a member at sim %.0f s, %zu particles\n", last, p.sim_time, p.particles);
         std::fflush(stdout);
-      });
+      }, still);
+      if (tiles)
+        std::printf("# still batch of %d members: %ld rounds, %.3f ms of host time a round, %.1f us a member and round\n",
+                    members, tiles->rounds(), 1e3 * e.wall_time / std::max(1L, tiles->rounds()),
+                    1e6 * e.wall_time / std::max(1L, tiles->rounds()) / members);
       std::size_t steps = 0, steps_max = 0;
       for (const ForecastSummary& m : e.summaries) {
         steps += m.steps;

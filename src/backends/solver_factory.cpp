@@ -102,8 +102,15 @@ std::unique_ptr<Solver> makeSolver(Backend backend, const Numerics& num, std::sh
   return std::make_unique<KedadryCordonnier2024Cpu>(num, std::move(terrain));
 }
 
+int batchesPerGpu(int members, int gpus, int asked) {
+  if (asked > 0) return asked;
+  const int per_gpu = members / std::max(1, gpus);
+  return std::clamp(per_gpu / kMembersPerBatch, 1, kMaxBatchesPerGpu);
+}
+
 std::shared_ptr<SolverBatch> makeSolverBatch(int members, const Numerics& num, const Terrain& terrain,
-                                             std::string* why, int gpus, const std::vector<MemberCost>* costs) {
+                                             std::string* why, int gpus, const std::vector<MemberCost>* costs,
+                                             int batches_per_gpu) {
   if (terrain.periodicX() || terrain.periodicY()) {
     if (why) *why = "a periodic terrain cannot be tiled";
     return nullptr;
@@ -111,8 +118,9 @@ std::shared_ptr<SolverBatch> makeSolverBatch(int members, const Numerics& num, c
   if (!cudaAvailable(why)) return nullptr;
 #ifdef LAVA_HAVE_CUDA
   const int usable = cudaDeviceCount();
-  const int groups = std::max(1, std::min({gpus > 0 ? gpus : usable, usable, members}));
-  const BatchMaker make = [&num](int device, int size) { return makeCudaTiledBatch(size, num, device); };
+  const int devices = std::max(1, std::min({gpus > 0 ? gpus : usable, usable, members}));
+  const int groups = std::min(members, devices * batchesPerGpu(members, devices, batches_per_gpu));
+  const BatchMaker make = [&num, devices](int g, int size) { return makeCudaTiledBatch(size, num, g % devices); };
   if (costs && groups > 1 && static_cast<int>(costs->size()) == members)
     return makeSpreadBatch(dealMembersByCost(*costs, groups), make);
   return makeSpreadBatch(members, groups, make);
@@ -121,6 +129,7 @@ std::shared_ptr<SolverBatch> makeSolverBatch(int members, const Numerics& num, c
   (void)num;
   (void)gpus;
   (void)costs;
+  (void)batches_per_gpu;
   return nullptr;
 #endif
 }

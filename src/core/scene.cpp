@@ -145,6 +145,7 @@ void validateScene(const Scene& s) {
           "must be finite and >= 0");
   require(e.threads >= 0, "ensemble.threads must be >= 0");
   require(e.gpus >= 0, "ensemble.gpus must be >= 0 (0 = every usable GPU)");
+  require(e.batches_per_gpu >= 0, "ensemble.batches_per_gpu must be >= 0 (0 = automatic)");
   require(s.output.arrival_threshold > 0 && std::isfinite(s.output.arrival_threshold),
           "output.arrival_threshold must be positive [m]");
   require(s.output.monitor_interval >= 0 && std::isfinite(s.output.monitor_interval),

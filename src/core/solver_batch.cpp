@@ -7,6 +7,10 @@
 // batch's time, so adding particles, reading them, or a new terrain never race a step.
 // Before the first round, members hold their particles on the host (a fork sets them); the first round builds
 // the tiled terrain and uploads every member at once.
+// Between rounds a thousand members each release lava and sample their thickness. So that this costs one transfer
+// a round, not one per member, the coordinator keeps the batch's particles on the host, indexed by member, and
+// answers particles() and clearance() from there; new particles wait on the host until the batch next needs its
+// own set (the next round, or a read of the device's particles).
 #include "lava_forecast/core/solver_batch.hpp"
 
 #include <algorithm>
@@ -54,6 +58,7 @@ class Coordinator {
     m.waiting = false;
     if (started_ && !failure_) {
       try {
+        flushAdds();
         big_->dropMember(k);
         ++generation_;
         refreshTotals();
@@ -90,12 +95,14 @@ class Coordinator {
       append(at(k).pending, 0.0);
       return;
     }
-    std::vector<Vec2> shifted(pos.begin(), pos.begin() + add);
-    for (Vec2& p : shifted) p.x += offset(k);
-    big_->addParticles(shifted, std::vector<double>(vol.begin(), vol.begin() + add), temperature);
+    queueAdd(k, pos, vol, add, temperature);
     // The host copy gets the same particles, so that a hundred members adding and then sampling between two
     // rounds copy the device's set once, not 100 times.
-    if (cache_generation_ == generation_) append(all_, offset(k));
+    if (cache_generation_ == generation_) {
+      const std::size_t first = all_.size();
+      append(all_, offset(k));
+      for (std::size_t i = first; i < all_.size(); ++i) index_[k].push_back(i);
+    }
     for (std::size_t i = 0; i < add; ++i) totals_.resident[k] += vol[i];
     totals_.count[k] += add;
   }
@@ -110,6 +117,7 @@ class Coordinator {
     for (std::size_t i = 0; i < all.size(); ++i)
       if (memberOf(all.x[i]) != k) next.append(all, i);
     appendShifted(next, ps, k);
+    adds_.clear();  // all_, and so `next`, holds them
     big_->setParticles(next);
     ++generation_;
     refreshTotals();
@@ -119,8 +127,7 @@ class Coordinator {
     if (!started_) return at(k).pending;
     const ParticleSet& all = cached();
     ParticleSet out;
-    for (std::size_t i = 0; i < all.size(); ++i) {
-      if (memberOf(all.x[i]) != k) continue;
+    for (std::size_t i : index_[k]) {
       out.append(all, i);
       out.x.back() -= offset(k);
     }
@@ -154,24 +161,31 @@ class Coordinator {
       throw std::logic_error("SolverBatch: a member's time is the batch's once it has stepped");
     }
   }
+  /// As Solver::clearance, over the member's own particles on the host: a vent's few sites against its few hundred
+  /// particles cost less than a device query, and a thousand members' queries would each wait for the device.
   std::vector<double> clearance(int k, const std::vector<Vec2>& points, double radius) {
     std::lock_guard<std::mutex> lk(mu_);
-    if (!started_) {
-      const ParticleSet& p = at(k).pending;
-      std::vector<double> out(points.size(), kInf);
+    const double r2max = radius * radius;
+    std::vector<double> best(points.size(), kInf);  // squared
+    auto nearest = [&](const ParticleSet& p, double dx0, const auto& indices) {
       for (std::size_t q = 0; q < points.size(); ++q)
-        for (std::size_t i = 0; i < p.size(); ++i) {
-          const double d = std::hypot(points[q].x - p.x[i], points[q].y - p.y[i]);
-          if (d < radius) out[q] = std::min(out[q], d);
+        for (std::size_t i : indices) {
+          const double dx = points[q].x + dx0 - p.x[i], dy = points[q].y - p.y[i];
+          const double r2 = dx * dx + dy * dy;
+          if (r2 < r2max) best[q] = std::min(best[q], r2);
         }
-      return out;
+    };
+    if (started_) {
+      const ParticleSet& all = cached();  // before index_, which it builds
+      nearest(all, offset(k), index_[k]);
+    } else {
+      const ParticleSet& p = at(k).pending;
+      std::vector<std::size_t> all(p.size());
+      for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
+      nearest(p, 0.0, all);
     }
-    // The device query runs over every member's particles: the gap between tiles keeps the others out of reach.
-    if (!(radius < gap_))
-      throw std::logic_error("SolverBatch: a clearance radius of " + std::to_string(radius) + " m reaches the next tile");
-    std::vector<Vec2> shifted = points;
-    for (Vec2& p : shifted) p.x += offset(k);
-    return big_->clearance(shifted, radius);
+    for (double& b : best) b = std::sqrt(b);
+    return best;
   }
   const Terrain& terrain(int k) {
     std::lock_guard<std::mutex> lk(mu_);
@@ -256,12 +270,35 @@ class Coordinator {
   }
   const ParticleSet& cached() {
     if (cache_generation_ != generation_) {
+      flushAdds();
       all_ = big_->particles();
       cache_generation_ = generation_;
+      for (auto& v : index_) v.clear();
+      index_.resize(m_.size());
+      for (std::size_t i = 0; i < all_.size(); ++i) index_[memberOf(all_.x[i])].push_back(i);
     }
     return all_;
   }
-  void refreshTotals() { totals_ = big_->memberTotals(); }
+  /// New particles of member k (first `add` of pos and vol) at temperature T [K] (NaN: the eruption's), shifted
+  /// onto its tile, for the device's next use of its set.
+  void queueAdd(int k, const std::vector<Vec2>& pos, const std::vector<double>& vol, std::size_t add, double T) {
+    auto same = [](double a, double b) { return a == b || (std::isnan(a) && std::isnan(b)); };
+    if (adds_.empty() || !same(adds_.back().temperature, T)) adds_.push_back({{}, {}, T});
+    Adds& a = adds_.back();
+    for (std::size_t i = 0; i < add; ++i) {
+      a.pos.push_back({pos[i].x + offset(k), pos[i].y});
+      a.vol.push_back(vol[i]);
+    }
+  }
+  /// Sends the queued particles, one call per temperature, before anything on the device reads its set.
+  void flushAdds() {
+    for (const Adds& a : adds_) big_->addParticles(a.pos, a.vol, a.temperature);
+    adds_.clear();
+  }
+  void refreshTotals() {
+    flushAdds();
+    totals_ = big_->memberTotals();
+  }
 
   /// One wide terrain: member k's DEM in columns [k (cols + gap), k (cols + gap) + cols), no data between.
   std::shared_ptr<const Terrain> tiledTerrain() const {
@@ -291,11 +328,10 @@ class Coordinator {
   void start() {
     const Member& f = first();
     const RasterGeometry& g = f.terrain->geometry();
-    // The gap only has to stop particles walking into the next tile (they die on its no data) and the
-    // clearance queries of vent sites (2 spacings) from reaching it: neighbour grids never cross members.
+    // The gap only has to stop particles walking into the next tile (they die on its no data): neighbour grids
+    // never cross members, and clearance queries look at the member's own particles.
     gap_cells_ = static_cast<int>(std::ceil(4.0 * num_.spacing / g.dx)) + 2;
     stride_ = (g.cols + gap_cells_) * g.dx;
-    gap_ = gap_cells_ * g.dx;
     x0_ = g.x_min;
     for (const Member& m : m_)
       if (m.joined && !m.left && m.t != f.t) throw std::logic_error("SolverBatch: members start at different times");
@@ -324,6 +360,7 @@ class Coordinator {
       double t1 = kInf;
       for (const Member& m : m_)
         if (m.joined && !m.left) t1 = std::min(t1, m.target);
+      flushAdds();
       const StepStats s = big_->advance(t1);
       ++generation_;
       refreshTotals();
@@ -353,9 +390,16 @@ class Coordinator {
   bool started_ = false, terrain_dirty_ = false;
   std::exception_ptr failure_;
   int gap_cells_ = 0;
-  double stride_ = 0.0, gap_ = 0.0, x0_ = 0.0;
+  double stride_ = 0.0, x0_ = 0.0;
   TiledSolver::MemberTotals totals_;
-  ParticleSet all_;
+  struct Adds {
+    std::vector<Vec2> pos;  // on the member's tile
+    std::vector<double> vol;
+    double temperature;
+  };
+  std::vector<Adds> adds_;  // released since the device last saw the set
+  ParticleSet all_;         // the device's set as of cache_generation_, with the releases since
+  std::vector<std::vector<std::size_t>> index_;  // member k's places in all_
   unsigned long long generation_ = 0, cache_generation_ = ~0ull;
 };
 

@@ -97,19 +97,25 @@ Grid<double> correlatedNoise(const RasterGeometry& geo, double amplitude, double
   return out;
 }
 
+std::shared_ptr<const Terrain> perturbedDem(const ForecastDriver& base, const EnsembleOptions& o,
+                                            const MemberPerturbation& m) {
+  if (!(o.dem_noise_amplitude > 0)) return nullptr;
+  const Terrain& dem = *base.dem();
+  Grid<double> z = dem.elevation();
+  const Grid<double> noise = correlatedNoise(z.geo, o.dem_noise_amplitude, o.dem_noise_correlation, m.dem_seed);
+  for (std::size_t i = 0; i < z.data.size(); ++i) z.data[i] += noise.data[i];  // NaN stays no data
+  auto t = std::make_shared<Terrain>(std::move(z));
+  t->setPeriodic(dem.periodicX(), dem.periodicY());
+  return t;
+}
+
 std::unique_ptr<ForecastDriver> perturbedFork(const ForecastDriver& base, const EnsembleOptions& o,
-                                              const MemberPerturbation& m, const SolverMaker& make) {
+                                              const MemberPerturbation& m, const SolverMaker& make,
+                                              std::shared_ptr<const Terrain> dem) {
   std::unique_ptr<ForecastDriver> d = make ? base.fork(make) : base.fork(o.backend);
   d->resetOutputs();
-  if (o.dem_noise_amplitude > 0) {
-    const Terrain& dem = *base.dem();
-    Grid<double> z = dem.elevation();
-    const Grid<double> noise = correlatedNoise(z.geo, o.dem_noise_amplitude, o.dem_noise_correlation, m.dem_seed);
-    for (std::size_t i = 0; i < z.data.size(); ++i) z.data[i] += noise.data[i];  // NaN stays no data
-    auto t = std::make_shared<Terrain>(std::move(z));
-    t->setPeriodic(dem.periodicX(), dem.periodicY());
-    d->setTerrain(std::move(t));
-  }
+  if (!dem) dem = perturbedDem(base, o, m);
+  if (dem) d->setTerrain(std::move(dem));
   std::vector<Vent> vents = base.scene().vents;
   for (std::size_t k = 0; k < vents.size() && k < m.rate_factor.size(); ++k) {
     const Vec2 p{vents[k].position.x + m.vent_offset[k].x, vents[k].position.y + m.vent_offset[k].y};
@@ -195,17 +201,36 @@ EnsembleResult runEnsemble(const ForecastDriver& base, double t_end,
                    (o.backend == Backend::Auto && std::string(base.solver().name()) == "cuda");
   if (!batch && gpu && o.batch && n > 1) {
     const std::vector<MemberCost> costs = memberCosts(base, res.draws, t_end);
-    batch = makeSolverBatch(n, base.solver().numerics(), *base.dem(), nullptr, o.gpus, &costs);
+    batch = makeSolverBatch(n, base.solver().numerics(), *base.dem(), nullptr, o.gpus, &costs, o.batches_per_gpu);
   }
   if (batch && batch->members() != n)
     throw std::invalid_argument("runEnsemble: a batch of " + std::to_string(batch->members()) + " for " +
                                 std::to_string(n) + " members");
   std::vector<std::unique_ptr<ForecastDriver>> built(n);
   if (batch) {
+    // Every member is built before any steps. Their noisy DEMs, most of a member's cost, are built on every
+    // core; the forks, which read the base's solver, one after another.
+    std::vector<std::shared_ptr<const Terrain>> dems(n);
+    std::atomic<int> next_dem{0};
+    std::mutex dem_mu;
+    std::exception_ptr dem_failure;
+    auto noise = [&]() {
+      try {
+        for (int k; (k = next_dem.fetch_add(1)) < n;) dems[k] = perturbedDem(base, o, res.draws[k]);
+      } catch (...) {
+        std::lock_guard<std::mutex> lk(dem_mu);
+        if (!dem_failure) dem_failure = std::current_exception();
+      }
+    };
+    std::vector<std::thread> noisers;
+    for (int t = 1; t < std::min(cores, n); ++t) noisers.emplace_back(noise);
+    noise();
+    for (std::thread& t : noisers) t.join();
+    if (dem_failure) std::rethrow_exception(dem_failure);
     for (int k = 0; k < n; ++k)
       built[k] = perturbedFork(base, o, res.draws[k], [&batch, k](const Numerics& num, std::shared_ptr<const Terrain> t) {
         return batch->member(k, num, std::move(t));
-      });
+      }, std::move(dems[k]));
   }
   const int threads = batch ? n : std::clamp(o.threads > 0 ? o.threads : cores, 1, n);
   res.batched = batch != nullptr;

@@ -68,7 +68,8 @@ ForecastDriver::ForecastDriver(const ForecastDriver& o, const SolverMaker& make)
       scene_(o.scene_), num_(o.num_), vents_(o.vents_), erupted_(o.erupted_),
       start_time_(o.start_time_), monitor_interval_(o.monitor_interval_), samples_(o.samples_),
       next_sample_(o.next_sample_), max_thickness_(o.max_thickness_), arrival_time_(o.arrival_time_),
-      last_sample_(o.last_sample_), last_sample_since_(o.last_sample_since_), steps_(o.steps_), dt_min_(o.dt_min_),
+      last_sample_(o.last_sample_), last_window_(o.last_window_), last_sample_since_(o.last_sample_since_),
+      steps_(o.steps_), dt_min_(o.dt_min_),
       dt_max_(o.dt_max_) {
   solver_ = make(num_, terrain_);
   solver_->setParticles(o.solver_->particles());
@@ -112,6 +113,7 @@ void ForecastDriver::restore(const DriverState& s) {
   onGrid(s.deposit, "solidified lava");
   onGrid(s.max_thickness, "maximum thickness");
   onGrid(s.arrival_time, "arrival time");
+  onGrid(s.last_sample, "last thickness sample");
   const ParticleSet& p = s.particles;
   const std::size_t n = p.size();
   if (num_.thermal.enabled && p.T.size() != n)
@@ -136,6 +138,7 @@ void ForecastDriver::restore(const DriverState& s) {
   if (!s.max_thickness.data.empty()) max_thickness_ = s.max_thickness;
   if (!s.arrival_time.data.empty()) arrival_time_ = s.arrival_time;
   last_sample_ = s.last_sample;
+  last_window_ = CellWindow::whole(last_sample_.geo);
   last_sample_since_ = s.last_sample_since;
   steps_ = s.steps;
   dt_min_ = s.dt_min;
@@ -187,6 +190,7 @@ void ForecastDriver::resetOutputs() {
   max_thickness_ = Grid<float>(terrain_->geometry(), 0.0f);
   arrival_time_ = Grid<float>::filledNaN(terrain_->geometry());
   last_sample_ = Grid<float>();
+  last_window_ = CellWindow();
   last_sample_since_ = 0.0;
   steps_ = 0;
   dt_min_ = dt_max_ = 0.0;
@@ -305,24 +309,39 @@ double ForecastDriver::nextEvent(double t, double t_end) const {
 }
 
 void ForecastDriver::sampleOutputs() {
-  Grid<float> th = thicknessNow();
+  const ThicknessWindow th = thicknessWindow();
+  const RasterGeometry& geo = terrain_->geometry();
   const float thr = static_cast<float>(scene_.output.arrival_threshold);
   const float since = static_cast<float>(solver_->time() - start_time_);
-  const bool bracket = last_sample_.geo.sameGrid(th.geo) && since > last_sample_since_;
-  for (std::size_t i = 0; i < th.data.size(); ++i) {
-    const float h = th.data[i];
-    if (!(h > 0)) continue;
-    max_thickness_.data[i] = std::max(max_thickness_.data[i], h);
-    if (h >= thr && std::isnan(arrival_time_.data[i])) {
-      // The crossing lies between the last sample and this one: interpolated, the arrival time is as precise as
-      // the thickness, not as the sampling interval.
-      const float h0 = bracket && last_sample_.data[i] > 0 ? last_sample_.data[i] : 0.0f;
-      const float f = bracket && h > h0 ? (thr - h0) / (h - h0) : 1.0f;
-      arrival_time_.data[i] = bracket ? last_sample_since_ + std::clamp(f, 0.0f, 1.0f) * (since - last_sample_since_)
-                                      : since;
-    }
+  const bool bracket = last_sample_.geo.sameGrid(geo) && since > last_sample_since_;
+  if (!last_sample_.geo.sameGrid(geo)) {
+    last_sample_ = Grid<float>(geo, 0.0f);
+    last_window_ = CellWindow();
   }
-  last_sample_ = std::move(th);
+  const CellWindow& w = th.cells;
+  for (int r = w.row0; r < w.row0 + w.rows; ++r)
+    for (int c = w.col0; c < w.col0 + w.cols; ++c) {
+      const float h = th.h[w.at(r, c)];
+      if (!(h > 0)) continue;
+      const std::size_t i = static_cast<std::size_t>(r) * geo.cols + c;
+      max_thickness_.data[i] = std::max(max_thickness_.data[i], h);
+      if (h >= thr && std::isnan(arrival_time_.data[i])) {
+        // The crossing lies between the last sample and this one: interpolated, the arrival time is as precise
+        // as the thickness, not as the sampling interval.
+        const float h0 = bracket && last_sample_.data[i] > 0 ? last_sample_.data[i] : 0.0f;
+        const float f = bracket && h > h0 ? (thr - h0) / (h - h0) : 1.0f;
+        arrival_time_.data[i] = bracket ? last_sample_since_ + std::clamp(f, 0.0f, 1.0f) * (since - last_sample_since_)
+                                        : since;
+      }
+    }
+  // The last sample is this one: no lava outside its window.
+  const CellWindow& old = last_window_;
+  for (int r = old.row0; r < old.row0 + old.rows; ++r)
+    std::fill_n(last_sample_.data.begin() + static_cast<std::ptrdiff_t>(r) * geo.cols + old.col0, old.cols, 0.0f);
+  for (int r = w.row0; r < w.row0 + w.rows; ++r)
+    std::copy_n(th.h.begin() + static_cast<std::ptrdiff_t>(w.at(r, w.col0)), w.cols,
+                last_sample_.data.begin() + static_cast<std::ptrdiff_t>(r) * geo.cols + w.col0);
+  last_window_ = w;
   last_sample_since_ = since;
 }
 
@@ -413,20 +432,44 @@ void ForecastDriver::run(double t_end, const std::function<void(const Progress&)
   report();
 }
 
-Grid<float> ForecastDriver::thicknessNow() const {
+ForecastDriver::ThicknessWindow ForecastDriver::thicknessWindow() const {
   const RasterGeometry& geo = terrain_->geometry();
+  const ParticleSet p = solver_->particles();
+  const double support = solver_->numerics().support;
+  ThicknessWindow out;
+  CellWindow& w = out.cells;
+  w = depositWindow(p, support, geo);
+  // Lava still held at a vent shows in the vent's cell.
+  auto ventCell = [&geo](const VentState& v) { return std::make_pair(geo.rowOf(v.sites.front().y), geo.colOf(v.sites.front().x)); };
+  auto holds = [&geo](const std::pair<int, int>& rc) { return CellWindow::whole(geo).contains(rc.first, rc.second); };
+  for (const VentState& v : vents_)
+    if (v.pending > 0 && holds(ventCell(v))) w = w.with(ventCell(v).first, ventCell(v).second);
   std::vector<double> vol;
-  solver_->depositVolume(geo, vol);
-  for (const VentState& v : vents_) {
-    if (v.pending <= 0) continue;
-    const Vec2 p = v.sites.front();
-    vol[static_cast<std::size_t>(geo.rowOf(p.y)) * geo.cols + geo.colOf(p.x)] += v.pending;
-  }
-  Grid<float> out(geo);
+  depositParticles(p, support, *terrain_, geo, w, vol);
+  for (const VentState& v : vents_)
+    if (v.pending > 0 && holds(ventCell(v))) vol[w.at(ventCell(v).first, ventCell(v).second)] += v.pending;
+  out.h.resize(vol.size());
   const double inv_area = 1.0 / geo.cellArea();
   const Grid<double>& z = terrain_->elevation();
-  for (std::size_t i = 0; i < vol.size(); ++i)
-    out.data[i] = std::isnan(z.data[i]) ? static_cast<float>(kNaN) : static_cast<float>(vol[i] * inv_area);
+  for (int r = w.row0; r < w.row0 + w.rows; ++r)
+    for (int c = w.col0; c < w.col0 + w.cols; ++c) {
+      const std::size_t j = w.at(r, c);
+      out.h[j] = std::isnan(z.data[static_cast<std::size_t>(r) * geo.cols + c]) ? static_cast<float>(kNaN)
+                                                                                : static_cast<float>(vol[j] * inv_area);
+    }
+  return out;
+}
+
+Grid<float> ForecastDriver::thicknessNow() const {
+  const RasterGeometry& geo = terrain_->geometry();
+  const Grid<double>& z = terrain_->elevation();
+  Grid<float> out(geo);
+  for (std::size_t i = 0; i < z.data.size(); ++i) out.data[i] = std::isnan(z.data[i]) ? static_cast<float>(kNaN) : 0.0f;
+  const ThicknessWindow th = thicknessWindow();
+  const CellWindow& w = th.cells;
+  for (int r = w.row0; r < w.row0 + w.rows; ++r)
+    std::copy_n(th.h.begin() + static_cast<std::ptrdiff_t>(w.at(r, w.col0)), w.cols,
+                out.data.begin() + static_cast<std::ptrdiff_t>(r) * geo.cols + w.col0);
   return out;
 }
 

@@ -364,12 +364,15 @@ class SceneParser {
 
   void ensemble(const YAML::Node& n, EnsembleOptions& e) const {
     const Children c = children(n, "ensemble", {"members", "seed", "vent_position_stddev", "viscosity_log10_stddev",
-                                                "dem_noise", "threads", "backend", "batch", "gpus"});
+                                                "dem_noise", "threads", "backend", "batch", "gpus",
+                                                "batches_per_gpu"});
     if (const YAML::Node* v = find(c, "members")) e.members = static_cast<int>(integer(*v, "ensemble.members", 0, 10000));
     if (const YAML::Node* v = find(c, "seed"))
       e.seed = static_cast<std::uint64_t>(integer(*v, "ensemble.seed", 0, std::numeric_limits<long long>::max()));
     if (const YAML::Node* v = find(c, "threads")) e.threads = static_cast<int>(integer(*v, "ensemble.threads", 0, 4096));
     if (const YAML::Node* v = find(c, "gpus")) e.gpus = static_cast<int>(integer(*v, "ensemble.gpus", 0, 64));
+    if (const YAML::Node* v = find(c, "batches_per_gpu"))
+      e.batches_per_gpu = static_cast<int>(integer(*v, "ensemble.batches_per_gpu", 0, 64));
     if (const YAML::Node* v = find(c, "backend")) e.backend = backend(*v, "ensemble.backend");
     if (const YAML::Node* v = find(c, "batch")) e.batch = choice<bool>(*v, "ensemble.batch", {{"true", true}, {"false", false}});
     reals(c, "ensemble", e, {{"vent_position_stddev", &EnsembleOptions::vent_position_stddev},

@@ -45,3 +45,12 @@ TEST(BackendChoice, TheDriverAsksForTheWholeEruption) {
   const double particles = 50.0 * 600.0 / d.summary().numerics.particle_volume;
   EXPECT_NE(log.find(std::to_string(static_cast<long>(particles + 0.5)) + " particles"), std::string::npos) << log;
 }
+
+TEST(BackendChoice, EnsemblesRunAFewBatchesOnEachGpu) {
+  EXPECT_EQ(batchesPerGpu(1000, 1, 0), kMaxBatchesPerGpu);
+  EXPECT_EQ(batchesPerGpu(100, 1, 0), 4);
+  EXPECT_EQ(batchesPerGpu(50, 1, 0), 2);
+  EXPECT_EQ(batchesPerGpu(10, 1, 0), 1) << "too few to share out";
+  EXPECT_EQ(batchesPerGpu(100, 4, 0), 1) << "25 members a GPU";
+  EXPECT_EQ(batchesPerGpu(10, 1, 3), 3) << "ensemble.batches_per_gpu wins";
+}

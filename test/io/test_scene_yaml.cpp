@@ -329,6 +329,9 @@ TEST_F(SceneYaml, EnsembleBlockAndRateSpread) {
   EXPECT_EQ(s.ensemble.gpus, 0);
   EXPECT_EQ(parse(kValid + "ensemble: {members: 2, gpus: 4}\n").ensemble.gpus, 4);
   expectError(kValid + "ensemble: {gpus: -1}\n", {"ensemble.gpus"});
+  EXPECT_EQ(parse(kValid + "ensemble: {members: 200, batches_per_gpu: 3}\n").ensemble.batches_per_gpu, 3);
+  EXPECT_EQ(parse(kValid).ensemble.batches_per_gpu, 0) << "automatic";
+  expectError(kValid + "ensemble: {batches_per_gpu: -2}\n", {"ensemble.batches_per_gpu"});
   expectError(kValid + "ensemble: {batch: maybe}\n", {"ensemble.batch"});
   expectError(kValid + "ensemble: {backend: gpu}\n", {"ensemble.backend", "cuda"});
   expectError(kValid + "ensemble: {members: -1}\n", {"ensemble.members"});

@@ -54,11 +54,22 @@ std::unique_ptr<Solver> makeSolver(Backend backend, const Numerics& num, std::sh
 /// GPUs.
 SplitSolver::StripMaker makeStripMaker(Backend backend);
 
-/// The CUDA batch, spread over min(gpus, usable GPUs, members) GPUs (gpus 0: all of them), one tiled batch on
-/// each: null where no GPU is usable or the terrain is periodic (`why` says which). With `costs` (one per member)
-/// the members are dealt by cost (dealMembersByCost), else in blocks of equal count.
+/// Members of an ensemble per batch when EnsembleOptions::batches_per_gpu is automatic, and the most batches a
+/// GPU runs: more batches step the slow members at their own pace, fewer fill the GPU with each launch. Four
+/// batches measured fastest for 1000 members of the default scene's hour (4 against 1 and 8) and beat one for
+/// 100 members of its 6 h (docs/benchmarks/gpu.md, "Ensembles").
+constexpr int kMembersPerBatch = 25;
+constexpr int kMaxBatchesPerGpu = 4;
+/// Batches on each of `gpus` GPUs for `members` members: `asked` where set (> 0), else one per kMembersPerBatch
+/// members a GPU, at least 1 and at most kMaxBatchesPerGpu.
+int batchesPerGpu(int members, int gpus, int asked);
+
+/// The CUDA batch, spread over min(gpus, usable GPUs, members) GPUs (gpus 0: all of them), batchesPerGpu tiled
+/// batches on each (batch g on GPU g mod GPUs): null where no GPU is usable or the terrain is periodic (`why`
+/// says which). With `costs` (one per member) the members are dealt by cost (dealMembersByCost), else in blocks
+/// of equal count.
 std::shared_ptr<SolverBatch> makeSolverBatch(int members, const Numerics& num, const Terrain& terrain,
                                              std::string* why = nullptr, int gpus = 0,
-                                             const std::vector<MemberCost>* costs = nullptr);
+                                             const std::vector<MemberCost>* costs = nullptr, int batches_per_gpu = 0);
 
 }  // namespace lava

@@ -82,8 +82,9 @@ class KedadryCordonnier2024Cuda final : public TiledSolver {
   static constexpr std::size_t kPersistentMaxParticles = 0;
   /// Up to this many particles, on devices with thread-block clusters (sm_90), a batch of steps runs as the
   /// persistent loop on one cluster of up to 16 blocks, whose barriers are the hardware's
-  /// (LAVA_CUDA_CLUSTER_MAX overrides it). 0 until CudaPersistent.Cluster* and the toggles stage of
-  /// bench/gpu_batch.sh have run on a GPU.
+  /// (LAVA_CUDA_CLUSTER_MAX overrides it). 0: on an H100 it beats the graph on explicit steps but loses 34% on
+  /// the default scene's semi-implicit 6 h, whose 16 Jacobi sweeps a step are 16 more barriers
+  /// (docs/benchmarks/gpu.md).
   static constexpr std::size_t kClusterMaxParticles = 0;
   /// Up to this many particles the launch-per-pass path sorts each step in one block, one launch in place of
   /// about ten (LAVA_CUDA_SMALL_SORT_MAX overrides it): the persistent loop's sort, the same order as CUB's.

@@ -35,11 +35,17 @@ MemberPerturbation drawMember(const EnsembleOptions& o, const std::vector<Vent>&
 /// `correlation` [m] (0: one cell, i.e. uncorrelated per cell) and scaled to one-sigma `amplitude` [m].
 Grid<double> correlatedNoise(const RasterGeometry& geo, double amplitude, double correlation, std::uint64_t seed);
 
+/// The member's DEM: the base DEM plus its noise; null when the ensemble adds none. Reads only the base's DEM, so
+/// members' DEMs can be built on threads of their own.
+std::shared_ptr<const Terrain> perturbedDem(const ForecastDriver& base, const EnsembleOptions& o,
+                                            const MemberPerturbation& m);
+
 /// A member: a fork of `base` at its current time with `m` applied (vents moved, and kept on valid terrain, and
-/// scaled; viscosity scaled, thermal laws included; DEM noise added to the base DEM). Outputs restart at the fork.
-/// `make` builds the member's solver (default: o.backend's).
+/// scaled; viscosity scaled, thermal laws included; DEM noise added to the base DEM: `dem` where perturbedDem
+/// already built it). Outputs restart at the fork. `make` builds the member's solver (default: o.backend's).
 std::unique_ptr<ForecastDriver> perturbedFork(const ForecastDriver& base, const EnsembleOptions& o,
-                                              const MemberPerturbation& m, const SolverMaker& make = {});
+                                              const MemberPerturbation& m, const SolverMaker& make = {},
+                                              std::shared_ptr<const Terrain> dem = nullptr);
 
 /// Ensemble layers on the DEM grid, NaN on no-data cells. Percentiles are nearest-rank over the members: P_p is
 /// the ceil(p N)-th smallest value. An arrival percentile is NaN where fewer than that share of members arrived,

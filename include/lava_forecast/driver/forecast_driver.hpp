@@ -10,6 +10,7 @@
 #include <utility>
 #include <vector>
 
+#include "lava_forecast/core/deposit.hpp"
 #include "lava_forecast/core/raster.hpp"
 #include "lava_forecast/core/scene.hpp"
 #include "lava_forecast/core/solver.hpp"
@@ -157,6 +158,13 @@ class ForecastDriver {
   ForecastDriver(const ForecastDriver& other, const SolverMaker& make);  // used by fork()
   void releaseVentVolume(double t0, double t1);
   void sampleOutputs();
+  /// Thickness [m] over the cells the lava can reach now (NaN where the DEM has no data), vents' pending volume
+  /// included: a sample costs the flow's cells, not the DEM's.
+  struct ThicknessWindow {
+    CellWindow cells;
+    std::vector<float> h;  ///< one value per cell of `cells`, row by row [m]
+  };
+  ThicknessWindow thicknessWindow() const;
   void scheduleNextSample();
   /// Thermal scenes: particles at rest below the solidus become part of the bed.
   void solidify();
@@ -178,6 +186,7 @@ class ForecastDriver {
   double next_sample_ = 0.0;
   Grid<float> max_thickness_, arrival_time_;
   Grid<float> last_sample_;         ///< thickness [m] at the last sample, for the arrival-time interpolation
+  CellWindow last_window_;          ///< where last_sample_ may be other than 0
   float last_sample_since_ = 0.0f;  ///< its time since start_time_ [s]
   std::size_t steps_ = 0;
   double dt_min_ = 0.0, dt_max_ = 0.0;
