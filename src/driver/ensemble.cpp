@@ -39,12 +39,14 @@ std::vector<double> gaussianWeights(double sigma) {
   return w;
 }
 
-/// Value of rank ceil(p n) (1-based) of `v` (sorted ascending), NaN when that value is +inf.
-float nearestRank(const std::vector<float>& v, double p) {
+/// Value of rank ceil(p n) (1-based) of `v` in ascending order, NaN when that value is +inf. Reorders `v`
+/// (a partial sort, which leaves it valid for the next rank).
+float nearestRank(std::vector<float>& v, double p) {
   const std::size_t n = v.size();
   // p N a hair above a whole number, from rounding, must not take the next rank.
   const double rank = std::max(1.0, std::ceil(p * static_cast<double>(n) - 1e-9));
   const std::size_t k = std::min(n, static_cast<std::size_t>(rank));
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k - 1), v.end());
   const float x = v[k - 1];
   return std::isinf(x) ? kNaNf : x;
 }
@@ -142,27 +144,35 @@ EnsembleFields summariseMembers(const std::vector<ForecastFields>& members, doub
     *g = Grid<float>::filledNaN(geo);
   const std::size_t n = members.size();
   const float thr = static_cast<float>(threshold);
-  std::vector<float> arrival(n), thick(n);
-  for (std::size_t i = 0; i < geo.size(); ++i) {
-    if (std::isnan(members.front().thickness.data[i])) continue;  // no data
-    std::size_t wet = 0;
-    double sum = 0;
-    for (std::size_t k = 0; k < n; ++k) {
-      const ForecastFields& f = members[k];
-      wet += f.max_thickness.data[i] >= thr ? 1 : 0;
-      const float a = f.arrival_time.data[i];
-      arrival[k] = std::isnan(a) ? std::numeric_limits<float>::infinity() : a;
-      thick[k] = f.thickness.data[i];
-      sum += thick[k];
+  const std::ptrdiff_t cells = static_cast<std::ptrdiff_t>(geo.size());
+  // A thousand members over a whole DEM: cells in parallel, and the ranks of the cells no member reached known
+  // without ranking.
+#pragma omp parallel
+  {
+    std::vector<float> arrival(n), thick(n);
+#pragma omp for schedule(dynamic, 4096)
+    for (std::ptrdiff_t i = 0; i < cells; ++i) {
+      if (std::isnan(members.front().thickness.data[i])) continue;  // no data
+      std::size_t wet = 0;
+      double sum = 0;
+      bool arrived = false, thick_anywhere = false;
+      for (std::size_t k = 0; k < n; ++k) {
+        const ForecastFields& f = members[k];
+        wet += f.max_thickness.data[i] >= thr ? 1 : 0;
+        const float a = f.arrival_time.data[i];
+        arrival[k] = std::isnan(a) ? std::numeric_limits<float>::infinity() : a;
+        arrived |= !std::isnan(a);
+        thick[k] = f.thickness.data[i];
+        thick_anywhere |= thick[k] != 0.0f;
+        sum += thick[k];
+      }
+      e.inundation_probability.data[i] = static_cast<float>(static_cast<double>(wet) / static_cast<double>(n));
+      e.thickness_mean.data[i] = static_cast<float>(sum / static_cast<double>(n));
+      e.arrival_p10.data[i] = arrived ? nearestRank(arrival, 0.1) : kNaNf;
+      e.arrival_p50.data[i] = arrived ? nearestRank(arrival, 0.5) : kNaNf;
+      e.arrival_p90.data[i] = arrived ? nearestRank(arrival, 0.9) : kNaNf;
+      e.thickness_p90.data[i] = thick_anywhere ? nearestRank(thick, 0.9) : 0.0f;
     }
-    e.inundation_probability.data[i] = static_cast<float>(static_cast<double>(wet) / static_cast<double>(n));
-    e.thickness_mean.data[i] = static_cast<float>(sum / static_cast<double>(n));
-    std::sort(arrival.begin(), arrival.end());
-    std::sort(thick.begin(), thick.end());
-    e.arrival_p10.data[i] = nearestRank(arrival, 0.1);
-    e.arrival_p50.data[i] = nearestRank(arrival, 0.5);
-    e.arrival_p90.data[i] = nearestRank(arrival, 0.9);
-    e.thickness_p90.data[i] = nearestRank(thick, 0.9);
   }
   return e;
 }

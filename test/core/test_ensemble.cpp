@@ -3,8 +3,10 @@
 // noise have the stated statistics.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <random>
 
 #include "lava_forecast/backends/solver_factory.hpp"
 #include "lava_forecast/driver/ensemble.hpp"
@@ -260,4 +262,51 @@ TEST(Ensemble, BadOptionsAreRefused) {
     bad(s);
     EXPECT_THROW(validateScene(s), InputError);
   }
+}
+
+TEST(Ensemble, PercentilesAreTheMembersNearestRanks) {
+  // 37 members over a 30 x 20 DEM, made up: per cell, some members arrive (at times with ties), some never; the
+  // ranks must be those of the members' sorted values, and cells no member reached must say so.
+  const RasterGeometry geo = makeTerrain(30, 20, 10.0, 0.0, 0.0, [](double, double) { return 0.0; })->geometry();
+  const int n = 37;
+  std::vector<ForecastFields> m(n);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  for (ForecastFields& f : m) {
+    f.thickness = Grid<float>(geo, 0.0f);
+    f.max_thickness = Grid<float>(geo, 0.0f);
+    f.arrival_time = Grid<float>::filledNaN(geo);
+    for (std::size_t i = 0; i < geo.size(); ++i) {
+      if (i % 3 == 0) continue;  // a cell no member reaches
+      if (u(rng) < static_cast<float>(i % 7) / 6.0f) {  // from no member to every member
+        f.arrival_time.data[i] = std::round(100.0f * u(rng)) * 10.0f;
+        f.thickness.data[i] = u(rng);
+        f.max_thickness.data[i] = f.thickness.data[i] + u(rng);
+      }
+    }
+  }
+  const EnsembleFields e = summariseMembers(m, 0.5);
+  auto rank = [n](std::vector<float> v, double p) {
+    std::sort(v.begin(), v.end());
+    const float x = v[static_cast<std::size_t>(std::max(1.0, std::ceil(p * n - 1e-9))) - 1];
+    return std::isinf(x) ? NAN : x;
+  };
+  auto same = [](float a, float b) { return a == b || (std::isnan(a) && std::isnan(b)); };
+  int reached = 0;
+  for (std::size_t i = 0; i < geo.size(); ++i) {
+    std::vector<float> a(n), h(n);
+    int wet = 0;
+    for (int k = 0; k < n; ++k) {
+      a[k] = std::isnan(m[k].arrival_time.data[i]) ? INFINITY : m[k].arrival_time.data[i];
+      h[k] = m[k].thickness.data[i];
+      wet += m[k].max_thickness.data[i] >= 0.5f;
+    }
+    reached += !std::isnan(e.arrival_p90.data[i]);
+    EXPECT_TRUE(same(e.arrival_p10.data[i], rank(a, 0.1))) << "cell " << i;
+    EXPECT_TRUE(same(e.arrival_p50.data[i], rank(a, 0.5))) << "cell " << i;
+    EXPECT_TRUE(same(e.arrival_p90.data[i], rank(a, 0.9))) << "cell " << i;
+    EXPECT_EQ(e.thickness_p90.data[i], rank(h, 0.9)) << "cell " << i;
+    EXPECT_FLOAT_EQ(e.inundation_probability.data[i], static_cast<float>(wet) / n) << "cell " << i;
+  }
+  EXPECT_GT(reached, 0) << "P90 of arrival is finite where 90% arrived: the draws must give some such cells";
 }
