@@ -320,3 +320,47 @@ TEST(SolverBatch, AMemberThatLeavesIsNotWaitedFor) {
   EXPECT_DOUBLE_EQ(d[2]->time(), 50.0);
   EXPECT_LT(d[1]->budget().relativeError(), 1e-12);
 }
+
+TEST(SolverBatch, ReleasesBetweenRoundsReachTheDeviceOnceAndReadBackAtOnce) {
+  // The coordinator queues what members release between rounds and answers particles(), size() and clearance()
+  // from its host copy: every particle must be seen at once, and reach the tiled solver exactly once.
+  const auto terrain = summitCone();
+  const ForecastDriver base(terrain, coneScene(2));
+  const CpuTiles* tiles = nullptr;
+  auto batch = makeTiledBatch(2, base.solver().numerics(), [&tiles](const Numerics& n, std::shared_ptr<const Terrain> t) {
+    auto s = std::make_unique<CpuTiles>(n, std::move(t), -1);
+    tiles = s.get();
+    return s;
+  }, "cpu-tiles");
+  std::vector<std::unique_ptr<Solver>> m;
+  for (int k = 0; k < 2; ++k) m.push_back(batch->member(k, base.solver().numerics(), terrain));
+  m[0]->addParticles({{0.0, 0.0}}, {1.0}, NAN);
+  auto round = [&](double t) {
+    std::thread other([&]() { m[1]->advance(t); });
+    m[0]->advance(t);
+    other.join();
+  };
+  round(1.0);
+  ASSERT_NE(tiles, nullptr);
+  ASSERT_EQ(tiles->size(), 1u);
+  const std::size_t before = m[0]->particles().size();  // the host copy, now current
+  m[0]->addParticles({{4.0, 0.0}, {-4.0, 0.0}}, {0.5, 0.5}, NAN);
+  m[1]->addParticles({{0.0, 4.0}}, {0.25}, NAN);
+  EXPECT_EQ(m[0]->size(), before + 2);
+  EXPECT_EQ(m[0]->particles().size(), before + 2) << "released particles read back before the next round";
+  EXPECT_EQ(m[1]->particles().size(), 1u);
+  const std::vector<double> c = m[0]->clearance({{4.0, 0.0}, {0.0, 4.0}}, 3.0);
+  EXPECT_EQ(c[0], 0.0) << "a particle released since the round is cleared against";
+  EXPECT_TRUE(std::isinf(c[1])) << "member 1's particle is not member 0's";
+  EXPECT_EQ(tiles->size(), 1u) << "queued until the device needs its set";
+  // Member 1 replaces its set while member 0's releases still wait: they must reach the solver once.
+  ParticleSet p1;
+  p1.push(0.0, -4.0, 0.75);
+  m[1]->setParticles(p1);
+  EXPECT_EQ(tiles->size(), before + 2 + 1);
+  EXPECT_DOUBLE_EQ(m[0]->residentVolume() + m[1]->residentVolume(), tiles->residentVolume());
+  round(2.0);
+  EXPECT_EQ(tiles->size(), m[0]->size() + m[1]->size());
+  EXPECT_NEAR(m[0]->residentVolume() + m[0]->outflowVolume(), 2.0, 1e-12);
+  EXPECT_NEAR(m[1]->residentVolume() + m[1]->outflowVolume(), 0.75, 1e-12);
+}
