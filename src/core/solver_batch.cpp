@@ -167,22 +167,19 @@ class Coordinator {
     std::lock_guard<std::mutex> lk(mu_);
     const double r2max = radius * radius;
     std::vector<double> best(points.size(), kInf);  // squared
-    auto nearest = [&](const ParticleSet& p, double dx0, const auto& indices) {
-      for (std::size_t q = 0; q < points.size(); ++q)
-        for (std::size_t i : indices) {
-          const double dx = points[q].x + dx0 - p.x[i], dy = points[q].y - p.y[i];
-          const double r2 = dx * dx + dy * dy;
-          if (r2 < r2max) best[q] = std::min(best[q], r2);
-        }
+    auto near = [&](const ParticleSet& p, std::size_t i, double dx0) {  // dx0: the member's tile offset [m]
+      for (std::size_t q = 0; q < points.size(); ++q) {
+        const double dx = points[q].x + dx0 - p.x[i], dy = points[q].y - p.y[i];
+        const double r2 = dx * dx + dy * dy;
+        if (r2 < r2max) best[q] = std::min(best[q], r2);
+      }
     };
     if (started_) {
       const ParticleSet& all = cached();  // before index_, which it builds
-      nearest(all, offset(k), index_[k]);
+      for (std::size_t i : index_[k]) near(all, i, offset(k));
     } else {
       const ParticleSet& p = at(k).pending;
-      std::vector<std::size_t> all(p.size());
-      for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
-      nearest(p, 0.0, all);
+      for (std::size_t i = 0; i < p.size(); ++i) near(p, i, 0.0);
     }
     for (double& b : best) b = std::sqrt(b);
     return best;

@@ -338,9 +338,7 @@ void ForecastDriver::sampleOutputs() {
   const CellWindow& old = last_window_;
   for (int r = old.row0; r < old.row0 + old.rows; ++r)
     std::fill_n(last_sample_.data.begin() + static_cast<std::ptrdiff_t>(r) * geo.cols + old.col0, old.cols, 0.0f);
-  for (int r = w.row0; r < w.row0 + w.rows; ++r)
-    std::copy_n(th.h.begin() + static_cast<std::ptrdiff_t>(w.at(r, w.col0)), w.cols,
-                last_sample_.data.begin() + static_cast<std::ptrdiff_t>(r) * geo.cols + w.col0);
+  th.pasteInto(last_sample_);
   last_window_ = w;
   last_sample_since_ = since;
 }
@@ -432,6 +430,12 @@ void ForecastDriver::run(double t_end, const std::function<void(const Progress&)
   report();
 }
 
+void ForecastDriver::ThicknessWindow::pasteInto(Grid<float>& g) const {
+  for (int r = cells.row0; r < cells.row0 + cells.rows; ++r)
+    std::copy_n(h.begin() + static_cast<std::ptrdiff_t>(cells.at(r, cells.col0)), cells.cols,
+                g.data.begin() + static_cast<std::ptrdiff_t>(r) * g.geo.cols + cells.col0);
+}
+
 ForecastDriver::ThicknessWindow ForecastDriver::thicknessWindow() const {
   const RasterGeometry& geo = terrain_->geometry();
   const ParticleSet p = solver_->particles();
@@ -440,14 +444,20 @@ ForecastDriver::ThicknessWindow ForecastDriver::thicknessWindow() const {
   CellWindow& w = out.cells;
   w = depositWindow(p, support, geo);
   // Lava still held at a vent shows in the vent's cell.
-  auto ventCell = [&geo](const VentState& v) { return std::make_pair(geo.rowOf(v.sites.front().y), geo.colOf(v.sites.front().x)); };
-  auto holds = [&geo](const std::pair<int, int>& rc) { return CellWindow::whole(geo).contains(rc.first, rc.second); };
-  for (const VentState& v : vents_)
-    if (v.pending > 0 && holds(ventCell(v))) w = w.with(ventCell(v).first, ventCell(v).second);
+  struct Held {
+    int r, c;
+    double volume;  // [m3]
+  };
+  std::vector<Held> held;
+  for (const VentState& v : vents_) {
+    const int r = geo.rowOf(v.sites.front().y), c = geo.colOf(v.sites.front().x);
+    if (!(v.pending > 0) || !CellWindow::whole(geo).contains(r, c)) continue;
+    held.push_back({r, c, v.pending});
+    w = w.with(r, c);
+  }
   std::vector<double> vol;
   depositParticles(p, support, *terrain_, geo, w, vol);
-  for (const VentState& v : vents_)
-    if (v.pending > 0 && holds(ventCell(v))) vol[w.at(ventCell(v).first, ventCell(v).second)] += v.pending;
+  for (const Held& h : held) vol[w.at(h.r, h.c)] += h.volume;
   out.h.resize(vol.size());
   const double inv_area = 1.0 / geo.cellArea();
   const Grid<double>& z = terrain_->elevation();
@@ -465,11 +475,7 @@ Grid<float> ForecastDriver::thicknessNow() const {
   const Grid<double>& z = terrain_->elevation();
   Grid<float> out(geo);
   for (std::size_t i = 0; i < z.data.size(); ++i) out.data[i] = std::isnan(z.data[i]) ? static_cast<float>(kNaN) : 0.0f;
-  const ThicknessWindow th = thicknessWindow();
-  const CellWindow& w = th.cells;
-  for (int r = w.row0; r < w.row0 + w.rows; ++r)
-    std::copy_n(th.h.begin() + static_cast<std::ptrdiff_t>(w.at(r, w.col0)), w.cols,
-                out.data.begin() + static_cast<std::ptrdiff_t>(r) * geo.cols + w.col0);
+  thicknessWindow().pasteInto(out);
   return out;
 }
 

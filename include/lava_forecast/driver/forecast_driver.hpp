@@ -163,6 +163,7 @@ class ForecastDriver {
   struct ThicknessWindow {
     CellWindow cells;
     std::vector<float> h;  ///< one value per cell of `cells`, row by row [m]
+    void pasteInto(Grid<float>& g) const;  ///< writes `h` over its cells of `g` (the DEM's grid)
   };
   ThicknessWindow thicknessWindow() const;
   void scheduleNextSample();
