@@ -86,6 +86,7 @@ class StillTiles final : public TiledSolver {
   }
   void setParticles(const ParticleSet& p) override { p_ = p; }
   ParticleSet particles() const override { return p_; }
+  void copyParticles(ParticleSet& out) const override { out = p_; }
   std::size_t size() const override { return p_.size(); }
   double time() const override { return t_; }
   void setTime(double t) override { t_ = t; }

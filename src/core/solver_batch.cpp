@@ -39,7 +39,8 @@ double mobilityOf(const Numerics& n) {
 class Coordinator {
  public:
   Coordinator(int members, const Numerics& num, TiledSolverMaker make, std::string backend)
-      : num_(num), make_(std::move(make)), backend_(std::move(backend)), m_(static_cast<std::size_t>(members)) {}
+      : num_(num), make_(std::move(make)), backend_(std::move(backend)), m_(static_cast<std::size_t>(members)),
+        gates_(static_cast<std::size_t>(members)) {}
   const std::string& backendName() const { return backend_; }
 
   void join(int k, const Numerics& num, std::shared_ptr<const Terrain> terrain) {
@@ -48,6 +49,7 @@ class Coordinator {
     if (m.joined) throw std::logic_error("SolverBatch: member " + std::to_string(k) + " joined twice");
     if (started_) throw std::logic_error("SolverBatch: member " + std::to_string(k) + " joined after the first step");
     m.joined = true;
+    ++joined_;
     m.num = num;
     m.terrain = std::move(terrain);
   }
@@ -55,197 +57,212 @@ class Coordinator {
     std::lock_guard<std::mutex> lk(mu_);
     Member& m = at(k);
     m.left = true;
-    m.waiting = false;
+    ++left_;
+    m.replaced = false;
+    m.adds.clear();
     if (started_ && !failure_) {
       try {
-        flushAdds();
         big_->dropMember(k);
-        ++generation_;
-        refreshTotals();
       } catch (...) {
-        failure_ = std::current_exception();
+        fail(std::current_exception());
       }
     }
-    cv_.notify_all();
+    if (!failure_ && arrived_ > 0 && arrived_ == expected()) runRounds();
   }
 
+  // Between rounds a member's calls below touch only its own Member and the host copy of the last round, which
+  // only a round writes, and a round runs only while every member is waiting: so they take no lock.
   void setTerrain(int k, std::shared_ptr<const Terrain> t) {
-    std::lock_guard<std::mutex> lk(mu_);
-    at(k).terrain = std::move(t);
-    terrain_dirty_ = started_;
+    Member& m = at(k);
+    m.terrain = std::move(t);
+    m.terrain_changed = started_;
   }
   void setNumerics(int k, const Numerics& num) {
-    std::lock_guard<std::mutex> lk(mu_);
-    at(k).num = num;
-    if (started_) big_->setMemberMobility(factors());
+    Member& m = at(k);
+    m.num = num;
+    m.mobility_changed = started_;
   }
 
   void addParticles(int k, const std::vector<Vec2>& pos, const std::vector<double>& vol, double temperature) {
-    std::lock_guard<std::mutex> lk(mu_);
+    Member& m = at(k);
     const std::size_t add = std::min(pos.size(), vol.size());
-    const double T = std::isnan(temperature) ? num_.thermal.eruption_temperature : temperature;
-    // As the device starts new particles: no thickness, speed or support yet.
-    auto append = [&](ParticleSet& to, double dx) {
-      for (std::size_t i = 0; i < add; ++i) {
-        to.push(pos[i].x + dx, pos[i].y, vol[i]);
-        if (num_.thermal.enabled) to.T.push_back(T);
-      }
-    };
     if (!started_) {
-      append(at(k).pending, 0.0);
+      const double T = std::isnan(temperature) ? num_.thermal.eruption_temperature : temperature;
+      for (std::size_t i = 0; i < add; ++i) {
+        m.pending.push(pos[i].x, pos[i].y, vol[i]);
+        if (num_.thermal.enabled) m.pending.T.push_back(T);
+      }
       return;
     }
-    queueAdd(k, pos, vol, add, temperature);
-    // The host copy gets the same particles, so that a hundred members adding and then sampling between two
-    // rounds copy the device's set once, not 100 times.
-    if (cache_generation_ == generation_) {
-      const std::size_t first = all_.size();
-      append(all_, offset(k));
-      for (std::size_t i = first; i < all_.size(); ++i) index_[k].push_back(i);
-    }
-    for (std::size_t i = 0; i < add; ++i) totals_.resident[k] += vol[i];
-    totals_.count[k] += add;
+    auto same = [](double a, double b) { return a == b || (std::isnan(a) && std::isnan(b)); };
+    if (m.adds.empty() || !same(m.adds.back().temperature, temperature)) m.adds.push_back({{}, {}, temperature});
+    Adds& a = m.adds.back();
+    a.pos.insert(a.pos.end(), pos.begin(), pos.begin() + static_cast<std::ptrdiff_t>(add));
+    a.vol.insert(a.vol.end(), vol.begin(), vol.begin() + static_cast<std::ptrdiff_t>(add));
   }
   void setParticles(int k, const ParticleSet& ps) {
-    std::lock_guard<std::mutex> lk(mu_);
+    Member& m = at(k);
     if (!started_) {
-      at(k).pending = ps;
+      m.pending = ps;
       return;
     }
-    const ParticleSet& all = cached();
-    ParticleSet next;
-    for (std::size_t i = 0; i < all.size(); ++i)
-      if (memberOf(all.x[i]) != k) next.append(all, i);
-    appendShifted(next, ps, k);
-    adds_.clear();  // all_, and so `next`, holds them
-    big_->setParticles(next);
-    ++generation_;
-    refreshTotals();
+    m.replacement = ps;
+    if (num_.thermal.enabled && m.replacement.T.empty())
+      m.replacement.T.assign(ps.size(), num_.thermal.eruption_temperature);
+    m.replaced = true;
+    m.adds.clear();
   }
-  ParticleSet particles(int k) {
-    std::lock_guard<std::mutex> lk(mu_);
-    if (!started_) return at(k).pending;
-    const ParticleSet& all = cached();
+  ParticleSet particles(int k) const {
+    const Member& m = at(k);
+    if (!started_) return m.pending;
     ParticleSet out;
-    for (std::size_t i : index_[k]) {
-      out.append(all, i);
-      out.x.back() -= offset(k);
+    if (m.replaced) {
+      out = m.replacement;
+    } else {
+      const std::size_t a = first_[k], b = first_[k + 1];
+      out.resize(b - a);
+      if (!view_.T.empty()) out.T.resize(b - a);
+      std::vector<double>* to[kFields];
+      const std::vector<double>* from[kFields];
+      fieldsOf(out, to);
+      fieldsOf(view_, from);
+      for (int f = 0; f < kFields; ++f)
+        if (!from[f]->empty()) std::copy(from[f]->begin() + a, from[f]->begin() + b, to[f]->begin());
     }
+    // As the device starts new particles: no thickness, speed or support yet.
+    for (const Adds& a : m.adds)
+      for (std::size_t i = 0; i < a.pos.size(); ++i) {
+        out.push(a.pos[i].x, a.pos[i].y, a.vol[i]);
+        if (num_.thermal.enabled)
+          out.T.push_back(std::isnan(a.temperature) ? num_.thermal.eruption_temperature : a.temperature);
+      }
     return out;
   }
-  std::size_t size(int k) {
-    std::lock_guard<std::mutex> lk(mu_);
-    return started_ ? totals_.count[k] : at(k).pending.size();
+  std::size_t size(int k) const {
+    const Member& m = at(k);
+    if (!started_) return m.pending.size();
+    std::size_t n = m.replaced ? m.replacement.size() : first_[k + 1] - first_[k];
+    for (const Adds& a : m.adds) n += a.pos.size();
+    return n;
   }
-  double residentVolume(int k) {
-    std::lock_guard<std::mutex> lk(mu_);
-    return started_ ? totals_.resident[k] : at(k).pending.totalVolume();
+  double residentVolume(int k) const {
+    const Member& m = at(k);
+    if (!started_) return m.pending.totalVolume();
+    double v = m.replaced ? m.replacement.totalVolume() : totals_.resident[k];
+    for (const Adds& a : m.adds)
+      for (double x : a.vol) v += x;
+    return v;
   }
-  double outflowVolume(int k) {
-    std::lock_guard<std::mutex> lk(mu_);
-    return at(k).outflow + (started_ ? totals_.outflow[k] : 0.0);
-  }
-  void setOutflowVolume(int k, double v) {
-    std::lock_guard<std::mutex> lk(mu_);
-    at(k).outflow = v - (started_ ? totals_.outflow[k] : 0.0);
-  }
-  double time(int k) {
-    std::lock_guard<std::mutex> lk(mu_);
-    return started_ ? big_->time() : at(k).t;
-  }
+  double outflowVolume(int k) const { return at(k).outflow + (started_ ? totals_.outflow[k] : 0.0); }
+  void setOutflowVolume(int k, double v) { at(k).outflow = v - (started_ ? totals_.outflow[k] : 0.0); }
+  double time(int k) const { return started_ ? now_ : at(k).t; }
   void setTime(int k, double t) {
-    std::lock_guard<std::mutex> lk(mu_);
-    if (!started_) {
-      at(k).t = t;
-    } else if (t != big_->time()) {
-      throw std::logic_error("SolverBatch: a member's time is the batch's once it has stepped");
-    }
+    if (!started_) at(k).t = t;
+    else if (t != now_) throw std::logic_error("SolverBatch: a member's time is the batch's once it has stepped");
   }
   /// As Solver::clearance, over the member's own particles on the host: a vent's few sites against its few hundred
   /// particles cost less than a device query, and a thousand members' queries would each wait for the device.
-  std::vector<double> clearance(int k, const std::vector<Vec2>& points, double radius) {
-    std::lock_guard<std::mutex> lk(mu_);
+  std::vector<double> clearance(int k, const std::vector<Vec2>& points, double radius) const {
     const double r2max = radius * radius;
     std::vector<double> best(points.size(), kInf);  // squared
-    auto near = [&](const ParticleSet& p, std::size_t i, double dx0) {  // dx0: the member's tile offset [m]
+    auto near = [&](double x, double y) {
       for (std::size_t q = 0; q < points.size(); ++q) {
-        const double dx = points[q].x + dx0 - p.x[i], dy = points[q].y - p.y[i];
+        const double dx = points[q].x - x, dy = points[q].y - y;
         const double r2 = dx * dx + dy * dy;
         if (r2 < r2max) best[q] = std::min(best[q], r2);
       }
     };
-    if (started_) {
-      const ParticleSet& all = cached();  // before index_, which it builds
-      for (std::size_t i : index_[k]) near(all, i, offset(k));
-    } else {
-      const ParticleSet& p = at(k).pending;
-      for (std::size_t i = 0; i < p.size(); ++i) near(p, i, 0.0);
-    }
-    for (double& b : best) b = std::sqrt(b);
+    const Member& m = at(k);
+    const bool view = started_ && !m.replaced;
+    const ParticleSet& own = view ? view_ : started_ ? m.replacement : m.pending;
+    for (std::size_t i = view ? first_[k] : 0; i < (view ? first_[k + 1] : own.size()); ++i) near(own.x[i], own.y[i]);
+    for (const Adds& add : m.adds)
+      for (const Vec2& p : add.pos) near(p.x, p.y);
+    for (double& d : best) d = std::sqrt(d);
     return best;
   }
-  const Terrain& terrain(int k) {
-    std::lock_guard<std::mutex> lk(mu_);
-    return *at(k).terrain;
-  }
+  const Terrain& terrain(int k) const { return *at(k).terrain; }
 
   StepStats advance(int k, double t_target) {
-    std::unique_lock<std::mutex> lk(mu_);
     Member& me = at(k);
-    me.stats = StepStats{};
-    me.stats.dt_min = kInf;
-    me.target = t_target;
-    me.waiting = true;
-    for (;;) {
+    Gate& g = gates_[static_cast<std::size_t>(k)];
+    {
+      std::unique_lock<std::mutex> lk(mu_);
       if (failure_) {
-        me.waiting = false;
+        releaseAll();
         std::rethrow_exception(failure_);
       }
-      if (!(now() < me.target)) break;
-      if (allWaiting()) {
-        round();
-        cv_.notify_all();
-      } else {
-        cv_.wait(lk);
+      me.stats = StepStats{};
+      me.stats.dt_min = kInf;
+      me.target = t_target;
+      if (!(now() < t_target)) return StepStats{};
+      me.waiting = true;
+      ++arrived_;
+      {
+        std::lock_guard<std::mutex> gl(g.mu);
+        g.open = g.failed = false;
       }
+      if (arrived_ == expected()) runRounds();
     }
-    me.waiting = false;
+    std::unique_lock<std::mutex> gl(g.mu);
+    g.cv.wait(gl, [&g]() { return g.open; });
+    // failure_ is set once, before any gate opens on it, and never again: it reads safely here.
+    if (g.failed) std::rethrow_exception(failure_);
     StepStats s = me.stats;
     if (s.dt_min == kInf) s.dt_min = 0.0;
     return s;
   }
 
  private:
+  struct Adds {
+    std::vector<Vec2> pos;  // on the member's own map
+    std::vector<double> vol;
+    double temperature;
+  };
   struct Member {
     bool joined = false, left = false, waiting = false;
     double target = 0.0;
     Numerics num;
     std::shared_ptr<const Terrain> terrain;
+    bool terrain_changed = false, mobility_changed = false;  // since the last round
     ParticleSet pending;  // before the first round
     double t = 0.0;       // before the first round
     double outflow = 0.0; // what the member had before, plus what it was set to since
     StepStats stats;      // of the rounds since its advance() began
+    // Since the last round, for the next one: a set that replaces the member's, and its releases after it.
+    bool replaced = false;
+    ParticleSet replacement;  // on the member's own map
+    std::vector<Adds> adds;
   };
+  /// Where a waiting member sleeps: each its own, so that a round wakes a thousand members without their
+  /// queueing on one lock.
+  struct Gate {
+    std::mutex mu;
+    std::condition_variable cv;
+    bool open = false, failed = false;
+  };
+  static constexpr int kFields = 8;
+  template <class P, class F>
+  static void fieldsOf(P& p, F** f) {
+    F* all[kFields] = {&p.x, &p.y, &p.volume, &p.h, &p.ux, &p.uy, &p.support, &p.T};
+    std::copy(all, all + kFields, f);
+  }
 
   Member& at(int k) {
     if (k < 0 || k >= static_cast<int>(m_.size())) throw std::out_of_range("SolverBatch: no member " + std::to_string(k));
     return m_[static_cast<std::size_t>(k)];
   }
+  const Member& at(int k) const { return const_cast<Coordinator*>(this)->at(k); }
   double now() const {
-    if (started_) return big_->time();
+    if (started_) return now_;
     double t = kInf;  // before the first round every member is at its own (equal) time
     for (const Member& m : m_)
       if (m.joined && !m.left) t = std::min(t, m.t);
     return t;
   }
-  /// Before the first round every member must have joined; after it, one that never did is not waited for.
-  bool allWaiting() const {
-    for (const Member& m : m_) {
-      if (m.left || (started_ && !m.joined)) continue;
-      if (!m.joined || !m.waiting) return false;
-    }
-    return true;
-  }
+  /// The members a round waits for: before the first round every member, joined or not; after it, those that
+  /// joined and have not left.
+  int expected() const { return (started_ ? joined_ : static_cast<int>(m_.size())) - left_; }
   double offset(int k) const { return k * stride_; }
   int memberOf(double x) const {
     const int m = static_cast<int>(std::floor((x - x0_) / stride_));
@@ -264,37 +281,6 @@ class Coordinator {
       to.x.back() += offset(k);
       if (num_.thermal.enabled && from.T.empty()) to.T.push_back(num_.thermal.eruption_temperature);
     }
-  }
-  const ParticleSet& cached() {
-    if (cache_generation_ != generation_) {
-      flushAdds();
-      all_ = big_->particles();
-      cache_generation_ = generation_;
-      for (auto& v : index_) v.clear();
-      index_.resize(m_.size());
-      for (std::size_t i = 0; i < all_.size(); ++i) index_[memberOf(all_.x[i])].push_back(i);
-    }
-    return all_;
-  }
-  /// New particles of member k (first `add` of pos and vol) at temperature T [K] (NaN: the eruption's), shifted
-  /// onto its tile, for the device's next use of its set.
-  void queueAdd(int k, const std::vector<Vec2>& pos, const std::vector<double>& vol, std::size_t add, double T) {
-    auto same = [](double a, double b) { return a == b || (std::isnan(a) && std::isnan(b)); };
-    if (adds_.empty() || !same(adds_.back().temperature, T)) adds_.push_back({{}, {}, T});
-    Adds& a = adds_.back();
-    for (std::size_t i = 0; i < add; ++i) {
-      a.pos.push_back({pos[i].x + offset(k), pos[i].y});
-      a.vol.push_back(vol[i]);
-    }
-  }
-  /// Sends the queued particles, one call per temperature, before anything on the device reads its set.
-  void flushAdds() {
-    for (const Adds& a : adds_) big_->addParticles(a.pos, a.vol, a.temperature);
-    adds_.clear();
-  }
-  void refreshTotals() {
-    flushAdds();
-    totals_ = big_->memberTotals();
   }
 
   /// One wide terrain: member k's DEM in columns [k (cols + gap), k (cols + gap) + cols), no data between.
@@ -342,25 +328,86 @@ class Coordinator {
     big_->setTime(f.t);
     for (Member& m : m_) m.pending = ParticleSet();
     started_ = true;
-    ++generation_;
-    refreshTotals();
+  }
+
+  /// What the members changed since the last round, onto the solver: replaced sets, then the releases in one
+  /// call per run of equal temperatures, new terrains and mobilities.
+  void applyMemberChanges() {
+    bool replaced = false, terrain = false, mobility = false;
+    for (const Member& m : m_) {
+      replaced |= m.replaced;
+      terrain |= m.terrain_changed;
+      mobility |= m.mobility_changed;
+    }
+    if (replaced) {
+      const ParticleSet all = big_->particles();
+      ParticleSet next;
+      for (std::size_t i = 0; i < all.size(); ++i)
+        if (!m_[static_cast<std::size_t>(memberOf(all.x[i]))].replaced) next.append(all, i);
+      for (std::size_t k = 0; k < m_.size(); ++k) {
+        Member& m = m_[k];
+        if (!m.replaced) continue;
+        appendShifted(next, m.replacement, static_cast<int>(k));
+        m.replacement = ParticleSet();
+        m.replaced = false;
+      }
+      big_->setParticles(next);
+    }
+    std::vector<Adds> runs;
+    auto same = [](double a, double b) { return a == b || (std::isnan(a) && std::isnan(b)); };
+    for (std::size_t k = 0; k < m_.size(); ++k) {
+      for (const Adds& a : m_[k].adds) {
+        if (runs.empty() || !same(runs.back().temperature, a.temperature)) runs.push_back({{}, {}, a.temperature});
+        for (const Vec2& p : a.pos) runs.back().pos.push_back({p.x + offset(static_cast<int>(k)), p.y});
+        runs.back().vol.insert(runs.back().vol.end(), a.vol.begin(), a.vol.end());
+      }
+      m_[k].adds.clear();
+    }
+    for (const Adds& r : runs) big_->addParticles(r.pos, r.vol, r.temperature);
+    if (terrain) big_->setTerrain(tiledTerrain());
+    if (mobility) big_->setMemberMobility(factors());
+    for (Member& m : m_) m.terrain_changed = m.mobility_changed = false;
+  }
+
+  /// The host copy the members read until the next round: the solver's particles sorted by member (member k's in
+  /// [first_[k], first_[k + 1]), on its own map), and the members' totals. Its storage is reused round after round.
+  void refreshView() {
+    big_->copyParticles(all_);
+    totals_ = big_->memberTotals();
+    now_ = big_->time();
+    const std::size_t n = all_.size(), members = m_.size();
+    owner_.resize(n);
+    first_.assign(members + 1, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+      owner_[i] = memberOf(all_.x[i]);
+      ++first_[static_cast<std::size_t>(owner_[i]) + 1];
+    }
+    for (std::size_t k = 0; k < members; ++k) first_[k + 1] += first_[k];
+    slot_.assign(first_.begin(), first_.end() - 1);
+    view_.resize(n);
+    view_.T.resize(all_.T.empty() ? 0 : n);
+    std::vector<double>* to[kFields];
+    const std::vector<double>* from[kFields];
+    fieldsOf(view_, to);
+    fieldsOf(all_, from);
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t j = slot_[static_cast<std::size_t>(owner_[i])]++;
+      for (int f = 0; f < kFields; ++f)
+        if (!from[f]->empty()) (*to[f])[j] = (*from[f])[i];
+      view_.x[j] -= offset(owner_[i]);
+    }
   }
 
   /// Steps the batch to the earliest time a member waits for. Called with the lock held, every member waiting.
   void round() {
     try {
       if (!started_) start();
-      if (terrain_dirty_) {
-        big_->setTerrain(tiledTerrain());
-        terrain_dirty_ = false;
-      }
+      else applyMemberChanges();
       double t1 = kInf;
       for (const Member& m : m_)
         if (m.joined && !m.left) t1 = std::min(t1, m.target);
-      flushAdds();
       const StepStats s = big_->advance(t1);
-      ++generation_;
-      refreshTotals();
+      refreshView();
       for (Member& m : m_) {
         if (!m.waiting) continue;
         m.stats.steps += s.steps;
@@ -368,36 +415,61 @@ class Coordinator {
           m.stats.dt_min = std::min(m.stats.dt_min, s.dt_min);
           m.stats.dt_max = std::max(m.stats.dt_max, s.dt_max);
         }
-        // Released now, before its thread wakes: otherwise the batch would still count it as waiting and the
-        // caller would step again, holding the lock, for a member that is done.
-        if (!(big_->time() < m.target)) m.waiting = false;
       }
     } catch (...) {
-      failure_ = std::current_exception();
+      fail(std::current_exception());
     }
   }
+  /// Rounds until some member's time has come, then wakes those members. The lock is held, every member waiting.
+  void runRounds() {
+    for (bool woke = false; !woke;) {
+      round();
+      if (failure_) return;
+      for (std::size_t k = 0; k < m_.size(); ++k)
+        if (m_[k].waiting && !(now_ < m_[k].target)) {
+          wake(k, false);
+          woke = true;
+        }
+    }
+  }
+  void wake(std::size_t k, bool failed) {
+    m_[k].waiting = false;
+    --arrived_;
+    Gate& g = gates_[k];
+    {
+      std::lock_guard<std::mutex> gl(g.mu);
+      g.open = true;
+      g.failed = failed;
+    }
+    g.cv.notify_one();
+  }
+  void releaseAll() {
+    for (std::size_t k = 0; k < m_.size(); ++k)
+      if (m_[k].waiting) wake(k, true);
+  }
+  void fail(std::exception_ptr e) {
+    if (!failure_) failure_ = std::move(e);
+    releaseAll();
+  }
 
-  std::mutex mu_;
-  std::condition_variable cv_;
+  std::mutex mu_;  // the members' arrivals and departures, and the rounds they start
   Numerics num_;
   TiledSolverMaker make_;
   std::string backend_;
   std::vector<Member> m_;
+  std::vector<Gate> gates_;
+  int joined_ = 0, left_ = 0, arrived_ = 0;
   std::unique_ptr<TiledSolver> big_;
-  bool started_ = false, terrain_dirty_ = false;
+  bool started_ = false;
   std::exception_ptr failure_;
   int gap_cells_ = 0;
   double stride_ = 0.0, x0_ = 0.0;
+  // The last round's host copy (refreshView).
+  double now_ = 0.0;
   TiledSolver::MemberTotals totals_;
-  struct Adds {
-    std::vector<Vec2> pos;  // on the member's tile
-    std::vector<double> vol;
-    double temperature;
-  };
-  std::vector<Adds> adds_;  // released since the device last saw the set
-  ParticleSet all_;         // the device's set as of cache_generation_, with the releases since
-  std::vector<std::vector<std::size_t>> index_;  // member k's places in all_
-  unsigned long long generation_ = 0, cache_generation_ = ~0ull;
+  ParticleSet all_, view_;
+  std::vector<int> owner_;
+  std::vector<std::size_t> first_, slot_;
 };
 
 /// What member k's ForecastDriver sees: a Solver whose every call goes to the coordinator.

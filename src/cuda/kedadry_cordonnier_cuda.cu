@@ -771,9 +771,9 @@ struct KedadryCordonnier2024Cuda::Impl {
   }
   int fieldCount() const { return thermal() ? kFields : kFields - 1; }
 
-  /// Slots [from, from + count) of `src` into a new host set.
+  /// Slots [from, from + count) of `src` into the host set `ps`, whose storage is reused.
   void downloadRange(Arrays src, std::size_t from, std::size_t count, ParticleSet& ps) {
-    ps = ParticleSet{};
+    ps.T.clear();
     if (thermal()) ps.T.resize(count);
     ps.resize(count);
     double* d[kFields];
@@ -1139,6 +1139,11 @@ ParticleSet KedadryCordonnier2024Cuda::particles() const {
   ParticleSet ps;
   d_->download(ps);
   return ps;
+}
+
+void KedadryCordonnier2024Cuda::copyParticles(ParticleSet& out) const {
+  const DeviceScope scope(d_->device);
+  d_->download(out);
 }
 
 void KedadryCordonnier2024Cuda::setHalo(Halo* halo) {

@@ -322,8 +322,8 @@ TEST(SolverBatch, AMemberThatLeavesIsNotWaitedFor) {
 }
 
 TEST(SolverBatch, ReleasesBetweenRoundsReachTheDeviceOnceAndReadBackAtOnce) {
-  // The coordinator queues what members release between rounds and answers particles(), size() and clearance()
-  // from its host copy: every particle must be seen at once, and reach the tiled solver exactly once.
+  // The coordinator queues what members release or replace between rounds and answers particles(), size() and
+  // clearance() from its host copy: every particle must be seen at once, and reach the tiled solver exactly once.
   const auto terrain = summitCone();
   const ForecastDriver base(terrain, coneScene(2));
   const CpuTiles* tiles = nullptr;
@@ -353,14 +353,21 @@ TEST(SolverBatch, ReleasesBetweenRoundsReachTheDeviceOnceAndReadBackAtOnce) {
   EXPECT_EQ(c[0], 0.0) << "a particle released since the round is cleared against";
   EXPECT_TRUE(std::isinf(c[1])) << "member 1's particle is not member 0's";
   EXPECT_EQ(tiles->size(), 1u) << "queued until the device needs its set";
-  // Member 1 replaces its set while member 0's releases still wait: they must reach the solver once.
+  // Member 1 replaces its set, and releases on top of it, while member 0's releases still wait: each reads back
+  // its own at once, and everything reaches the solver once, at the next round.
   ParticleSet p1;
   p1.push(0.0, -4.0, 0.75);
   m[1]->setParticles(p1);
-  EXPECT_EQ(tiles->size(), before + 2 + 1);
-  EXPECT_DOUBLE_EQ(m[0]->residentVolume() + m[1]->residentVolume(), tiles->residentVolume());
+  m[1]->addParticles({{0.0, -6.0}}, {0.125}, NAN);
+  ASSERT_EQ(m[1]->size(), 2u);
+  const ParticleSet q1 = m[1]->particles();
+  EXPECT_EQ(q1.y, (std::vector<double>{-4.0, -6.0})) << "the replaced set, then what was released since";
+  EXPECT_DOUBLE_EQ(m[1]->residentVolume(), 0.875);
+  EXPECT_EQ(m[0]->size(), before + 2) << "another member's replacement leaves this one's set alone";
+  EXPECT_EQ(tiles->size(), 1u) << "a replaced set waits for the round too";
   round(2.0);
   EXPECT_EQ(tiles->size(), m[0]->size() + m[1]->size());
+  EXPECT_NEAR(tiles->residentVolume() + tiles->outflowVolume(), 2.875, 1e-12) << "each particle reached it once";
   EXPECT_NEAR(m[0]->residentVolume() + m[0]->outflowVolume(), 2.0, 1e-12);
-  EXPECT_NEAR(m[1]->residentVolume() + m[1]->outflowVolume(), 0.75, 1e-12);
+  EXPECT_NEAR(m[1]->residentVolume() + m[1]->outflowVolume(), 0.875, 1e-12);
 }

@@ -27,6 +27,8 @@ class TiledSolver : public Solver {
   virtual MemberTotals memberTotals() const = 0;
   /// Removes member k's particles (not counted as outflow).
   virtual void dropMember(int member) = 0;
+  /// particles() into `out`, reusing its storage: a batch reads its whole set every round.
+  virtual void copyParticles(ParticleSet& out) const { out = particles(); }
 
  protected:
   using Solver::Solver;

@@ -107,6 +107,7 @@ class KedadryCordonnier2024Cuda final : public TiledSolver {
   void setMemberMobility(const std::vector<double>& factor) override;
   MemberTotals memberTotals() const override;
   void dropMember(int member) override;
+  void copyParticles(ParticleSet& out) const override;
 
  protected:
   void numericsChanged() override;
