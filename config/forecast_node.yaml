@@ -45,7 +45,7 @@ ensemble:                # probabilistic forecasts (docs/method.md, "Ensembles")
   threads: 0             # members at once on threads (0 = one per core); batched CUDA members all run together
   batch: true            # CUDA members step together as one solver (false: one solver and stream each)
   gpus: 0                # GPUs a batch is spread over, one block of members on each (0 = every usable GPU)
-  batches_per_gpu: 0     # batches on each GPU, members dealt out by viscosity (0 = automatic: one per 25 members, up to 4)
+  batches_per_gpu: 0     # batches on each GPU, members dealt out by viscosity (0 = automatic: one per 50 members, up to 4)
   backend: auto          # auto (the forecast's) | cpu (CPU threads beside a GPU forecast: faster for small flows) | cuda
   vent_position_stddev: 0.0    # isotropic [m]
   viscosity_log10_stddev: 0.0  # [-], log-normal

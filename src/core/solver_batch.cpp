@@ -408,12 +408,15 @@ class Coordinator {
         if (m.joined && !m.left) t1 = std::min(t1, m.target);
       const StepStats s = big_->advance(t1);
       refreshView();
-      for (Member& m : m_) {
+      const bool own = totals_.steps.size() == m_.size();
+      for (std::size_t k = 0; k < m_.size(); ++k) {
+        Member& m = m_[k];
         if (!m.waiting) continue;
-        m.stats.steps += s.steps;
-        if (s.steps > 0 && s.dt_max > 0) {
-          m.stats.dt_min = std::min(m.stats.dt_min, s.dt_min);
-          m.stats.dt_max = std::max(m.stats.dt_max, s.dt_max);
+        const StepStats& mine = own ? totals_.steps[k] : s;
+        m.stats.steps += mine.steps;
+        if (mine.steps > 0 && mine.dt_max > 0) {
+          m.stats.dt_min = std::min(m.stats.dt_min, mine.dt_min);
+          m.stats.dt_max = std::max(m.stats.dt_max, mine.dt_max);
         }
       }
     } catch (...) {

@@ -56,7 +56,7 @@ constexpr unsigned kNoPartner = ~0u;
 __device__ __forceinline__ void mergeFindAt(std::size_t i, const Pass& c) {
   const Arrays& p = c.p;
   unsigned* partner = c.partner;
-  if (i >= c.n || !c.st->active) return;
+  if (i >= c.n || !stateOf(c, i)->active) return;
   partner[i] = kNoPartner;
   const double m = c.np.merge_spacing;
   const double* A = c.f.area;
@@ -83,7 +83,7 @@ __device__ __forceinline__ void mergeFindAt(std::size_t i, const Pass& c) {
 __device__ __forceinline__ void mergeApplyAt(std::size_t i, const Pass& c) {
   const Arrays& p = c.p;
   const unsigned* partner = c.partner;
-  if (i >= c.n || !c.st->active) return;
+  if (i >= c.n || !stateOf(c, i)->active) return;
   const unsigned j = partner[i];
   if (j == kNoPartner || partner[j] != static_cast<unsigned>(i)) return;
   if (c.rank ? c.rank[j] <= c.rank[i] : j <= i) return;
@@ -107,8 +107,9 @@ template <bool kThermal>
 __device__ __forceinline__ void advectAt(std::size_t i, const Pass& c) {
   const Arrays& p = c.p;
   const NumParams& np = c.np;
-  StepState* st = c.st;
-  if (i >= c.n || !st->active || !p.alive[i]) return;
+  if (i >= c.n) return;
+  StepState* st = stateOf(c, i);
+  if (!st->active || !p.alive[i]) return;
   const double dt = st->dt;
   const double ux = p.ux[i], uy = p.uy[i];
   double sx, sy;
@@ -125,8 +126,45 @@ __device__ __forceinline__ void advectAt(std::size_t i, const Pass& c) {
   }
 }
 
-__global__ void implicitControlDevice(const double* dt_min, NumParams np, StepState* st) { implicitControl(dt_min, np, st); }
-__global__ void stepControlDevice(const double* dt_min, NumParams np, StepState* st) { stepControl(dt_min, np, st); }
+/// The controllers, one thread per member: member m's limits are its own, or member 0's slots (the batch's least)
+/// where members share the step.
+__device__ __forceinline__ const double* limitsOf(const double* dt_min, const NumParams& np, int m) {
+  return dt_min + kLimits * (np.member_steps ? m : 0);
+}
+__global__ void implicitControlDevice(const double* dt_min, NumParams np, StepState* st) {
+  const int m = static_cast<int>(globalThread());
+  if (m < np.tiles.members) implicitControl(limitsOf(dt_min, np, m), np, st + m);
+}
+__global__ void stepControlDevice(const double* dt_min, NumParams np, StepState* st) {
+  const int m = static_cast<int>(globalThread());
+  if (m < np.tiles.members) stepControl(limitsOf(dt_min, np, m), np, st + m);
+}
+
+/// Every member's limits to +inf, before memberMinDevice reduces a step's.
+__global__ void resetLimitsDevice(double* dt_min, int count) {
+  const int k = static_cast<int>(globalThread());
+  if (k < count) dt_min[k] = CUDART_INF;
+}
+/// Member m's least of `in` over its particles into dt_min[kLimits m + slot]. Non-negative doubles order like
+/// their bit patterns, so a min on the bits is exact and independent of the order; a NaN or a non-positive
+/// limit counts as 0, which the controller reports as a failed step. Particles sort by member, so nearly every
+/// warp holds one member and makes one atomic.
+__global__ void memberMinDevice(std::size_t n, const double* __restrict__ in, const double* __restrict__ x,
+                                Tiling tiles, double* dt_min, int slot) {
+  const std::size_t i = globalThread();
+  const bool have = i < n;
+  const double v = have ? in[i] : CUDART_INF;
+  unsigned long long bits = v > 0 ? static_cast<unsigned long long>(__double_as_longlong(v)) : 0ull;
+  const int m = have ? memberOf(tiles, x[i]) : -1;
+  const int m0 = __shfl_sync(0xffffffffu, m, 0);
+  auto at = [&](int k) { return reinterpret_cast<unsigned long long*>(dt_min + kLimits * k + slot); };
+  if (__all_sync(0xffffffffu, m == m0 || m < 0)) {
+    for (int o = 16; o > 0; o >>= 1) bits = min(bits, __shfl_xor_sync(0xffffffffu, bits, o));
+    if ((threadIdx.x & 31u) == 0 && m0 >= 0) atomicMin(at(m0), bits);
+  } else if (m >= 0) {
+    atomicMin(at(m), bits);
+  }
+}
 __global__ void mergeFindDevice(const Pass c) { mergeFindAt(globalThread(), c); }
 __global__ void mergeApplyDevice(const Pass c) { mergeApplyAt(globalThread(), c); }
 template <bool kThermal>

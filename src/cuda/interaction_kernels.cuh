@@ -24,7 +24,7 @@ __device__ __forceinline__ void thicknessAt(std::size_t t, const Pass& c) {
   const Arrays& p = c.p;
   const Scratch& f = c.f;
   const NumParams& np = c.np;
-  if (i >= c.n || finished(c.st) || !p.alive[i]) return;
+  if (i >= c.n || finished(stateOf(c, i)) || !p.alive[i]) return;
   const GridParams g = *c.grid;
   const double xi = p.x[i], yi = p.y[i];
   const double R = p.rs[i] > 0 ? p.rs[i] : np.support;
@@ -67,9 +67,10 @@ __device__ __forceinline__ void gradientAt(std::size_t t, const Pass& c, const d
   const Arrays& p = c.p;
   const Scratch& f = c.f;
   const NumParams& np = c.np;
-  const StepState* st = c.st;
   const bool first = dS == nullptr;
-  if (i >= c.n || finished(st) || (!first && !st->solve)) return;
+  if (i >= c.n) return;
+  const StepState* st = stateOf(c, i);
+  if (finished(st) || (!first && !st->solve)) return;
   if (!p.alive[i]) {
     if (first && !lane.rank) f.dtp[i] = f.dti[i] = CUDART_INF;
     return;
@@ -148,8 +149,9 @@ __device__ __forceinline__ void relaxAt(std::size_t t, const Pass& c, const doub
   Lane lane;
   const std::size_t i = particleOf(t, c.lanes, lane);
   const Arrays& p = c.p;
-  const StepState* st = c.st;
-  if (i >= c.n || finished(st) || !st->solve || !p.alive[i]) return;
+  if (i >= c.n) return;
+  const StepState* st = stateOf(c, i);
+  if (finished(st) || !st->solve || !p.alive[i]) return;
   const double* A = c.f.area;
   const double* S = c.f.s;
   const double* D = c.f.dif;
@@ -220,7 +222,7 @@ __device__ __forceinline__ void velocityAt(std::size_t t, const Pass& c) {
   const Arrays& p = c.p;
   const Scratch& f = c.f;
   const NumParams& np = c.np;
-  if (i >= c.n || finished(c.st)) return;
+  if (i >= c.n || finished(stateOf(c, i))) return;
   if (!p.alive[i]) {
     if (!lane.rank) f.dtp[i] = CUDART_INF;
     return;

@@ -162,7 +162,10 @@ struct KedadryCordonnier2024Cuda::Impl {
   double t = 0.0;
   double h_outflow = 0.0;      // mirror of d_state->outflow outside advance
   double dt_last = 0.0;        // last step taken, to size the next batch
-  double dt_prev = 0.0;        // mirror of d_state->dt_prev outside advance (the semi-implicit step's growth)
+  std::vector<StepStats> member_stats;  // each member's steps in the last advance
+  // Mirror of each member's d_state[m].dt_prev outside advance (the semi-implicit step's growth); one without a
+  // batch.
+  std::vector<double> dt_prev = std::vector<double>(1, 0.0);
   unsigned cap_cells = 0;
   std::size_t iota_n = 0;
 
@@ -190,6 +193,9 @@ struct KedadryCordonnier2024Cuda::Impl {
   std::size_t cluster_max = KedadryCordonnier2024Cuda::kClusterMaxParticles;
   unsigned cluster_blocks[2] = {0, 0};  // the largest cluster of the isothermal and thermal loops (0: not yet read)
   bool last_cluster = false;
+  // LAVA_CUDA_SHARED_STEP=1: a batch's members share the least stable step of any, as before they had their own
+  // (for comparing the two).
+  bool shared_step = false;
   // Up to this many particles the launch-per-pass path sorts in one block (smallSortDevice).
   std::size_t small_sort_max = KedadryCordonnier2024Cuda::kSmallSortMaxParticles;
   int persistent_blocks_per_sm[2] = {0, 0};  // occupancy of the isothermal and thermal loops (0: not yet read)
@@ -217,6 +223,7 @@ struct KedadryCordonnier2024Cuda::Impl {
     coupling_override = couplingSlotsFromEnvironment();
     small_sort_max = countFromEnvironment("LAVA_CUDA_SMALL_SORT_MAX", small_sort_max);
     cluster_max = countFromEnvironment("LAVA_CUDA_CLUSTER_MAX", cluster_max);
+    shared_step = countFromEnvironment("LAVA_CUDA_SHARED_STEP", 0) != 0;
     if (coupling_override >= 0) coupling_slots = static_cast<unsigned>(coupling_override);
     LAVA_CUDA_CHECK(cudaDeviceGetAttribute(&multiprocessors, cudaDevAttrMultiProcessorCount, dev));
     int coop = 0;
@@ -297,7 +304,9 @@ struct KedadryCordonnier2024Cuda::Impl {
     const bool batch = tiles.members > 1;
     np.member_mobility = batch ? d_member_mobility.p : nullptr;
     np.member_outflow = batch ? d_member_outflow.p : nullptr;
+    np.member_steps = batch && !shared_step ? 1 : 0;
   }
+  std::size_t members() const { return static_cast<std::size_t>(tiles.members); }
   bool thermal() const { return num.thermal.enabled; }
 
   /// Threads per particle in the neighbour loops (Lane): the fewest, a power of two up to a warp, that give every
@@ -498,10 +507,24 @@ struct KedadryCordonnier2024Cuda::Impl {
             d_dif.p, d_dti.p, d_conv.p, d_mob.p, d_off.p, d_cx.p};
   }
 
+  /// The step limit `slot` over `in`: each member's, where members take their own steps (resetLimits first),
+  /// else the least of all into member 0's slots.
   void reduceMin(const double* in, int slot) {
+    if (np.member_steps) {
+      memberMinDevice<<<blocksFor(n), kBlock, 0, stream>>>(n, in, d_p.x.p, tiles, d_dtmin.p, slot);
+      LAVA_CUDA_LAUNCH_CHECK();
+      return;
+    }
     std::size_t bytes = d_temp.cap;
     LAVA_CUDA_CHECK(cub::DeviceReduce::Min(d_temp.p, bytes, in, d_dtmin.p + slot, static_cast<int>(n), stream));
   }
+  void resetLimits() {
+    if (!np.member_steps) return;
+    resetLimitsDevice<<<blocksFor(kLimits * members()), kBlock, 0, stream>>>(d_dtmin.p, kLimits * tiles.members);
+    LAVA_CUDA_LAUNCH_CHECK();
+  }
+  /// The step controllers: one thread a member.
+  unsigned controllerBlocks() const { return blocksFor(members()); }
 
   /// What every pass of this step reads, over the current (sorted) arrays.
   Pass pass(StepState* st) {
@@ -531,6 +554,7 @@ struct KedadryCordonnier2024Cuda::Impl {
     mark(kSort);
     sortStep<kThermal>();
     mark(kThickness);
+    resetLimits();
     const Pass c = pass(st);
     const unsigned grid = blocksFor(n * c.lanes);
     thicknessDevice<<<grid, kBlock, 0, stream>>>(c);
@@ -541,7 +565,7 @@ struct KedadryCordonnier2024Cuda::Impl {
     reduceMin(d_dtp.p, kExplicitLimit);
     reduceMin(d_dti.p, kImplicitLimit);
     mark(kSurface);
-    implicitControlDevice<<<1, 1, 0, stream>>>(d_dtmin.p, np, st);
+    implicitControlDevice<<<controllerBlocks(), kBlock, 0, stream>>>(d_dtmin.p, np, st);
     LAVA_CUDA_LAUNCH_CHECK();
     if (num.implicit_gain > 1) {  // every launch returns at once on a step that does not relax the surface
       const double* in = nullptr;
@@ -564,7 +588,7 @@ struct KedadryCordonnier2024Cuda::Impl {
   template <bool kThermal>
   void step() {
     fields<kThermal>(d_state.p);
-    stepControlDevice<<<1, 1, 0, stream>>>(d_dtmin.p, np, d_state.p);
+    stepControlDevice<<<controllerBlocks(), kBlock, 0, stream>>>(d_dtmin.p, np, d_state.p);
     LAVA_CUDA_LAUNCH_CHECK();
     mark(kAdvection);
     const Pass c = pass(d_state.p);
@@ -689,8 +713,9 @@ struct KedadryCordonnier2024Cuda::Impl {
     a.partials = d_partials.p;
     return a;
   }
-  bool persistentPath() const { return cooperative && !profiling && n <= persistent_max; }
-  bool clusterPath() const { return cluster_launch && !profiling && n <= cluster_max; }
+  // The device loops keep one step state: a batch takes the graph path.
+  bool persistentPath() const { return cooperative && !profiling && n <= persistent_max && tiles.members == 1; }
+  bool clusterPath() const { return cluster_launch && !profiling && n <= cluster_max && tiles.members == 1; }
 
   /// `count` steps (rounded up to even when replaying the graph: steps past t_target do nothing).
   void steps(std::size_t count) {
@@ -735,14 +760,20 @@ struct KedadryCordonnier2024Cuda::Impl {
     n = static_cast<std::size_t>(kept);
   }
 
+  /// Member 0's state (the only one without a batch).
   StepState hostState() {
     StepState s{};
     toHost(&s, d_state.p, 1);
     return s;
   }
-  void putState(const StepState& s) {
-    toDevice(d_state.p, &s, 1);
+  std::vector<StepState> hostStates() {
+    std::vector<StepState> s(members());
+    toHost(s.data(), d_state.p, s.size());
+    return s;
   }
+  /// `s` as every member's state.
+  void putState(const StepState& s) { putStates(std::vector<StepState>(members(), s)); }
+  void putStates(const std::vector<StepState>& s) { toDevice(d_state.p, s.data(), s.size()); }
 
   /// The CPU's removeOutflow: flag, count into the outflow, compact.
   void removeOutflow() {
@@ -1007,14 +1038,14 @@ struct KedadryCordonnier2024Cuda::Impl {
     hs.dt_min = kInf;
     hs.dt_max = 0.0;
     hs.outflow = h_outflow;
-    hs.dt_prev = dt_prev;
+    hs.dt_prev = dt_prev[0];
     while (hs.t < t_target) {
       thermal() ? haloStep<true>(hs) : haloStep<false>(hs);
       if (hs.error) throw std::runtime_error("solver: non-positive or NaN time step at t = " + std::to_string(hs.error_t));
     }
     t = hs.t;
     h_outflow = hs.outflow;
-    dt_prev = hs.dt_prev;
+    dt_prev[0] = hs.dt_prev;
     StepStats st;
     st.steps = static_cast<std::size_t>(hs.steps);
     st.dt_min = hs.dt_min == kInf ? 0.0 : hs.dt_min;
@@ -1131,7 +1162,7 @@ void KedadryCordonnier2024Cuda::addParticles(const std::vector<Vec2>& pos, const
 void KedadryCordonnier2024Cuda::setParticles(const ParticleSet& ps) {
   const DeviceScope scope(d_->device);
   d_->upload(ps);
-  d_->dt_prev = 0.0;
+  d_->dt_prev.assign(d_->members(), 0.0);
 }
 
 ParticleSet KedadryCordonnier2024Cuda::particles() const {
@@ -1179,7 +1210,7 @@ double KedadryCordonnier2024Cuda::computeFields() {
   s.t = d.t;
   s.t_target = kInf;
   s.outflow = d.h_outflow;
-  s.dt_prev = d.dt_prev;
+  s.dt_prev = d.dt_prev[0];
   d.putState(s);
   d.thermal() ? d.fields<true>(d.d_state.p) : d.fields<false>(d.d_state.p);
   d.mark(kAdvection);
@@ -1187,7 +1218,7 @@ double KedadryCordonnier2024Cuda::computeFields() {
   double lim[3];
   d.toHost(lim, d.d_dtmin.p, 3);
   s = d.hostState();
-  if (d.num.implicit_gain > 1) d.dt_prev = std::min(s.dt_free, lim[kAdvectionLimit]);
+  if (d.num.implicit_gain > 1) d.dt_prev[0] = std::min(s.dt_free, lim[kAdvectionLimit]);
   return std::min(s.solve ? s.dt_solve : lim[kExplicitLimit], lim[kAdvectionLimit]);
 }
 
@@ -1198,25 +1229,25 @@ StepStats KedadryCordonnier2024Cuda::advance(double t_target) {
   StepStats st;
   st.dt_min = kInf;
   d.removeOutflow();
-  if (!(d.t < t_target)) {
+  if (!(d.t < t_target) || d.n == 0) {  // with no particles the CPU takes one step of the whole remainder
+    st.steps = d.t < t_target ? 1 : 0;
     st.dt_min = 0.0;
+    d.t = std::max(d.t, t_target);
+    d.member_stats.assign(d.members(), st);
     return st;
   }
-  if (d.n == 0) {  // the CPU takes one step of the whole remainder
-    d.t = t_target;
-    st.steps = 1;
-    st.dt_min = 0.0;
-    return st;
+  // One state per member of a batch; each steps on its own to t_target, and the batch is there when the last is.
+  std::vector<StepState> s(d.members());
+  for (std::size_t m = 0; m < s.size(); ++m) {
+    s[m].t = d.t;
+    s[m].t_target = t_target;
+    s[m].dt_min = kInf;
+    s[m].dt_max = 0.0;
+    s[m].outflow = m == 0 ? d.h_outflow : 0.0;  // the total is the sum of the members'
+    s[m].dt_prev = d.dt_prev[m];
   }
-  StepState s{};
-  s.t = d.t;
-  s.t_target = t_target;
-  s.dt_min = kInf;
-  s.dt_max = 0.0;
-  s.outflow = d.h_outflow;
-  s.dt_prev = d.dt_prev;
-  d.putState(s);
-  std::size_t batch = 4;
+  d.putStates(s);
+  std::size_t batch = 4, extra_steps = 0;
   if (d.dt_last > 0) batch = static_cast<std::size_t>(std::ceil((t_target - d.t) / d.dt_last * 1.05)) + 1;
   for (;;) {
     batch = std::clamp<std::size_t>(batch, 1, 128);
@@ -1226,26 +1257,39 @@ StepStats KedadryCordonnier2024Cuda::advance(double t_target) {
     d.compact();  // synchronises
     d.mark(kPhaseCount);
     d.collect(kCompaction, kPhaseCount);
-    s = d.hostState();
+    s = d.hostStates();
     d.growCouplings();
-    d.t = s.t;
-    d.h_outflow = s.outflow;
-    d.dt_prev = s.dt_prev;
-    if (s.error) throw std::runtime_error("solver: non-positive or NaN time step at t = " + std::to_string(s.error_t));
-    if (!(s.t < t_target)) break;
+    double t_least = kInf, outflow = 0.0, dt_now = kInf;
+    for (std::size_t m = 0; m < s.size(); ++m) {
+      if (s[m].error) throw std::runtime_error("solver: non-positive or NaN time step at t = " + std::to_string(s[m].error_t));
+      t_least = std::min(t_least, s[m].t);
+      outflow += s[m].outflow;
+      d.dt_prev[m] = s[m].dt_prev;
+      if (s[m].t < t_target && s[m].steps > 0 && s[m].dt > 0) dt_now = std::min(dt_now, s[m].dt);
+    }
+    d.t = t_least;
+    d.h_outflow = outflow;
+    if (!(t_least < t_target)) break;
     if (d.n == 0) {  // everything left the map: the remainder in one step, as the CPU
-      ++s.steps;
+      extra_steps = 1;
       d.t = t_target;
       break;
     }
-    // The next batch from the last step: steps past t_target are wasted work, one batch too few costs only a
-    // host round trip.
-    const double dt_now = s.steps > 0 && s.dt > 0 ? s.dt : 0.0;
-    batch = dt_now > 0 ? static_cast<std::size_t>(std::ceil((t_target - s.t) / dt_now)) + 1 : 4;
+    // The next batch from the last step of the member furthest behind: steps past t_target are wasted work, one
+    // batch too few costs only a host round trip.
+    batch = dt_now < kInf ? static_cast<std::size_t>(std::ceil((t_target - t_least) / dt_now)) + 1 : 4;
   }
-  st.steps = static_cast<std::size_t>(s.steps);
-  st.dt_min = s.dt_min == kInf ? 0.0 : s.dt_min;
-  st.dt_max = s.dt_max;
+  d.member_stats.assign(s.size(), StepStats{});
+  for (std::size_t m = 0; m < s.size(); ++m) {
+    StepStats& ms = d.member_stats[m];
+    ms.steps = static_cast<std::size_t>(s[m].steps) + extra_steps;
+    ms.dt_min = s[m].dt_min == kInf ? 0.0 : s[m].dt_min;
+    ms.dt_max = s[m].dt_max;
+    st.steps = std::max(st.steps, ms.steps);
+    if (ms.dt_max > 0) st.dt_min = std::min(st.dt_min, ms.dt_min);
+    st.dt_max = std::max(st.dt_max, ms.dt_max);
+  }
+  if (st.dt_min == kInf) st.dt_min = 0.0;
   if (st.dt_max > 0) d.dt_last = st.dt_max;
   return st;
 }
@@ -1306,6 +1350,9 @@ void KedadryCordonnier2024Cuda::setMembers(int members, double x0, double stride
   d.d_member_outflow.reserve(m, d.stream);
   d.d_member_volume.reserve(m, d.stream);
   d.d_member_count.reserve(m, d.stream);
+  d.d_state.reserve(m, d.stream);
+  d.d_dtmin.reserve(kLimits * m, d.stream);
+  d.dt_prev.assign(m, 0.0);
   setMemberMobility(std::vector<double>(m, 1.0));
   d.zero(d.d_member_outflow.p, m);
   d.applyTiling();
@@ -1327,6 +1374,7 @@ KedadryCordonnier2024Cuda::MemberTotals KedadryCordonnier2024Cuda::memberTotals(
   t.count.assign(m, 0);
   t.outflow.assign(m, 0.0);
   t.resident.assign(m, 0.0);
+  t.steps = d.member_stats;
   if (m == 1) {
     t.count[0] = d.n;
     t.outflow[0] = d.h_outflow;

@@ -24,6 +24,7 @@ struct NumParams {
   int green;
   Tiling tiles;
   const double* member_mobility;  // one factor per member (batched ensembles), or null
+  int member_steps;               // 1: each batched member takes its own stable step (its limits at dt_min + 3 m)
   double* member_outflow;         // [m3] per member, or null
   // Thermal scenes only (ThermalOptions); the isothermal kernels never read them.
   double rho_g, density;
@@ -32,9 +33,12 @@ struct NumParams {
   rheology::CoolingModel cooling;
 };
 
-/// Slots of the reduced step limits in Impl::d_dtmin.
-constexpr int kAdvectionLimit = 0, kExplicitLimit = 1, kImplicitLimit = 2;
+/// Slots of the reduced step limits in Impl::d_dtmin, kLimits a member.
+constexpr int kAdvectionLimit = 0, kExplicitLimit = 1, kImplicitLimit = 2, kLimits = 3;
 
+/// The step controller's state. A batch of members holds one per member (Pass::st[m]), so that each member steps
+/// with its own stable step, as it would alone; one that has reached its target waits, its particles untouched,
+/// while the others catch up.
 struct StepState {
   double t, t_target, dt;
   double dt_min, dt_max;
@@ -92,7 +96,7 @@ struct Pass {
   const unsigned* cend = nullptr;    ///< one past the last
   DevTerrain terrain{};
   NumParams np{};
-  StepState* st = nullptr;
+  StepState* st = nullptr;  ///< one per member (stateOf)
   unsigned long long* pairs = nullptr;  ///< profiling: neighbour pairs visited, or null
   unsigned lanes = 1;                   ///< threads per particle in the neighbour loops
   unsigned* partner = nullptr;          ///< merging: nearest over-stacked neighbour
@@ -109,6 +113,9 @@ __device__ __forceinline__ std::size_t globalThread() {
 }
 
 __host__ __device__ __forceinline__ bool finished(const StepState* st) { return st && (st->error || !(st->t < st->t_target)); }
+
+/// The state of particle i's member (the only one without a batch).
+__device__ __forceinline__ StepState* stateOf(const Pass& c, std::size_t i) { return c.st + memberOf(c.np.tiles, c.p.x[i]); }
 
 /// The scene's mobility [1/(m s)] times the member's factor (a batched member's perturbed viscosity).
 __device__ __forceinline__ double mobilityFactor(const NumParams& np, double x) {

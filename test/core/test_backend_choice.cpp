@@ -48,9 +48,9 @@ TEST(BackendChoice, TheDriverAsksForTheWholeEruption) {
 
 TEST(BackendChoice, EnsemblesRunAFewBatchesOnEachGpu) {
   EXPECT_EQ(batchesPerGpu(1000, 1, 0), kMaxBatchesPerGpu);
-  EXPECT_EQ(batchesPerGpu(100, 1, 0), 4);
-  EXPECT_EQ(batchesPerGpu(50, 1, 0), 2);
-  EXPECT_EQ(batchesPerGpu(10, 1, 0), 1) << "too few to share out";
+  EXPECT_EQ(batchesPerGpu(200, 1, 0), 4);
+  EXPECT_EQ(batchesPerGpu(100, 1, 0), 2);
+  EXPECT_EQ(batchesPerGpu(40, 1, 0), 1) << "too few to share out";
   EXPECT_EQ(batchesPerGpu(100, 4, 0), 1) << "25 members a GPU";
   EXPECT_EQ(batchesPerGpu(10, 1, 3), 3) << "ensemble.batches_per_gpu wins";
 }

@@ -10,6 +10,7 @@
 #include "lava_forecast/cuda/cuda_solver.hpp"
 #include "lava_forecast/driver/ensemble.hpp"
 #include "require_gpu.hpp"
+#include "scoped_env.hpp"
 
 using namespace lava;
 using namespace lava::testing_worlds;
@@ -54,9 +55,11 @@ struct AloneAndHalfStep {
   }
 };
 
-/// What a batch of members may change from their runs alone (CudaEnsemble.BatchedMembersAgreeWithMembersRunAlone):
-/// the shared step, bounded by each member's time-stepping error, the change from halving its own step.
-void expectBatchAgreesWithAlone(const EnsembleResult& alone, const EnsembleResult& fine, const EnsembleResult& batch) {
+/// What a batch of members may change from their runs alone, against each member's time-stepping error (the
+/// change from halving its own step): `of_step_error` of it and `plus` more, in L1 of the max thickness. A shared
+/// step makes about that error (2, 0.02); a member on its own step changes only the rounding of sums (0.1, 0).
+void expectBatchAgreesWithAlone(const EnsembleResult& alone, const EnsembleResult& fine, const EnsembleResult& batch,
+                                double of_step_error, double plus) {
   ASSERT_FALSE(alone.batched);
   ASSERT_TRUE(batch.batched);
   std::size_t most_steps = 0;
@@ -69,7 +72,7 @@ void expectBatchAgreesWithAlone(const EnsembleResult& alone, const EnsembleResul
     const double batch_error = relativeL1(alone.members[k].max_thickness, batch.members[k].max_thickness);
     std::printf("member %zu: L1 from the run alone %.4f, from halving the step %.4f; area %.0f / %.0f m2\n", k,
                 batch_error, step_error, b.inundated_area, a.inundated_area);
-    EXPECT_LT(batch_error, 2.0 * step_error + 0.02) << "member " << k;
+    EXPECT_LT(batch_error, of_step_error * step_error + plus) << "member " << k;
     EXPECT_NEAR(b.inundated_area, a.inundated_area, 0.1 * a.inundated_area) << "member " << k;
   }
 }
@@ -122,24 +125,52 @@ TEST(CudaEnsemble, MembersAgreeWithTheCpuBackendsMembers) {
         << "member " << k;
 }
 
+/// Eight members of the cone, with the viscosity spread (per-member mobility on the device), in one solver over
+/// eight tiles.
+EnsembleResult batchOf(std::shared_ptr<Terrain> terrain, const AloneAndHalfStep& ref) {
+  Scene s = ref.base.scene();
+  s.ensemble.batch = true;
+  return runEnsemble(ForecastDriver(std::move(terrain), s), 120);
+}
+
 TEST(CudaEnsemble, BatchedMembersAgreeWithMembersRunAlone) {
-  // One solver over eight tiles against eight solvers, as SolverBatch.MembersSteppedTogetherAgreeWithMembersRunAlone
-  // on the CPU: members share the smallest stable step of any, so each may differ from its run alone by
-  // time-stepping error, measured as the change from halving its own step. Here the viscosity spread is on too
-  // (per-member mobility on the device).
+  // One solver over eight tiles against eight solvers. Each member takes its own stable step, so it takes the
+  // steps it takes alone (the rounding of sums in another order may move a step or two) and differs from its
+  // run alone by less than its time-stepping error.
   REQUIRE_GPU();
   const auto terrain = summitCone();
   const int n = 8;
   const AloneAndHalfStep ref(terrain, n);
-  Scene s = ref.base.scene();
-  s.ensemble.batch = true;
-  const EnsembleResult batch = runEnsemble(ForecastDriver(terrain, s), 120);
+  const EnsembleResult batch = batchOf(terrain, ref);
   EXPECT_EQ(batch.threads, n);
-  expectBatchAgreesWithAlone(ref.alone, ref.fine, batch);
-  const EnsembleResult& alone = ref.alone;
+  expectBatchAgreesWithAlone(ref.alone, ref.fine, batch, 0.1, 0.0);
+  std::size_t fewest = ~std::size_t{0}, most = 0;
+  for (int k = 0; k < n; ++k) {
+    const std::size_t a = ref.alone.summaries[k].steps, b = batch.summaries[k].steps;
+    std::printf("member %d: %zu steps alone, %zu in the batch\n", k, a, b);
+    EXPECT_NEAR(double(b), double(a), 0.02 * a + 2) << "member " << k;
+    fewest = std::min(fewest, a);
+    most = std::max(most, a);
+  }
+  ASSERT_GT(most, fewest + fewest / 10) << "the viscosity spread must make the members' steps differ";
+}
+
+TEST(CudaEnsemble, MembersSharingTheStepTakeTheMostMobileMembersSteps) {
+  // LAVA_CUDA_SHARED_STEP=1: every member steps with the smallest stable step of any, as SolverBatch's CPU
+  // stand-in does, so each may differ from its run alone by time-stepping error.
+  REQUIRE_GPU();
+  const auto terrain = summitCone();
+  const int n = 8;
+  const AloneAndHalfStep ref(terrain, n);
+  const ScopedEnv shared("LAVA_CUDA_SHARED_STEP", "1");
+  const EnsembleResult batch = batchOf(terrain, ref);
+  expectBatchAgreesWithAlone(ref.alone, ref.fine, batch, 2.0, 0.02);
   std::size_t most_steps = 0;
-  for (const ForecastSummary& m : alone.summaries) most_steps = std::max(most_steps, m.steps);
-  for (int k = 0; k < n; ++k) EXPECT_GE(batch.summaries[k].steps, most_steps) << "member " << k;
+  for (const ForecastSummary& m : ref.alone.summaries) most_steps = std::max(most_steps, m.steps);
+  for (int k = 0; k < n; ++k) {
+    EXPECT_GE(batch.summaries[k].steps, most_steps) << "member " << k;
+    EXPECT_EQ(batch.summaries[k].steps, batch.summaries[0].steps) << "member " << k;
+  }
 }
 
 TEST(CudaEnsemble, BatchesSpreadOverDevicesAgreeWithMembersRunAlone) {
@@ -155,7 +186,7 @@ TEST(CudaEnsemble, BatchesSpreadOverDevicesAgreeWithMembersRunAlone) {
     return makeCudaTiledBatch(size, ref.base.solver().numerics(), 0);
   });
   EXPECT_EQ(blocks, 2);
-  expectBatchAgreesWithAlone(ref.alone, ref.fine, runEnsemble(ref.base, 120, {}, {}, spread));
+  expectBatchAgreesWithAlone(ref.alone, ref.fine, runEnsemble(ref.base, 120, {}, {}, spread), 0.1, 0.0);
 }
 
 TEST(CudaEnsemble, BatchedRunsTwiceGiveTheSameForecast) {

@@ -55,10 +55,10 @@ std::unique_ptr<Solver> makeSolver(Backend backend, const Numerics& num, std::sh
 SplitSolver::StripMaker makeStripMaker(Backend backend);
 
 /// Members of an ensemble per batch when EnsembleOptions::batches_per_gpu is automatic, and the most batches a
-/// GPU runs: more batches step the slow members at their own pace, fewer fill the GPU with each launch. Four
-/// batches measured fastest for 1000 members of the default scene's hour (4 against 1 and 8) and beat one for
-/// 100 members of its 6 h (docs/benchmarks/gpu.md, "Ensembles").
-constexpr int kMembersPerBatch = 25;
+/// GPU runs: more batches overlap one batch's host work with another's steps, fewer fill the GPU with each
+/// launch. With each member on its own step, 100 members of the default scene's 6 h ran faster in 2 batches
+/// than in 4, and 1000 members of its hour ran fastest in 4 (docs/benchmarks/gpu.md, "Ensembles").
+constexpr int kMembersPerBatch = 50;
 constexpr int kMaxBatchesPerGpu = 4;
 /// Batches on each of `gpus` GPUs for `members` members: `asked` where set (> 0), else one per kMembersPerBatch
 /// members a GPU, at least 1 and at most kMaxBatchesPerGpu.

@@ -23,6 +23,7 @@ class TiledSolver : public Solver {
     std::vector<std::size_t> count;  ///< live particles
     std::vector<double> resident;    ///< [m3], summed in no fixed order
     std::vector<double> outflow;     ///< [m3] since setMembers
+    std::vector<StepStats> steps;    ///< each member's steps in the last advance(); empty: each took the batch's
   };
   virtual MemberTotals memberTotals() const = 0;
   /// Removes member k's particles (not counted as outflow).
@@ -48,9 +49,10 @@ class SolverBatch {
 };
 
 /// A batch of `members` members over one TiledSolver that `make` builds on a terrain of side-by-side tiles (each
-/// member's DEM, no data between). All members share the time step, the smallest stable one among them, so a
-/// member's result differs from its run alone by time-stepping error only (docs/method.md, "Ensembles").
-/// Members report `backend` as their name.
+/// member's DEM, no data between). A solver that steps each member with its own stable step (the CUDA backend;
+/// MemberTotals::steps) gives each member its run alone but for the rounding of sums in another order; one that
+/// steps all with the smallest stable step among them gives it within time-stepping error (docs/method.md,
+/// "Ensembles"). Members report `backend` as their name.
 std::shared_ptr<SolverBatch> makeTiledBatch(int members, const Numerics& num, TiledSolverMaker make,
                                             const std::string& backend);
 
