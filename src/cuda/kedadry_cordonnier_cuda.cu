@@ -74,42 +74,39 @@ namespace lava {
 
 namespace {
 
-/// LAVA_CUDA_LANES fixes the threads per particle of the neighbour loops (for benchmarks and tests: the results
-/// agree to rounding whatever the count); unset or empty, the solver chooses.
-inline unsigned lanesFromEnvironment() {
-  const char* v = std::getenv("LAVA_CUDA_LANES");
-  if (!v || !*v) return 0;
-  const std::string s(v);
-  for (unsigned l = 1; l <= 32; l *= 2)
-    if (s == std::to_string(l)) return l;
-  throw std::invalid_argument("LAVA_CUDA_LANES must be 1, 2, 4, 8, 16 or 32, not '" + s + "'");
-}
-
-/// LAVA_CUDA_COUPLING_SLOTS fixes the slots of each thread's row of stored couplings (Couplings; tests and
-/// benchmarks: 0 stores none, so every Jacobi sweep searches); unset or empty, the rows grow to the longest the
-/// forecast needs. Returns -1 where unset.
-inline long couplingSlotsFromEnvironment() {
-  const char* v = std::getenv("LAVA_CUDA_COUPLING_SLOTS");
-  if (!v || !*v) return -1;
-  char* end = nullptr;
-  const long x = std::strtol(v, &end, 10);
-  if (end == v || *end || x < 0 || x > 4096)
-    throw std::invalid_argument(std::string("LAVA_CUDA_COUPLING_SLOTS must be a slot count from 0 to 4096, not '") + v +
-                                "'");
-  return x;
-}
-
-/// A particle-count threshold from the environment (benchmarks and tests: 0 never, a large number always), or
-/// `fallback` where `name` is unset or empty: LAVA_CUDA_PERSISTENT_MAX, up to which steps run in the persistent
-/// loop; LAVA_CUDA_CLUSTER_MAX, up to which they run in it on one cluster of blocks; LAVA_CUDA_SMALL_SORT_MAX, up
-/// to which the launch-per-pass path sorts in one block.
-inline std::size_t countFromEnvironment(const char* name, std::size_t fallback) {
+/// A LAVA_CUDA_* override (benchmarks and tests), or `unset` where the variable is unset or empty. Anything but
+/// a number that `valid` accepts throws, naming the variable and `what` it must be.
+template <class Valid>
+double fromEnvironment(const char* name, double unset, const char* what, Valid valid) {
   const char* v = std::getenv(name);
-  if (!v || !*v) return fallback;
+  if (!v || !*v) return unset;
   char* end = nullptr;
   const double x = std::strtod(v, &end);
-  if (end == v || *end || !(x >= 0))
-    throw std::invalid_argument(std::string(name) + " must be a particle count, not '" + v + "'");
+  if (end == v || *end || !valid(x)) throw std::invalid_argument(std::string(name) + " must be " + what + ", not '" + v + "'");
+  return x;
+}
+bool whole(double x) { return std::isfinite(x) && x == std::floor(x); }
+
+/// LAVA_CUDA_LANES fixes the threads per particle of the neighbour loops (the results agree to rounding whatever
+/// the count); 0 where unset: the solver chooses.
+unsigned lanesFromEnvironment() {
+  return static_cast<unsigned>(fromEnvironment("LAVA_CUDA_LANES", 0, "1, 2, 4, 8, 16 or 32", [](double x) {
+    return x >= 1 && x <= 32 && whole(x) && (static_cast<unsigned>(x) & (static_cast<unsigned>(x) - 1)) == 0;
+  }));
+}
+
+/// LAVA_CUDA_COUPLING_SLOTS fixes the slots of each thread's row of stored couplings (Couplings: 0 stores none,
+/// so every Jacobi sweep searches); -1 where unset: the rows grow to the longest the forecast needs.
+long couplingSlotsFromEnvironment() {
+  return static_cast<long>(fromEnvironment("LAVA_CUDA_COUPLING_SLOTS", -1, "a slot count from 0 to 4096",
+                                           [](double x) { return whole(x) && x >= 0 && x <= 4096; }));
+}
+
+/// A particle-count threshold (0 never, a large number always), or `fallback` where unset: LAVA_CUDA_PERSISTENT_MAX,
+/// up to which steps run in the persistent loop; LAVA_CUDA_CLUSTER_MAX, up to which they run in it on one cluster
+/// of blocks; LAVA_CUDA_SMALL_SORT_MAX, up to which the launch-per-pass path sorts in one block.
+std::size_t countFromEnvironment(const char* name, std::size_t fallback) {
+  const double x = fromEnvironment(name, static_cast<double>(fallback), "a particle count", [](double v) { return v >= 0; });
   return static_cast<std::size_t>(std::min(x, 1e18));
 }
 
@@ -193,8 +190,7 @@ struct KedadryCordonnier2024Cuda::Impl {
   std::size_t cluster_max = KedadryCordonnier2024Cuda::kClusterMaxParticles;
   unsigned cluster_blocks[2] = {0, 0};  // the largest cluster of the isothermal and thermal loops (0: not yet read)
   bool last_cluster = false;
-  // LAVA_CUDA_SHARED_STEP=1: a batch's members share the least stable step of any, as before they had their own
-  // (for comparing the two).
+  // LAVA_CUDA_SHARED_STEP=1: a batch's members share the least stable step of any, to compare with their own.
   bool shared_step = false;
   // Up to this many particles the launch-per-pass path sorts in one block (smallSortDevice).
   std::size_t small_sort_max = KedadryCordonnier2024Cuda::kSmallSortMaxParticles;
@@ -223,7 +219,7 @@ struct KedadryCordonnier2024Cuda::Impl {
     coupling_override = couplingSlotsFromEnvironment();
     small_sort_max = countFromEnvironment("LAVA_CUDA_SMALL_SORT_MAX", small_sort_max);
     cluster_max = countFromEnvironment("LAVA_CUDA_CLUSTER_MAX", cluster_max);
-    shared_step = countFromEnvironment("LAVA_CUDA_SHARED_STEP", 0) != 0;
+    shared_step = fromEnvironment("LAVA_CUDA_SHARED_STEP", 0, "0 or 1", [](double x) { return x == 0 || x == 1; }) != 0;
     if (coupling_override >= 0) coupling_slots = static_cast<unsigned>(coupling_override);
     LAVA_CUDA_CHECK(cudaDeviceGetAttribute(&multiprocessors, cudaDevAttrMultiProcessorCount, dev));
     int coop = 0;

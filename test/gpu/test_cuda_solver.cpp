@@ -8,6 +8,7 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "../core/test_worlds.hpp"
 #include "lava_forecast/backends/solver_factory.hpp"
@@ -139,15 +140,20 @@ TEST_P(CudaBothModels, EveryLaneCountMatchesTheCpu) {
   }
 }
 
-TEST(CudaSolver, LaneCountThatIsNotAPowerOfTwoIsRefusedByName) {
+TEST(CudaSolver, MalformedOverridesAreRefusedByName) {
   REQUIRE_GPU();
   auto t = makeTerrain(10, 10, 1.0, 0.0, 0.0, [](double, double) { return 0.0; });
-  ScopedEnv bad("LAVA_CUDA_LANES", "3");
-  try {
-    KedadryCordonnier2024Cuda s(makeNumerics(1.0, 1.0), t);
-    FAIL() << "a lane count of 3 was accepted";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("LAVA_CUDA_LANES"), std::string::npos) << e.what();
+  const std::pair<const char*, const char*> bad[] = {{"LAVA_CUDA_LANES", "3"},        {"LAVA_CUDA_LANES", "64"},
+                                                     {"LAVA_CUDA_SHARED_STEP", "yes"}, {"LAVA_CUDA_SHARED_STEP", "2"},
+                                                     {"LAVA_CUDA_PERSISTENT_MAX", "-5"}};
+  for (const auto& [name, value] : bad) {
+    ScopedEnv e(name, value);
+    try {
+      KedadryCordonnier2024Cuda s(makeNumerics(1.0, 1.0), t);
+      ADD_FAILURE() << name << "=" << value << " was accepted";
+    } catch (const std::invalid_argument& ex) {
+      EXPECT_NE(std::string(ex.what()).find(name), std::string::npos) << ex.what();
+    }
   }
 }
 
