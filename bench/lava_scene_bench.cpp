@@ -32,7 +32,6 @@
 #include <vector>
 
 #include "lava_forecast/backends/solver_factory.hpp"
-#include "lava_forecast/core/deposit.hpp"
 #include "lava_forecast/core/solver.hpp"
 #include "lava_forecast/core/solver_batch.hpp"
 #include "lava_forecast/core/terrain.hpp"
@@ -106,9 +105,6 @@ class StillTiles final : public TiledSolver {
         if (d < r) out[k] = std::min(out[k], d);
       }
     return out;
-  }
-  void depositVolume(const RasterGeometry& g, std::vector<double>& v) const override {
-    depositParticles(p_, num_.support, *terrain_, g, v);
   }
   void setMembers(int members, double x0, double stride) override {
     members_ = members;

@@ -6,7 +6,6 @@
 #include <stdexcept>
 
 #include "lava_forecast/core/corrected_gradient.hpp"
-#include "lava_forecast/core/deposit.hpp"
 #include "lava_forecast/core/fixed_point.hpp"
 #include "lava_forecast/core/green_kernel.hpp"
 #include "lava_forecast/core/sph_kernel.hpp"
@@ -502,10 +501,6 @@ std::vector<double> KedadryCordonnier2024Cpu::clearance(const std::vector<Vec2>&
     out[q] = std::sqrt(best);
   }
   return out;
-}
-
-void KedadryCordonnier2024Cpu::depositVolume(const RasterGeometry& geo, std::vector<double>& cell_volume) const {
-  depositParticles(p_, num_.support, *terrain_, geo, cell_volume);
 }
 
 }  // namespace lava

@@ -22,7 +22,6 @@
 #include <string>
 #include <vector>
 
-#include "lava_forecast/core/deposit.hpp"
 
 namespace lava {
 namespace {
@@ -181,7 +180,6 @@ class Coordinator {
     for (double& d : best) d = std::sqrt(d);
     return best;
   }
-  const Terrain& terrain(int k) const { return *at(k).terrain; }
 
   StepStats advance(int k, double t_target) {
     Member& me = at(k);
@@ -500,9 +498,6 @@ class MemberSolver final : public Solver {
   void setOutflowVolume(double v) override { c_->setOutflowVolume(k_, v); }
   std::vector<double> clearance(const std::vector<Vec2>& points, double radius) const override {
     return c_->clearance(k_, points, radius);
-  }
-  void depositVolume(const RasterGeometry& geo, std::vector<double>& cell_volume) const override {
-    depositParticles(particles(), num_.support, c_->terrain(k_), geo, cell_volume);
   }
 
  protected:

@@ -8,7 +8,6 @@
 #include <stdexcept>
 #include <thread>
 
-#include "lava_forecast/core/deposit.hpp"
 #include "lava_forecast/core/types.hpp"
 
 namespace lava {
@@ -364,11 +363,6 @@ std::vector<double> SplitSolver::clearance(const std::vector<Vec2>& points, doub
     for (std::size_t i = 0; i < d.size(); ++i) d[i] = std::min(d[i], ds[i]);
   }
   return d;
-}
-
-void SplitSolver::depositVolume(const RasterGeometry& geo, std::vector<double>& cell_volume) const {
-  // Once over all strips: which cells the lava covers depends on particles on both sides of an edge.
-  depositParticles(particles(), num_.support, *terrain_, geo, cell_volume);
 }
 
 void SplitSolver::setStepObserver(StepObserver observer) {

@@ -56,7 +56,6 @@
 #include <cub/device/device_reduce.cuh>
 #include <cub/device/device_select.cuh>
 
-#include "lava_forecast/core/deposit.hpp"
 #include "lava_forecast/core/neighbor_grid.hpp"
 
 #include "cuda_check.cuh"
@@ -1324,13 +1323,6 @@ std::vector<double> KedadryCordonnier2024Cuda::clearance(const std::vector<Vec2>
     out[q] = std::sqrt(r2);
   }
   return out;
-}
-
-void KedadryCordonnier2024Cuda::depositVolume(const RasterGeometry& geo, std::vector<double>& cell_volume) const {
-  const DeviceScope scope(d_->device);
-  // Once per output, on the host with the CPU backend's rule: the copy is a few arrays, and the scatter done in
-  // order makes CPU and GPU rasters of the same particles agree to the bit.
-  depositParticles(particles(), num_.support, *terrain_, geo, cell_volume);
 }
 
 void KedadryCordonnier2024Cuda::setMembers(int members, double x0, double stride) {

@@ -71,11 +71,11 @@ TEST(Deposit, NoParticlesOnTheRasterGiveAnEmptyWindow) {
 }
 
 TEST(Deposit, TheDriversThicknessIsTheWholeRastersSplat) {
-  // thicknessNow splats over the flow's window; the solver's depositVolume over the whole DEM.
+  // thicknessNow splats over the flow's window; here the solver's particles over the whole DEM.
   const ForecastDriver& d = crater();
   const Grid<float> h = d.thicknessNow();
   std::vector<double> vol;
-  d.solver().depositVolume(d.terrain().geometry(), vol);
+  depositParticles(d.solver().particles(), d.solver().numerics().support, d.terrain(), d.terrain().geometry(), vol);
   const RasterGeometry& geo = d.terrain().geometry();
   ASSERT_EQ(h.data.size(), vol.size());
   std::size_t differ = 0, wet = 0;

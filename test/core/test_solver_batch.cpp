@@ -56,7 +56,6 @@ class CpuTiles final : public TiledSolver {
   double outflowVolume() const override { return cpu_.outflowVolume(); }
   void setOutflowVolume(double v) override { cpu_.setOutflowVolume(v); }
   std::vector<double> clearance(const std::vector<Vec2>& p, double r) const override { return cpu_.clearance(p, r); }
-  void depositVolume(const RasterGeometry& g, std::vector<double>& v) const override { cpu_.depositVolume(g, v); }
 
   void setMembers(int members, double x0, double stride) override {
     members_ = members;

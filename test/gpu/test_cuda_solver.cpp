@@ -12,6 +12,7 @@
 
 #include "../core/test_worlds.hpp"
 #include "lava_forecast/backends/solver_factory.hpp"
+#include "lava_forecast/core/deposit.hpp"
 #include "lava_forecast/cuda/cuda_solver.hpp"
 #include "lava_forecast/driver/forecast_driver.hpp"
 #include "field_agreement.hpp"
@@ -183,8 +184,8 @@ TEST_P(CudaBothModels, HuppertDiscAgreesWithTheCpu) {
     EXPECT_NEAR(gpu.residentVolume() + gpu.outflowVolume(), cpu.residentVolume() + cpu.outflowVolume(), 1e-6 * V);
     // Thickness rasters on the DEM grid: same deposit rule, so the difference is the particles' drift apart.
     std::vector<double> vc, vg;
-    cpu.depositVolume(t->geometry(), vc);
-    gpu.depositVolume(t->geometry(), vg);
+    depositParticles(cpu.particles(), num.support, *t, t->geometry(), vc);
+    depositParticles(gpu.particles(), num.support, *t, t->geometry(), vg);
     const double area = t->geometry().cellArea();
     double hmax = 0;
     for (double& v : vc) hmax = std::max(hmax, v /= area);
@@ -229,8 +230,8 @@ TEST_P(CudaBothModels, UniformSheetOnAnInclineAgreesWithTheCpu) {
     // at a relative L1 of 0.004 (0.014 for 1e-8 m, 0.049 for 1e-6 m); the GPU's float32 Green weights are such
     // a perturbation.
     std::vector<double> vc, vg;
-    cpu.depositVolume(t->geometry(), vc);
-    gpu.depositVolume(t->geometry(), vg);
+    depositParticles(cpu.particles(), num.support, *t, t->geometry(), vc);
+    depositParticles(gpu.particles(), num.support, *t, t->geometry(), vg);
     EXPECT_LT(relativeL1(vc, vg), 0.05) << "t = " << time << ", largest cell difference " << maxAbsDiff(vc, vg)
                                         << " m";  // cell area 1 m2: volume = thickness
   }

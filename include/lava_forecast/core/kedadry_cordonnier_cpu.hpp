@@ -31,7 +31,6 @@ class KedadryCordonnier2024Cpu final : public Solver {
   double outflowVolume() const override { return outflow_; }
   void setOutflowVolume(double v) override { outflow_ = v; }
   std::vector<double> clearance(const std::vector<Vec2>& points, double radius) const override;
-  void depositVolume(const RasterGeometry& geo, std::vector<double>& cell_volume) const override;
   void setStepObserver(StepObserver observer) override { observer_ = std::move(observer); }
   /// Holds one strip of a forecast split by space (split_solver.hpp): every step meets the other strips through
   /// `halo` (null: a whole forecast). Between advances the solver holds only its own particles.

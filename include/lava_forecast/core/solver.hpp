@@ -63,9 +63,6 @@ class Solver {
 
   /// Distance [m] from each query point to its nearest particle; +inf when none lies within `radius`.
   virtual std::vector<double> clearance(const std::vector<Vec2>& points, double radius) const = 0;
-  /// Adds every particle's volume [m3] to `cell_volume` (one value per cell of `geo`), spread by the thickness
-  /// kernel and renormalised over cells with terrain data, so that the sum is exactly the resident volume.
-  virtual void depositVolume(const RasterGeometry& geo, std::vector<double>& cell_volume) const = 0;
 
   const Numerics& numerics() const { return num_; }
   /// Changes the lava from the next step on (a viscosity that rises as the flow cools or degasses, or a

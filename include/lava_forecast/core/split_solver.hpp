@@ -42,7 +42,6 @@ class SplitSolver final : public Solver {
   double outflowVolume() const override;
   void setOutflowVolume(double v) override;
   std::vector<double> clearance(const std::vector<Vec2>& points, double radius) const override;
-  void depositVolume(const RasterGeometry& geo, std::vector<double>& cell_volume) const override;
   void setStepObserver(StepObserver observer) override;
 
   /// How far ghosts reach past a strip's edges [m]: the widest neighbourhood any pass reads (the largest

@@ -54,7 +54,6 @@ class KedadryCordonnier2024Cuda final : public TiledSolver {
   double outflowVolume() const override;
   void setOutflowVolume(double v) override;
   std::vector<double> clearance(const std::vector<Vec2>& points, double radius) const override;
-  void depositVolume(const RasterGeometry& geo, std::vector<double>& cell_volume) const override;
 
   /// One evaluation of the fields at the current positions (particles are not moved, none are removed);
   /// returns the stable step [s]. Mirrors KedadryCordonnier2024Cpu::computeFields for tests and the benchmark.
