@@ -7,10 +7,9 @@
 // batch's time, so adding particles, reading them, or a new terrain never race a step.
 // Before the first round, members hold their particles on the host (a fork sets them); the first round builds
 // the tiled terrain and uploads every member at once.
-// Between rounds a thousand members each release lava and sample their thickness. So that this costs one transfer
-// a round, not one per member, the coordinator keeps the batch's particles on the host, indexed by member, and
-// answers particles() and clearance() from there; new particles wait on the host until the batch next needs its
-// own set (the next round, or a read of the device's particles).
+// Between rounds a thousand members each release lava and sample their thickness, in parallel: each round leaves a
+// host copy of the batch's particles sorted by member, which members read without a lock, and what a member
+// releases or replaces waits in its own state until the next round sends it all to the solver at once.
 #include "lava_forecast/core/solver_batch.hpp"
 
 #include <algorithm>
@@ -22,11 +21,13 @@
 #include <string>
 #include <vector>
 
-
 namespace lava {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+
+/// Release temperatures [K] that go in one addParticles call (NaN: the eruption's).
+bool sameTemperature(double a, double b) { return a == b || (std::isnan(a) && std::isnan(b)); }
 
 /// What a member's viscosity does to its mobility, against the batch's numerics: isothermal rho g / (3 mu), or
 /// the thermal law at the eruption temperature (a member scales mu by a constant factor at every temperature).
@@ -93,8 +94,8 @@ class Coordinator {
       }
       return;
     }
-    auto same = [](double a, double b) { return a == b || (std::isnan(a) && std::isnan(b)); };
-    if (m.adds.empty() || !same(m.adds.back().temperature, temperature)) m.adds.push_back({{}, {}, temperature});
+    if (m.adds.empty() || !sameTemperature(m.adds.back().temperature, temperature))
+      m.adds.push_back({{}, {}, temperature});
     Adds& a = m.adds.back();
     a.pos.insert(a.pos.end(), pos.begin(), pos.begin() + static_cast<std::ptrdiff_t>(add));
     a.vol.insert(a.vol.end(), vol.begin(), vol.begin() + static_cast<std::ptrdiff_t>(add));
@@ -352,10 +353,10 @@ class Coordinator {
       big_->setParticles(next);
     }
     std::vector<Adds> runs;
-    auto same = [](double a, double b) { return a == b || (std::isnan(a) && std::isnan(b)); };
     for (std::size_t k = 0; k < m_.size(); ++k) {
       for (const Adds& a : m_[k].adds) {
-        if (runs.empty() || !same(runs.back().temperature, a.temperature)) runs.push_back({{}, {}, a.temperature});
+        if (runs.empty() || !sameTemperature(runs.back().temperature, a.temperature))
+          runs.push_back({{}, {}, a.temperature});
         for (const Vec2& p : a.pos) runs.back().pos.push_back({p.x + offset(static_cast<int>(k)), p.y});
         runs.back().vol.insert(runs.back().vol.end(), a.vol.begin(), a.vol.end());
       }

@@ -2,6 +2,7 @@
 // CPU backend, so that what the GPU batch relies on (rounds, release, leaving, failures, tiles) runs in CI.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <future>
@@ -369,4 +370,48 @@ TEST(SolverBatch, ReleasesBetweenRoundsReachTheDeviceOnceAndReadBackAtOnce) {
   EXPECT_NEAR(tiles->residentVolume() + tiles->outflowVolume(), 2.875, 1e-12) << "each particle reached it once";
   EXPECT_NEAR(m[0]->residentVolume() + m[0]->outflowVolume(), 2.0, 1e-12);
   EXPECT_NEAR(m[1]->residentVolume() + m[1]->outflowVolume(), 0.875, 1e-12);
+}
+
+TEST(SolverBatch, ReleasesKeepTheirTemperatures) {
+  // Thermal: member 0 releases at 1400 K, at the eruption's temperature (NaN) and at 1400 K again, member 1 at
+  // 1300 K. Each reads its own back at once with those temperatures, and after the round (a millisecond, too short
+  // to cool them by a kelvin) the solver holds each particle once, at its temperature.
+  const auto terrain = summitCone();
+  const ForecastDriver base(terrain, coneScene(2));
+  const Numerics num = thermalNumerics(base.solver().numerics());
+  const double te = num.thermal.eruption_temperature;
+  ASSERT_GT(std::abs(te - 1400.0), 10.0);
+  const CpuTiles* tiles = nullptr;
+  auto batch = makeTiledBatch(2, num, [&tiles](const Numerics& n, std::shared_ptr<const Terrain> t) {
+    auto s = std::make_unique<CpuTiles>(n, std::move(t), -1);
+    tiles = s.get();
+    return s;
+  }, "cpu-tiles");
+  std::vector<std::unique_ptr<Solver>> m;
+  for (int k = 0; k < 2; ++k) m.push_back(batch->member(k, num, terrain));
+  auto round = [&](double t) {
+    std::thread other([&]() { m[1]->advance(t); });
+    m[0]->advance(t);
+    other.join();
+  };
+  m[0]->addParticles({{0.0, 0.0}}, {1.0}, NAN);
+  round(1.0);
+  m[0]->addParticles({{4.0, 0.0}}, {0.5}, 1400.0);
+  m[0]->addParticles({{-4.0, 0.0}}, {0.5}, NAN);
+  m[0]->addParticles({{0.0, 4.0}}, {0.5}, 1400.0);
+  m[1]->addParticles({{0.0, -4.0}}, {0.25}, 1300.0);
+  const ParticleSet p0 = m[0]->particles();
+  ASSERT_EQ(p0.T.size(), 4u);
+  EXPECT_EQ(std::vector<double>(p0.T.begin() + 1, p0.T.end()), (std::vector<double>{1400.0, te, 1400.0}));
+  EXPECT_EQ(m[1]->particles().T, (std::vector<double>{1300.0}));
+  round(1.001);
+  ASSERT_EQ(tiles->size(), 5u);
+  auto near = [](const ParticleSet& p, double T) {
+    return std::count_if(p.T.begin(), p.T.end(), [T](double x) { return std::abs(x - T) < 1.0; });
+  };
+  const ParticleSet q0 = m[0]->particles(), q1 = m[1]->particles();
+  EXPECT_EQ(near(q0, 1400.0), 2);
+  EXPECT_EQ(near(q0, te), 2);
+  EXPECT_EQ(near(q1, 1300.0), 1);
+  EXPECT_EQ(q1.size(), 1u);
 }
