@@ -170,6 +170,29 @@ TEST(SolverBatch, OneMemberBatchIsTheMemberAlone) {
   EXPECT_EQ(alone.members[0].thickness.data, batch.members[0].thickness.data);
 }
 
+TEST(SolverBatch, OneSolidifyingMemberBatchIsTheMemberAlone) {
+  // Thermal lava that turns to rock: at each sample the member replaces its set by the fluid part and its bed by
+  // one with the rock on it, both between rounds, so both wait for the next round. A one-member batch must still
+  // be the member's run to the bit.
+  auto terrain = makeTerrain(40, 40, 2.0, 0.0, 0.0, [](double, double) { return 0.0; });
+  Scene s = solidifyingScene(Backend::Cpu);
+  s.duration = 900;
+  s.solver.threads = 1;
+  s.ensemble.members = 1;
+  const ForecastDriver base(terrain, s);
+  const EnsembleResult alone = runWithin(base, nullptr);
+  const EnsembleResult batch = runWithin(base, cpuBatch(base));
+  ASSERT_TRUE(batch.batched);
+  const ForecastSummary &a = alone.summaries[0], &b = batch.summaries[0];
+  EXPECT_GT(a.budget.solidified, 0.3 * a.budget.erupted) << "the scene must solidify";
+  EXPECT_EQ(a.steps, b.steps);
+  EXPECT_EQ(a.budget.solidified, b.budget.solidified);
+  EXPECT_EQ(a.budget.resident, b.budget.resident);
+  EXPECT_LT(b.budget.relativeError(), 1e-12);
+  EXPECT_EQ(alone.members[0].thickness.data, batch.members[0].thickness.data);
+  EXPECT_EQ(alone.members[0].max_thickness.data, batch.members[0].max_thickness.data);
+}
+
 TEST(SolverBatch, SpreadBatchDealsMembersInBlocks) {
   // Five members over two batches: blocks of 3 and 2. Each batch steps on its own, so members spread one to a
   // batch are each the member alone, to the bit (as OneMemberBatchIsTheMemberAlone).
