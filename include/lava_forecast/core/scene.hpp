@@ -134,11 +134,12 @@ struct EnsembleOptions {
   bool batch = true;
   /// GPUs a batch spreads its members over, in contiguous blocks, one batch per GPU; 0 = every usable one.
   int gpus = 0;
-  /// Batches on each GPU, each stepping on its own stream with the stable step of its own members, who are dealt
-  /// out by mobility (docs/method.md, "Ensembles"); 0 = automatic (backends/solver_factory.hpp, batchesPerGpu).
+  /// Batches on each GPU, each stepping on its own stream, the members dealt out by mobility (docs/method.md,
+  /// "Ensembles"); 0 = automatic (backends/solver_factory.hpp, batchesPerGpu).
   int batches_per_gpu = 0;
-  /// Where members run: Auto = the forecast's own backend; Cpu = CPU threads even beside a GPU forecast (faster for
-  /// scenes of a few hundred particles, which leave a GPU launch-bound: docs/benchmarks/gpu.md, "Ensembles").
+  /// Where members run: Auto = the forecast's own backend; Cpu = CPU threads even beside a GPU forecast, which
+  /// leaves the GPU to the forecast itself. Batched, the GPU is much the faster: a thousand members of the default
+  /// scene's hour in 35 s on an H100 (docs/benchmarks/gpu.md, "Ensembles").
   Backend backend = Backend::Auto;
 };
 
