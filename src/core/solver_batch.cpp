@@ -19,6 +19,7 @@
 #include <mutex>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace lava {
@@ -87,11 +88,7 @@ class Coordinator {
     Member& m = at(k);
     const std::size_t add = std::min(pos.size(), vol.size());
     if (!started_) {
-      const double T = std::isnan(temperature) ? num_.thermal.eruption_temperature : temperature;
-      for (std::size_t i = 0; i < add; ++i) {
-        m.pending.push(pos[i].x, pos[i].y, vol[i]);
-        if (num_.thermal.enabled) m.pending.T.push_back(T);
-      }
+      for (std::size_t i = 0; i < add; ++i) pushRelease(m.pending, pos[i], vol[i], temperature);
       return;
     }
     if (m.adds.empty() || !sameTemperature(m.adds.back().temperature, temperature))
@@ -122,20 +119,13 @@ class Coordinator {
       const std::size_t a = first_[k], b = first_[k + 1];
       out.resize(b - a);
       if (!view_.T.empty()) out.T.resize(b - a);
-      std::vector<double>* to[kFields];
-      const std::vector<double>* from[kFields];
-      fieldsOf(out, to);
-      fieldsOf(view_, from);
-      for (int f = 0; f < kFields; ++f)
+      const auto to = out.fields();
+      const auto from = view_.fields();
+      for (int f = 0; f < ParticleSet::kFields; ++f)
         if (!from[f]->empty()) std::copy(from[f]->begin() + a, from[f]->begin() + b, to[f]->begin());
     }
-    // As the device starts new particles: no thickness, speed or support yet.
     for (const Adds& a : m.adds)
-      for (std::size_t i = 0; i < a.pos.size(); ++i) {
-        out.push(a.pos[i].x, a.pos[i].y, a.vol[i]);
-        if (num_.thermal.enabled)
-          out.T.push_back(std::isnan(a.temperature) ? num_.thermal.eruption_temperature : a.temperature);
-      }
+      for (std::size_t i = 0; i < a.pos.size(); ++i) pushRelease(out, a.pos[i], a.vol[i], a.temperature);
     return out;
   }
   std::size_t size(int k) const {
@@ -240,12 +230,6 @@ class Coordinator {
     std::condition_variable cv;
     bool open = false, failed = false;
   };
-  static constexpr int kFields = 8;
-  template <class P, class F>
-  static void fieldsOf(P& p, F** f) {
-    F* all[kFields] = {&p.x, &p.y, &p.volume, &p.h, &p.ux, &p.uy, &p.support, &p.T};
-    std::copy(all, all + kFields, f);
-  }
 
   Member& at(int k) {
     if (k < 0 || k >= static_cast<int>(m_.size())) throw std::out_of_range("SolverBatch: no member " + std::to_string(k));
@@ -273,6 +257,12 @@ class Coordinator {
     for (std::size_t k = 0; k < m_.size(); ++k)
       if (m_[k].joined) f[k] = mobilityOf(m_[k].num) / base;
     return f;
+  }
+  /// A released particle as the solver starts one: no thickness, speed or support yet, and in thermal scenes at
+  /// temperature T [K] (NaN: the eruption's).
+  void pushRelease(ParticleSet& to, Vec2 p, double volume, double T) const {
+    to.push(p.x, p.y, volume);
+    if (num_.thermal.enabled) to.T.push_back(std::isnan(T) ? num_.thermal.eruption_temperature : T);
   }
   void appendShifted(ParticleSet& to, const ParticleSet& from, int k) const {
     for (std::size_t i = 0; i < from.size(); ++i) {
@@ -385,13 +375,11 @@ class Coordinator {
     slot_.assign(first_.begin(), first_.end() - 1);
     view_.resize(n);
     view_.T.resize(all_.T.empty() ? 0 : n);
-    std::vector<double>* to[kFields];
-    const std::vector<double>* from[kFields];
-    fieldsOf(view_, to);
-    fieldsOf(all_, from);
+    const auto to = view_.fields();
+    const auto from = std::as_const(all_).fields();
     for (std::size_t i = 0; i < n; ++i) {
       const std::size_t j = slot_[static_cast<std::size_t>(owner_[i])]++;
-      for (int f = 0; f < kFields; ++f)
+      for (int f = 0; f < ParticleSet::kFields; ++f)
         if (!from[f]->empty()) (*to[f])[j] = (*from[f])[i];
       view_.x[j] -= offset(owner_[i]);
     }

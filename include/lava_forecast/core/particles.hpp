@@ -1,6 +1,7 @@
 // Host-side particle state, structure of arrays. The CUDA backend mirrors it with d_ arrays.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <vector>
 
@@ -16,6 +17,13 @@ struct ParticleSet {
   std::vector<double> ux, uy;  ///< depth-averaged velocity at the last step [m/s]
   std::vector<double> support; ///< thickness-kernel support radius R_i [m]; 0 = not yet set (nominal)
   std::vector<double> T;       ///< temperature [K]; empty when the scene is isothermal (ThermalOptions)
+
+  /// Every field, in the order above (T last: empty when isothermal), for copying whole sets field by field.
+  static constexpr int kFields = 8;
+  std::array<std::vector<double>*, kFields> fields() { return {&x, &y, &volume, &h, &ux, &uy, &support, &T}; }
+  std::array<const std::vector<double>*, kFields> fields() const {
+    return {&x, &y, &volume, &h, &ux, &uy, &support, &T};
+  }
 
   std::size_t size() const { return x.size(); }
   void resize(std::size_t n) {
