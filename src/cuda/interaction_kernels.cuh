@@ -201,17 +201,29 @@ __device__ __forceinline__ void relaxAt(std::size_t t, const Pass& c, const doub
   if (!lane.rank) d_out[i] = dt * sum / (1.0 + dt * diag);
 }
 
-// Minimum resident blocks per SM asked of the compiler for the Green convolution (0: no bound). The register
-// count, not memory, limits this kernel's occupancy: 8 blocks of 128 cap it at 64 registers, which spills a little
-// and measures 1-5% faster a step on the H100 and the H200 (docs/benchmarks/gpu.md); the `variant` stage of
-// bench/gpu_batch.sh builds the other bounds.
+// Minimum resident blocks per SM asked of the compiler (0: no bound at all; any bound changes the compiler's
+// register choice). Registers, not memory, limit the neighbour passes' occupancy: 8 blocks of 128 cap a kernel at
+// 64 registers, and the spills that costs are cheaper than the warps it adds where a launch fills the device.
+// The Green convolution is always bounded (1-5% faster a step on the H100 and the H200). The thickness and
+// gradient passes come in two builds, one without a bound for the launches the device holds at once (a few
+// thousand particles and fewer, where spills are latency and nothing is gained), and one bounded for the launches
+// that fill it: there, 9% and 30% faster at 10^6 particles (docs/benchmarks/gpu.md). The `variant` stage of
+// bench/gpu_batch.sh builds other bounds.
 #ifndef LAVA_VELOCITY_MIN_BLOCKS
 #define LAVA_VELOCITY_MIN_BLOCKS 8
+#endif
+#ifndef LAVA_FULL_MIN_BLOCKS
+#define LAVA_FULL_MIN_BLOCKS 8
 #endif
 #if LAVA_VELOCITY_MIN_BLOCKS > 0
 #define LAVA_VELOCITY_BOUNDS __launch_bounds__(kBlock, LAVA_VELOCITY_MIN_BLOCKS)
 #else
 #define LAVA_VELOCITY_BOUNDS
+#endif
+#if LAVA_FULL_MIN_BLOCKS > 0
+#define LAVA_FULL_BOUNDS __launch_bounds__(kBlock, LAVA_FULL_MIN_BLOCKS)
+#else
+#define LAVA_FULL_BOUNDS
 #endif
 
 /// 3. Green-kernel Shepard velocity (or the local closed form), the cap, and the particle's stable step.
@@ -282,10 +294,16 @@ __device__ __forceinline__ void velocityAt(std::size_t t, const Pass& c) {
   f.dtp[i] = advectionStep(np.cfl, A[i], hypot(ux, uy));  // the diffusive limits came before
 }
 
-// One launch per pass: thread t of the grid is thread t of the pass.
+// One launch per pass: thread t of the grid is thread t of the pass. `…FullDevice`: the bounded build, for launches
+// that fill the device (fillsDevice()).
 __global__ void thicknessDevice(const Pass c) { thicknessAt(globalThread(), c); }
+__global__ void LAVA_FULL_BOUNDS thicknessFullDevice(const Pass c) { thicknessAt(globalThread(), c); }
 template <bool kThermal>
 __global__ void gradientDevice(const Pass c, const double* dS) { gradientAt<kThermal>(globalThread(), c, dS); }
+template <bool kThermal>
+__global__ void LAVA_FULL_BOUNDS gradientFullDevice(const Pass c, const double* dS) {
+  gradientAt<kThermal>(globalThread(), c, dS);
+}
 __global__ void relaxDevice(const Pass c, const double* d_in, double* d_out) { relaxAt(globalThread(), c, d_in, d_out); }
 template <bool kThermal>
 __global__ void LAVA_VELOCITY_BOUNDS velocityDevice(const Pass c) { velocityAt<kThermal>(globalThread(), c); }

@@ -17,7 +17,7 @@
 // graph), or the persistent loop with grid barriers between passes.
 //
 // One step on the device (no host round trip):
-//   sort        bbox (cub::DeviceReduce) -> gridSetupDevice -> keysDevice -> cub::DeviceRadixSort::SortPairs ->
+//   sort        boxDevice (bounding box) -> gridSetupDevice -> keysDevice -> cub::DeviceRadixSort::SortPairs ->
 //               gatherDevice (particle arrays into cell order, so neighbour loops read contiguous memory) ->
 //               cellStartsDevice (start/end of each cell in the sorted order, empty cells included)
 //   thickness   thicknessDevice   Wendland summation, int64 fixed point, adaptive support with the min-neighbour rule
@@ -141,17 +141,16 @@ struct KedadryCordonnier2024Cuda::Impl {
   DBuf<unsigned> d_key{&buffers}, d_key_sorted{&buffers}, d_iota{&buffers}, d_order{&buffers};
   DBuf<unsigned> d_cstart{&buffers}, d_cend{&buffers};
   DBuf<unsigned char> d_temp{&buffers};
-  DBuf<double> d_bbox{&buffers};   // xmin xmax ymin ymax
+  DBuf<unsigned long long> d_box{&buffers};  // bounding box xmin xmax ymin ymax as orderedKey
   DBuf<double> d_dtmin{&buffers};  // reduced step limits: kAdvectionLimit, kExplicitLimit, kImplicitLimit
   DBuf<double> d_sum{&buffers};    // resident volume
   DBuf<GridParams> d_grid{&buffers};
   DBuf<StepState> d_state{&buffers};
   DBuf<unsigned long long> d_pairs{&buffers};
   DBuf<int> d_nsel{&buffers};
-  // Batched ensembles (setMembers): per-member mobility factor, outflow, count and volume; tile-local x.
+  // Batched ensembles (setMembers): per-member mobility factor, outflow, count and volume.
   Tiling tiles;
   DBuf<double> d_member_mobility{&buffers}, d_member_outflow{&buffers}, d_member_volume{&buffers};
-  DBuf<double> d_lx{&buffers};
   DBuf<unsigned> d_member_count{&buffers};
 
   std::size_t n = 0;           // particles in the arrays (live ones, outside advance)
@@ -191,6 +190,9 @@ struct KedadryCordonnier2024Cuda::Impl {
   bool last_cluster = false;
   // LAVA_CUDA_SHARED_STEP=1: a batch's members share the least stable step of any, to compare with their own.
   bool shared_step = false;
+  // LAVA_CUDA_BOUNDED_PASSES: 1 always launches the register-bounded builds of the passes, 0 never, -1 (unset) where
+  // the launch fills the device (fillsDevice).
+  int bounded_passes = -1;
   // Up to this many particles the launch-per-pass path sorts in one block (smallSortDevice).
   std::size_t small_sort_max = KedadryCordonnier2024Cuda::kSmallSortMaxParticles;
   int persistent_blocks_per_sm[2] = {0, 0};  // occupancy of the isothermal and thermal loops (0: not yet read)
@@ -219,6 +221,8 @@ struct KedadryCordonnier2024Cuda::Impl {
     small_sort_max = countFromEnvironment("LAVA_CUDA_SMALL_SORT_MAX", small_sort_max);
     cluster_max = countFromEnvironment("LAVA_CUDA_CLUSTER_MAX", cluster_max);
     shared_step = fromEnvironment("LAVA_CUDA_SHARED_STEP", 0, "0 or 1", [](double x) { return x == 0 || x == 1; }) != 0;
+    bounded_passes = static_cast<int>(fromEnvironment("LAVA_CUDA_BOUNDED_PASSES", -1, "0 or 1",
+                                                      [](double x) { return x == 0 || x == 1; }));
     if (coupling_override >= 0) coupling_slots = static_cast<unsigned>(coupling_override);
     LAVA_CUDA_CHECK(cudaDeviceGetAttribute(&multiprocessors, cudaDevAttrMultiProcessorCount, dev));
     int coop = 0;
@@ -228,7 +232,7 @@ struct KedadryCordonnier2024Cuda::Impl {
     LAVA_CUDA_CHECK(cudaDeviceGetAttribute(&clusters, cudaDevAttrClusterLaunch, dev));
     cluster_launch = clusters != 0;
     LAVA_CUDA_CHECK(cudaStreamCreateWithFlags(&stream, cudaStreamNonBlocking));
-    d_bbox.reserve(4, stream);
+    d_box.reserve(4, stream);
     d_dtmin.reserve(3, stream);
     d_sum.reserve(1, stream);
     d_grid.reserve(1, stream);
@@ -239,6 +243,8 @@ struct KedadryCordonnier2024Cuda::Impl {
     for (auto& e : ev) LAVA_CUDA_CHECK(cudaEventCreate(&e));
     zero(d_pairs.p, 1);
     zero(d_clongest.p, 1);
+    const unsigned long long empty[4] = {emptyBoxKey(0), emptyBoxKey(1), emptyBoxKey(2), emptyBoxKey(3)};
+    toDevice(d_box.p, empty, 4);
   }
   // Copies in the stream's order. From the host: returns once the (pageable) source is staged. To the host:
   // returns once the copy is done.
@@ -308,9 +314,9 @@ struct KedadryCordonnier2024Cuda::Impl {
   /// multiprocessor kThreadsPerSm threads. A million particles get one each, as before; the deep crater pond's
   /// few hundred, or a batch of 100 small members, get 8 to 32. n is in the graph key, so a captured graph keeps
   /// the lanes it was captured with.
+  static constexpr std::size_t kThreadsPerSm = 1024;
   unsigned lanesPerParticle() const { return lanesFor(n); }
   unsigned lanesFor(std::size_t count) const {
-    constexpr std::size_t kThreadsPerSm = 1024;
     return lanesFor(count, static_cast<std::size_t>(multiprocessors) * kThreadsPerSm);
   }
   /// The fewest lanes that give `count` particles `threads` threads (LAVA_CUDA_LANES where set).
@@ -319,6 +325,13 @@ struct KedadryCordonnier2024Cuda::Impl {
     unsigned lanes = 1;
     while (lanes < 32 && count * lanes < threads) lanes *= 2;
     return lanes;
+  }
+
+  /// Whether a launch of `blocks` gives every multiprocessor kThreadsPerSm threads: such launches take the
+  /// register-bounded builds of the passes (interaction_kernels.cuh), unless LAVA_CUDA_BOUNDED_PASSES says.
+  bool fillsDevice(unsigned blocks) const {
+    if (bounded_passes >= 0) return bounded_passes == 1;
+    return static_cast<std::size_t>(blocks) * kBlock >= static_cast<std::size_t>(multiprocessors) * kThreadsPerSm;
   }
 
   void uploadTerrain(const Terrain& t) {
@@ -379,7 +392,6 @@ struct KedadryCordonnier2024Cuda::Impl {
       LAVA_CUDA_LAUNCH_CHECK();
       iota_n = d_iota.cap;
     }
-    if (tiles.members > 1) d_lx.reserve(m, stream);
     // Cells: the CPU's bound, 4n + 1024 (per member).
     const double want = 4.0 * static_cast<double>(m) + 1024.0 * tiles.members;
     cap_cells = static_cast<unsigned>(std::min(want, 2.0e9));
@@ -391,9 +403,7 @@ struct KedadryCordonnier2024Cuda::Impl {
     LAVA_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(nullptr, b, d_key.p, d_key_sorted.p, d_iota.p, d_order.p,
                                                     static_cast<int>(m), 0, bits));
     bytes = std::max(bytes, b);
-    LAVA_CUDA_CHECK(cub::DeviceReduce::Min(nullptr, b, d_p.x.p, d_bbox.p, static_cast<int>(m)));
-    bytes = std::max(bytes, b);
-    LAVA_CUDA_CHECK(cub::DeviceReduce::Max(nullptr, b, d_p.x.p, d_bbox.p, static_cast<int>(m)));
+    LAVA_CUDA_CHECK(cub::DeviceReduce::Min(nullptr, b, d_p.x.p, d_dtmin.p, static_cast<int>(m)));
     bytes = std::max(bytes, b);
     LAVA_CUDA_CHECK(cub::DeviceReduce::Sum(nullptr, b, d_p.vol.p, d_sum.p, static_cast<int>(m)));
     bytes = std::max(bytes, b);
@@ -446,25 +456,14 @@ struct KedadryCordonnier2024Cuda::Impl {
       return;
     }
     const int m = static_cast<int>(n);
-    std::size_t bytes = d_temp.cap;
-    const double* x = d_p.x.p;  // the bounding box of one member's grid: tile coordinates in a batch
-    if (tiles.members > 1) {
-      localXDevice<<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.x.p, tiles, d_lx.p);
-      LAVA_CUDA_LAUNCH_CHECK();
-      x = d_lx.p;
-    }
-    LAVA_CUDA_CHECK(cub::DeviceReduce::Min(d_temp.p, bytes, x, d_bbox.p + 0, m, stream));
-    bytes = d_temp.cap;
-    LAVA_CUDA_CHECK(cub::DeviceReduce::Max(d_temp.p, bytes, x, d_bbox.p + 1, m, stream));
-    bytes = d_temp.cap;
-    LAVA_CUDA_CHECK(cub::DeviceReduce::Min(d_temp.p, bytes, d_p.y.p, d_bbox.p + 2, m, stream));
-    bytes = d_temp.cap;
-    LAVA_CUDA_CHECK(cub::DeviceReduce::Max(d_temp.p, bytes, d_p.y.p, d_bbox.p + 3, m, stream));
-    gridSetupDevice<<<1, 1, 0, stream>>>(d_bbox.p, n, gridSpec(), d_grid.p);
+    boxDevice<<<std::clamp(blocksFor(n), 1u, 4u * static_cast<unsigned>(multiprocessors)), kBlock, 0, stream>>>(
+        n, d_p.x.p, d_p.y.p, tiles, d_box.p);
+    LAVA_CUDA_LAUNCH_CHECK();
+    gridSetupDevice<<<1, 1, 0, stream>>>(d_box.p, n, gridSpec(), d_grid.p);
     LAVA_CUDA_LAUNCH_CHECK();
     keysDevice<<<blocksFor(n), kBlock, 0, stream>>>(n, d_p.x.p, d_p.y.p, d_p.alive.p, d_grid.p, cap_cells, d_key.p);
     LAVA_CUDA_LAUNCH_CHECK();
-    bytes = d_temp.cap;
+    std::size_t bytes = d_temp.cap;
     LAVA_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(d_temp.p, bytes, d_key.p, d_key_sorted.p, d_iota.p, d_order.p,
                                                     m, 0, bitsFor(cap_cells), stream));
     gatherDevice<kThermal><<<blocksFor(n), kBlock, 0, stream>>>(n, d_order.p, d_p.arrays(), d_alt.arrays());
@@ -552,10 +551,12 @@ struct KedadryCordonnier2024Cuda::Impl {
     resetLimits();
     const Pass c = pass(st);
     const unsigned grid = blocksFor(n * c.lanes);
-    thicknessDevice<<<grid, kBlock, 0, stream>>>(c);
+    const bool full = fillsDevice(grid);
+    (full ? thicknessFullDevice : thicknessDevice)<<<grid, kBlock, 0, stream>>>(c);
     LAVA_CUDA_LAUNCH_CHECK();
     mark(kGradient);
-    gradientDevice<kThermal><<<grid, kBlock, 0, stream>>>(c, nullptr);
+    const auto gradient = full ? gradientFullDevice<kThermal> : gradientDevice<kThermal>;
+    gradient<<<grid, kBlock, 0, stream>>>(c, nullptr);
     LAVA_CUDA_LAUNCH_CHECK();
     reduceMin(d_dtp.p, kExplicitLimit);
     reduceMin(d_dti.p, kImplicitLimit);
@@ -570,7 +571,7 @@ struct KedadryCordonnier2024Cuda::Impl {
         LAVA_CUDA_LAUNCH_CHECK();
         in = out;
       }
-      gradientDevice<kThermal><<<grid, kBlock, 0, stream>>>(c, in);
+      gradient<<<grid, kBlock, 0, stream>>>(c, in);
       LAVA_CUDA_LAUNCH_CHECK();
     }
     mark(kConvolution);
@@ -785,14 +786,9 @@ struct KedadryCordonnier2024Cuda::Impl {
     h_outflow = hostState().outflow;
   }
 
-  static constexpr int kFields = 8;  // x, y, vol, h, ux, uy, rs, T (thermal only)
+  static constexpr int kFields = ParticleSet::kFields;  // x, y, vol, h, ux, uy, rs, T (thermal only)
   static void fieldsOf(Arrays a, double* f[kFields]) {
     double* v[kFields] = {a.x, a.y, a.vol, a.h, a.ux, a.uy, a.rs, a.T};
-    std::copy(v, v + kFields, f);
-  }
-  template <class Set, class Vec>  // ParticleSet -> std::vector<double>*, const ParticleSet -> const ...*
-  static void fieldsOf(Set& ps, Vec* f[kFields]) {
-    Vec* v[kFields] = {&ps.x, &ps.y, &ps.volume, &ps.h, &ps.ux, &ps.uy, &ps.support, &ps.T};
     std::copy(v, v + kFields, f);
   }
   int fieldCount() const { return thermal() ? kFields : kFields - 1; }
@@ -803,18 +799,16 @@ struct KedadryCordonnier2024Cuda::Impl {
     if (thermal()) ps.T.resize(count);
     ps.resize(count);
     double* d[kFields];
-    std::vector<double>* h[kFields];
     fieldsOf(src, d);
-    fieldsOf(ps, h);
+    const auto h = ps.fields();
     for (int k = 0; k < fieldCount(); ++k) toHost(h[k]->data(), d[k] + from, count);
   }
   /// Host particles [from, from + count) of `ps` into slots [at, at + count) of `dst`, alive; fields missing from
   /// `ps` start at zero, temperatures at eruption.
   void uploadRange(const ParticleSet& ps, std::size_t from, std::size_t count, Arrays dst, std::size_t at) {
     double* d[kFields];
-    const std::vector<double>* h[kFields];
     fieldsOf(dst, d);
-    fieldsOf(ps, h);
+    const auto h = ps.fields();
     std::vector<double> v;
     for (int k = 0; k < fieldCount(); ++k) {
       const std::vector<double>& src = *h[k];
@@ -973,9 +967,11 @@ struct KedadryCordonnier2024Cuda::Impl {
     flux.addRecord(d_conv.p);
     for (int k = 0; k < flux.count; ++k) gradient.add(flux.base[k], flux.stride[k], flux.word[k]);
 
-    launch(thicknessDevice);
+    const bool full = fillsDevice(grid);
+    launch(full ? thicknessFullDevice : thicknessDevice);
     haloExchange(thickness);
-    launch(gradientDevice<kThermal>, static_cast<const double*>(nullptr));
+    const auto gradientPass = full ? gradientFullDevice<kThermal> : gradientDevice<kThermal>;
+    launch(gradientPass, static_cast<const double*>(nullptr));
     haloExchange(gradient);
     const auto maskGhosts = [&](double* a, double* b) {
       if (n == 0) return;
@@ -999,7 +995,7 @@ struct KedadryCordonnier2024Cuda::Impl {
         haloExchange(sweep);
         in = out;
       }
-      launch(gradientDevice<kThermal>, in);
+      launch(gradientPass, in);
       haloExchange(flux);
     }
     launch(velocityDevice<kThermal>);
@@ -1254,13 +1250,17 @@ StepStats KedadryCordonnier2024Cuda::advance(double t_target) {
     d.collect(kCompaction, kPhaseCount);
     s = d.hostStates();
     d.growCouplings();
-    double t_least = kInf, outflow = 0.0, dt_now = kInf;
+    // The next batch: the most steps any unfinished member needs at its last step. Steps past t_target are
+    // wasted work, one batch too few costs only a host round trip.
+    double t_least = kInf, outflow = 0.0;
+    std::size_t next = 0;
     for (std::size_t m = 0; m < s.size(); ++m) {
       if (s[m].error) throw std::runtime_error("solver: non-positive or NaN time step at t = " + std::to_string(s[m].error_t));
       t_least = std::min(t_least, s[m].t);
       outflow += s[m].outflow;
       d.dt_prev[m] = s[m].dt_prev;
-      if (s[m].t < t_target && s[m].steps > 0 && s[m].dt > 0) dt_now = std::min(dt_now, s[m].dt);
+      if (s[m].t < t_target && s[m].steps > 0 && s[m].dt > 0)
+        next = std::max(next, static_cast<std::size_t>(std::ceil((t_target - s[m].t) / s[m].dt)) + 1);
     }
     d.t = t_least;
     d.h_outflow = outflow;
@@ -1270,9 +1270,7 @@ StepStats KedadryCordonnier2024Cuda::advance(double t_target) {
       d.t = t_target;
       break;
     }
-    // The next batch from the last step of the member furthest behind: steps past t_target are wasted work, one
-    // batch too few costs only a host round trip.
-    batch = dt_now < kInf ? static_cast<std::size_t>(std::ceil((t_target - t_least) / dt_now)) + 1 : 4;
+    batch = next > 0 ? next : 4;
   }
   d.member_stats.assign(s.size(), StepStats{});
   for (std::size_t m = 0; m < s.size(); ++m) {

@@ -63,7 +63,59 @@ __device__ __forceinline__ unsigned cellKey(const GridParams& g, double x, doubl
   return static_cast<unsigned>((m * g.ny + cellY(g, y)) * g.nx + cellX(g, x - m * g.tiles.stride));
 }
 
-__global__ void gridSetupDevice(const double* bbox, std::size_t n, GridSpec spec, GridParams* out) {
+/// A double as an unsigned key that orders like the double (NaN aside): a min or max over keys is exact and does
+/// not depend on the order, so the bounding box's atomics give what a tree reduction gives, to the bit.
+__device__ __forceinline__ unsigned long long orderedKey(double v) {
+  const auto b = static_cast<unsigned long long>(__double_as_longlong(v));
+  return (b >> 63) ? ~b : b | (1ull << 63);
+}
+__device__ __forceinline__ double fromOrderedKey(unsigned long long k) {
+  return __longlong_as_double(static_cast<long long>((k >> 63) ? k & ~(1ull << 63) : ~k));
+}
+/// Key q of the bounding box (xmin xmax ymin ymax) before any particle: +inf for a minimum, -inf for a maximum.
+__host__ __device__ constexpr unsigned long long emptyBoxKey(int q) {
+  return (q & 1) ? 0x000fffffffffffffull : 0xfff0000000000000ull;
+}
+
+/// The particles' bounding box in tile coordinates (tile 0's) into the keys `box` (xmin xmax ymin ymax), which
+/// hold emptyBoxKey on entry: one pass over x and y in place of four reductions, and one atomic each per block.
+/// A grid-stride loop over a few blocks a multiprocessor keeps the atomics on four words few.
+__global__ void boxDevice(std::size_t n, const double* __restrict__ X, const double* __restrict__ Y, Tiling tiles,
+                          unsigned long long* box) {
+  unsigned long long k[4] = {~0ull, 0ull, ~0ull, 0ull};
+  const std::size_t stride = static_cast<std::size_t>(gridDim.x) * blockDim.x;
+  for (std::size_t i = globalThread(); i < n; i += stride) {
+    const unsigned long long kx = orderedKey(X[i] - memberOf(tiles, X[i]) * tiles.stride), ky = orderedKey(Y[i]);
+    k[0] = min(k[0], kx);
+    k[1] = max(k[1], kx);
+    k[2] = min(k[2], ky);
+    k[3] = max(k[3], ky);
+  }
+  for (int o = 16; o > 0; o >>= 1)
+    for (int q = 0; q < 4; ++q) {
+      const unsigned long long v = __shfl_xor_sync(0xffffffffu, k[q], o);
+      k[q] = (q & 1) ? max(k[q], v) : min(k[q], v);
+    }
+  __shared__ unsigned long long warps[kBlock / 32][4];
+  const unsigned w = threadIdx.x / 32;
+  if ((threadIdx.x & 31u) == 0)
+    for (int q = 0; q < 4; ++q) warps[w][q] = k[q];
+  __syncthreads();
+  if (threadIdx.x >= 4) return;
+  const int q = static_cast<int>(threadIdx.x);
+  unsigned long long v = warps[0][q];
+  for (unsigned b = 1; b < blockDim.x / 32; ++b) v = (q & 1) ? max(v, warps[b][q]) : min(v, warps[b][q]);
+  if (q & 1) atomicMax(box + q, v);
+  else atomicMin(box + q, v);
+}
+
+/// The step's grid from boxDevice's keys, which it leaves empty again (emptyBoxKey) for the next step.
+__global__ void gridSetupDevice(unsigned long long* box, std::size_t n, GridSpec spec, GridParams* out) {
+  double bbox[4];
+  for (int q = 0; q < 4; ++q) {
+    bbox[q] = fromOrderedKey(box[q]);
+    box[q] = emptyBoxKey(q);
+  }
   *out = gridFor(bbox, n, spec);
 }
 
@@ -73,12 +125,6 @@ __global__ void keysDevice(std::size_t n, const double* __restrict__ X, const do
   const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
   if (i >= n) return;
   key[i] = alive[i] ? cellKey(*gp, X[i], Y[i]) : sentinel;
-}
-
-/// x in its member's tile coordinates (tile 0's), for the grid's bounding box.
-__global__ void localXDevice(std::size_t n, const double* __restrict__ X, Tiling t, double* __restrict__ out) {
-  const std::size_t i = blockIdx.x * static_cast<std::size_t>(blockDim.x) + threadIdx.x;
-  if (i < n) out[i] = X[i] - memberOf(t, X[i]) * t.stride;
 }
 
 /// Per member: live particles and resident volume (batched ensembles).

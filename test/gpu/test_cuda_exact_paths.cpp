@@ -1,6 +1,8 @@
 // Paths of the CUDA backend that must give the same forecast to the bit, since they compute the same terms in the
 // same order: the Jacobi sweeps' stored couplings (src/cuda/step_state.cuh, Couplings) against sweeps that search
-// the neighbours every time, and the one-block sort of small counts (smallSortDevice) against CUB's radix sort.
+// the neighbours every time, the one-block sort of small counts (smallSortDevice) against CUB's radix sort with
+// the bounding box of boxDevice, and the register-bounded builds of the passes (interaction_kernels.cuh) against
+// the unbounded ones.
 // Skips where no GPU is usable.
 #include <gtest/gtest.h>
 
@@ -23,14 +25,16 @@ namespace {
 
 /// The crater's first 20 minutes (0 to about 200 particles; semi-implicit surface and merging at their
 /// defaults), with `slots` stored couplings a row ("" : grown), `lanes` threads a particle ("" : chosen), the
-/// persistent loop if asked and the one-block sort up to `small_sort` particles ("" : the default).
+/// persistent loop if asked, the one-block sort up to `small_sort` particles ("" : the default) and the bounded
+/// builds of the passes as `bounded` says ("" : where a launch fills the device).
 std::unique_ptr<ForecastDriver> crater(const std::string& slots, const std::string& lanes, bool persistent,
-                                       const std::string& small_sort = "") {
+                                       const std::string& small_sort = "", const std::string& bounded = "") {
   const Scene s = craterScene(Backend::Cuda, 1200.0);
   std::unique_ptr<ForecastDriver> d;
   {
     ScopedEnv a("LAVA_CUDA_COUPLING_SLOTS", slots), b("LAVA_CUDA_LANES", lanes),
-        c("LAVA_CUDA_PERSISTENT_MAX", persistent ? "1e9" : "0"), e("LAVA_CUDA_SMALL_SORT_MAX", small_sort);
+        c("LAVA_CUDA_PERSISTENT_MAX", persistent ? "1e9" : "0"), e("LAVA_CUDA_SMALL_SORT_MAX", small_sort),
+        f("LAVA_CUDA_BOUNDED_PASSES", bounded);
     d = std::make_unique<ForecastDriver>(bundledDem(), s);
   }
   d->run(s.duration);
@@ -103,6 +107,20 @@ TEST(CudaSmallSort, OneBlockSortGivesTheRadixSortsForecastToTheBit) {
     std::printf("[ small sort ] up to %s particles: %zu particles, %s\n", max, small->solver().size(),
                 identical(*radix, *small) ? "bit-identical" : "DIFFERENT");
     EXPECT_TRUE(identical(*radix, *small)) << "one-block sort up to " << max;
+  }
+}
+
+TEST(CudaBoundedPasses, BoundedBuildsGiveTheUnboundedForecastToTheBit) {
+  // The crater's few hundred particles take the unbounded builds by default; the bounded ones must compute the
+  // same terms in the same order, only in fewer registers. With one lane a particle and with the chosen lanes.
+  REQUIRE_GPU();
+  for (const char* lanes : {"", "1"}) {
+    const auto unbounded = crater("", lanes, false, "", "0");
+    ASSERT_TRUE(identical(*unbounded, *crater("", lanes, false, "", "0"))) << "the unbounded run does not repeat itself";
+    const auto bounded = crater("", lanes, false, "", "1");
+    std::printf("[ bounded ] lanes %s: %zu particles, %s\n", *lanes ? lanes : "chosen", bounded->solver().size(),
+                identical(*unbounded, *bounded) ? "bit-identical" : "DIFFERENT");
+    EXPECT_TRUE(identical(*unbounded, *bounded)) << "lanes " << (*lanes ? lanes : "chosen");
   }
 }
 

@@ -146,7 +146,7 @@ TEST(CudaSolver, MalformedOverridesAreRefusedByName) {
   auto t = makeTerrain(10, 10, 1.0, 0.0, 0.0, [](double, double) { return 0.0; });
   const std::pair<const char*, const char*> bad[] = {{"LAVA_CUDA_LANES", "3"},        {"LAVA_CUDA_LANES", "64"},
                                                      {"LAVA_CUDA_SHARED_STEP", "yes"}, {"LAVA_CUDA_SHARED_STEP", "2"},
-                                                     {"LAVA_CUDA_PERSISTENT_MAX", "-5"}};
+                                                     {"LAVA_CUDA_PERSISTENT_MAX", "-5"}, {"LAVA_CUDA_BOUNDED_PASSES", "2"}};
   for (const auto& [name, value] : bad) {
     ScopedEnv e(name, value);
     try {

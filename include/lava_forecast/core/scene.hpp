@@ -139,7 +139,7 @@ struct EnsembleOptions {
   int batches_per_gpu = 0;
   /// Where members run: Auto = the forecast's own backend; Cpu = CPU threads even beside a GPU forecast, which
   /// leaves the GPU to the forecast itself. Batched, the GPU is much the faster: a thousand members of the default
-  /// scene's hour in 35 s on an H100 (docs/benchmarks/gpu.md, "Ensembles").
+  /// scene's hour in 30 s on an H100 (docs/benchmarks/gpu.md, "Ensembles").
   Backend backend = Backend::Auto;
 };
 
