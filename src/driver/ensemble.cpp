@@ -69,15 +69,22 @@ MemberPerturbation drawMember(const EnsembleOptions& o, const std::vector<Vent>&
   return m;
 }
 
-Grid<double> correlatedNoise(const RasterGeometry& geo, double amplitude, double correlation, std::uint64_t seed) {
+namespace {
+/// Adds the field of correlatedNoise to `z`, cell by cell (NaN stays no data). The white noise and the smoothed
+/// rows live in this thread's scratch: a thousand members' DEMs built one after another on a thread reuse it,
+/// instead of each touching megabytes of fresh pages.
+void addCorrelatedNoise(Grid<double>& z, double amplitude, double correlation, std::uint64_t seed) {
+  const RasterGeometry& geo = z.geo;
   const std::vector<double> wx = gaussianWeights(correlation / geo.dx), wy = gaussianWeights(correlation / geo.dy);
   const int rx = static_cast<int>(wx.size() / 2), ry = static_cast<int>(wy.size() / 2);
   // White noise on the grid padded by the kernel's reach, so the field is as rough at the edges as inside.
   const int pc = geo.cols + 2 * rx, pr = geo.rows + 2 * ry;
   std::mt19937_64 rng(seed);
-  std::normal_distribution<double> z(0.0, 1.0);
-  std::vector<double> white(static_cast<std::size_t>(pc) * pr), rows(static_cast<std::size_t>(geo.cols) * pr);
-  for (double& v : white) v = z(rng);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  thread_local std::vector<double> white, rows;
+  white.resize(static_cast<std::size_t>(pc) * pr);
+  rows.resize(static_cast<std::size_t>(geo.cols) * pr);
+  for (double& v : white) v = normal(rng);
   for (int r = 0; r < pr; ++r)
     for (int c = 0; c < geo.cols; ++c) {
       double s = 0;
@@ -89,13 +96,19 @@ Grid<double> correlatedNoise(const RasterGeometry& geo, double amplitude, double
   for (double w : wx) var_x += w * w;
   for (double w : wy) var_y += w * w;
   const double scale = amplitude / std::sqrt(var_x * var_y);
-  Grid<double> out(geo, 0.0);
   for (int r = 0; r < geo.rows; ++r)
     for (int c = 0; c < geo.cols; ++c) {
       double s = 0;
       for (int j = 0; j <= 2 * ry; ++j) s += wy[j] * rows[static_cast<std::size_t>(r + j) * geo.cols + c];
-      out.at(c, r) = scale * s;
+      const double noise = scale * s;
+      z.at(c, r) += noise;
     }
+}
+}  // namespace
+
+Grid<double> correlatedNoise(const RasterGeometry& geo, double amplitude, double correlation, std::uint64_t seed) {
+  Grid<double> out(geo, 0.0);
+  addCorrelatedNoise(out, amplitude, correlation, seed);
   return out;
 }
 
@@ -104,8 +117,7 @@ std::shared_ptr<const Terrain> perturbedDem(const ForecastDriver& base, const En
   if (!(o.dem_noise_amplitude > 0)) return nullptr;
   const Terrain& dem = *base.dem();
   Grid<double> z = dem.elevation();
-  const Grid<double> noise = correlatedNoise(z.geo, o.dem_noise_amplitude, o.dem_noise_correlation, m.dem_seed);
-  for (std::size_t i = 0; i < z.data.size(); ++i) z.data[i] += noise.data[i];  // NaN stays no data
+  addCorrelatedNoise(z, o.dem_noise_amplitude, o.dem_noise_correlation, m.dem_seed);
   auto t = std::make_shared<Terrain>(std::move(z));
   t->setPeriodic(dem.periodicX(), dem.periodicY());
   return t;
