@@ -100,8 +100,7 @@ void addCorrelatedNoise(Grid<double>& z, double amplitude, double correlation, s
     for (int c = 0; c < geo.cols; ++c) {
       double s = 0;
       for (int j = 0; j <= 2 * ry; ++j) s += wy[j] * rows[static_cast<std::size_t>(r + j) * geo.cols + c];
-      const double noise = scale * s;
-      z.at(c, r) += noise;
+      z.at(c, r) += scale * s;
     }
 }
 }  // namespace
