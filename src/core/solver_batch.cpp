@@ -277,18 +277,25 @@ class Coordinator {
     const RasterGeometry& g = first().terrain->geometry();
     RasterGeometry wide = g;
     wide.cols = static_cast<int>(m_.size()) * (g.cols + gap_cells_) - gap_cells_;
-    Grid<double> z(wide, std::numeric_limits<double>::quiet_NaN());
-    for (std::size_t k = 0; k < m_.size(); ++k) {
-      const Member& m = m_[k];
-      if (!m.terrain) continue;
-      if (!m.terrain->geometry().sameGrid(g))
+    for (std::size_t k = 0; k < m_.size(); ++k)
+      if (m_[k].terrain && !m_[k].terrain->geometry().sameGrid(g))
         throw InputError("ensemble batch: member " + std::to_string(k) + "'s terrain is on another grid");
-      const Grid<double>& e = m.terrain->elevation();
-      for (int r = 0; r < g.rows; ++r)
-        std::copy_n(e.data.begin() + static_cast<std::ptrdiff_t>(r) * g.cols, g.cols,
-                    z.data.begin() + static_cast<std::ptrdiff_t>(r) * wide.cols +
-                        static_cast<std::ptrdiff_t>(k) * (g.cols + gap_cells_));
-    }
+    // Row by row, each member's row and the gap after it, in one pass over the wide grid: a thousand members'
+    // tiles are a gigabyte, and a grid filled first and copied into after would be written twice.
+    const double nodata = std::numeric_limits<double>::quiet_NaN();
+    Grid<double> z;
+    z.geo = wide;
+    z.data.reserve(wide.size());
+    for (int r = 0; r < g.rows; ++r)
+      for (std::size_t k = 0; k < m_.size(); ++k) {
+        if (k > 0) z.data.insert(z.data.end(), static_cast<std::size_t>(gap_cells_), nodata);
+        if (!m_[k].terrain) {
+          z.data.insert(z.data.end(), static_cast<std::size_t>(g.cols), nodata);
+          continue;
+        }
+        const auto row = m_[k].terrain->elevation().data.begin() + static_cast<std::ptrdiff_t>(r) * g.cols;
+        z.data.insert(z.data.end(), row, row + g.cols);
+      }
     return std::make_shared<const Terrain>(std::move(z));
   }
   const Member& first() const {
