@@ -163,9 +163,12 @@ class Coordinator {
       }
     };
     const Member& m = at(k);
+    // The member's particles: its run of the round's copy, or the set that replaces it, or before the first round
+    // the set it holds.
     const bool view = started_ && !m.replaced;
     const ParticleSet& own = view ? view_ : started_ ? m.replacement : m.pending;
-    for (std::size_t i = view ? first_[k] : 0; i < (view ? first_[k + 1] : own.size()); ++i) near(own.x[i], own.y[i]);
+    const std::size_t first = view ? first_[k] : 0, last = view ? first_[k + 1] : own.size();
+    for (std::size_t i = first; i < last; ++i) near(own.x[i], own.y[i]);
     for (const Adds& add : m.adds)
       for (const Vec2& p : add.pos) near(p.x, p.y);
     for (double& d : best) d = std::sqrt(d);
