@@ -23,8 +23,9 @@
 #              level into OUTDIR/scores_gpu.csv (docs/benchmarks/terrain_accuracy/ takes it for the report), with
 #              its rasters in OUTDIR/terrain_gpu.tgz
 #   toggles    solver paths against the defaults, same build, alternated TOGGLE_ROUNDS (2) times: TOGGLES,
-#              ';'-separated sets of environment (default: the step loop on one cluster, the persistent loop,
-#              the stored couplings off, the one-block sort off), on the default scene's hour (also with
+#              ';'-separated sets of environment (default: the step loop on one cluster, the Jacobi sweeps alone
+#              on one cluster, the persistent loop, the stored couplings off, the one-block sort off), on the
+#              default scene's hour (also with
 #              --profile, which launches pass by pass), its 6 h and lava_bench at TOGGLE_SIZES
 #              (1e2,3e2,1e3,2e3,4e3), to OUTDIR/toggles.log
 #   overhead   the isothermal cost against an older tree in BASELINE_SRC (e.g. `git archive` of the commit before
@@ -122,7 +123,7 @@ stage_terrain() {
   tar -czf "$OUT/terrain_gpu.tgz" -C "$B" terrain  # the rasters, for the report's maps
 }
 stage_toggles() {
-  local sets=() list=${TOGGLES:-LAVA_CUDA_CLUSTER_MAX=1e9;LAVA_CUDA_PERSISTENT_MAX=1e9;LAVA_CUDA_COUPLING_SLOTS=0;LAVA_CUDA_SMALL_SORT_MAX=0}
+  local sets=() list=${TOGGLES:-LAVA_CUDA_CLUSTER_MAX=1e9;LAVA_CUDA_CLUSTER_SWEEPS_MAX=4096;LAVA_CUDA_PERSISTENT_MAX=1e9;LAVA_CUDA_COUPLING_SLOTS=0;LAVA_CUDA_SMALL_SORT_MAX=0}
   IFS=';' read -ra sets <<< "$list"
   sets=("default" "${sets[@]}")
   for r in $(seq ${TOGGLE_ROUNDS:-2}); do

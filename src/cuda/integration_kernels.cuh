@@ -51,13 +51,17 @@ __host__ __device__ __forceinline__ void stepControl(const double* dt_min_p, con
 }
 
 /// Merging over-stacked particles, part 1 (the CPU's mergeOverStacked): each over-stacked particle's nearest
-/// over-stacked neighbour within the merge spacing, or kNoPartner, and its displacement from it.
+/// over-stacked neighbour within the merge spacing, or kNoPartner, and its displacement from it. Thread t is a
+/// lane of its particle's group (particleOf), as in the neighbour passes: a stacked pond's cells hold tens of
+/// particles each, which one thread a particle visits one after another.
 constexpr unsigned kNoPartner = ~0u;
-__device__ __forceinline__ void mergeFindAt(std::size_t i, const Pass& c) {
+__device__ __forceinline__ void mergeFindAt(std::size_t t, const Pass& c) {
+  Lane lane;
+  const std::size_t i = particleOf(t, c.lanes, lane);
   const Arrays& p = c.p;
   unsigned* partner = c.partner;
   if (i >= c.n || !stateOf(c, i)->active) return;
-  partner[i] = kNoPartner;
+  if (!lane.rank) partner[i] = kNoPartner;
   const double m = c.np.merge_spacing;
   const double* A = c.f.area;
   if (!p.alive[i] || !overStacked(A[i], m)) return;
@@ -72,7 +76,20 @@ __device__ __forceinline__ void mergeFindAt(std::size_t i, const Pass& c) {
     best_r2 = r2;
     bx = dx;
     by = dy;
-  });
+  }, lane);
+  // (distance, rank) orders the candidates totally, so every lane ends with the one a single thread finds.
+  for (unsigned o = lane.size >> 1; o; o >>= 1) {
+    const double r2 = __shfl_xor_sync(lane.mask, best_r2, o), dx = __shfl_xor_sync(lane.mask, bx, o),
+                 dy = __shfl_xor_sync(lane.mask, by, o);
+    const unsigned j = __shfl_xor_sync(lane.mask, best, o), rj = __shfl_xor_sync(lane.mask, best_rank, o);
+    if (!nearerPartner(r2, rj, best_r2, best_rank)) continue;
+    best = j;
+    best_rank = rj;
+    best_r2 = r2;
+    bx = dx;
+    by = dy;
+  }
+  if (lane.rank) return;
   partner[i] = best;
   c.pdx[i] = bx;
   c.pdy[i] = by;

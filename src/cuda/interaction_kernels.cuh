@@ -142,10 +142,13 @@ __device__ __forceinline__ void gradientAt(std::size_t t, const Pass& c, const d
                           static_cast<float>(u0));
 }
 
-/// One Jacobi sweep of the backward-Euler surface (the CPU's relaxSurface): d_out = S* - S from d_in (null: 0).
-/// The first sweep of a step (d_in null) searches the neighbours and stores this thread's row of couplings; the
-/// later ones read it (Couplings). Both sum the same terms in the same order, so storing changes no bit.
-__device__ __forceinline__ void relaxAt(std::size_t t, const Pass& c, const double* d_in, double* d_out) {
+/// One Jacobi sweep of the backward-Euler surface (the CPU's relaxSurface): S* - S from d_in (null: 0), handed to
+/// write(i, value) on the particle's first lane. S is the surface c.f.s or a copy of it, d_in the last sweep's
+/// result (clusterSweepsDevice keeps both in shared memory). The first sweep of a step (d_in null) searches the
+/// neighbours and stores this thread's row of couplings; the later ones read it (Couplings). Both sum the same
+/// terms in the same order, so storing changes no bit.
+template <class Write>
+__device__ __forceinline__ void relaxAt(std::size_t t, const Pass& c, const double* S, const double* d_in, Write&& write) {
   Lane lane;
   const std::size_t i = particleOf(t, c.lanes, lane);
   const Arrays& p = c.p;
@@ -153,7 +156,6 @@ __device__ __forceinline__ void relaxAt(std::size_t t, const Pass& c, const doub
   const StepState* st = stateOf(c, i);
   if (finished(st) || !st->solve || !p.alive[i]) return;
   const double* A = c.f.area;
-  const double* S = c.f.s;
   const double* D = c.f.dif;
   const double* RS = c.f.rsu;
   const Couplings& cp = c.cp;
@@ -198,7 +200,11 @@ __device__ __forceinline__ void relaxAt(std::size_t t, const Pass& c, const doub
   addPairs(c.pairs, visited);
   diag = groupSum(lane, diag);
   sum = groupSum(lane, sum);
-  if (!lane.rank) d_out[i] = dt * sum / (1.0 + dt * diag);
+  if (!lane.rank) write(i, dt * sum / (1.0 + dt * diag));
+}
+/// relaxAt over the surface c.f.s into d_out.
+__device__ __forceinline__ void relaxAt(std::size_t t, const Pass& c, const double* d_in, double* d_out) {
+  relaxAt(t, c, c.f.s, d_in, [d_out](std::size_t i, double v) { d_out[i] = v; });
 }
 
 // Minimum resident blocks per SM asked of the compiler (0: no bound at all; any bound changes the compiler's

@@ -9,7 +9,8 @@
 //   sort_kernels.cuh         grid, cell keys, gather into cell order, cell ranges; per-member bookkeeping
 //   interaction_kernels.cuh  the neighbour passes: thickness, corrected gradient, Jacobi sweeps, Green convolution
 //   integration_kernels.cuh  step control, merging, advection, validation, clearance
-//   persistent_step.cuh      a batch of whole steps in one cooperative launch, for small particle counts
+//   persistent_step.cuh      a batch of whole steps in one cooperative launch, for small particle counts; the
+//                            one-block sort; a step's Jacobi sweeps on one thread-block cluster
 // At about 1000 lines this file is longer than the tree's usual 500: it is one class, the solver's device state
 // (Impl) with the host loop that drives it, and the API that forwards to it; splitting Impl would spread one
 // object's invariants (which buffers a graph captured, when the host reads the step state) over files.
@@ -22,10 +23,13 @@
 //               cellStartsDevice (start/end of each cell in the sorted order, empty cells included)
 //   thickness   thicknessDevice   Wendland summation, int64 fixed point, adaptive support with the min-neighbour rule
 //   gradient    gradientDevice    corrected surface gradient, fallback, spiky concentration gradient, q0, u0
+//   surface     relaxDevice       semi-implicit steps: the Jacobi sweeps of the backward-Euler surface, one launch
+//                                 each (or all in clusterSweepsDevice), then gradientDevice again on S*
 //   convolution velocityDevice    Green-kernel Shepard flux, velocity cap, per-particle stable dt
 //               -> cub::DeviceReduce::Min into device memory -> stepControlDevice (dt, t, stats on the device)
 //   merging     mergeFindDevice, mergeApplyDevice   over-stacked particles merge in mutually nearest pairs; the
-//                                 absorbed one dies without outflow (solver.merge_ratio; 0 launches none)
+//                                 absorbed one dies without outflow (solver.merge_ratio; 0 launches none); the
+//                                 search runs on each particle's lanes, as the neighbour passes
 //   advection   advectDevice      forward Euler + shifting, wrap, nodata/off-map particles flagged dead and their
 //                                 volume added to the device outflow (double)
 // Dead particles keep their last valid position and get the key past the last cell, so they sort to the end and
@@ -103,10 +107,16 @@ long couplingSlotsFromEnvironment() {
 
 /// A particle-count threshold (0 never, a large number always), or `fallback` where unset: LAVA_CUDA_PERSISTENT_MAX,
 /// up to which steps run in the persistent loop; LAVA_CUDA_CLUSTER_MAX, up to which they run in it on one cluster
-/// of blocks; LAVA_CUDA_SMALL_SORT_MAX, up to which the launch-per-pass path sorts in one block.
+/// of blocks; LAVA_CUDA_CLUSTER_SWEEPS_MAX, up to which the launch-per-pass path runs the Jacobi sweeps on one
+/// cluster; LAVA_CUDA_SMALL_SORT_MAX, up to which it sorts in one block.
 std::size_t countFromEnvironment(const char* name, std::size_t fallback) {
   const double x = fromEnvironment(name, static_cast<double>(fallback), "a particle count", [](double v) { return v >= 0; });
   return static_cast<std::size_t>(std::min(x, 1e18));
+}
+
+/// A switch: 1 or 0 where set, -1 where unset (LAVA_CUDA_SHARED_STEP, LAVA_CUDA_BOUNDED_PASSES).
+int switchFromEnvironment(const char* name) {
+  return static_cast<int>(fromEnvironment(name, -1, "0 or 1", [](double x) { return x == 0 || x == 1; }));
 }
 
 }  // namespace
@@ -188,6 +198,11 @@ struct KedadryCordonnier2024Cuda::Impl {
   std::size_t cluster_max = KedadryCordonnier2024Cuda::kClusterMaxParticles;
   unsigned cluster_blocks[2] = {0, 0};  // the largest cluster of the isothermal and thermal loops (0: not yet read)
   bool last_cluster = false;
+  // The launch-per-pass path's Jacobi sweeps on one cluster (clusterSweepsDevice), up to cluster_sweeps_max
+  // particles: its largest cluster for that many (0: not yet read; 1: none) and whether the last steps took it.
+  std::size_t cluster_sweeps_max = KedadryCordonnier2024Cuda::kClusterSweepsMaxParticles;
+  unsigned sweep_blocks = 0;
+  bool last_swept_on_cluster = false;
   // LAVA_CUDA_SHARED_STEP=1: a batch's members share the least stable step of any, to compare with their own.
   bool shared_step = false;
   // LAVA_CUDA_BOUNDED_PASSES: 1 always launches the register-bounded builds of the passes, 0 never, -1 (unset) where
@@ -220,9 +235,9 @@ struct KedadryCordonnier2024Cuda::Impl {
     coupling_override = couplingSlotsFromEnvironment();
     small_sort_max = countFromEnvironment("LAVA_CUDA_SMALL_SORT_MAX", small_sort_max);
     cluster_max = countFromEnvironment("LAVA_CUDA_CLUSTER_MAX", cluster_max);
-    shared_step = fromEnvironment("LAVA_CUDA_SHARED_STEP", 0, "0 or 1", [](double x) { return x == 0 || x == 1; }) != 0;
-    bounded_passes = static_cast<int>(fromEnvironment("LAVA_CUDA_BOUNDED_PASSES", -1, "0 or 1",
-                                                      [](double x) { return x == 0 || x == 1; }));
+    cluster_sweeps_max = countFromEnvironment("LAVA_CUDA_CLUSTER_SWEEPS_MAX", cluster_sweeps_max);
+    shared_step = switchFromEnvironment("LAVA_CUDA_SHARED_STEP") == 1;
+    bounded_passes = switchFromEnvironment("LAVA_CUDA_BOUNDED_PASSES");
     if (coupling_override >= 0) coupling_slots = static_cast<unsigned>(coupling_override);
     LAVA_CUDA_CHECK(cudaDeviceGetAttribute(&multiprocessors, cudaDevAttrMultiProcessorCount, dev));
     int coop = 0;
@@ -565,11 +580,17 @@ struct KedadryCordonnier2024Cuda::Impl {
     LAVA_CUDA_LAUNCH_CHECK();
     if (num.implicit_gain > 1) {  // every launch returns at once on a step that does not relax the surface
       const double* in = nullptr;
-      for (int k = 0; k < num.implicit_sweeps; ++k) {
-        double* out = d_relax[k % 2].p;
-        relaxDevice<<<grid, kBlock, 0, stream>>>(c, in, out);
-        LAVA_CUDA_LAUNCH_CHECK();
+      if (sweepsOnCluster()) {
+        double* out = d_relax[(num.implicit_sweeps - 1) % 2].p;
+        clusterSweeps(c, out);
         in = out;
+      } else {
+        for (int k = 0; k < num.implicit_sweeps; ++k) {
+          double* out = d_relax[k % 2].p;
+          relaxDevice<<<grid, kBlock, 0, stream>>>(c, in, out);
+          LAVA_CUDA_LAUNCH_CHECK();
+          in = out;
+        }
       }
       gradient<<<grid, kBlock, 0, stream>>>(c, in);
       LAVA_CUDA_LAUNCH_CHECK();
@@ -589,7 +610,7 @@ struct KedadryCordonnier2024Cuda::Impl {
     mark(kAdvection);
     const Pass c = pass(d_state.p);
     if (num.merge_spacing > 0) {
-      mergeFindDevice<<<blocksFor(n), kBlock, 0, stream>>>(c);
+      mergeFindDevice<<<blocksFor(n * c.lanes), kBlock, 0, stream>>>(c);
       LAVA_CUDA_LAUNCH_CHECK();
       mergeApplyDevice<<<blocksFor(n), kBlock, 0, stream>>>(c);
       LAVA_CUDA_LAUNCH_CHECK();
@@ -674,6 +695,52 @@ struct KedadryCordonnier2024Cuda::Impl {
     LAVA_CUDA_CHECK(cudaLaunchKernelExC(&cfg, kernel, args));
     LAVA_CUDA_LAUNCH_CHECK();
   }
+  /// The sweeps' cluster for up to cluster_sweeps_max particles, read once, outside any graph capture: the largest
+  /// the device co-schedules (at most 16 blocks) with their shared memory, 3 doubles a particle.
+  void prepareClusterSweeps() {
+    if (sweep_blocks || !cluster_launch || cluster_sweeps_max == 0) return;
+    sweep_blocks = 1;
+    int optin = 0;
+    LAVA_CUDA_CHECK(cudaDeviceGetAttribute(&optin, cudaDevAttrMaxSharedMemoryPerBlockOptin, device));
+    cluster_sweeps_max = std::min(cluster_sweeps_max, static_cast<std::size_t>(optin) / sweepBytesPerParticle());
+    if (cluster_sweeps_max == 0) return;
+    const void* kernel = reinterpret_cast<const void*>(&clusterSweepsDevice);
+    const int bytes = static_cast<int>(cluster_sweeps_max * sweepBytesPerParticle());
+    LAVA_CUDA_CHECK(cudaFuncSetAttribute(kernel, cudaFuncAttributeNonPortableClusterSizeAllowed, 1));
+    LAVA_CUDA_CHECK(cudaFuncSetAttribute(kernel, cudaFuncAttributeMaxDynamicSharedMemorySize, bytes));
+    cudaLaunchConfig_t cfg = {};
+    cfg.gridDim = dim3(16);
+    cfg.blockDim = dim3(kClusterBlock);
+    cfg.dynamicSmemBytes = static_cast<std::size_t>(bytes);
+    int most = 0;
+    LAVA_CUDA_CHECK(cudaOccupancyMaxPotentialClusterSize(&most, kernel, &cfg));
+    sweep_blocks = static_cast<unsigned>(std::clamp(most, 1, 16));
+  }
+  static constexpr std::size_t sweepBytesPerParticle() { return 3 * sizeof(double); }
+  bool sweepsOnCluster() const {
+    return sweep_blocks > 1 && n > 0 && n <= cluster_sweeps_max && num.implicit_sweeps > 0;
+  }
+  /// The step's Jacobi sweeps in one launch of one cluster (clusterSweepsDevice), the last into `out`, with the
+  /// lanes that fill the cluster's threads (LAVA_CUDA_LANES where set, as everywhere).
+  void clusterSweeps(Pass c, double* out) {
+    c.lanes = lanesFor(n, static_cast<std::size_t>(sweep_blocks) * kClusterBlock);
+    int sweeps = num.implicit_sweeps;
+    cudaLaunchAttribute attr[1];
+    attr[0].id = cudaLaunchAttributeClusterDimension;
+    attr[0].val.clusterDim.x = sweep_blocks;
+    attr[0].val.clusterDim.y = 1;
+    attr[0].val.clusterDim.z = 1;
+    cudaLaunchConfig_t cfg = {};
+    cfg.gridDim = dim3(sweep_blocks);
+    cfg.blockDim = dim3(kClusterBlock);
+    cfg.dynamicSmemBytes = n * sweepBytesPerParticle();
+    cfg.stream = stream;
+    cfg.attrs = attr;
+    cfg.numAttrs = 1;
+    void* args[] = {&c, &sweeps, &out};
+    LAVA_CUDA_CHECK(cudaLaunchKernelExC(&cfg, reinterpret_cast<const void*>(&clusterSweepsDevice), args));
+    LAVA_CUDA_LAUNCH_CHECK();
+  }
   /// The step loop's arguments for `count` steps (rounded up to even, as the graph path) over the pass `c`.
   Persistent stepLoopArgs(const Pass& c, std::size_t count) {
     Persistent a = persistentArgs(c);
@@ -717,6 +784,8 @@ struct KedadryCordonnier2024Cuda::Impl {
   void steps(std::size_t count) {
     last_cluster = clusterPath();
     last_persistent = !last_cluster && persistentPath();
+    prepareClusterSweeps();
+    last_swept_on_cluster = !last_cluster && !last_persistent && sweepsOnCluster();
     if (last_cluster) {
       thermal() ? clusterSteps<true>(count) : clusterSteps<false>(count);
       return;
@@ -1005,7 +1074,7 @@ struct KedadryCordonnier2024Cuda::Impl {
     putState(hs);
     if (n == 0) return;
     if (hs.active && num.merge_spacing > 0) {
-      mergeFindDevice<<<blocksFor(n), kBlock, 0, stream>>>(c);
+      mergeFindDevice<<<blocksFor(n * c.lanes), kBlock, 0, stream>>>(c);
       LAVA_CUDA_LAUNCH_CHECK();
       mergeApplyDevice<<<blocksFor(n), kBlock, 0, stream>>>(c);
       LAVA_CUDA_LAUNCH_CHECK();
@@ -1197,6 +1266,7 @@ double KedadryCordonnier2024Cuda::computeFields() {
   Impl& d = *d_;
   if (d.n == 0) return kInf;
   d.reserveScratch(d.n);
+  d.prepareClusterSweeps();
   StepState s{};  // no target: the fields of a step of any length, as the CPU's computeFields()
   s.t = d.t;
   s.t_target = kInf;
@@ -1406,6 +1476,7 @@ void KedadryCordonnier2024Cuda::setGraphs(bool on) { d_->use_graphs = on; }
 void KedadryCordonnier2024Cuda::setPersistentMaxParticles(std::size_t n) { d_->persistent_max = n; }
 bool KedadryCordonnier2024Cuda::lastAdvancePersistent() const { return d_->last_persistent; }
 bool KedadryCordonnier2024Cuda::lastAdvanceCluster() const { return d_->last_cluster; }
+bool KedadryCordonnier2024Cuda::lastAdvanceSweptOnCluster() const { return d_->last_swept_on_cluster; }
 unsigned KedadryCordonnier2024Cuda::couplingSlots() const { return d_->coupling_slots; }
 
 std::array<double, KedadryCordonnier2024Cuda::kPhaseCount> KedadryCordonnier2024Cuda::phaseMilliseconds() const {

@@ -1,8 +1,8 @@
 // Paths of the CUDA backend that must give the same forecast to the bit, since they compute the same terms in the
 // same order: the Jacobi sweeps' stored couplings (src/cuda/step_state.cuh, Couplings) against sweeps that search
 // the neighbours every time, the one-block sort of small counts (smallSortDevice) against CUB's radix sort with
-// the bounding box of boxDevice, and the register-bounded builds of the passes (interaction_kernels.cuh) against
-// the unbounded ones.
+// the bounding box of boxDevice, the register-bounded builds of the passes (interaction_kernels.cuh) against
+// the unbounded ones, and the sweeps on one thread-block cluster (clusterSweepsDevice) against a launch a sweep.
 // Skips where no GPU is usable.
 #include <gtest/gtest.h>
 
@@ -11,6 +11,8 @@
 #include <cstdlib>
 #include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "../core/test_worlds.hpp"
 #include "lava_forecast/cuda/cuda_solver.hpp"
@@ -23,22 +25,24 @@ using namespace lava::testing_worlds;
 
 namespace {
 
+using Overrides = std::vector<std::pair<const char*, std::string>>;
+
 /// The crater's first 20 minutes (0 to about 200 particles; semi-implicit surface and merging at their
-/// defaults), with `slots` stored couplings a row ("" : grown), `lanes` threads a particle ("" : chosen), the
-/// persistent loop if asked, the one-block sort up to `small_sort` particles ("" : the default) and the bounded
-/// builds of the passes as `bounded` says ("" : where a launch fills the device).
-std::unique_ptr<ForecastDriver> crater(const std::string& slots, const std::string& lanes, bool persistent,
-                                       const std::string& small_sort = "", const std::string& bounded = "") {
+/// defaults) with the LAVA_CUDA_* overrides given (an empty value: the default).
+std::unique_ptr<ForecastDriver> crater(const Overrides& overrides) {
   const Scene s = craterScene(Backend::Cuda, 1200.0);
-  std::unique_ptr<ForecastDriver> d;
-  {
-    ScopedEnv a("LAVA_CUDA_COUPLING_SLOTS", slots), b("LAVA_CUDA_LANES", lanes),
-        c("LAVA_CUDA_PERSISTENT_MAX", persistent ? "1e9" : "0"), e("LAVA_CUDA_SMALL_SORT_MAX", small_sort),
-        f("LAVA_CUDA_BOUNDED_PASSES", bounded);
-    d = std::make_unique<ForecastDriver>(bundledDem(), s);
-  }
+  std::vector<std::unique_ptr<ScopedEnv>> env;
+  for (const auto& [name, value] : overrides) env.push_back(std::make_unique<ScopedEnv>(name, value));
+  auto d = std::make_unique<ForecastDriver>(bundledDem(), s);
+  env.clear();
   d->run(s.duration);
   return d;
+}
+/// With `slots` stored couplings a row ("" : grown), `lanes` threads a particle ("" : chosen), and the persistent
+/// loop if asked.
+std::unique_ptr<ForecastDriver> crater(const std::string& slots, const std::string& lanes, bool persistent) {
+  return crater({{"LAVA_CUDA_COUPLING_SLOTS", slots}, {"LAVA_CUDA_LANES", lanes},
+                 {"LAVA_CUDA_PERSISTENT_MAX", persistent ? "1e9" : "0"}});
 }
 
 const KedadryCordonnier2024Cuda& gpuOf(const ForecastDriver& d) {
@@ -99,10 +103,10 @@ TEST(CudaCouplings, PersistentLoopReadsTheRowsAlike) {
 TEST(CudaSmallSort, OneBlockSortGivesTheRadixSortsForecastToTheBit) {
   // CUB's sort throughout, the one-block sort up to 50 particles (the count passes it mid-run) and throughout.
   REQUIRE_GPU();
-  const auto radix = crater("", "", false, "0");
-  ASSERT_TRUE(identical(*radix, *crater("", "", false, "0"))) << "the radix-sorted run does not repeat itself";
+  const auto radix = crater({{"LAVA_CUDA_SMALL_SORT_MAX", "0"}});
+  ASSERT_TRUE(identical(*radix, *crater({{"LAVA_CUDA_SMALL_SORT_MAX", "0"}}))) << "the radix-sorted run does not repeat itself";
   for (const char* max : {"50", "1e9"}) {
-    const auto small = crater("", "", false, max);
+    const auto small = crater({{"LAVA_CUDA_SMALL_SORT_MAX", max}});
     ASSERT_GT(small->solver().size(), 50u);
     std::printf("[ small sort ] up to %s particles: %zu particles, %s\n", max, small->solver().size(),
                 identical(*radix, *small) ? "bit-identical" : "DIFFERENT");
@@ -115,12 +119,34 @@ TEST(CudaBoundedPasses, BoundedBuildsGiveTheUnboundedForecastToTheBit) {
   // same terms in the same order, only in fewer registers. With one lane a particle and with the chosen lanes.
   REQUIRE_GPU();
   for (const char* lanes : {"", "1"}) {
-    const auto unbounded = crater("", lanes, false, "", "0");
-    ASSERT_TRUE(identical(*unbounded, *crater("", lanes, false, "", "0"))) << "the unbounded run does not repeat itself";
-    const auto bounded = crater("", lanes, false, "", "1");
+    const Overrides unbounded_env = {{"LAVA_CUDA_LANES", lanes}, {"LAVA_CUDA_BOUNDED_PASSES", "0"}};
+    const auto unbounded = crater(unbounded_env);
+    ASSERT_TRUE(identical(*unbounded, *crater(unbounded_env))) << "the unbounded run does not repeat itself";
+    const auto bounded = crater({{"LAVA_CUDA_LANES", lanes}, {"LAVA_CUDA_BOUNDED_PASSES", "1"}});
     std::printf("[ bounded ] lanes %s: %zu particles, %s\n", *lanes ? lanes : "chosen", bounded->solver().size(),
                 identical(*unbounded, *bounded) ? "bit-identical" : "DIFFERENT");
     EXPECT_TRUE(identical(*unbounded, *bounded)) << "lanes " << (*lanes ? lanes : "chosen");
+  }
+}
+
+TEST(CudaClusterSweeps, SweepsOnOneClusterGiveTheGraphsForecastToTheBit) {
+  // With the lanes fixed the cluster's sweeps sum the terms a launch a sweep sums, in the same order: on the
+  // cluster throughout, and from 50 particles on (the count passes it mid-run, so the paths switch).
+  REQUIRE_GPU();
+  for (const char* lanes : {"8", "32"}) {
+    const Overrides per_launch = {{"LAVA_CUDA_LANES", lanes}, {"LAVA_CUDA_CLUSTER_SWEEPS_MAX", "0"}};
+    const auto graph = crater(per_launch);
+    ASSERT_TRUE(identical(*graph, *crater(per_launch))) << "the sweeps launched one by one do not repeat themselves";
+    EXPECT_FALSE(gpuOf(*graph).lastAdvanceSweptOnCluster());
+    for (const char* max : {"1e9", "50"}) {
+      const auto cluster = crater({{"LAVA_CUDA_LANES", lanes}, {"LAVA_CUDA_CLUSTER_SWEEPS_MAX", max}});
+      if (std::string(max) == "1e9" && !gpuOf(*cluster).lastAdvanceSweptOnCluster())
+        GTEST_SKIP() << "this device has no thread-block clusters (sm_90 and later)";
+      ASSERT_GT(cluster->solver().size(), 50u);
+      std::printf("[ cluster sweeps ] lanes %s, up to %s particles: %zu particles, %s\n", lanes, max,
+                  cluster->solver().size(), identical(*graph, *cluster) ? "bit-identical" : "DIFFERENT");
+      EXPECT_TRUE(identical(*graph, *cluster)) << "lanes " << lanes << ", up to " << max;
+    }
   }
 }
 

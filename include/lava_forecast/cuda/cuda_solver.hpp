@@ -73,6 +73,9 @@ class KedadryCordonnier2024Cuda final : public TiledSolver {
   /// one thread-block cluster (for tests and the benchmark).
   bool lastAdvancePersistent() const;
   bool lastAdvanceCluster() const;
+  /// Whether the last advance() ran the launch-per-pass path's Jacobi sweeps on one thread-block cluster
+  /// (kClusterSweepsMaxParticles).
+  bool lastAdvanceSweptOnCluster() const;
   /// Slots of each thread's row of stored Jacobi couplings (src/cuda/step_state.cuh, Couplings): grown after each
   /// batch of steps to the longest row that did not fit; LAVA_CUDA_COUPLING_SLOTS fixes it (0: none stored).
   unsigned couplingSlots() const;
@@ -85,6 +88,12 @@ class KedadryCordonnier2024Cuda final : public TiledSolver {
   /// the default scene's semi-implicit 6 h, whose 16 Jacobi sweeps a step are 16 more barriers
   /// (docs/benchmarks/gpu.md).
   static constexpr std::size_t kClusterMaxParticles = 0;
+  /// Up to this many particles, on devices with thread-block clusters (sm_90), the launch-per-pass path runs a
+  /// semi-implicit step's Jacobi sweeps in one launch of one cluster instead of a launch a sweep, with their
+  /// iterate in the blocks' shared memory (LAVA_CUDA_CLUSTER_SWEEPS_MAX overrides it). 0: on an H100 it makes
+  /// lava_bench's steps of 100 to 4000 particles 25-35% faster, but the default scene's hour 3% and its 6 h 10%
+  /// slower, whose sweeps take as long on 16 multiprocessors as in 16 launches (docs/benchmarks/gpu.md).
+  static constexpr std::size_t kClusterSweepsMaxParticles = 0;
   /// Up to this many particles the launch-per-pass path sorts each step in one block, one launch in place of
   /// about ten (LAVA_CUDA_SMALL_SORT_MAX overrides it): the persistent loop's sort, the same order as CUB's.
   /// lava_bench on an H200 (docs/benchmarks/gpu.md): 5-25% faster steps from 100 to 1000 particles, slower from
