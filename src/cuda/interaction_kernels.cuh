@@ -100,16 +100,28 @@ __device__ __forceinline__ void gradientAt(std::size_t t, const Pass& c, const d
   if (lmin >= CorrectedGradient::kTrusted) {
     cg.solve(sx, sy);
   } else {
+    // The prior depends on the bed, the positions and the volumes, which the relaxed surface leaves as they were,
+    // and the matrix's smallest eigenvalue sums the same terms in both passes: the second pass falls back where
+    // the first did and reads the first's prior (semi-implicit steps store it, in f.pgx and f.pgy).
     double ghx = 0.0, ghy = 0.0;
-    if (!lane.rank) smoothedBedGradient(c.terrain, xi, yi, 0.5 * R, ghx, ghy);  // the bed once per group
-    const double* V = p.vol;
-    forEachNeighbour(g, c.cstart, c.cend, p.x, p.y, xi, yi, R, [&](unsigned j, double dx, double dy, double r2) {
-      const double w = V[j] * wendland::derivOverR(sqrt(r2), R);
-      ghx += w * dx;
-      ghy += w * dy;
-    }, lane);
-    ghx = groupSum(lane, ghx);
-    ghy = groupSum(lane, ghy);
+    if (first || !f.pgx) {
+      if (!lane.rank) smoothedBedGradient(c.terrain, xi, yi, 0.5 * R, ghx, ghy);  // the bed once per group
+      const double* V = p.vol;
+      forEachNeighbour(g, c.cstart, c.cend, p.x, p.y, xi, yi, R, [&](unsigned j, double dx, double dy, double r2) {
+        const double w = V[j] * wendland::derivOverR(sqrt(r2), R);
+        ghx += w * dx;
+        ghy += w * dy;
+      }, lane);
+      ghx = groupSum(lane, ghx);
+      ghy = groupSum(lane, ghy);
+      if (first && f.pgx && !lane.rank) {
+        f.pgx[i] = ghx;
+        f.pgy[i] = ghy;
+      }
+    } else {
+      ghx = f.pgx[i];
+      ghy = f.pgy[i];
+    }
     cg.solveAroundPrior(lmin, ghx, ghy, sx, sy);
   }
   if (lane.rank) return;
@@ -143,7 +155,7 @@ __device__ __forceinline__ void gradientAt(std::size_t t, const Pass& c, const d
 }
 
 /// One Jacobi sweep of the backward-Euler surface (the CPU's relaxSurface): S* - S from d_in (null: 0), handed to
-/// write(i, value) on the particle's first lane. S is the surface c.f.s or a copy of it, d_in the last sweep's
+/// write(i, value, lane) on each of the particle's lanes. S is the surface c.f.s or a copy of it, d_in the last sweep's
 /// result (clusterSweepsDevice keeps both in shared memory). The first sweep of a step (d_in null) searches the
 /// neighbours and stores this thread's row of couplings; the later ones read it (Couplings). Both sum the same
 /// terms in the same order, so storing changes no bit.
@@ -166,7 +178,23 @@ __device__ __forceinline__ void relaxAt(std::size_t t, const Pass& c, const doub
   unsigned long long visited = 0;
   const unsigned stored = d_in && has_row ? cp.count[t] : Couplings::kUnstored;
   if (stored != Couplings::kUnstored) {
-    for (unsigned k = 0; k < stored; ++k) {
+    // Four slots' loads issued before their sums: a row's terms are then four dependent loads deep a chunk
+    // instead of a term, where a thread holds many of them (one cluster's few lanes). Same terms, same order.
+    constexpr unsigned kChunk = 4;
+    unsigned k = 0;
+    for (; k + kChunk <= stored; k += kChunk) {
+      unsigned j[kChunk];
+      double a[kChunk];
+#pragma unroll
+      for (unsigned u = 0; u < kChunk; ++u) {
+        const std::size_t q = (k + u) * cp.stride + t;
+        j[u] = cp.j[q];
+        a[u] = cp.a[q];
+      }
+#pragma unroll
+      for (unsigned u = 0; u < kChunk; ++u) sum += a[u] * (S[j[u]] + d_in[j[u]] - si);
+    }
+    for (; k < stored; ++k) {
       const std::size_t q = k * cp.stride + t;
       const unsigned j = cp.j[q];
       sum += cp.a[q] * (S[j] + d_in[j] - si);
@@ -198,13 +226,16 @@ __device__ __forceinline__ void relaxAt(std::size_t t, const Pass& c, const doub
     }
   }
   addPairs(c.pairs, visited);
+  // The butterfly sums leave every lane the same bits: each lane hands them on, for writers that spread stores.
   diag = groupSum(lane, diag);
   sum = groupSum(lane, sum);
-  if (!lane.rank) write(i, dt * sum / (1.0 + dt * diag));
+  write(i, dt * sum / (1.0 + dt * diag), lane);
 }
 /// relaxAt over the surface c.f.s into d_out.
 __device__ __forceinline__ void relaxAt(std::size_t t, const Pass& c, const double* d_in, double* d_out) {
-  relaxAt(t, c, c.f.s, d_in, [d_out](std::size_t i, double v) { d_out[i] = v; });
+  relaxAt(t, c, c.f.s, d_in, [d_out](std::size_t i, double v, const Lane& lane) {
+    if (!lane.rank) d_out[i] = v;
+  });
 }
 
 // Minimum resident blocks per SM asked of the compiler (0: no bound at all; any bound changes the compiler's

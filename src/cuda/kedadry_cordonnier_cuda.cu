@@ -6,11 +6,12 @@
 //   device_terrain.cuh       the terrain on the device
 //   neighbour_search.cuh     ensemble tiles, the cell grid, lanes per particle, the neighbour loop
 //   step_state.cuh           numerics, step state, particle arrays, per-step fields, the Pass every kernel reads
-//   sort_kernels.cuh         grid, cell keys, gather into cell order, cell ranges; per-member bookkeeping
+//   sort_kernels.cuh         grid, cell keys, gather into cell order, cell ranges, the one-block sort of small
+//                            counts; per-member bookkeeping
 //   interaction_kernels.cuh  the neighbour passes: thickness, corrected gradient, Jacobi sweeps, Green convolution
 //   integration_kernels.cuh  step control, merging, advection, validation, clearance
-//   persistent_step.cuh      a batch of whole steps in one cooperative launch, for small particle counts; the
-//                            one-block sort; a step's Jacobi sweeps on one thread-block cluster
+//   persistent_step.cuh      a batch of whole steps in one cooperative launch, for small particle counts; a
+//                            step's Jacobi sweeps on one thread-block cluster
 // At about 1000 lines this file is longer than the tree's usual 500: it is one class, the solver's device state
 // (Impl) with the host loop that drives it, and the API that forwards to it; splitting Impl would spread one
 // object's invariants (which buffers a graph captured, when the host reads the step state) over files.
@@ -20,7 +21,8 @@
 // One step on the device (no host round trip):
 //   sort        boxDevice (bounding box) -> gridSetupDevice -> keysDevice -> cub::DeviceRadixSort::SortPairs ->
 //               gatherDevice (particle arrays into cell order, so neighbour loops read contiguous memory) ->
-//               cellStartsDevice (start/end of each cell in the sorted order, empty cells included)
+//               cellStartsDevice (start/end of each cell in the sorted order, empty cells included); up to 2048
+//               particles all of it in one block (smallSortDevice, a block radix sort)
 //   thickness   thicknessDevice   Wendland summation, int64 fixed point, adaptive support with the min-neighbour rule
 //   gradient    gradientDevice    corrected surface gradient, fallback, spiky concentration gradient, q0, u0
 //   surface     relaxDevice       semi-implicit steps: the Jacobi sweeps of the backward-Euler surface, one launch
@@ -133,6 +135,7 @@ struct KedadryCordonnier2024Cuda::Impl {
   ParticleBuffers d_p{&buffers}, d_alt{&buffers};  // current state and the gather / compaction target
   DBuf<double> d_rsu{&buffers}, d_area{&buffers}, d_s{&buffers}, d_cgx{&buffers}, d_cgy{&buffers};
   DBuf<double> d_gsx{&buffers}, d_gsy{&buffers}, d_q0x{&buffers}, d_q0y{&buffers}, d_dtp{&buffers}, d_mob{&buffers};
+  DBuf<double> d_pgx{&buffers}, d_pgy{&buffers};
   // Semi-implicit surface: D_i, the raised-floor limit, the Jacobi iterates.
   DBuf<double> d_dif{&buffers}, d_dti{&buffers};
   DBuf<double> d_relax[2]{DBuf<double>{&buffers}, DBuf<double>{&buffers}};
@@ -208,7 +211,7 @@ struct KedadryCordonnier2024Cuda::Impl {
   // LAVA_CUDA_BOUNDED_PASSES: 1 always launches the register-bounded builds of the passes, 0 never, -1 (unset) where
   // the launch fills the device (fillsDevice).
   int bounded_passes = -1;
-  // Up to this many particles the launch-per-pass path sorts in one block (smallSortDevice).
+  // Up to this many particles (and kSmallSortCapacity) the launch-per-pass path sorts in one block (smallSortDevice).
   std::size_t small_sort_max = KedadryCordonnier2024Cuda::kSmallSortMaxParticles;
   int persistent_blocks_per_sm[2] = {0, 0};  // occupancy of the isothermal and thermal loops (0: not yet read)
   DBuf<unsigned> d_cursor{&buffers}, d_block_sums{&buffers};
@@ -380,7 +383,7 @@ struct KedadryCordonnier2024Cuda::Impl {
     for (DBuf<double>* b : {&d_rsu, &d_area, &d_s, &d_cgx, &d_cgy, &d_gsx, &d_gsy, &d_q0x, &d_q0y, &d_dtp, &d_dif, &d_dti})
       b->reserve(m, stream);
     if (num.implicit_gain > 1) {
-      for (DBuf<double>& b : d_relax) b.reserve(m, stream);
+      for (DBuf<double>* b : {&d_relax[0], &d_relax[1], &d_pgx, &d_pgy}) b->reserve(m, stream);
       if (coupling_slots > 0) {  // a row per (particle, lane) thread of m particles
         const std::size_t threads = m * lanesFor(m);
         d_ccount.reserve(threads, stream);
@@ -429,7 +432,6 @@ struct KedadryCordonnier2024Cuda::Impl {
                                                static_cast<int>(m)));
     bytes = std::max(bytes, b);
     d_temp.reserve(bytes + 256, stream);
-    if (m <= small_sort_max) reservePersistent(1);
   }
 
   void mark(int phase) {
@@ -463,9 +465,9 @@ struct KedadryCordonnier2024Cuda::Impl {
   /// Grid, sort by cell key, gather into sorted order, cell ranges.
   template <bool kThermal>
   void sortStep() {
-    if (n <= small_sort_max && d_cursor.cap >= static_cast<std::size_t>(cap_cells) + 2 && d_partials.cap >= 4 &&
-        d_block_sums.cap >= 1) {  // reserveScratch reserved the one block's buffers
-      smallSortDevice<kThermal><<<1, kBlock, 0, stream>>>(persistentArgs(pass(d_state.p)));
+    if (n <= std::min(small_sort_max, kSmallSortCapacity)) {
+      smallSortDevice<kThermal><<<1, kSmallSortThreads, 0, stream>>>(n, d_p.arrays(), d_alt.arrays(), gridSpec(),
+                                                                     d_grid.p, d_order.p, d_cstart.p, d_cend.p);
       LAVA_CUDA_LAUNCH_CHECK();
       d_p.swap(d_alt);
       return;
@@ -513,7 +515,7 @@ struct KedadryCordonnier2024Cuda::Impl {
 
   Scratch scratch() {
     return {d_rsu.p, d_area.p, d_s.p, d_cgx.p, d_cgy.p, d_gsx.p, d_gsy.p, d_q0x.p, d_q0y.p, d_dtp.p,
-            d_dif.p, d_dti.p, d_conv.p, d_mob.p, d_off.p, d_cx.p};
+            d_dif.p, d_dti.p, d_conv.p, d_mob.p, d_off.p, d_cx.p, d_pgx.p, d_pgy.p};
   }
 
   /// The step limit `slot` over `in`: each member's, where members take their own steps (resetLimits first),
@@ -668,30 +670,43 @@ struct KedadryCordonnier2024Cuda::Impl {
   void clusterSteps(std::size_t count) {
     const void* kernel = reinterpret_cast<const void*>(&clusterStepsDevice<kThermal>);
     unsigned& blocks = cluster_blocks[kThermal ? 1 : 0];
-    cudaLaunchConfig_t cfg = {};
-    cfg.blockDim = dim3(kClusterBlock);
-    cfg.stream = stream;
     if (!blocks) {
-      LAVA_CUDA_CHECK(cudaFuncSetAttribute(kernel, cudaFuncAttributeNonPortableClusterSizeAllowed, 1));
-      cfg.gridDim = dim3(16);
-      int most = 0;
-      LAVA_CUDA_CHECK(cudaOccupancyMaxPotentialClusterSize(&most, kernel, &cfg));
-      if (most < 1) throw std::runtime_error("cuda: the step loop's cluster does not fit on this device");
-      blocks = static_cast<unsigned>(std::min(most, 16));
+      blocks = largestCluster(kernel, 0);
+      if (!blocks) throw std::runtime_error("cuda: the step loop's cluster does not fit on this device");
     }
     Pass c = pass(d_state.p);
     c.lanes = lanesFor(n, static_cast<std::size_t>(blocks) * kClusterBlock);
     reservePersistent(blocks);
     Persistent a = stepLoopArgs(c, count);
+    void* args[] = {&a};
+    launchCluster(kernel, blocks, 0, args);
+  }
+  /// The most blocks of kClusterBlock threads and `smem` bytes of dynamic shared memory each that the device
+  /// co-schedules as one cluster of `kernel`, at most 16 (0: none). Non-portable sizes (over 8) are allowed.
+  static unsigned largestCluster(const void* kernel, std::size_t smem) {
+    LAVA_CUDA_CHECK(cudaFuncSetAttribute(kernel, cudaFuncAttributeNonPortableClusterSizeAllowed, 1));
+    cudaLaunchConfig_t cfg = {};
+    cfg.gridDim = dim3(16);
+    cfg.blockDim = dim3(kClusterBlock);
+    cfg.dynamicSmemBytes = smem;
+    int most = 0;
+    LAVA_CUDA_CHECK(cudaOccupancyMaxPotentialClusterSize(&most, kernel, &cfg));
+    return static_cast<unsigned>(std::clamp(most, 0, 16));
+  }
+  /// One launch of `kernel` as one cluster of `blocks` blocks of kClusterBlock threads on the stream.
+  void launchCluster(const void* kernel, unsigned blocks, std::size_t smem, void** args) {
     cudaLaunchAttribute attr[1];
     attr[0].id = cudaLaunchAttributeClusterDimension;
     attr[0].val.clusterDim.x = blocks;
     attr[0].val.clusterDim.y = 1;
     attr[0].val.clusterDim.z = 1;
+    cudaLaunchConfig_t cfg = {};
     cfg.gridDim = dim3(blocks);
+    cfg.blockDim = dim3(kClusterBlock);
+    cfg.dynamicSmemBytes = smem;
+    cfg.stream = stream;
     cfg.attrs = attr;
     cfg.numAttrs = 1;
-    void* args[] = {&a};
     LAVA_CUDA_CHECK(cudaLaunchKernelExC(&cfg, kernel, args));
     LAVA_CUDA_LAUNCH_CHECK();
   }
@@ -705,16 +720,9 @@ struct KedadryCordonnier2024Cuda::Impl {
     cluster_sweeps_max = std::min(cluster_sweeps_max, static_cast<std::size_t>(optin) / sweepBytesPerParticle());
     if (cluster_sweeps_max == 0) return;
     const void* kernel = reinterpret_cast<const void*>(&clusterSweepsDevice);
-    const int bytes = static_cast<int>(cluster_sweeps_max * sweepBytesPerParticle());
-    LAVA_CUDA_CHECK(cudaFuncSetAttribute(kernel, cudaFuncAttributeNonPortableClusterSizeAllowed, 1));
-    LAVA_CUDA_CHECK(cudaFuncSetAttribute(kernel, cudaFuncAttributeMaxDynamicSharedMemorySize, bytes));
-    cudaLaunchConfig_t cfg = {};
-    cfg.gridDim = dim3(16);
-    cfg.blockDim = dim3(kClusterBlock);
-    cfg.dynamicSmemBytes = static_cast<std::size_t>(bytes);
-    int most = 0;
-    LAVA_CUDA_CHECK(cudaOccupancyMaxPotentialClusterSize(&most, kernel, &cfg));
-    sweep_blocks = static_cast<unsigned>(std::clamp(most, 1, 16));
+    const std::size_t bytes = cluster_sweeps_max * sweepBytesPerParticle();
+    LAVA_CUDA_CHECK(cudaFuncSetAttribute(kernel, cudaFuncAttributeMaxDynamicSharedMemorySize, static_cast<int>(bytes)));
+    sweep_blocks = std::max(1u, largestCluster(kernel, bytes));
   }
   static constexpr std::size_t sweepBytesPerParticle() { return 3 * sizeof(double); }
   bool sweepsOnCluster() const {
@@ -725,21 +733,8 @@ struct KedadryCordonnier2024Cuda::Impl {
   void clusterSweeps(Pass c, double* out) {
     c.lanes = lanesFor(n, static_cast<std::size_t>(sweep_blocks) * kClusterBlock);
     int sweeps = num.implicit_sweeps;
-    cudaLaunchAttribute attr[1];
-    attr[0].id = cudaLaunchAttributeClusterDimension;
-    attr[0].val.clusterDim.x = sweep_blocks;
-    attr[0].val.clusterDim.y = 1;
-    attr[0].val.clusterDim.z = 1;
-    cudaLaunchConfig_t cfg = {};
-    cfg.gridDim = dim3(sweep_blocks);
-    cfg.blockDim = dim3(kClusterBlock);
-    cfg.dynamicSmemBytes = n * sweepBytesPerParticle();
-    cfg.stream = stream;
-    cfg.attrs = attr;
-    cfg.numAttrs = 1;
     void* args[] = {&c, &sweeps, &out};
-    LAVA_CUDA_CHECK(cudaLaunchKernelExC(&cfg, reinterpret_cast<const void*>(&clusterSweepsDevice), args));
-    LAVA_CUDA_LAUNCH_CHECK();
+    launchCluster(reinterpret_cast<const void*>(&clusterSweepsDevice), sweep_blocks, n * sweepBytesPerParticle(), args);
   }
   /// The step loop's arguments for `count` steps (rounded up to even, as the graph path) over the pass `c`.
   Persistent stepLoopArgs(const Pass& c, std::size_t count) {

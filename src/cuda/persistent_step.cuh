@@ -94,15 +94,8 @@ __device__ __forceinline__ void finishMin(PersistentShared<kThreads>& s, const P
   if (threadIdx.x == 0) a.dt_min[to] = v;
 }
 
-/// One block as the group of persistentSort (smallSortDevice): its barrier is the block's.
-struct BlockGroup {
-  __device__ unsigned long long thread_rank() const { return threadIdx.x; }
-  __device__ unsigned long long size() const { return blockDim.x; }
-  __device__ void sync() const { __syncthreads(); }
-};
-
 /// Sort: bounding box, grid, keys, counting sort into buckets, buckets in source order, gather, cell ranges.
-/// `grid` is the whole cooperative grid (the persistent loop) or one block (BlockGroup).
+/// `grid` is the whole cooperative grid (the persistent loop) or one cluster.
 template <bool kThermal, class Group, int kThreads>
 __device__ __forceinline__ void persistentSort(Group& grid, PersistentShared<kThreads>& s, const Persistent& a,
                                                const Pass& src, const Pass& dst) {
@@ -219,16 +212,6 @@ __device__ __forceinline__ void eachLane(Group& grid, const Pass& c, Body body, 
     body(t);
     if ((t & (c.lanes - 1)) == 0) after(t / c.lanes);
   }
-}
-
-/// The persistent loop's sort as one launch of one block, for the launch-per-pass path's small counts: it replaces
-/// CUB's four reductions and radix sort and the kernels around them (about ten dependent launches) and gives the
-/// same order and cell ranges.
-template <bool kThermal>
-__global__ void __launch_bounds__(kBlock) smallSortDevice(const __grid_constant__ Persistent a) {
-  __shared__ PersistentShared<kBlock> s;
-  BlockGroup block;
-  persistentSort<kThermal>(block, s, a, a.pass[0], a.pass[1]);
 }
 
 /// The step loop over `grid`, in blocks of kThreads: the whole cooperative grid (persistentStepsDevice) or one
@@ -366,12 +349,12 @@ __global__ void __launch_bounds__(kClusterBlock) clusterSweepsDevice(const __gri
     const bool last = q + 1 == sweeps;
     double* out = iterate[q & 1];
     for (std::size_t t = group.thread_rank(); t < total; t += group.size())
-      relaxAt(t, c, surface, in, [&](std::size_t i, double v) {
+      relaxAt(t, c, surface, in, [&](std::size_t i, double v, const Lane& lane) {
         if (last) {
-          d_out[i] = v;
+          if (!lane.rank) d_out[i] = v;
           return;
         }
-        for (unsigned b = 0; b < blocks; ++b) cluster.map_shared_rank(out, b)[i] = v;
+        for (unsigned b = lane.rank; b < blocks; b += lane.size) cluster.map_shared_rank(out, b)[i] = v;  // spread
       });
     if (last) break;
     cluster.sync();  // this sweep's results are in every block before the next reads them

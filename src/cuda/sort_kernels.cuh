@@ -6,6 +6,8 @@
 
 #include <cuda_runtime.h>
 
+#include <cub/block/block_radix_sort.cuh>
+
 #include "step_state.cuh"
 
 namespace lava {
@@ -188,6 +190,104 @@ __global__ void cellStartsDevice(std::size_t n, const unsigned* __restrict__ key
   }
   if (c < cells) cstart[c] = static_cast<unsigned>(lo);
   if (c > 0) cend[c - 1] = static_cast<unsigned>(lo);
+}
+
+/// First sorted index whose key is at least c, for each cell c of a grid of `cells` and one past it, as
+/// cellStartsDevice writes them, from the `n` sorted keys in shared memory: each thread takes a run of cells, one
+/// binary search for the first and a walk for the rest.
+__device__ __forceinline__ void cellRangesFromSorted(const unsigned* keys, unsigned n, unsigned cells,
+                                                     unsigned* __restrict__ cstart, unsigned* __restrict__ cend) {
+  const unsigned run = (cells + blockDim.x) / blockDim.x;  // cells + 1 starts over the block
+  const unsigned first = threadIdx.x * run, last = min(cells + 1, first + run);
+  if (first >= last) return;
+  unsigned lo = 0, hi = n;
+  while (lo < hi) {
+    const unsigned mid = (lo + hi) / 2;
+    if (keys[mid] < first) lo = mid + 1;
+    else hi = mid;
+  }
+  for (unsigned c = first; c < last; ++c) {
+    while (lo < n && keys[lo] < c) ++lo;
+    if (c < cells) cstart[c] = lo;
+    if (c > 0) cend[c - 1] = lo;
+  }
+}
+
+/// The launch-per-pass path's whole sort for small counts, in one block: bounding box, grid, keys, a stable block
+/// radix sort of (key, source slot), gather and cell ranges, in place of CUB's device sort and the five launches
+/// around it. A stable sort of the keys in source order is the order CUB's device radix sort of (key, index)
+/// gives, and the box's minima and maxima are exact, so both sorts give the same grid, order and cell ranges.
+constexpr int kSmallSortThreads = 512, kSmallSortItems = 4;
+constexpr std::size_t kSmallSortCapacity = static_cast<std::size_t>(kSmallSortThreads) * kSmallSortItems;
+template <bool kThermal>
+__global__ void __launch_bounds__(kSmallSortThreads)
+    smallSortDevice(std::size_t count, Arrays src, Arrays dst, GridSpec spec, GridParams* grid, unsigned* order,
+                    unsigned* __restrict__ cstart, unsigned* __restrict__ cend) {
+  using Sort = cub::BlockRadixSort<unsigned, kSmallSortThreads, kSmallSortItems, unsigned>;
+  constexpr int kWarps = kSmallSortThreads / 32;
+  __shared__ union {
+    typename Sort::TempStorage sort;
+    unsigned keys[kSmallSortCapacity];  // sorted, once the sort is done
+  } s;
+  __shared__ unsigned sorted_order[kSmallSortCapacity];
+  __shared__ unsigned long long warp_box[kWarps][4];
+  const unsigned n = static_cast<unsigned>(count), t = threadIdx.x;
+  const Tiling& tiles = spec.tiles;
+
+  // Blocked arrangement: thread t holds slots t * kSmallSortItems + k, so its rank order is the source order.
+  double x[kSmallSortItems], y[kSmallSortItems];
+  unsigned long long b[4] = {~0ull, 0ull, ~0ull, 0ull};
+  for (int k = 0; k < kSmallSortItems; ++k) {
+    const unsigned i = t * kSmallSortItems + k;
+    if (i >= n) continue;
+    x[k] = src.x[i];
+    y[k] = src.y[i];
+    const unsigned long long kx = orderedKey(tiles.members > 1 ? x[k] - memberOf(tiles, x[k]) * tiles.stride : x[k]);
+    const unsigned long long ky = orderedKey(y[k]);
+    b[0] = min(b[0], kx);
+    b[1] = max(b[1], kx);
+    b[2] = min(b[2], ky);
+    b[3] = max(b[3], ky);
+  }
+  for (int o = 16; o > 0; o >>= 1)
+    for (int q = 0; q < 4; ++q) {
+      const unsigned long long v = __shfl_xor_sync(0xffffffffu, b[q], o);
+      b[q] = (q & 1) ? max(b[q], v) : min(b[q], v);
+    }
+  if ((t & 31u) == 0)
+    for (int q = 0; q < 4; ++q) warp_box[t / 32][q] = b[q];
+  __syncthreads();
+  for (int w = 0; w < kWarps; ++w)
+    for (int q = 0; q < 4; ++q) b[q] = (q & 1) ? max(b[q], warp_box[w][q]) : min(b[q], warp_box[w][q]);
+  double box[4];
+  for (int q = 0; q < 4; ++q) box[q] = fromOrderedKey(b[q]);
+  const GridParams g = gridFor(box, n, spec);
+  if (t == 0) *grid = g;
+
+  // Dead particles take the bucket past the last cell; the slots past n a key above every bucket.
+  const unsigned cells = static_cast<unsigned>(g.nx) * g.ny * tiles.members;
+  const int end_bit = 32 - __clz(cells);  // cells < 2^end_bit
+  const unsigned pad = (1u << end_bit) - 1u;
+  unsigned key[kSmallSortItems], slot[kSmallSortItems];
+  for (int k = 0; k < kSmallSortItems; ++k) {
+    const unsigned i = t * kSmallSortItems + k;
+    slot[k] = i;
+    key[k] = i >= n ? pad : src.alive[i] ? cellKey(g, x[k], y[k]) : cells;
+  }
+  Sort(s.sort).Sort(key, slot, 0, end_bit);
+  __syncthreads();
+  for (int k = 0; k < kSmallSortItems; ++k) {
+    const unsigned u = t * kSmallSortItems + k;
+    s.keys[u] = key[k];
+    sorted_order[u] = slot[k];
+  }
+  __syncthreads();
+
+  for (unsigned u = t; u < n; u += kSmallSortThreads) {
+    order[u] = sorted_order[u];
+    gatherAt<kThermal>(u, sorted_order, src, dst);
+  }
+  cellRangesFromSorted(s.keys, n, cells, cstart, cend);
 }
 
 }  // namespace

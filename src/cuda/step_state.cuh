@@ -67,6 +67,7 @@ struct Scratch {  // per-step fields
   double* mob;   // thermal only: c(T) times the plug factor [1/(m s)]
   float2* off;   // position from the origin of its cell [m], in float: the Green convolution's distances
   int* cx;       // that cell's index along x in its member's grid
+  double *pgx, *pgy;  // the gradient fallback's prior, the smoothed bed's and the volumes' slope [m/m] (semi-implicit)
 };
 
 /// The semi-implicit surface's couplings a_ij of one step: the step's first Jacobi sweep searches the neighbours

@@ -62,13 +62,20 @@ bool identical(const ForecastDriver& a, const ForecastDriver& b) {
   return true;
 }
 
+/// The crater with `overrides`, run twice: a GPU forecast that does not repeat itself to the bit would make the
+/// comparisons with it meaningless.
+std::unique_ptr<ForecastDriver> reference(const Overrides& overrides, const char* what) {
+  auto first = crater(overrides);
+  EXPECT_TRUE(identical(*first, *crater(overrides))) << what << " does not repeat its own forecast";
+  return first;
+}
+
 /// Searching sweeps (0 slots) against rows that hold one term (most threads search: stored and searching lanes
-/// mix within a particle) and grown rows. A GPU forecast that does not repeat itself to the bit would make the
-/// comparison meaningless, so the searching run is repeated first.
+/// mix within a particle) and grown rows.
 void expectStoringChangesNothing(const std::string& lanes, bool persistent) {
-  const auto search = crater("0", lanes, persistent), again = crater("0", lanes, persistent);
+  const auto search = reference({{"LAVA_CUDA_COUPLING_SLOTS", "0"}, {"LAVA_CUDA_LANES", lanes},
+                                 {"LAVA_CUDA_PERSISTENT_MAX", persistent ? "1e9" : "0"}}, "the searching sweeps");
   ASSERT_STREQ(search->solver().name(), "cuda");
-  ASSERT_TRUE(identical(*search, *again)) << "the searching sweeps do not repeat their own forecast";
   EXPECT_EQ(gpuOf(*search).lastAdvancePersistent(), persistent);
   for (const char* slots : {"1", ""}) {
     const auto stored = crater(slots, lanes, persistent);
@@ -103,8 +110,7 @@ TEST(CudaCouplings, PersistentLoopReadsTheRowsAlike) {
 TEST(CudaSmallSort, OneBlockSortGivesTheRadixSortsForecastToTheBit) {
   // CUB's sort throughout, the one-block sort up to 50 particles (the count passes it mid-run) and throughout.
   REQUIRE_GPU();
-  const auto radix = crater({{"LAVA_CUDA_SMALL_SORT_MAX", "0"}});
-  ASSERT_TRUE(identical(*radix, *crater({{"LAVA_CUDA_SMALL_SORT_MAX", "0"}}))) << "the radix-sorted run does not repeat itself";
+  const auto radix = reference({{"LAVA_CUDA_SMALL_SORT_MAX", "0"}}, "the radix-sorted run");
   for (const char* max : {"50", "1e9"}) {
     const auto small = crater({{"LAVA_CUDA_SMALL_SORT_MAX", max}});
     ASSERT_GT(small->solver().size(), 50u);
@@ -119,9 +125,7 @@ TEST(CudaBoundedPasses, BoundedBuildsGiveTheUnboundedForecastToTheBit) {
   // same terms in the same order, only in fewer registers. With one lane a particle and with the chosen lanes.
   REQUIRE_GPU();
   for (const char* lanes : {"", "1"}) {
-    const Overrides unbounded_env = {{"LAVA_CUDA_LANES", lanes}, {"LAVA_CUDA_BOUNDED_PASSES", "0"}};
-    const auto unbounded = crater(unbounded_env);
-    ASSERT_TRUE(identical(*unbounded, *crater(unbounded_env))) << "the unbounded run does not repeat itself";
+    const auto unbounded = reference({{"LAVA_CUDA_LANES", lanes}, {"LAVA_CUDA_BOUNDED_PASSES", "0"}}, "the unbounded run");
     const auto bounded = crater({{"LAVA_CUDA_LANES", lanes}, {"LAVA_CUDA_BOUNDED_PASSES", "1"}});
     std::printf("[ bounded ] lanes %s: %zu particles, %s\n", *lanes ? lanes : "chosen", bounded->solver().size(),
                 identical(*unbounded, *bounded) ? "bit-identical" : "DIFFERENT");
@@ -134,9 +138,8 @@ TEST(CudaClusterSweeps, SweepsOnOneClusterGiveTheGraphsForecastToTheBit) {
   // cluster throughout, and from 50 particles on (the count passes it mid-run, so the paths switch).
   REQUIRE_GPU();
   for (const char* lanes : {"8", "32"}) {
-    const Overrides per_launch = {{"LAVA_CUDA_LANES", lanes}, {"LAVA_CUDA_CLUSTER_SWEEPS_MAX", "0"}};
-    const auto graph = crater(per_launch);
-    ASSERT_TRUE(identical(*graph, *crater(per_launch))) << "the sweeps launched one by one do not repeat themselves";
+    const auto graph = reference({{"LAVA_CUDA_LANES", lanes}, {"LAVA_CUDA_CLUSTER_SWEEPS_MAX", "0"}},
+                                 "the sweeps launched one by one");
     EXPECT_FALSE(gpuOf(*graph).lastAdvanceSweptOnCluster());
     for (const char* max : {"1e9", "50"}) {
       const auto cluster = crater({{"LAVA_CUDA_LANES", lanes}, {"LAVA_CUDA_CLUSTER_SWEEPS_MAX", max}});

@@ -94,11 +94,10 @@ class KedadryCordonnier2024Cuda final : public TiledSolver {
   /// lava_bench's steps of 100 to 4000 particles 25-35% faster, but the default scene's hour 3% and its 6 h 10%
   /// slower, whose sweeps take as long on 16 multiprocessors as in 16 launches (docs/benchmarks/gpu.md).
   static constexpr std::size_t kClusterSweepsMaxParticles = 0;
-  /// Up to this many particles the launch-per-pass path sorts each step in one block, one launch in place of
-  /// about ten (LAVA_CUDA_SMALL_SORT_MAX overrides it): the persistent loop's sort, the same order as CUB's.
-  /// lava_bench on an H200 (docs/benchmarks/gpu.md): 5-25% faster steps from 100 to 1000 particles, slower from
-  /// 2000 on, where one block's loops outlast CUB's launches.
-  static constexpr std::size_t kSmallSortMaxParticles = 1000;
+  /// Up to this many particles (and the one block's 2048 at most) the launch-per-pass path sorts each step in one
+  /// launch of one block, a block radix sort, in place of CUB's device sort and the five launches around it
+  /// (LAVA_CUDA_SMALL_SORT_MAX overrides it); both give the same order.
+  static constexpr std::size_t kSmallSortMaxParticles = 2048;
   /// Accumulated milliseconds per phase since the last resetProfile(); and neighbour pairs visited (r < radius)
   /// by the neighbour loops (a Jacobi sweep that reads stored couplings counts the terms it reads).
   std::array<double, kPhaseCount> phaseMilliseconds() const;
