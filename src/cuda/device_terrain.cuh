@@ -87,20 +87,36 @@ struct DevTerrain {
   }
 };
 
-/// The CPU's smoothedBedGradient.
-__device__ void smoothedBedGradient(const DevTerrain& t, double x, double y, double d, double& ox, double& oy) {
-  const double h0 = t.height(x, y);
-  double gx, gy;
-  t.gradient(x, y, gx, gy);
-  auto axis = [&](double ax, double ay, double point) {
-    const double hp = t.height(x + ax * d, y + ay * d), hm = t.height(x - ax * d, y - ay * d);
+/// The terrain reads of the CPU's smoothedBedGradient at distance d [m]: k = 0 the height at (x, y), 1 and 2 the
+/// point slope along x and y, 3 to 6 the heights at x + d, x - d, y + d and y - d.
+__device__ __forceinline__ double bedRead(const DevTerrain& t, double x, double y, double d, unsigned k) {
+  if (k == 1 || k == 2) {
+    double gx, gy;
+    t.gradient(x, y, gx, gy);
+    return k == 1 ? gx : gy;
+  }
+  const double ax = k == 3 || k == 4 ? 1.0 : 0.0, ay = k >= 5 ? 1.0 : 0.0;
+  if (k == 0) return t.height(x, y);
+  return (k & 1) ? t.height(x + ax * d, y + ay * d) : t.height(x - ax * d, y - ay * d);
+}
+/// The CPU's smoothedBedGradient [m/m] from its seven reads r (bedRead): a central difference over 2 d where both
+/// sides have data, one-sided where one has, else the point slope.
+__device__ __forceinline__ void bedGradientFrom(const double r[7], double d, double& ox, double& oy) {
+  auto axis = [&](double hp, double hm, double point) {
     if (!isnan(hp) && !isnan(hm)) return (hp - hm) / (2 * d);
-    if (!isnan(hp)) return (hp - h0) / d;
-    if (!isnan(hm)) return (h0 - hm) / d;
+    if (!isnan(hp)) return (hp - r[0]) / d;
+    if (!isnan(hm)) return (r[0] - hm) / d;
     return point;
   };
-  ox = axis(1, 0, gx);
-  oy = axis(0, 1, gy);
+  ox = axis(r[3], r[4], r[1]);
+  oy = axis(r[5], r[6], r[2]);
+}
+/// The CPU's smoothedBedGradient.
+__device__ void smoothedBedGradient(const DevTerrain& t, double x, double y, double d, double& ox, double& oy) {
+  double r[7];
+  t.gradient(x, y, r[1], r[2]);
+  for (unsigned k : {0u, 3u, 4u, 5u, 6u}) r[k] = bedRead(t, x, y, d, k);
+  bedGradientFrom(r, d, ox, oy);
 }
 
 }  // namespace

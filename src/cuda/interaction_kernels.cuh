@@ -57,6 +57,22 @@ __device__ __forceinline__ void thicknessAt(std::size_t t, const Pass& c) {
   p.rs[i] = dclamp(next, np.min_support, np.max_support);
 }
 
+/// smoothedBedGradient on a particle's group: its seven terrain reads one a lane where the group has eight lanes
+/// (a read is a dependent chain of loads, and lane 0 alone would take them one after another), the result on
+/// lane 0 and 0 on the others, as the neighbour sums start.
+__device__ __forceinline__ void bedPriorOnLanes(const DevTerrain& t, double x, double y, double d, const Lane& lane,
+                                                double& ox, double& oy) {
+  ox = oy = 0.0;
+  if (lane.size < 8) {
+    if (!lane.rank) smoothedBedGradient(t, x, y, d, ox, oy);
+    return;
+  }
+  const double mine = lane.rank < 7 ? bedRead(t, x, y, d, lane.rank) : 0.0;
+  double r[7];
+  for (int k = 0; k < 7; ++k) r[k] = __shfl_sync(lane.mask, mine, k, lane.size);
+  if (!lane.rank) bedGradientFrom(r, d, ox, oy);
+}
+
 /// 2. Corrected surface gradient (with the CPU's fallback), concentration gradient, 0-th order flux and speed.
 /// The second pass of a semi-implicit step (`dS` = S* - S, not null) reads the relaxed surface S + dS and the
 /// first pass's diffusivity, and leaves the concentration gradient and the mobility as they are.
@@ -105,7 +121,7 @@ __device__ __forceinline__ void gradientAt(std::size_t t, const Pass& c, const d
     // the first did and reads the first's prior (semi-implicit steps store it, in f.pgx and f.pgy).
     double ghx = 0.0, ghy = 0.0;
     if (first || !f.pgx) {
-      if (!lane.rank) smoothedBedGradient(c.terrain, xi, yi, 0.5 * R, ghx, ghy);  // the bed once per group
+      bedPriorOnLanes(c.terrain, xi, yi, 0.5 * R, lane, ghx, ghy);
       const double* V = p.vol;
       forEachNeighbour(g, c.cstart, c.cend, p.x, p.y, xi, yi, R, [&](unsigned j, double dx, double dy, double r2) {
         const double w = V[j] * wendland::derivOverR(sqrt(r2), R);

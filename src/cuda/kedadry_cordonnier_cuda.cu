@@ -466,8 +466,11 @@ struct KedadryCordonnier2024Cuda::Impl {
   template <bool kThermal>
   void sortStep() {
     if (n <= std::min(small_sort_max, kSmallSortCapacity)) {
-      smallSortDevice<kThermal><<<1, kSmallSortThreads, 0, stream>>>(n, d_p.arrays(), d_alt.arrays(), gridSpec(),
-                                                                     d_grid.p, d_order.p, d_cstart.p, d_cend.p);
+      constexpr int kQuarter = kSmallSortThreads / 4;
+      const bool quarter = n <= kSmallSortCapacity / 4;
+      const auto sort = quarter ? smallSortDevice<kThermal, kQuarter> : smallSortDevice<kThermal, kSmallSortThreads>;
+      sort<<<1, quarter ? kQuarter : kSmallSortThreads, 0, stream>>>(n, d_p.arrays(), d_alt.arrays(), gridSpec(),
+                                                                    d_grid.p, d_order.p, d_cstart.p, d_cend.p);
       LAVA_CUDA_LAUNCH_CHECK();
       d_p.swap(d_alt);
       return;

@@ -217,19 +217,22 @@ __device__ __forceinline__ void cellRangesFromSorted(const unsigned* keys, unsig
 /// radix sort of (key, source slot), gather and cell ranges, in place of CUB's device sort and the five launches
 /// around it. A stable sort of the keys in source order is the order CUB's device radix sort of (key, index)
 /// gives, and the box's minima and maxima are exact, so both sorts give the same grid, order and cell ranges.
+/// A block of kThreads threads sorts all its kThreads * kSmallSortItems slots, padding included: counts up to a
+/// quarter of kSmallSortCapacity take a block a quarter the size.
 constexpr int kSmallSortThreads = 512, kSmallSortItems = 4;
 constexpr std::size_t kSmallSortCapacity = static_cast<std::size_t>(kSmallSortThreads) * kSmallSortItems;
-template <bool kThermal>
-__global__ void __launch_bounds__(kSmallSortThreads)
+template <bool kThermal, int kThreads>
+__global__ void __launch_bounds__(kThreads)
     smallSortDevice(std::size_t count, Arrays src, Arrays dst, GridSpec spec, GridParams* grid, unsigned* order,
                     unsigned* __restrict__ cstart, unsigned* __restrict__ cend) {
-  using Sort = cub::BlockRadixSort<unsigned, kSmallSortThreads, kSmallSortItems, unsigned>;
-  constexpr int kWarps = kSmallSortThreads / 32;
+  constexpr std::size_t kSlots = static_cast<std::size_t>(kThreads) * kSmallSortItems;
+  using Sort = cub::BlockRadixSort<unsigned, kThreads, kSmallSortItems, unsigned>;
+  constexpr int kWarps = kThreads / 32;
   __shared__ union {
     typename Sort::TempStorage sort;
-    unsigned keys[kSmallSortCapacity];  // sorted, once the sort is done
+    unsigned keys[kSlots];  // sorted, once the sort is done
   } s;
-  __shared__ unsigned sorted_order[kSmallSortCapacity];
+  __shared__ unsigned sorted_order[kSlots];
   __shared__ unsigned long long warp_box[kWarps][4];
   const unsigned n = static_cast<unsigned>(count), t = threadIdx.x;
   const Tiling& tiles = spec.tiles;
@@ -283,7 +286,7 @@ __global__ void __launch_bounds__(kSmallSortThreads)
   }
   __syncthreads();
 
-  for (unsigned u = t; u < n; u += kSmallSortThreads) {
+  for (unsigned u = t; u < n; u += kThreads) {
     order[u] = sorted_order[u];
     gatherAt<kThermal>(u, sorted_order, src, dst);
   }

@@ -120,6 +120,30 @@ TEST(CudaSmallSort, OneBlockSortGivesTheRadixSortsForecastToTheBit) {
   }
 }
 
+TEST(CudaSmallSort, BothBlockSizesGiveTheRadixSortsParticlesToTheBit) {
+  // A sheet of 300 particles takes the quarter block, one of 1500 the whole block: 20 s on the incline each, with
+  // CUB's sort and with the one-block sort.
+  REQUIRE_GPU();
+  const auto incline = splitIncline();
+  for (const double x1 : {30.0, 110.0}) {
+    auto run = [&](const char* max) {
+      ScopedEnv e("LAVA_CUDA_SMALL_SORT_MAX", max);
+      KedadryCordonnier2024Cuda s(splitNumerics(false), incline);
+      fillJitteredLattice(s, 10, x1, 8, 23, 1.0, 1.0, 0.1, 20261225);
+      s.advance(20.0);
+      return s.particles();
+    };
+    const ParticleSet radix = run("0"), small = run("");
+    ASSERT_EQ(radix.size(), small.size());
+    std::printf("[ small sort ] %zu particles after 20 s\n", small.size());
+    for (std::size_t i = 0; i < radix.size(); ++i) {
+      ASSERT_EQ(radix.x[i], small.x[i]) << "particle " << i << " of " << radix.size();
+      ASSERT_EQ(radix.y[i], small.y[i]) << "particle " << i << " of " << radix.size();
+      ASSERT_EQ(radix.h[i], small.h[i]) << "particle " << i << " of " << radix.size();
+    }
+  }
+}
+
 TEST(CudaBoundedPasses, BoundedBuildsGiveTheUnboundedForecastToTheBit) {
   // The crater's few hundred particles take the unbounded builds by default; the bounded ones must compute the
   // same terms in the same order, only in fewer registers. With one lane a particle and with the chosen lanes.
