@@ -170,13 +170,51 @@ __device__ __forceinline__ void gradientAt(std::size_t t, const Pass& c, const d
                           static_cast<float>(u0));
 }
 
+/// Thread t's row of stored couplings where the first sweep of the step left it (Couplings: slot k at k*stride + t).
+/// Its loads go out kChunk slots at a time, before their sums: a row's terms are then kChunk dependent loads deep
+/// a chunk instead of a term, where a thread holds many of them (one cluster's few lanes).
+struct StoredRow {
+  static constexpr unsigned kChunk = 4;
+  const Couplings& cp;
+  std::size_t t;
+  __device__ __forceinline__ unsigned j(unsigned k) const { return cp.j[k * cp.stride + t]; }
+  __device__ __forceinline__ double a(unsigned k) const { return cp.a[k * cp.stride + t]; }
+};
+
+/// sum_k a_k (S_j + d_j - S_i) over a stored row's first `stored` slots, in slot order, whatever the chunks.
+template <class Row>
+__device__ __forceinline__ double storedRowSum(const Row& row, unsigned stored, const double* S, const double* d_in,
+                                               double si) {
+  constexpr unsigned kChunk = Row::kChunk;
+  double sum = 0.0;
+  unsigned k = 0;
+  for (; k + kChunk <= stored; k += kChunk) {
+    unsigned j[kChunk];
+    double a[kChunk];
+#pragma unroll
+    for (unsigned u = 0; u < kChunk; ++u) {
+      j[u] = row.j(k + u);
+      a[u] = row.a(k + u);
+    }
+#pragma unroll
+    for (unsigned u = 0; u < kChunk; ++u) sum += a[u] * (S[j[u]] + d_in[j[u]] - si);
+  }
+  for (; k < stored; ++k) {
+    const unsigned j = row.j(k);
+    sum += row.a(k) * (S[j] + d_in[j] - si);
+  }
+  return sum;
+}
+
 /// One Jacobi sweep of the backward-Euler surface (the CPU's relaxSurface): S* - S from d_in (null: 0), handed to
 /// write(i, value, lane) on each of the particle's lanes. S is the surface c.f.s or a copy of it, d_in the last sweep's
 /// result (clusterSweepsDevice keeps both in shared memory). The first sweep of a step (d_in null) searches the
-/// neighbours and stores this thread's row of couplings; the later ones read it (Couplings). Both sum the same
-/// terms in the same order, so storing changes no bit.
-template <class Write>
-__device__ __forceinline__ void relaxAt(std::size_t t, const Pass& c, const double* S, const double* d_in, Write&& write) {
+/// neighbours and stores this thread's row of couplings; the later ones read it through `stored_row` (StoredRow, or the
+/// copy gridSweepsDevice keeps in shared memory). Both sum the same terms in the same order, so storing changes no
+/// bit.
+template <class Write, class Row>
+__device__ __forceinline__ void relaxAt(std::size_t t, const Pass& c, const double* S, const double* d_in, Write&& write,
+                                        const Row& stored_row) {
   Lane lane;
   const std::size_t i = particleOf(t, c.lanes, lane);
   const Arrays& p = c.p;
@@ -194,27 +232,7 @@ __device__ __forceinline__ void relaxAt(std::size_t t, const Pass& c, const doub
   unsigned long long visited = 0;
   const unsigned stored = d_in && has_row ? cp.count[t] : Couplings::kUnstored;
   if (stored != Couplings::kUnstored) {
-    // Four slots' loads issued before their sums: a row's terms are then four dependent loads deep a chunk
-    // instead of a term, where a thread holds many of them (one cluster's few lanes). Same terms, same order.
-    constexpr unsigned kChunk = 4;
-    unsigned k = 0;
-    for (; k + kChunk <= stored; k += kChunk) {
-      unsigned j[kChunk];
-      double a[kChunk];
-#pragma unroll
-      for (unsigned u = 0; u < kChunk; ++u) {
-        const std::size_t q = (k + u) * cp.stride + t;
-        j[u] = cp.j[q];
-        a[u] = cp.a[q];
-      }
-#pragma unroll
-      for (unsigned u = 0; u < kChunk; ++u) sum += a[u] * (S[j[u]] + d_in[j[u]] - si);
-    }
-    for (; k < stored; ++k) {
-      const std::size_t q = k * cp.stride + t;
-      const unsigned j = cp.j[q];
-      sum += cp.a[q] * (S[j] + d_in[j] - si);
-    }
+    sum = storedRowSum(stored_row, stored, S, d_in, si);
     diag = cp.diag[t];
     visited = stored;
   } else {
@@ -247,11 +265,15 @@ __device__ __forceinline__ void relaxAt(std::size_t t, const Pass& c, const doub
   sum = groupSum(lane, sum);
   write(i, dt * sum / (1.0 + dt * diag), lane);
 }
-/// relaxAt over the surface c.f.s into d_out.
-__device__ __forceinline__ void relaxAt(std::size_t t, const Pass& c, const double* d_in, double* d_out) {
+/// relaxAt over the surface c.f.s into d_out, its stored row read through `row`.
+template <class Row>
+__device__ __forceinline__ void relaxAt(std::size_t t, const Pass& c, const double* d_in, double* d_out, const Row& row) {
   relaxAt(t, c, c.f.s, d_in, [d_out](std::size_t i, double v, const Lane& lane) {
     if (!lane.rank) d_out[i] = v;
-  });
+  }, row);
+}
+__device__ __forceinline__ void relaxAt(std::size_t t, const Pass& c, const double* d_in, double* d_out) {
+  relaxAt(t, c, d_in, d_out, StoredRow{c.cp, t});
 }
 
 // Minimum resident blocks per SM asked of the compiler (0: no bound at all; any bound changes the compiler's

@@ -10,8 +10,8 @@
 //                            counts; per-member bookkeeping
 //   interaction_kernels.cuh  the neighbour passes: thickness, corrected gradient, Jacobi sweeps, Green convolution
 //   integration_kernels.cuh  step control, merging, advection, validation, clearance
-//   persistent_step.cuh      a batch of whole steps in one cooperative launch, for small particle counts; a
-//                            step's Jacobi sweeps on one thread-block cluster
+//   persistent_step.cuh      a batch of whole steps in one cooperative launch, for small particle counts
+//   sweep_kernels.cuh        a step's Jacobi sweeps in one launch: on the launches' grid, or on one cluster
 // At about 1000 lines this file is longer than the tree's usual 500: it is one class, the solver's device state
 // (Impl) with the host loop that drives it, and the API that forwards to it; splitting Impl would spread one
 // object's invariants (which buffers a graph captured, when the host reads the step state) over files.
@@ -25,8 +25,9 @@
 //               particles all of it in one block (smallSortDevice, a block radix sort)
 //   thickness   thicknessDevice   Wendland summation, int64 fixed point, adaptive support with the min-neighbour rule
 //   gradient    gradientDevice    corrected surface gradient, fallback, spiky concentration gradient, q0, u0
-//   surface     relaxDevice       semi-implicit steps: the Jacobi sweeps of the backward-Euler surface, one launch
-//                                 each (or all in clusterSweepsDevice), then gradientDevice again on S*
+//   surface     gridSweepsDevice  semi-implicit steps: the Jacobi sweeps of the backward-Euler surface in one
+//                                 cooperative launch (or relaxDevice, a launch each, where its grid does not fit the
+//                                 device at once; or clusterSweepsDevice), then gradientDevice again on S*
 //   convolution velocityDevice    Green-kernel Shepard flux, velocity cap, per-particle stable dt
 //               -> cub::DeviceReduce::Min into device memory -> stepControlDevice (dt, t, stats on the device)
 //   merging     mergeFindDevice, mergeApplyDevice   over-stacked particles merge in mutually nearest pairs; the
@@ -74,6 +75,7 @@
 #include "persistent_step.cuh"
 #include "sort_kernels.cuh"
 #include "step_state.cuh"
+#include "sweep_kernels.cuh"
 
 namespace lava {
 
@@ -206,6 +208,13 @@ struct KedadryCordonnier2024Cuda::Impl {
   std::size_t cluster_sweeps_max = KedadryCordonnier2024Cuda::kClusterSweepsMaxParticles;
   unsigned sweep_blocks = 0;
   bool last_swept_on_cluster = false;
+  // The launch-per-pass path's Jacobi sweeps in one cooperative launch over their own grid (gridSweepsDevice):
+  // up to grid_sweeps_max particles, where the device holds the grid at once. Blocks an SM holds with rows of
+  // grid_sweep_slots slots in shared memory (0: not read for them, or none fit).
+  std::size_t grid_sweeps_max = KedadryCordonnier2024Cuda::kGridSweepsMaxParticles;
+  unsigned grid_sweep_slots = 0;
+  int grid_sweep_per_sm = 0;
+  bool last_swept_on_grid = false;
   // LAVA_CUDA_SHARED_STEP=1: a batch's members share the least stable step of any, to compare with their own.
   bool shared_step = false;
   // LAVA_CUDA_BOUNDED_PASSES: 1 always launches the register-bounded builds of the passes, 0 never, -1 (unset) where
@@ -239,6 +248,7 @@ struct KedadryCordonnier2024Cuda::Impl {
     small_sort_max = countFromEnvironment("LAVA_CUDA_SMALL_SORT_MAX", small_sort_max);
     cluster_max = countFromEnvironment("LAVA_CUDA_CLUSTER_MAX", cluster_max);
     cluster_sweeps_max = countFromEnvironment("LAVA_CUDA_CLUSTER_SWEEPS_MAX", cluster_sweeps_max);
+    grid_sweeps_max = countFromEnvironment("LAVA_CUDA_GRID_SWEEPS_MAX", grid_sweeps_max);
     shared_step = switchFromEnvironment("LAVA_CUDA_SHARED_STEP") == 1;
     bounded_passes = switchFromEnvironment("LAVA_CUDA_BOUNDED_PASSES");
     if (coupling_override >= 0) coupling_slots = static_cast<unsigned>(coupling_override);
@@ -589,6 +599,10 @@ struct KedadryCordonnier2024Cuda::Impl {
         double* out = d_relax[(num.implicit_sweeps - 1) % 2].p;
         clusterSweeps(c, out);
         in = out;
+      } else if (sweepsOnGrid(grid)) {
+        double* out = d_relax[(num.implicit_sweeps - 1) % 2].p;
+        gridSweeps(c, grid);
+        in = out;
       } else {
         for (int k = 0; k < num.implicit_sweeps; ++k) {
           double* out = d_relax[k % 2].p;
@@ -703,9 +717,14 @@ struct KedadryCordonnier2024Cuda::Impl {
     attr[0].val.clusterDim.x = blocks;
     attr[0].val.clusterDim.y = 1;
     attr[0].val.clusterDim.z = 1;
+    launchEx(kernel, blocks, kClusterBlock, smem, args, attr);
+  }
+  /// One launch of `kernel` on the stream with one launch attribute (capturable into a graph).
+  void launchEx(const void* kernel, unsigned blocks, unsigned threads, std::size_t smem, void** args,
+                cudaLaunchAttribute* attr) {
     cudaLaunchConfig_t cfg = {};
     cfg.gridDim = dim3(blocks);
-    cfg.blockDim = dim3(kClusterBlock);
+    cfg.blockDim = dim3(threads);
     cfg.dynamicSmemBytes = smem;
     cfg.stream = stream;
     cfg.attrs = attr;
@@ -738,6 +757,41 @@ struct KedadryCordonnier2024Cuda::Impl {
     int sweeps = num.implicit_sweeps;
     void* args[] = {&c, &sweeps, &out};
     launchCluster(reinterpret_cast<const void*>(&clusterSweepsDevice), sweep_blocks, n * sweepBytesPerParticle(), args);
+  }
+  /// Reads, outside any graph capture, how many blocks of gridSweepsDevice an SM holds with the rows the couplings
+  /// now have, and lets the kernel take their shared memory.
+  void prepareGridSweeps() {
+    const Couplings cp = couplings();
+    if (!cooperative || grid_sweeps_max == 0 || (grid_sweep_per_sm && cp.slots == grid_sweep_slots)) return;
+    const void* kernel = reinterpret_cast<const void*>(&gridSweepsDevice);
+    const std::size_t bytes = gridSweepBytes(cp.slots);
+    int optin = 0;
+    LAVA_CUDA_CHECK(cudaDeviceGetAttribute(&optin, cudaDevAttrMaxSharedMemoryPerBlockOptin, device));
+    grid_sweep_slots = cp.slots;
+    grid_sweep_per_sm = 0;
+    if (bytes > static_cast<std::size_t>(optin)) return;
+    // The device's most, not this solver's: the attribute is the kernel's, shared by every solver on the device.
+    LAVA_CUDA_CHECK(cudaFuncSetAttribute(kernel, cudaFuncAttributeMaxDynamicSharedMemorySize, optin));
+    LAVA_CUDA_CHECK(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&grid_sweep_per_sm, kernel, kBlock, bytes));
+  }
+  /// Whether the sweeps of a pass over `blocks` blocks run as one cooperative launch: the device holds them all at
+  /// once with their rows (prepareGridSweeps read it for the rows the couplings now have).
+  bool sweepsOnGrid(unsigned blocks) {
+    return cooperative && n <= grid_sweeps_max && num.implicit_gain > 1 && num.implicit_sweeps > 1 &&
+           couplings().slots == grid_sweep_slots &&
+           blocks <= static_cast<unsigned>(grid_sweep_per_sm) * static_cast<unsigned>(multiprocessors);
+  }
+  /// The step's Jacobi sweeps in one cooperative launch of `blocks` blocks (gridSweepsDevice), sweep k into
+  /// d_relax[k % 2] as the launches.
+  void gridSweeps(Pass c, unsigned blocks) {
+    int sweeps = num.implicit_sweeps;
+    double* even = d_relax[0].p;
+    double* odd = d_relax[1].p;
+    void* args[] = {&c, &sweeps, &even, &odd};
+    cudaLaunchAttribute attr[1];
+    attr[0].id = cudaLaunchAttributeCooperative;
+    attr[0].val.cooperative = 1;
+    launchEx(reinterpret_cast<const void*>(&gridSweepsDevice), blocks, kBlock, gridSweepBytes(c.cp.slots), args, attr);
   }
   /// The step loop's arguments for `count` steps (rounded up to even, as the graph path) over the pass `c`.
   Persistent stepLoopArgs(const Pass& c, std::size_t count) {
@@ -783,7 +837,10 @@ struct KedadryCordonnier2024Cuda::Impl {
     last_cluster = clusterPath();
     last_persistent = !last_cluster && persistentPath();
     prepareClusterSweeps();
+    prepareGridSweeps();
     last_swept_on_cluster = !last_cluster && !last_persistent && sweepsOnCluster();
+    last_swept_on_grid = !last_cluster && !last_persistent && !last_swept_on_cluster &&
+                         sweepsOnGrid(blocksFor(n * lanesPerParticle()));
     if (last_cluster) {
       thermal() ? clusterSteps<true>(count) : clusterSteps<false>(count);
       return;
@@ -1475,6 +1532,7 @@ void KedadryCordonnier2024Cuda::setPersistentMaxParticles(std::size_t n) { d_->p
 bool KedadryCordonnier2024Cuda::lastAdvancePersistent() const { return d_->last_persistent; }
 bool KedadryCordonnier2024Cuda::lastAdvanceCluster() const { return d_->last_cluster; }
 bool KedadryCordonnier2024Cuda::lastAdvanceSweptOnCluster() const { return d_->last_swept_on_cluster; }
+bool KedadryCordonnier2024Cuda::lastAdvanceSweptOnGrid() const { return d_->last_swept_on_grid; }
 unsigned KedadryCordonnier2024Cuda::couplingSlots() const { return d_->coupling_slots; }
 
 std::array<double, KedadryCordonnier2024Cuda::kPhaseCount> KedadryCordonnier2024Cuda::phaseMilliseconds() const {

@@ -321,49 +321,5 @@ __global__ void __launch_bounds__(kClusterBlock) clusterStepsDevice(const __grid
 #endif
 }
 
-/// The Jacobi sweeps of a semi-implicit step on one thread-block cluster (sm_90), for small forecasts, in place of
-/// the graph's 16 sweep launches. A sweep ends at the cluster's hardware barrier, and what a sweep gathers from
-/// its neighbours lives in every block's shared memory: the surface S and the two iterates, each sweep writing its
-/// result into every block's copy (distributed shared memory), the last one into d_out for the second gradient
-/// pass. The terms and their order are relaxAt's, so with the graph's lanes this is the graph's surface to the bit.
-/// `c.lanes` are the cluster's. Shared memory: 3 c.n doubles a block. It wins where a sweep is little work
-/// (lava_bench's worlds) and loses on the default scene, whose sweeps are bound by each thread's dependent loads,
-/// which 16 multiprocessors hold more of than the device's all: the solver takes it only where asked for
-/// (KedadryCordonnier2024Cuda::kClusterSweepsMaxParticles).
-__global__ void __launch_bounds__(kClusterBlock) clusterSweepsDevice(const __grid_constant__ Pass c, int sweeps,
-                                                                    double* d_out) {
-#if defined(__CUDA_ARCH__) && __CUDA_ARCH__ >= 900
-  // One forecast's step decides for every block alike: nothing to relax.
-  if (c.np.tiles.members <= 1 && (finished(c.st) || !c.st->solve)) return;
-  extern __shared__ double sweep_shared[];
-  cooperative_groups::cluster_group cluster = cooperative_groups::this_cluster();
-  ClusterGroup group;
-  const std::size_t n = c.n, total = n * c.lanes;
-  double* surface = sweep_shared;
-  double* iterate[2] = {sweep_shared + n, sweep_shared + 2 * n};
-  for (std::size_t i = threadIdx.x; i < n; i += blockDim.x) surface[i] = c.f.s[i];
-  cluster.sync();  // every block has started, and holds S, before any block writes into its memory
-  const unsigned blocks = cluster.num_blocks();
-  const double* in = nullptr;
-  for (int q = 0; q < sweeps; ++q) {
-    const bool last = q + 1 == sweeps;
-    double* out = iterate[q & 1];
-    for (std::size_t t = group.thread_rank(); t < total; t += group.size())
-      relaxAt(t, c, surface, in, [&](std::size_t i, double v, const Lane& lane) {
-        if (last) {
-          if (!lane.rank) d_out[i] = v;
-          return;
-        }
-        for (unsigned b = lane.rank; b < blocks; b += lane.size) cluster.map_shared_rank(out, b)[i] = v;  // spread
-      });
-    if (last) break;
-    cluster.sync();  // this sweep's results are in every block before the next reads them
-    in = out;
-  }
-#else
-  __trap();
-#endif
-}
-
 }  // namespace
 }  // namespace lava

@@ -2,7 +2,8 @@
 // same order: the Jacobi sweeps' stored couplings (src/cuda/step_state.cuh, Couplings) against sweeps that search
 // the neighbours every time, the one-block sort of small counts (smallSortDevice) against CUB's radix sort with
 // the bounding box of boxDevice, the register-bounded builds of the passes (interaction_kernels.cuh) against
-// the unbounded ones, and the sweeps on one thread-block cluster (clusterSweepsDevice) against a launch a sweep.
+// the unbounded ones, and the sweeps on one thread-block cluster (clusterSweepsDevice) or in one cooperative launch
+// (gridSweepsDevice) against a launch a sweep.
 // Skips where no GPU is usable.
 #include <gtest/gtest.h>
 
@@ -173,6 +174,26 @@ TEST(CudaClusterSweeps, SweepsOnOneClusterGiveTheGraphsForecastToTheBit) {
       std::printf("[ cluster sweeps ] lanes %s, up to %s particles: %zu particles, %s\n", lanes, max,
                   cluster->solver().size(), identical(*graph, *cluster) ? "bit-identical" : "DIFFERENT");
       EXPECT_TRUE(identical(*graph, *cluster)) << "lanes " << lanes << ", up to " << max;
+    }
+  }
+}
+
+TEST(CudaGridSweeps, SweepsInOneCooperativeLaunchGiveTheLaunchesForecastToTheBit) {
+  // The cooperative launch's threads are the launches' threads: the same rows, read from shared memory. Rows of
+  // grown slots, of one slot (most terms searched), and none; in one launch throughout, and from 50 particles on
+  // (the count passes it mid-run, so the paths switch).
+  REQUIRE_GPU();
+  for (const char* slots : {"", "1", "0"}) {
+    const auto launches = reference({{"LAVA_CUDA_COUPLING_SLOTS", slots}, {"LAVA_CUDA_GRID_SWEEPS_MAX", "0"}},
+                                    "the sweeps launched one by one");
+    EXPECT_FALSE(gpuOf(*launches).lastAdvanceSweptOnGrid());
+    for (const char* max : {"", "50"}) {
+      const auto grid = crater({{"LAVA_CUDA_COUPLING_SLOTS", slots}, {"LAVA_CUDA_GRID_SWEEPS_MAX", max}});
+      if (!*max && !gpuOf(*grid).lastAdvanceSweptOnGrid()) GTEST_SKIP() << "this device has no cooperative launches";
+      ASSERT_GT(grid->solver().size(), 50u);
+      std::printf("[ grid sweeps ] slots %s, up to %s particles: %zu particles, %s\n", *slots ? slots : "grown",
+                  *max ? max : "any count", grid->solver().size(), identical(*launches, *grid) ? "bit-identical" : "DIFFERENT");
+      EXPECT_TRUE(identical(*launches, *grid)) << "slots " << slots << ", up to " << max;
     }
   }
 }

@@ -76,6 +76,8 @@ class KedadryCordonnier2024Cuda final : public TiledSolver {
   /// Whether the last advance() ran the launch-per-pass path's Jacobi sweeps on one thread-block cluster
   /// (kClusterSweepsMaxParticles).
   bool lastAdvanceSweptOnCluster() const;
+  /// Whether the last advance() ran them in one cooperative launch over their own grid (kGridSweepsMaxParticles).
+  bool lastAdvanceSweptOnGrid() const;
   /// Slots of each thread's row of stored Jacobi couplings (src/cuda/step_state.cuh, Couplings): grown after each
   /// batch of steps to the longest row that did not fit; LAVA_CUDA_COUPLING_SLOTS fixes it (0: none stored).
   unsigned couplingSlots() const;
@@ -94,6 +96,11 @@ class KedadryCordonnier2024Cuda final : public TiledSolver {
   /// lava_bench's steps of 100 to 4000 particles 25-35% faster, but the default scene's hour 3% and its 6 h 10%
   /// slower, whose sweeps take as long on 16 multiprocessors as in 16 launches (docs/benchmarks/gpu.md).
   static constexpr std::size_t kClusterSweepsMaxParticles = 0;
+  /// Up to this many particles, where the device holds the sweeps' grid at once (and cooperative launches), the
+  /// launch-per-pass path runs a semi-implicit step's Jacobi sweeps in one cooperative launch of that grid, with a
+  /// grid barrier between sweeps and each thread's stored row in shared memory, in place of a launch a sweep
+  /// (LAVA_CUDA_GRID_SWEEPS_MAX overrides it; 0 never). Same terms, same order: the same forecast.
+  static constexpr std::size_t kGridSweepsMaxParticles = static_cast<std::size_t>(-1);
   /// Up to this many particles (and the one block's 2048 at most) the launch-per-pass path sorts each step in one
   /// launch of one block, a block radix sort, in place of CUB's device sort and the five launches around it
   /// (LAVA_CUDA_SMALL_SORT_MAX overrides it); both give the same order.
