@@ -1,4 +1,4 @@
-// Step control, merging, advection and the per-particle bookkeeping kernels.
+// The step controllers' launches, merging, advection and the per-particle bookkeeping kernels.
 // Included only by kedadry_cordonnier_cuda.cu: the backend is one translation unit (device code without
 // relocatable linking), split into headers by role.
 #pragma once
@@ -7,48 +7,11 @@
 #include <math_constants.h>
 
 #include "lava_forecast/core/sph_kernel.hpp"
+#include "step_control.cuh"
 #include "step_state.cuh"
 
 namespace lava {
 namespace {
-
-/// The step controller's semi-implicit part, on one thread, from the reduced explicit and raised-floor limits
-/// (the CPU's fields()): the step the surface is relaxed for, and whether it is relaxed at all. On the host too,
-/// for split forecasts, whose limits are reduced over all strips there.
-__host__ __device__ __forceinline__ void implicitControl(const double* dt_min, const NumParams& np, StepState* st) {
-  if (finished(st)) return;
-  DiffusiveLimits lim;
-  lim.explicit_step = dt_min[kExplicitLimit];
-  lim.implicit_step = dt_min[kImplicitLimit];
-  const bool implicit = np.implicit_gain > 1;
-  st->dt_free = implicit ? lim.semiImplicitStep(st->dt_prev) : lim.explicit_step;
-  st->dt_solve = dmin(st->dt_free, st->t_target - st->t);
-  st->solve = implicit && st->dt_solve > lim.explicit_step;
-}
-
-/// The CPU's step logic, on one thread: dt from the reduced stable step, time, statistics, error flag.
-__host__ __device__ __forceinline__ void stepControl(const double* dt_min_p, const NumParams& np, StepState* st) {
-  st->active = 0;
-  if (st->error || !(st->t < st->t_target)) return;
-  const double dt_adv = dt_min_p[kAdvectionLimit], dt_explicit = dt_min_p[kExplicitLimit];
-  const double dt_stable = dmin(st->solve ? st->dt_solve : dt_explicit, dt_adv);
-  if (np.implicit_gain > 1) st->dt_prev = dmin(st->dt_free, dt_adv);
-  if (!(dt_stable > 0)) {
-    st->error = 1;
-    st->error_t = st->t;
-    return;
-  }
-  const double remaining = st->t_target - st->t;
-  const double dt = remaining <= 1.01 * dt_stable ? remaining : dt_stable;
-  st->dt = dt;
-  st->active = 1;
-  st->t = dt == remaining ? st->t_target : st->t + dt;
-  ++st->steps;
-  if (isfinite(dt_stable)) {  // the CPU counts dt only while particles exist; then dt_stable is finite
-    st->dt_min = dmin(st->dt_min, dt);
-    st->dt_max = dmax(st->dt_max, dt);
-  }
-}
 
 /// Merging over-stacked particles, part 1 (the CPU's mergeOverStacked): each over-stacked particle's nearest
 /// over-stacked neighbour within the merge spacing, or kNoPartner, and its displacement from it. Thread t is a
@@ -143,11 +106,7 @@ __device__ __forceinline__ void advectAt(std::size_t i, const Pass& c) {
   }
 }
 
-/// The controllers, one thread per member: member m's limits are its own, or member 0's slots (the batch's least)
-/// where members share the step.
-__device__ __forceinline__ const double* limitsOf(const double* dt_min, const NumParams& np, int m) {
-  return dt_min + kLimits * (np.member_steps ? m : 0);
-}
+/// The controllers, one thread per member.
 __global__ void implicitControlDevice(const double* dt_min, NumParams np, StepState* st) {
   const int m = static_cast<int>(globalThread());
   if (m < np.tiles.members) implicitControl(limitsOf(dt_min, np, m), np, st + m);

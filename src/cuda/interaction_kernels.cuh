@@ -12,6 +12,7 @@
 #include "lava_forecast/core/fixed_point.hpp"
 #include "lava_forecast/core/green_kernel.hpp"
 #include "lava_forecast/core/sph_kernel.hpp"
+#include "step_control.cuh"
 #include "step_state.cuh"
 
 namespace lava {
@@ -24,6 +25,7 @@ __device__ __forceinline__ void thicknessAt(std::size_t t, const Pass& c) {
   const Arrays& p = c.p;
   const Scratch& f = c.f;
   const NumParams& np = c.np;
+  resetFold(c, t);
   if (i >= c.n || finished(stateOf(c, i)) || !p.alive[i]) return;
   const GridParams g = *c.grid;
   const double xi = p.x[i], yi = p.y[i];
@@ -161,6 +163,8 @@ __device__ __forceinline__ void gradientAt(std::size_t t, const Pass& c, const d
                                                        np.implicit_gain);
     f.dtp[i] = li.explicit_step;
     f.dti[i] = li.implicit_step;
+    foldLimit(c, xi, li.explicit_step, kExplicitLimit);
+    foldLimit(c, xi, li.implicit_step, kImplicitLimit);
   }
   const double D = f.dif[i];
   const double u0 = h > 0 ? D / h * hypot(sx, sy) : 0.0;
@@ -366,22 +370,34 @@ __device__ __forceinline__ void velocityAt(std::size_t t, const Pass& c) {
   if (lane.rank) return;
   p.ux[i] = ux;
   p.uy[i] = uy;
-  f.dtp[i] = advectionStep(np.cfl, A[i], hypot(ux, uy));  // the diffusive limits came before
+  const double dt_advection = advectionStep(np.cfl, A[i], hypot(ux, uy));  // the diffusive limits came before
+  f.dtp[i] = dt_advection;
+  foldLimit(c, p.x[i], dt_advection, kAdvectionLimit);
 }
 
 // One launch per pass: thread t of the grid is thread t of the pass. `…FullDevice`: the bounded build, for launches
 // that fill the device (fillsDevice()).
 __global__ void thicknessDevice(const Pass c) { thicknessAt(globalThread(), c); }
 __global__ void LAVA_FULL_BOUNDS thicknessFullDevice(const Pass c) { thicknessAt(globalThread(), c); }
+/// The first gradient pass (dS null) finds the diffusive limits: on a folding step its last block then runs the
+/// semi-implicit controller; the velocity pass finds the last limit, and its last block the step's controller.
 template <bool kThermal>
-__global__ void gradientDevice(const Pass c, const double* dS) { gradientAt<kThermal>(globalThread(), c, dS); }
+__device__ __forceinline__ void gradientThenControl(const Pass& c, const double* dS) {
+  gradientAt<kThermal>(globalThread(), c, dS);
+  if (!dS) controlAfterLastBlock(c, [&](const double* lim, int m) { implicitControl(lim, c.np, c.st + m); });
+}
+template <bool kThermal>
+__global__ void gradientDevice(const Pass c, const double* dS) { gradientThenControl<kThermal>(c, dS); }
 template <bool kThermal>
 __global__ void LAVA_FULL_BOUNDS gradientFullDevice(const Pass c, const double* dS) {
-  gradientAt<kThermal>(globalThread(), c, dS);
+  gradientThenControl<kThermal>(c, dS);
 }
 __global__ void relaxDevice(const Pass c, const double* d_in, double* d_out) { relaxAt(globalThread(), c, d_in, d_out); }
 template <bool kThermal>
-__global__ void LAVA_VELOCITY_BOUNDS velocityDevice(const Pass c) { velocityAt<kThermal>(globalThread(), c); }
+__global__ void LAVA_VELOCITY_BOUNDS velocityDevice(const Pass c) {
+  velocityAt<kThermal>(globalThread(), c);
+  controlAfterLastBlock(c, [&](const double* lim, int m) { stepControl(lim, c.np, c.st + m); });
+}
 
 }  // namespace
 }  // namespace lava

@@ -24,12 +24,16 @@
 //               cellStartsDevice (start/end of each cell in the sorted order, empty cells included); up to 2048
 //               particles all of it in one block (smallSortDevice, a block radix sort)
 //   thickness   thicknessDevice   Wendland summation, int64 fixed point, adaptive support with the min-neighbour rule
-//   gradient    gradientDevice    corrected surface gradient, fallback, spiky concentration gradient, q0, u0
+//   gradient    gradientDevice    corrected surface gradient, fallback, spiky concentration gradient, q0, u0, the
+//                                 diffusive step limits folded into each member's minimum as they are found, and
+//                                 in the last block to finish the semi-implicit controller (step_control.cuh)
 //   surface     gridSweepsDevice  semi-implicit steps: the Jacobi sweeps of the backward-Euler surface in one
 //                                 cooperative launch (or relaxDevice, a launch each, where its grid does not fit the
 //                                 device at once; or clusterSweepsDevice), then gradientDevice again on S*
-//   convolution velocityDevice    Green-kernel Shepard flux, velocity cap, per-particle stable dt
-//               -> cub::DeviceReduce::Min into device memory -> stepControlDevice (dt, t, stats on the device)
+//   convolution velocityDevice    Green-kernel Shepard flux, velocity cap, per-particle stable dt folded in alike,
+//                                 and in the last block the step controller (dt, t, stats on the device);
+//                                 LAVA_CUDA_FOLDED_LIMITS=0: cub::DeviceReduce::Min and a controller's launch
+//                                 after each pass instead
 //   merging     mergeFindDevice, mergeApplyDevice   over-stacked particles merge in mutually nearest pairs; the
 //                                 absorbed one dies without outflow (solver.merge_ratio; 0 launches none); the
 //                                 search runs on each particle's lanes, as the neighbour passes
@@ -118,7 +122,8 @@ std::size_t countFromEnvironment(const char* name, std::size_t fallback) {
   return static_cast<std::size_t>(std::min(x, 1e18));
 }
 
-/// A switch: 1 or 0 where set, -1 where unset (LAVA_CUDA_SHARED_STEP, LAVA_CUDA_BOUNDED_PASSES).
+/// A switch: 1 or 0 where set, -1 where unset (LAVA_CUDA_SHARED_STEP, LAVA_CUDA_BOUNDED_PASSES,
+/// LAVA_CUDA_FOLDED_LIMITS).
 int switchFromEnvironment(const char* name) {
   return static_cast<int>(fromEnvironment(name, -1, "0 or 1", [](double x) { return x == 0 || x == 1; }));
 }
@@ -215,6 +220,10 @@ struct KedadryCordonnier2024Cuda::Impl {
   unsigned grid_sweep_slots = 0;
   int grid_sweep_per_sm = 0;
   bool last_swept_on_grid = false;
+  // The passes fold the step limits in as they find them (Pass::fold); LAVA_CUDA_FOLDED_LIMITS=0: a reduction
+  // launched after each pass instead.
+  bool folded_limits = true;
+  DBuf<unsigned> d_fold_done{&buffers};  // Pass::fold_done
   // LAVA_CUDA_SHARED_STEP=1: a batch's members share the least stable step of any, to compare with their own.
   bool shared_step = false;
   // LAVA_CUDA_BOUNDED_PASSES: 1 always launches the register-bounded builds of the passes, 0 never, -1 (unset) where
@@ -249,6 +258,7 @@ struct KedadryCordonnier2024Cuda::Impl {
     cluster_max = countFromEnvironment("LAVA_CUDA_CLUSTER_MAX", cluster_max);
     cluster_sweeps_max = countFromEnvironment("LAVA_CUDA_CLUSTER_SWEEPS_MAX", cluster_sweeps_max);
     grid_sweeps_max = countFromEnvironment("LAVA_CUDA_GRID_SWEEPS_MAX", grid_sweeps_max);
+    folded_limits = switchFromEnvironment("LAVA_CUDA_FOLDED_LIMITS") != 0;
     shared_step = switchFromEnvironment("LAVA_CUDA_SHARED_STEP") == 1;
     bounded_passes = switchFromEnvironment("LAVA_CUDA_BOUNDED_PASSES");
     if (coupling_override >= 0) coupling_slots = static_cast<unsigned>(coupling_override);
@@ -268,6 +278,8 @@ struct KedadryCordonnier2024Cuda::Impl {
     d_pairs.reserve(1, stream);
     d_nsel.reserve(1, stream);
     d_clongest.reserve(1, stream);
+    d_fold_done.reserve(1, stream);
+    zero(d_fold_done.p, 1);
     for (auto& e : ev) LAVA_CUDA_CHECK(cudaEventCreate(&e));
     zero(d_pairs.p, 1);
     zero(d_clongest.p, 1);
@@ -572,14 +584,19 @@ struct KedadryCordonnier2024Cuda::Impl {
   }
 
   /// Sort + thickness + gradient (+ the relaxed surface's, on semi-implicit steps) + convolution, with the step
-  /// limits reduced into d_dtmin and the semi-implicit decision in `st`.
+  /// limits reduced into d_dtmin and the semi-implicit decision in `st`; with `control`, the step's controller too.
+  /// Folding (folded_limits): the passes fold the limits in and their last blocks run the controllers.
   template <bool kThermal>
-  void fields(StepState* st) {
+  void fields(StepState* st, bool control) {
     mark(kSort);
     sortStep<kThermal>();
     mark(kThickness);
-    resetLimits();
-    const Pass c = pass(st);
+    if (!folded_limits) resetLimits();
+    Pass c = pass(st);
+    if (folded_limits) {
+      c.fold = d_dtmin.p;
+      c.fold_done = d_fold_done.p;
+    }
     const unsigned grid = blocksFor(n * c.lanes);
     const bool full = fillsDevice(grid);
     (full ? thicknessFullDevice : thicknessDevice)<<<grid, kBlock, 0, stream>>>(c);
@@ -588,11 +605,15 @@ struct KedadryCordonnier2024Cuda::Impl {
     const auto gradient = full ? gradientFullDevice<kThermal> : gradientDevice<kThermal>;
     gradient<<<grid, kBlock, 0, stream>>>(c, nullptr);
     LAVA_CUDA_LAUNCH_CHECK();
-    reduceMin(d_dtp.p, kExplicitLimit);
-    reduceMin(d_dti.p, kImplicitLimit);
+    if (!folded_limits) {
+      reduceMin(d_dtp.p, kExplicitLimit);
+      reduceMin(d_dti.p, kImplicitLimit);
+    }
     mark(kSurface);
-    implicitControlDevice<<<controllerBlocks(), kBlock, 0, stream>>>(d_dtmin.p, np, st);
-    LAVA_CUDA_LAUNCH_CHECK();
+    if (!folded_limits) {
+      implicitControlDevice<<<controllerBlocks(), kBlock, 0, stream>>>(d_dtmin.p, np, st);
+      LAVA_CUDA_LAUNCH_CHECK();
+    }
     if (num.implicit_gain > 1) {  // every launch returns at once on a step that does not relax the surface
       const double* in = nullptr;
       if (sweepsOnCluster()) {
@@ -615,17 +636,21 @@ struct KedadryCordonnier2024Cuda::Impl {
       LAVA_CUDA_LAUNCH_CHECK();
     }
     mark(kConvolution);
+    if (!control) c.fold_done = nullptr;
     velocityDevice<kThermal><<<grid, kBlock, 0, stream>>>(c);
     LAVA_CUDA_LAUNCH_CHECK();
+    if (folded_limits) return;
     reduceMin(d_dtp.p, kAdvectionLimit);
+    if (control) {
+      stepControlDevice<<<controllerBlocks(), kBlock, 0, stream>>>(d_dtmin.p, np, st);
+      LAVA_CUDA_LAUNCH_CHECK();
+    }
   }
 
   /// One step of the device state machine: fields, dt on the device, advection. No host synchronisation.
   template <bool kThermal>
   void step() {
-    fields<kThermal>(d_state.p);
-    stepControlDevice<<<controllerBlocks(), kBlock, 0, stream>>>(d_dtmin.p, np, d_state.p);
-    LAVA_CUDA_LAUNCH_CHECK();
+    fields<kThermal>(d_state.p, true);
     mark(kAdvection);
     const Pass c = pass(d_state.p);
     if (num.merge_spacing > 0) {
@@ -1328,7 +1353,7 @@ double KedadryCordonnier2024Cuda::computeFields() {
   s.outflow = d.h_outflow;
   s.dt_prev = d.dt_prev[0];
   d.putState(s);
-  d.thermal() ? d.fields<true>(d.d_state.p) : d.fields<false>(d.d_state.p);
+  d.thermal() ? d.fields<true>(d.d_state.p, false) : d.fields<false>(d.d_state.p, false);
   d.mark(kAdvection);
   d.collect(kSort, kAdvection);
   double lim[3];

@@ -79,6 +79,29 @@ __host__ __device__ constexpr unsigned long long emptyBoxKey(int q) {
   return (q & 1) ? 0x000fffffffffffffull : 0xfff0000000000000ull;
 }
 
+/// Widens the box keys b (xmin xmax ymin ymax) to a particle's keys.
+__device__ __forceinline__ void widenBox(unsigned long long (&b)[4], unsigned long long kx, unsigned long long ky) {
+  b[0] = min(b[0], kx);
+  b[1] = max(b[1], kx);
+  b[2] = min(b[2], ky);
+  b[3] = max(b[3], ky);
+}
+/// The box keys over a block of kWarps whole warps, on every thread: a butterfly within each warp, then each warp's
+/// box through `warp_box` (ends with the block's barrier). Minima and maxima of keys do not depend on the order.
+template <int kWarps>
+__device__ __forceinline__ void blockBox(unsigned long long (&b)[4], unsigned long long (*warp_box)[4]) {
+  for (int o = 16; o > 0; o >>= 1)
+    for (int q = 0; q < 4; ++q) {
+      const unsigned long long v = __shfl_xor_sync(0xffffffffu, b[q], o);
+      b[q] = (q & 1) ? max(b[q], v) : min(b[q], v);
+    }
+  if ((threadIdx.x & 31u) == 0)
+    for (int q = 0; q < 4; ++q) warp_box[threadIdx.x / 32][q] = b[q];
+  __syncthreads();
+  for (int w = 0; w < kWarps; ++w)
+    for (int q = 0; q < 4; ++q) b[q] = (q & 1) ? max(b[q], warp_box[w][q]) : min(b[q], warp_box[w][q]);
+}
+
 /// The particles' bounding box in tile coordinates (tile 0's) into the keys `box` (xmin xmax ymin ymax), which
 /// hold emptyBoxKey on entry: one pass over x and y in place of four reductions, and one atomic each per block.
 /// A grid-stride loop over a few blocks a multiprocessor keeps the atomics on four words few.
@@ -86,29 +109,14 @@ __global__ void boxDevice(std::size_t n, const double* __restrict__ X, const dou
                           unsigned long long* box) {
   unsigned long long k[4] = {~0ull, 0ull, ~0ull, 0ull};
   const std::size_t stride = static_cast<std::size_t>(gridDim.x) * blockDim.x;
-  for (std::size_t i = globalThread(); i < n; i += stride) {
-    const unsigned long long kx = orderedKey(X[i] - memberOf(tiles, X[i]) * tiles.stride), ky = orderedKey(Y[i]);
-    k[0] = min(k[0], kx);
-    k[1] = max(k[1], kx);
-    k[2] = min(k[2], ky);
-    k[3] = max(k[3], ky);
-  }
-  for (int o = 16; o > 0; o >>= 1)
-    for (int q = 0; q < 4; ++q) {
-      const unsigned long long v = __shfl_xor_sync(0xffffffffu, k[q], o);
-      k[q] = (q & 1) ? max(k[q], v) : min(k[q], v);
-    }
+  for (std::size_t i = globalThread(); i < n; i += stride)
+    widenBox(k, orderedKey(X[i] - memberOf(tiles, X[i]) * tiles.stride), orderedKey(Y[i]));
   __shared__ unsigned long long warps[kBlock / 32][4];
-  const unsigned w = threadIdx.x / 32;
-  if ((threadIdx.x & 31u) == 0)
-    for (int q = 0; q < 4; ++q) warps[w][q] = k[q];
-  __syncthreads();
+  blockBox<kBlock / 32>(k, warps);
   if (threadIdx.x >= 4) return;
   const int q = static_cast<int>(threadIdx.x);
-  unsigned long long v = warps[0][q];
-  for (unsigned b = 1; b < blockDim.x / 32; ++b) v = (q & 1) ? max(v, warps[b][q]) : min(v, warps[b][q]);
-  if (q & 1) atomicMax(box + q, v);
-  else atomicMin(box + q, v);
+  if (q & 1) atomicMax(box + q, k[q]);
+  else atomicMin(box + q, k[q]);
 }
 
 /// The step's grid from boxDevice's keys, which it leaves empty again (emptyBoxKey) for the next step.
@@ -245,23 +253,9 @@ __global__ void __launch_bounds__(kThreads)
     if (i >= n) continue;
     x[k] = src.x[i];
     y[k] = src.y[i];
-    const unsigned long long kx = orderedKey(tiles.members > 1 ? x[k] - memberOf(tiles, x[k]) * tiles.stride : x[k]);
-    const unsigned long long ky = orderedKey(y[k]);
-    b[0] = min(b[0], kx);
-    b[1] = max(b[1], kx);
-    b[2] = min(b[2], ky);
-    b[3] = max(b[3], ky);
+    widenBox(b, orderedKey(tiles.members > 1 ? x[k] - memberOf(tiles, x[k]) * tiles.stride : x[k]), orderedKey(y[k]));
   }
-  for (int o = 16; o > 0; o >>= 1)
-    for (int q = 0; q < 4; ++q) {
-      const unsigned long long v = __shfl_xor_sync(0xffffffffu, b[q], o);
-      b[q] = (q & 1) ? max(b[q], v) : min(b[q], v);
-    }
-  if ((t & 31u) == 0)
-    for (int q = 0; q < 4; ++q) warp_box[t / 32][q] = b[q];
-  __syncthreads();
-  for (int w = 0; w < kWarps; ++w)
-    for (int q = 0; q < 4; ++q) b[q] = (q & 1) ? max(b[q], warp_box[w][q]) : min(b[q], warp_box[w][q]);
+  blockBox<kWarps>(b, warp_box);
   double box[4];
   for (int q = 0; q < 4; ++q) box[q] = fromOrderedKey(b[q]);
   const GridParams g = gridFor(box, n, spec);

@@ -106,6 +106,13 @@ struct Pass {
   /// strips on both sides of an edge break merge ties alike; null: the slot itself.
   const unsigned* rank = nullptr;
   Couplings cp{};  ///< semi-implicit steps: the rows of the Jacobi sweeps
+  /// The step limits [s] (kLimits a member, as limitsOf reads them) that the passes finding them fold in as
+  /// they go (foldLimit), reset by the thickness pass; null: the passes leave them to a reduction over the
+  /// particles' limits (f.dtp, f.dti).
+  double* fold = nullptr;
+  /// With fold: the blocks of the pass that finished, for the last to run the controller (controlAfterLastBlock);
+  /// null: a controller's launch after the pass does.
+  unsigned* fold_done = nullptr;
 };
 
 /// The global index of this thread in a one-launch-per-pass kernel.

@@ -200,3 +200,26 @@ TEST(CudaEnsemble, BatchedRunsTwiceGiveTheSameForecast) {
   EXPECT_EQ(maxDiff(a.fields.arrival_p50, b.fields.arrival_p50), 0.0);
   EXPECT_EQ(maxDiff(a.fields.thickness_p90, b.fields.thickness_p90), 0.0);
 }
+
+TEST(CudaEnsemble, FoldedStepLimitsGiveTheReducedLimitsForecastToTheBit) {
+  // Each member's limits folded into its own slots (Pass::fold) against a reduction a member (memberMinDevice),
+  // and, with the step shared, the least of all against CUB's minimum: the same steps, so the same fields.
+  REQUIRE_GPU();
+  const auto terrain = summitCone();
+  const ForecastDriver base(terrain, coneScene(Backend::Cuda, 5, 0, true));
+  for (const char* shared : {"", "1"}) {
+    const ScopedEnv step("LAVA_CUDA_SHARED_STEP", shared);
+    EnsembleResult reduced;
+    {
+      const ScopedEnv off("LAVA_CUDA_FOLDED_LIMITS", "0");
+      reduced = runEnsemble(base, 120);
+    }
+    const EnsembleResult folded = runEnsemble(base, 120);
+    ASSERT_TRUE(folded.batched);
+    for (std::size_t k = 0; k < folded.summaries.size(); ++k)
+      EXPECT_EQ(folded.summaries[k].steps, reduced.summaries[k].steps) << "member " << k << ", shared " << shared;
+    EXPECT_EQ(maxDiff(folded.fields.inundation_probability, reduced.fields.inundation_probability), 0.0) << shared;
+    EXPECT_EQ(maxDiff(folded.fields.thickness_p90, reduced.fields.thickness_p90), 0.0) << shared;
+    EXPECT_EQ(maxDiff(folded.fields.arrival_p50, reduced.fields.arrival_p50), 0.0) << shared;
+  }
+}

@@ -3,7 +3,7 @@
 // the neighbours every time, the one-block sort of small counts (smallSortDevice) against CUB's radix sort with
 // the bounding box of boxDevice, the register-bounded builds of the passes (interaction_kernels.cuh) against
 // the unbounded ones, and the sweeps on one thread-block cluster (clusterSweepsDevice) or in one cooperative launch
-// (gridSweepsDevice) against a launch a sweep.
+// (gridSweepsDevice) against a launch a sweep, and the step limits folded in by the passes against a reduction.
 // Skips where no GPU is usable.
 #include <gtest/gtest.h>
 
@@ -195,6 +195,22 @@ TEST(CudaGridSweeps, SweepsInOneCooperativeLaunchGiveTheLaunchesForecastToTheBit
                   *max ? max : "any count", grid->solver().size(), identical(*launches, *grid) ? "bit-identical" : "DIFFERENT");
       EXPECT_TRUE(identical(*launches, *grid)) << "slots " << slots << ", up to " << max;
     }
+  }
+}
+
+TEST(CudaFoldedLimits, FoldedStepLimitsGiveTheReducedLimitsForecastToTheBit) {
+  // The passes fold the step limits in as they find them (Pass::fold); a reduction launched after each pass finds
+  // the same least limits, so the same steps to the bit. With the sweeps launched one by one and in one launch.
+  REQUIRE_GPU();
+  for (const char* grid : {"0", ""}) {
+    const auto reduced = reference({{"LAVA_CUDA_FOLDED_LIMITS", "0"}, {"LAVA_CUDA_GRID_SWEEPS_MAX", grid}},
+                                   "the reduced limits");
+    const auto folded = crater({{"LAVA_CUDA_GRID_SWEEPS_MAX", grid}});
+    std::printf("[ folded limits ] sweeps %s: %zu particles, %zu and %zu steps, %s\n",
+                *grid ? "launched one by one" : "in one launch", folded->solver().size(), reduced->summary().steps,
+                folded->summary().steps, identical(*reduced, *folded) ? "bit-identical" : "DIFFERENT");
+    EXPECT_EQ(reduced->summary().steps, folded->summary().steps);
+    EXPECT_TRUE(identical(*reduced, *folded)) << "sweeps " << (*grid ? "launched" : "in one launch");
   }
 }
 
