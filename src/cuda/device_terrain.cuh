@@ -95,8 +95,8 @@ __device__ __forceinline__ double bedRead(const DevTerrain& t, double x, double 
     t.gradient(x, y, gx, gy);
     return k == 1 ? gx : gy;
   }
-  const double ax = k == 3 || k == 4 ? 1.0 : 0.0, ay = k >= 5 ? 1.0 : 0.0;
   if (k == 0) return t.height(x, y);
+  const double ax = k == 3 || k == 4 ? 1.0 : 0.0, ay = k >= 5 ? 1.0 : 0.0;
   return (k & 1) ? t.height(x + ax * d, y + ay * d) : t.height(x - ax * d, y - ay * d);
 }
 /// The CPU's smoothedBedGradient [m/m] from its seven reads r (bedRead): a central difference over 2 d where both

@@ -18,7 +18,8 @@
 namespace lava {
 namespace {
 
-/// 1. Thickness and the next support radius.
+/// 1. Thickness and the next support radius (kAhead: forEachNeighbour's).
+template <bool kAhead>
 __device__ __forceinline__ void thicknessAt(std::size_t t, const Pass& c) {
   Lane lane;
   const std::size_t i = particleOf(t, c.lanes, lane);
@@ -35,7 +36,7 @@ __device__ __forceinline__ void thicknessAt(std::size_t t, const Pass& c) {
   int count = 0;
   unsigned long long visited = 0;
   const double distinct2 = 0.0025 * R * R;
-  forEachNeighbour(g, c.cstart, c.cend, p.x, p.y, xi, yi, R, [&](unsigned j, double, double, double r2) {
+  forEachNeighbour<kAhead>(g, c.cstart, c.cend, p.x, p.y, xi, yi, R, [&](unsigned j, double, double, double r2) {
     acc += fixedpoint::toFixed(V[j] * wendland::value(sqrt(r2), R));
     count += (r2 > distinct2 || j == static_cast<unsigned>(i)) ? 1 : 0;
     ++visited;
@@ -330,8 +331,8 @@ __device__ __forceinline__ void velocityAt(std::size_t t, const Pass& c) {
   if (np.green) {
     const double k = np.sqa / h;
     const double Rg = greenSupportRadius(k, np.kernel_extent, np.max_green_radius, np.kernel == KernelKind::Series);
-    // float32 weights (docs/physics.md B: A&S polynomials, the disc series below ka = 0.5): the Bessel functions are
-    // most of this kernel's arithmetic, and a Shepard ratio needs no more than float's 1e-7. Distances are float
+    // float32 weights (docs/physics.md B: A&S polynomials, the disc series below ka = 0.5, the hardware's log and
+    // exp): the Bessel functions are most of this kernel's arithmetic, and a Shepard ratio needs 2e-5. Distances are float
     // too, from the offsets within cells the thickness pass leaves (map coordinates of 5e6 m would have a float
     // spacing of 0.5 m; offsets within a cell keep 1e-7 of it).
     const green::TruncatedWeights<float> w(static_cast<float>(k), static_cast<float>(Rg), np.kernel);
@@ -343,7 +344,7 @@ __device__ __forceinline__ void velocityAt(std::size_t t, const Pass& c) {
       ++visited;
       if (j == ui) return;
       const float4 cj = C[j];
-      const float wij = w.neighbour(sqrtf(r2), cj.x);
+      const float wij = w.neighbour(r2 > 0.0f ? r2 * rsqrtf(r2) : 0.0f, cj.x);
       if (wij <= 0.0f) return;
       sum += wij;
       qx += wij * cj.y;
@@ -377,8 +378,8 @@ __device__ __forceinline__ void velocityAt(std::size_t t, const Pass& c) {
 
 // One launch per pass: thread t of the grid is thread t of the pass. `…FullDevice`: the bounded build, for launches
 // that fill the device (fillsDevice()).
-__global__ void thicknessDevice(const Pass c) { thicknessAt(globalThread(), c); }
-__global__ void LAVA_FULL_BOUNDS thicknessFullDevice(const Pass c) { thicknessAt(globalThread(), c); }
+__global__ void thicknessDevice(const Pass c) { thicknessAt<true>(globalThread(), c); }
+__global__ void LAVA_FULL_BOUNDS thicknessFullDevice(const Pass c) { thicknessAt<false>(globalThread(), c); }
 /// The first gradient pass (dS null) finds the diffusive limits: on a folding step its last block then runs the
 /// semi-implicit controller; the velocity pass finds the last limit, and its last block the step's controller.
 template <bool kThermal>

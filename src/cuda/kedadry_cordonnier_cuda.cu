@@ -615,16 +615,13 @@ struct KedadryCordonnier2024Cuda::Impl {
       LAVA_CUDA_LAUNCH_CHECK();
     }
     if (num.implicit_gain > 1) {  // every launch returns at once on a step that does not relax the surface
-      const double* in = nullptr;
+      double* last = d_relax[(num.implicit_sweeps - 1) % 2].p;  // where every way of sweeping leaves the iterate
       if (sweepsOnCluster()) {
-        double* out = d_relax[(num.implicit_sweeps - 1) % 2].p;
-        clusterSweeps(c, out);
-        in = out;
+        clusterSweeps(c, last);
       } else if (sweepsOnGrid(grid)) {
-        double* out = d_relax[(num.implicit_sweeps - 1) % 2].p;
         gridSweeps(c, grid);
-        in = out;
       } else {
+        const double* in = nullptr;  // the first sweep starts from the surface itself
         for (int k = 0; k < num.implicit_sweeps; ++k) {
           double* out = d_relax[k % 2].p;
           relaxDevice<<<grid, kBlock, 0, stream>>>(c, in, out);
@@ -632,7 +629,7 @@ struct KedadryCordonnier2024Cuda::Impl {
           in = out;
         }
       }
-      gradient<<<grid, kBlock, 0, stream>>>(c, in);
+      gradient<<<grid, kBlock, 0, stream>>>(c, last);
       LAVA_CUDA_LAUNCH_CHECK();
     }
     mark(kConvolution);

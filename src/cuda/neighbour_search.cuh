@@ -113,7 +113,10 @@ __device__ __forceinline__ LoopCells loopCells(const GridParams& g, int ci, int 
 /// The cells of a row follow each other in the sorted order (cellStartsDevice), so each run of them is one loop
 /// over consecutive particles, in the order a loop over the cells one by one visits them. With a group of lanes,
 /// each lane visits every size-th particle of each run, so the group visits each neighbour exactly once.
-template <class F>
+/// kAhead: the next candidate's position is loaded before this one's body runs, so that its load overlaps the
+/// body's own and a lane's loop is about one memory round trip a candidate deep instead of two. It holds two more
+/// doubles, which a pass bounded to few registers (the thickness's `…FullDevice`) pays for in spills.
+template <bool kAhead = true, class F>
 __device__ __forceinline__ void forEachNeighbour(const GridParams& g, const unsigned* cstart, const unsigned* cend,
                                                  const double* X, const double* Y, double px, double py,
                                                  double radius, F&& f, Lane lane = Lane{}) {
@@ -128,12 +131,26 @@ __device__ __forceinline__ void forEachNeighbour(const GridParams& g, const unsi
       const CellRun run = rowRun(k, l.ilo, l.ihi, g.nx, g.px && !l.all_x);
       if (run.first > run.last) continue;
       const unsigned s1 = cend[row + run.last];
-      for (unsigned s = cstart[row + run.first] + lane.rank; s < s1; s += lane.size) {
-        double dx = px - X[s], dy = py - Y[s];
+      unsigned s = cstart[row + run.first] + lane.rank;
+      if (s >= s1) continue;
+      double xs = X[s], ys = Y[s];
+      for (;;) {
+        const unsigned next = s + lane.size;
+        const bool more = next < s1;
+        double xn = 0.0, yn = 0.0;
+        if (kAhead && more) {
+          xn = X[next];
+          yn = Y[next];
+        }
+        double dx = px - xs, dy = py - ys;
         if (g.px) dx -= g.lx * rint(dx / g.lx);  // std::round rounds half away from zero; see below
         if (g.py) dy -= g.ly * rint(dy / g.ly);
         const double r2 = dx * dx + dy * dy;
         if (r2 < r2max) f(s, dx, dy, r2);
+        if (!more) break;
+        s = next;
+        xs = kAhead ? xn : X[s];
+        ys = kAhead ? yn : Y[s];
       }
     }
   }

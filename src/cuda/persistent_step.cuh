@@ -229,7 +229,7 @@ __device__ __forceinline__ void stepLoop(Group& grid, const Persistent& a) {
     persistentSort<kThermal>(grid, s, a, a.pass[k & 1], c);
     if (finished(st)) continue;  // uniform: the state changes only on one thread between barriers
 
-    eachLane(grid, c, [&](std::size_t t) { thicknessAt(t, c); }, none);
+    eachLane(grid, c, [&](std::size_t t) { thicknessAt<true>(t, c); }, none);
     grid.sync();
 
     double lim_e = CUDART_INF, lim_i = CUDART_INF;

@@ -14,16 +14,16 @@ using namespace lava::testing_worlds;
 
 namespace {
 
-// Tolerances, with why: the backends take the same steps in the same order, but CUDA's FMA contraction and
-// summation order differ in the last bits, which grows in a chaotic particle flow; fronts and volumes are
-// what the product reports, so those are pinned tight, the rasters loosely.
+// Tolerances, with why: the backends take the same steps in the same order, but CUDA's FMA contraction,
+// summation order and float Green weights differ in the last bits, which grows in a chaotic particle flow; fronts
+// and volumes are what the product reports, so those are pinned tight, the rasters loosely. The chaos, measured on
+// the CPU alone (2-core VM): moving the vent by 1e-9, 1e-6, 1e-3 and 1e-2 m takes the hour's 402 particles to
+// 406, 409, 402 and 406, its 31 inundated 30 m cells to 32, 31, 30 and 31, and the largest difference in
+// thickness from the unmoved run to 1.34, 1.37, 1.19 and 1.15 m of the 19.79 m peak.
 constexpr double kVolumeTol = 1e-6;      // relative, resident and outflow
-constexpr double kAreaTol = 0.03;        // relative, inundated area (front position)
+constexpr double kAreaCells = 1.0;       // inundated area (front position), in cells of the DEM
 constexpr double kThicknessTol = 0.15;   // of the peak thickness, cell by cell
-// Relative, particles at the end: merging pairs over-stacked particles by thresholds, so the count follows the
-// chaotic state. On the CPU alone, moving the vent by 1e-9 m or 1e-6 m takes the hour's 402 particles to 406 or
-// 409; the GPU gave 399 (H200).
-constexpr double kParticleTol = 0.03;
+constexpr double kParticleTol = 0.03;    // relative, particles at the end (merging follows the chaotic state)
 
 }  // namespace
 
@@ -41,7 +41,7 @@ TEST(CudaDefaultScene, FirstHourAgreesWithTheCpu) {
   EXPECT_NEAR(sg.budget.resident, sc.budget.resident, kVolumeTol * sc.budget.erupted);
   EXPECT_NEAR(sg.budget.outflow, sc.budget.outflow, kVolumeTol * sc.budget.erupted);
   EXPECT_NEAR(double(sg.particles), double(sc.particles), kParticleTol * sc.particles);
-  EXPECT_NEAR(sg.inundated_area / sc.inundated_area, 1.0, kAreaTol);
+  EXPECT_NEAR(sg.inundated_area, sc.inundated_area, kAreaCells * terrain->geometry().cellArea());
   const ForecastFields fc = cpu.fields(), fg = gpu.fields();
   double worst = 0;
   for (std::size_t i = 0; i < fc.thickness.data.size(); ++i)

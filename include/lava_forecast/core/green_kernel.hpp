@@ -28,13 +28,13 @@ template <class T>
 LAVA_HD T discMass(T x, KernelKind kind) {
   if (kind == KernelKind::Series) {
     const T xs = x < T(bessel::kPaperSeriesZero) ? x : T(bessel::kPaperSeriesZero);
-    const T l = -std::log(xs);
+    const T l = -bessel::lnOf(xs);
     const T x2 = xs * xs;
     return T(0.5) * x2 * (T(0.11593151565841244) + l + T(0.5)) +
            T(0.0625) * x2 * x2 * (T(1.11593151565841244) + l + T(0.25));
   }
   if (x < T(0.5)) {  // four terms of 2 sum (x/2)^(2n+2)/(n!(n+1)!) [L + (H_n + H_{n+1})/2]
-    const T L = -std::log(T(0.5) * x) - T(0.57721566490153286);
+    const T L = -bessel::lnOf(T(0.5) * x) - T(0.57721566490153286);
     const T x2 = x * x;
     return x2 * (T(0.5) * (L + T(0.5)) + x2 * (T(1.0 / 16.0) * (L + T(1.25)) +
            x2 * (T(1.0 / 384.0) * (L + T(5.0 / 3.0)) + x2 * T(1.0 / 18432.0) * (L + T(47.0 / 24.0)))));
