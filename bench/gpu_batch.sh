@@ -75,11 +75,11 @@ stage_variant() {
 }
 stage_ncu() {
   command -v ncu >/dev/null || { echo "no ncu"; return 0; }
-  inb ${NCU_TIMEOUT:-120} ncu --clock-control none -k regex:"velocityDevice|gradientDevice|thicknessDevice" -c 4 \
+  inb ${NCU_TIMEOUT:-120} ncu --clock-control none -k regex:"velocityDevice|gradient(Full)?Device|thickness(Full)?Device" -c 4 \
      --section SpeedOfLight --section Occupancy --section LaunchStats --section MemoryWorkloadAnalysis \
      --section ComputeWorkloadAnalysis --section WarpStateStats \
      ./lava_bench --sizes 1e6 --gpu-steps 2 --cpu-max 0 > "$OUT/ncu.log"
-  grep -E "velocityDevice|gradientDevice|thicknessDevice|Throughput|Duration|Registers|Achieved Occupancy|Theoretical Occupancy|L1/TEX Hit|L2 Hit" "$OUT/ncu.log" | head -60
+  grep -E "velocityDevice|gradient(Full)?Device|thickness(Full)?Device|Throughput|Duration|Registers|Achieved Occupancy|Theoretical Occupancy|L1/TEX Hit|L2 Hit" "$OUT/ncu.log" | head -60
 }
 stage_ensemble() {
   for k in ${ENSEMBLE_THREADS//,/ }; do
