@@ -32,7 +32,7 @@ struct BackendCosts {
   /// particle-steps/s from 1e3 to 1e5 particles, 4.5 cores' worth
   double cpu_serial_fraction = 0.17;
   double gpu_step_floor = 1.9e-4;     ///< [s] per step at any count (latency of launches and barriers)
-  double gpu_particle_step = 2.1e-9;  ///< [s] per particle-step beyond the floor (H100, H200, 1e6 particles: 2.30 ms)
+  double gpu_particle_step = 2.0e-9;  ///< [s] per particle-step beyond the floor (H100, H200, 1e6 particles: 2.22 ms)
   /// Seconds per step of `particles` on the CPU with `threads` cores, and on the GPU.
   double cpuStep(double particles, int threads) const;
   double gpuStep(double particles) const;
