@@ -2,7 +2,6 @@
 // the error docs/physics.md B states for the convolution's weights.
 #include <gtest/gtest.h>
 
-#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <vector>
@@ -23,19 +22,25 @@ std::vector<float> probePoints() {
   return x;
 }
 
-/// The largest relative error of `got` against f in double at the same (float) points.
+// docs/physics.md B: the Shepard ratio's weights to 2e-5 relative (the test of the fields holds the velocities to
+// 2e-5 of the fastest against the CPU's double weights).
+constexpr double kTolerance = 2e-5;
+
+/// The largest relative error of `got` against f in double at the same (float) points within kTolerance, and
+/// printed with where it is.
 template <class F>
-double worstRelative(const std::vector<float>& x, const std::vector<float>& got, F f, double* where) {
-  double worst = 0;
+void expectWithinTolerance(const char* name, const std::vector<float>& x, const std::vector<float>& got, F f) {
+  double worst = 0, at = 0;
   for (std::size_t i = 0; i < x.size(); ++i) {
     const double ref = f(static_cast<double>(x[i]));
     const double e = std::abs(got[i] - ref) / std::abs(ref);
     if (e > worst) {
       worst = e;
-      *where = x[i];
+      at = x[i];
     }
   }
-  return worst;
+  EXPECT_LT(worst, kTolerance) << name << " at x = " << at;
+  std::printf("%s: worst relative error %.3g at x = %.7g\n", name, worst, at);
 }
 
 TEST(CudaGreenKernel, FloatFunctionsOnTheDeviceStayWithinTheirStatedError) {
@@ -43,20 +48,9 @@ TEST(CudaGreenKernel, FloatFunctionsOnTheDeviceStayWithinTheirStatedError) {
   const std::vector<float> x = probePoints();
   const GreenProbe exact = probeGreenOnDevice(x, KernelKind::Exact);
   const GreenProbe series = probeGreenOnDevice(x, KernelKind::Series);
-  // docs/physics.md B: the Shepard ratio's weights to 2e-5 relative (the test of the fields holds the
-  // velocities to 2e-5 of the fastest against the CPU's double weights).
-  constexpr double kTolerance = 2e-5;
-  double at = 0;
-  const double ek0 = worstRelative(x, exact.k0, [](double v) { return bessel::k0(v); }, &at);
-  EXPECT_LT(ek0, kTolerance) << "K0 at x = " << at;
-  std::printf("K0: worst relative error %.3g at x = %.7g\n", ek0, at);
-  const double ek1 = worstRelative(x, exact.xk1, [](double v) { return bessel::xk1(v); }, &at);
-  EXPECT_LT(ek1, kTolerance) << "x K1 at x = " << at;
-  std::printf("x K1: worst relative error %.3g at x = %.7g\n", ek1, at);
-  const double em = worstRelative(x, exact.disc_mass, [](double v) { return green::discMass(v, KernelKind::Exact); },
-                                  &at);
-  EXPECT_LT(em, kTolerance) << "disc mass at ka = " << at;
-  std::printf("disc mass: worst relative error %.3g at ka = %.7g\n", em, at);
+  expectWithinTolerance("K0", x, exact.k0, [](double v) { return bessel::k0(v); });
+  expectWithinTolerance("x K1", x, exact.xk1, [](double v) { return bessel::xk1(v); });
+  expectWithinTolerance("disc mass", x, exact.disc_mass, [](double v) { return green::discMass(v, KernelKind::Exact); });
   // The paper's series, below its zero where it is a kernel at all.
   std::vector<float> xs;
   std::vector<float> ms;
@@ -65,9 +59,7 @@ TEST(CudaGreenKernel, FloatFunctionsOnTheDeviceStayWithinTheirStatedError) {
       xs.push_back(x[i]);
       ms.push_back(series.disc_mass[i]);
     }
-  const double es = worstRelative(xs, ms, [](double v) { return green::discMass(v, KernelKind::Series); }, &at);
-  EXPECT_LT(es, kTolerance) << "series disc mass at ka = " << at;
-  std::printf("series disc mass: worst relative error %.3g at ka = %.7g\n", es, at);
+  expectWithinTolerance("series disc mass", xs, ms, [](double v) { return green::discMass(v, KernelKind::Series); });
 }
 
 }  // namespace
