@@ -100,8 +100,8 @@ bool whole(double x) { return std::isfinite(x) && x == std::floor(x); }
 
 /// LAVA_CUDA_LANES fixes the threads per particle of the neighbour loops (the results agree to rounding whatever
 /// the count); 0 where unset: the solver chooses.
-unsigned lanesFromEnvironment() {
-  return static_cast<unsigned>(fromEnvironment("LAVA_CUDA_LANES", 0, "1, 2, 4, 8, 16 or 32", [](double x) {
+unsigned lanesFromEnvironment(const char* name = "LAVA_CUDA_LANES") {
+  return static_cast<unsigned>(fromEnvironment(name, 0, "1, 2, 4, 8, 16 or 32", [](double x) {
     return x >= 1 && x <= 32 && whole(x) && (static_cast<unsigned>(x) & (static_cast<unsigned>(x) - 1)) == 0;
   }));
 }
@@ -198,6 +198,7 @@ struct KedadryCordonnier2024Cuda::Impl {
 
   int multiprocessors = 1;
   unsigned lanes_override = 0;  // LAVA_CUDA_LANES; 0: lanesPerParticle() chooses
+  unsigned sweep_lanes_override = 0;  // LAVA_CUDA_SWEEP_LANES; 0: the passes' lanes
 
   // The persistent step loop (persistent_step.cuh): its own sort buffers and block partials.
   bool cooperative = false;  // the device can launch cooperative kernels
@@ -254,6 +255,7 @@ struct KedadryCordonnier2024Cuda::Impl {
       : device(dev), lanes_override(lanesFromEnvironment()),
         persistent_max(countFromEnvironment("LAVA_CUDA_PERSISTENT_MAX", KedadryCordonnier2024Cuda::kPersistentMaxParticles)) {
     coupling_override = couplingSlotsFromEnvironment();
+    sweep_lanes_override = lanesFromEnvironment("LAVA_CUDA_SWEEP_LANES");
     small_sort_max = countFromEnvironment("LAVA_CUDA_SMALL_SORT_MAX", small_sort_max);
     cluster_max = countFromEnvironment("LAVA_CUDA_CLUSTER_MAX", cluster_max);
     cluster_sweeps_max = countFromEnvironment("LAVA_CUDA_CLUSTER_SWEEPS_MAX", cluster_sweeps_max);
@@ -358,6 +360,16 @@ struct KedadryCordonnier2024Cuda::Impl {
   unsigned lanesPerParticle() const { return lanesFor(n); }
   unsigned lanesFor(std::size_t count) const {
     return lanesFor(count, static_cast<std::size_t>(multiprocessors) * kThreadsPerSm);
+  }
+  /// Threads per particle of the Jacobi sweeps: the passes' lanes, or fewer where LAVA_CUDA_SWEEP_LANES asks (the
+  /// couplings' rows are allocated for the passes' threads). A stored sweep's term is a few loads and a
+  /// multiply-add, so where the passes give a particle many lanes, each lane's fixed share (its state, the group's
+  /// sums, the write) outweighs its few terms: a batch of 50 members' hour takes 8 lanes for the passes at its
+  /// end, and its sweeps on 2 or 4 made the 100 members' hour 11% faster on an H200; the default scene's 1371
+  /// particles on 8 or 4 lanes instead of 32 made its 6 h 10% and 14% slower (docs/benchmarks/gpu.md).
+  unsigned sweepLanes() const {
+    const unsigned lanes = lanesPerParticle();
+    return sweep_lanes_override && sweep_lanes_override < lanes ? sweep_lanes_override : lanes;
   }
   /// The fewest lanes that give `count` particles `threads` threads (LAVA_CUDA_LANES where set).
   unsigned lanesFor(std::size_t count, std::size_t threads) const {
@@ -616,15 +628,18 @@ struct KedadryCordonnier2024Cuda::Impl {
     }
     if (num.implicit_gain > 1) {  // every launch returns at once on a step that does not relax the surface
       double* last = d_relax[(num.implicit_sweeps - 1) % 2].p;  // where every way of sweeping leaves the iterate
+      Pass sweep = c;
+      sweep.lanes = sweepLanes();
+      const unsigned sweep_grid = blocksFor(n * sweep.lanes);
       if (sweepsOnCluster()) {
         clusterSweeps(c, last);
-      } else if (sweepsOnGrid(grid)) {
-        gridSweeps(c, grid);
+      } else if (sweepsOnGrid(sweep_grid)) {
+        gridSweeps(sweep, sweep_grid);
       } else {
         const double* in = nullptr;  // the first sweep starts from the surface itself
         for (int k = 0; k < num.implicit_sweeps; ++k) {
           double* out = d_relax[k % 2].p;
-          relaxDevice<<<grid, kBlock, 0, stream>>>(c, in, out);
+          relaxDevice<<<sweep_grid, kBlock, 0, stream>>>(sweep, in, out);
           LAVA_CUDA_LAUNCH_CHECK();
           in = out;
         }
@@ -862,7 +877,7 @@ struct KedadryCordonnier2024Cuda::Impl {
     prepareGridSweeps();
     last_swept_on_cluster = !last_cluster && !last_persistent && sweepsOnCluster();
     last_swept_on_grid = !last_cluster && !last_persistent && !last_swept_on_cluster &&
-                         sweepsOnGrid(blocksFor(n * lanesPerParticle()));
+                         sweepsOnGrid(blocksFor(n * sweepLanes()));
     if (last_cluster) {
       thermal() ? clusterSteps<true>(count) : clusterSteps<false>(count);
       return;

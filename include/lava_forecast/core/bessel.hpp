@@ -1,6 +1,7 @@
 // Modified Bessel functions for the Green kernel, usable on host and device (float or double).
 // Abramowitz & Stegun 9.8.1-9.8.8 polynomials (docs/physics.md B): relative error below 2e-7 in double,
-// about 1.3e-6 in float with the library's functions (the host) and 1.5e-6 with the device's, for 0 < x <= 20.
+// about 1.3e-6 in float with the library's functions (the host), for 0 < x <= 20. The device's float K0 and x K1
+// take fits of their own beyond x = 0.5 (below).
 #pragma once
 
 #include <cmath>
@@ -48,14 +49,26 @@ LAVA_HD T i1OverXSmall(T x) {
          t * (T(0.02658733) + t * (T(0.00301532) + t * T(0.00032411))))));
 }
 
+/// K0(x) for 0 < x <= 2 (A&S 9.8.5).
+template <class T>
+LAVA_HD T k0Small(T x) {
+  const T y = T(0.25) * x * x;
+  return -lnOf(T(0.5) * x) * i0Small(x) + (T(-0.57721566) + y * (T(0.42278420) + y * (T(0.23069756) +
+         y * (T(0.03488590) + y * (T(0.00262698) + y * (T(0.00010750) + y * T(0.00000740)))))));
+}
+
+/// x K1(x) for 0 < x <= 2 (A&S 9.8.7).
+template <class T>
+LAVA_HD T xk1Small(T x) {
+  const T y = T(0.25) * x * x;
+  return x * x * lnOf(T(0.5) * x) * i1OverXSmall(x) + (T(1) + y * (T(0.15443144) + y * (T(-0.67278579) +
+         y * (T(-0.18156897) + y * (T(-0.01919402) + y * (T(-0.00110404) + y * T(-0.00004686)))))));
+}
+
 /// K0(x), x > 0 (A&S 9.8.5 for x <= 2, 9.8.6 beyond).
 template <class T>
 LAVA_HD T k0(T x) {
-  if (x <= T(2)) {
-    const T y = T(0.25) * x * x;
-    return -lnOf(T(0.5) * x) * i0Small(x) + (T(-0.57721566) + y * (T(0.42278420) + y * (T(0.23069756) +
-           y * (T(0.03488590) + y * (T(0.00262698) + y * (T(0.00010750) + y * T(0.00000740)))))));
-  }
+  if (x <= T(2)) return k0Small(x);
   const T s = ratio(T(2), x);
   return overSqrt(expOf(-x), x) * (T(1.25331414) + s * (T(-0.07832358) + s * (T(0.02189568) +
          s * (T(-0.01062446) + s * (T(0.00587872) + s * (T(-0.00251540) + s * T(0.00053208)))))));
@@ -64,15 +77,38 @@ LAVA_HD T k0(T x) {
 /// x K1(x), x > 0 (A&S 9.8.7 for x <= 2, 9.8.8 beyond). Finite (-> 1) as x -> 0.
 template <class T>
 LAVA_HD T xk1(T x) {
-  if (x <= T(2)) {
-    const T y = T(0.25) * x * x;
-    return x * x * lnOf(T(0.5) * x) * i1OverXSmall(x) + (T(1) + y * (T(0.15443144) + y * (T(-0.67278579) +
-           y * (T(-0.18156897) + y * (T(-0.01919402) + y * (T(-0.00110404) + y * T(-0.00004686)))))));
-  }
+  if (x <= T(2)) return xk1Small(x);
   const T s = ratio(T(2), x);
   return sqrtOf(x) * expOf(-x) * (T(1.25331414) + s * (T(0.23498619) + s * (T(-0.03655620) +
          s * (T(0.01504268) + s * (T(-0.00780353) + s * (T(0.00325614) + s * T(-0.00068245)))))));
 }
+
+#ifdef __CUDA_ARCH__
+/// Below this x the device's float K0 and x K1 take the series (A&S 9.8.5, 9.8.7); from it on, their fits.
+constexpr float kDeviceFitFrom = 0.5f;
+
+/// K0(x) and x K1(x) in float on the device, from x = 0.5 on: e^-x x^-1/2 P(1/x) and e^-x x^1/2 Q(1/x), P and Q
+/// Chebyshev fits of degree 10 over 1/x in [0, 2] (docs/physics.md B), relative error 3.3e-7 and 3.5e-7 in float
+/// arithmetic. A&S switch at x = 2, and the convolution's pairs (x = kr up to kR <= 8.2) fall below 2 for 6% of
+/// them: most warps ran both branches. Below 0.5 lie 0.4% of pairs. x^-1/2 is one rsqrt and 1/x its square,
+/// so a pair takes no division.
+__device__ inline float k0(float x) {
+  if (x < kDeviceFitFrom) return k0Small(x);
+  const float t = rsqrtf(x);
+  const float s = t * t;
+  return __expf(-x) * t * (1.25331377f + s * (-0.156618758f + s * (0.0871218834f + s * (-0.0823958132f +
+         s * (0.0892234511f + s * (-0.0853865523f + s * (0.0625236664f + s * (-0.0322275361f +
+         s * (0.0108549919f + s * (-0.00213000671f + s * 0.000183985147f))))))))));
+}
+__device__ inline float xk1(float x) {
+  if (x < kDeviceFitFrom) return xk1Small(x);
+  const float t = rsqrtf(x);
+  const float s = t * t;
+  return __expf(-x) * (x * t) * (1.25331459f + s * (0.469937279f + s * (-0.145653238f + s * (0.117118819f +
+         s * (-0.118922912f + s * (0.110654711f + s * (-0.0799313888f + s * (0.04089905f +
+         s * (-0.0137159346f + s * (0.00268390336f + s * -0.000231390929f))))))))));
+}
+#endif
 
 template <class T>
 LAVA_HD T k1(T x) {
