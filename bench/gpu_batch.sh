@@ -12,7 +12,8 @@
 #   variant    lava_bench at 1e6 rebuilt with VARIANT_FLAGS as extra CUDA flags
 #   ncu        one profile of the three neighbour kernels (NCU_TIMEOUT)
 #   ensemble   lava_scene_bench --backends cuda --ensemble-only ENSEMBLE_ARGS once per thread count in
-#              ENSEMBLE_THREADS (e.g. 1,4,16), each under ENSEMBLE_TIMEOUT, to OUTDIR/ensemble.log
+#              ENSEMBLE_THREADS (e.g. 1,4,16; default 0, one per core), each under ENSEMBLE_TIMEOUT, to OUTDIR/ensemble.log; once for each
+#              ';'-separated set of environment in ENSEMBLE_ENVS (e.g. "default;LAVA_CUDA_SWEEP_LANES=2")
 #   multigpu   members per second of the default scene's ensemble (MULTIGPU_MEMBERS, e.g. 100,1000, over
 #              MULTIGPU_DURATION s) on 1, 2, 4, ... GPUs up to every GPU of the host, to OUTDIR/multigpu.log
 #              (MULTIGPU_TIMEOUT each); then particle-steps per second of one forecast of SPLIT_SIZES particles
@@ -82,11 +83,16 @@ stage_ncu() {
   grep -E "velocityDevice|gradient(Full)?Device|thickness(Full)?Device|Throughput|Duration|Registers|Achieved Occupancy|Theoretical Occupancy|L1/TEX Hit|L2 Hit" "$OUT/ncu.log" | head -60
 }
 stage_ensemble() {
-  for k in ${ENSEMBLE_THREADS//,/ }; do
-    echo "-- ensemble ${ENSEMBLE_ARGS:-} --ensemble-threads $k" >> "$OUT/ensemble.log"
-    inb ${ENSEMBLE_TIMEOUT:-120} ./lava_scene_bench --backends cuda --ensemble-only ${ENSEMBLE_ARGS:-} \
-        --ensemble-threads $k >> "$OUT/ensemble.log"
-    grep -E "^# cuda ensemble" "$OUT/ensemble.log" | tail -2
+  local sets=() set envs threads=${ENSEMBLE_THREADS:-0}
+  IFS=';' read -ra sets <<< "${ENSEMBLE_ENVS:-default}"
+  for set in "${sets[@]}"; do
+    envs=(); [ "$set" = default ] || read -ra envs <<< "$set"
+    for k in ${threads//,/ }; do
+      echo "-- ensemble ${ENSEMBLE_ARGS:-} --ensemble-threads $k, $set" >> "$OUT/ensemble.log"
+      (cd "$B" && env "${envs[@]}" timeout ${ENSEMBLE_TIMEOUT:-120} ./lava_scene_bench --backends cuda --ensemble-only \
+          ${ENSEMBLE_ARGS:-} --ensemble-threads $k 2>&1) >> "$OUT/ensemble.log"
+      echo "$set: $(grep -E "^# cuda ensemble \(" "$OUT/ensemble.log" | tail -1)"
+    done
   done
 }
 stage_multigpu() {
