@@ -12,8 +12,9 @@
 #   variant    lava_bench at 1e6 rebuilt with VARIANT_FLAGS as extra CUDA flags
 #   ncu        one profile of the three neighbour kernels (NCU_TIMEOUT)
 #   ensemble   lava_scene_bench --backends cuda --ensemble-only ENSEMBLE_ARGS once per thread count in
-#              ENSEMBLE_THREADS (e.g. 1,4,16; default 0, one per core), each under ENSEMBLE_TIMEOUT, to OUTDIR/ensemble.log; once for each
-#              ';'-separated set of environment in ENSEMBLE_ENVS (e.g. "default;LAVA_CUDA_SWEEP_LANES=2")
+#              ENSEMBLE_THREADS (e.g. 1,4,16; default 0, one per core), each under ENSEMBLE_TIMEOUT, to
+#              OUTDIR/ensemble.log; once for each ';'-separated set of environment in ENSEMBLE_ENVS (e.g.
+#              "default;LAVA_CUDA_SWEEP_LANES=2")
 #   multigpu   members per second of the default scene's ensemble (MULTIGPU_MEMBERS, e.g. 100,1000, over
 #              MULTIGPU_DURATION s) on 1, 2, 4, ... GPUs up to every GPU of the host, to OUTDIR/multigpu.log
 #              (MULTIGPU_TIMEOUT each); then particle-steps per second of one forecast of SPLIT_SIZES particles

@@ -331,10 +331,10 @@ __device__ __forceinline__ void velocityAt(std::size_t t, const Pass& c) {
   if (np.green) {
     const double k = np.sqa / h;
     const double Rg = greenSupportRadius(k, np.kernel_extent, np.max_green_radius, np.kernel == KernelKind::Series);
-    // float32 weights (docs/physics.md B: A&S polynomials, the disc series below ka = 0.5, the hardware's log and
-    // exp): the Bessel functions are most of this kernel's arithmetic, and a Shepard ratio needs 2e-5. Distances are float
-    // too, from the offsets within cells the thickness pass leaves (map coordinates of 5e6 m would have a float
-    // spacing of 0.5 m; offsets within a cell keep 1e-7 of it).
+    // float32 weights (docs/physics.md B: A&S's series below x = 0.5 and fits beyond, the disc series below
+    // ka = 0.5, the hardware's log and exp): the Bessel functions are most of this kernel's arithmetic, and a
+    // Shepard ratio needs 2e-5. Distances are float too, from the offsets within cells the thickness pass leaves
+    // (map coordinates of 5e6 m would have a float spacing of 0.5 m; offsets within a cell keep 1e-7 of it).
     const green::TruncatedWeights<float> w(static_cast<float>(k), static_cast<float>(Rg), np.kernel);
     const float4 ci = C[i];
     float sum = lane.rank ? 0.0f : w.self(ci.x);  // the self-term once per group

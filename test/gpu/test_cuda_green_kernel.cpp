@@ -1,5 +1,5 @@
-// The device's float Green functions (the hardware's log and exp, bessel.hpp) against the host's double ones:
-// the error docs/physics.md B states for the convolution's weights.
+// The device's float Green functions (its fits and the hardware's log and exp, bessel.hpp) against the host's
+// double ones: the error docs/physics.md B states for the convolution's weights.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -13,7 +13,8 @@
 namespace lava {
 namespace {
 
-/// x from 1e-4 to 20, log-spaced below 1 and evenly above, both sides of the polynomials' switch at x = 2.
+/// x from 1e-4 to 20, log-spaced below 1 and evenly above, both sides of the device's switch at x = 0.5 and of
+/// the host's at x = 2.
 std::vector<float> probePoints() {
   std::vector<float> x;
   for (int i = 0; i <= 4000; ++i) x.push_back(static_cast<float>(std::pow(10.0, -4.0 + 4.0 * i / 4000.0)));
