@@ -6,11 +6,17 @@ starts at SIM_T and its erupted volume is exactly (sum of rates) x horizon. set_
 Positions are in the node's local map frame ('map': the DEM's NAD27 / UTM 10N coordinates less MAP_ORIGIN, the
 DEM's south-west corner); the *_UTM twins are the same points in the CRS's own frame ('utm', ~crs_frame).
 """
+import io
 import math
+import os
+import pickle
+import subprocess
+import sys
 import threading
 import time
 import unittest
 
+import roslib.message
 import rospy
 from diagnostic_msgs.msg import DiagnosticArray
 from lava_forecast.msg import FlowForecast, TerrainMap, VentObservation
@@ -185,6 +191,70 @@ class Harness(object):
         self._stop = True
 
 
+class FloodSender(object):
+    """Publishes `msgs` on `topic` evenly over `seconds` from a process of its own: the harness decodes the node's
+    forecasts of a few MB each, and on two cores its own interpreter sent a flood of 1000 messages in 3-5 s instead
+    of one. Use: with FloodSender(...) as f: f.start(); ...; seconds = f.finish()."""
+
+    def __init__(self, topic, msgs, seconds):
+        self.proc = subprocess.Popen([sys.executable, os.path.abspath(__file__)], stdin=subprocess.PIPE,
+                                     stdout=subprocess.PIPE)
+        blobs = []
+        for m in msgs:
+            b = io.BytesIO()
+            m.serialize(b)
+            blobs.append(b.getvalue())
+        pickle.dump((rospy.resolve_name(topic), msgs[0]._type, float(seconds), blobs), self.proc.stdin)
+        self.proc.stdin.flush()
+        if self.proc.stdout.readline().strip() != b'connected':
+            self.__exit__()
+            raise AssertionError('the flood sender did not connect to %s' % topic)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        if self.proc.poll() is None:
+            self.proc.kill()
+        self.proc.wait()
+
+    def start(self):
+        self.proc.stdin.write(b'go\n')
+        self.proc.stdin.flush()
+
+    def finish(self, timeout=30):
+        """Waits for the flood to end; returns the seconds [s] it took to send."""
+        seconds = float(self.proc.stdout.readline())
+        if self.proc.wait(timeout=timeout) != 0:
+            raise AssertionError('the flood sender failed')
+        return seconds
+
+
+def _send_flood():
+    """FloodSender's process: reads (topic, type, seconds, serialized messages) from stdin, connects, says
+    'connected', waits for 'go', publishes them evenly over `seconds` and writes how long that took."""
+    topic, msg_type, seconds, blobs = pickle.load(sys.stdin.buffer)
+    rospy.init_node('flood_sender', anonymous=True, disable_signals=True)
+    cls = roslib.message.get_message_class(msg_type)
+    msgs = [cls().deserialize(b) for b in blobs]
+    pub = rospy.Publisher(topic, cls, queue_size=len(msgs))
+    t_end = time.time() + 10
+    while pub.get_num_connections() == 0 and time.time() < t_end:
+        time.sleep(0.05)
+    print('connected' if pub.get_num_connections() > 0 else 'no subscriber', flush=True)
+    if sys.stdin.buffer.readline().strip() != b'go':
+        return 1
+    t0 = time.time()
+    for i, m in enumerate(msgs):
+        pub.publish(m)
+        delay = t0 + (i + 1) * seconds / len(msgs) - time.time()
+        if delay > 0:
+            time.sleep(delay)
+    print(time.time() - t0, flush=True)
+    time.sleep(0.5)  # the last messages leave the publisher's queue before the process ends
+    return 0
+
+
 def relative(a, b):
     return abs(a - b) / max(abs(b), 1e-300)
 
@@ -203,3 +273,7 @@ class NodeTest(unittest.TestCase):
     def setUpClass(cls):
         cls.h = Harness('test_' + cls.__name__.lower(), keep_forecasts=cls.KEEP_FORECASTS)
         cls.horizon = rospy.get_param(NODE + '/horizon')
+
+
+if __name__ == '__main__':
+    sys.exit(_send_flood())

@@ -9,7 +9,8 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import TransformStamped
 from tf2_msgs.msg import TFMessage
 
-from lava_test_support import CRATER, CRATER_UTM, FLANK, MAP_ORIGIN, NODE, SIM_T, NodeTest, budget_error, relative
+from lava_test_support import (CRATER, CRATER_UTM, FLANK, MAP_ORIGIN, NODE, SIM_T, FloodSender, NodeTest, budget_error,
+                               relative)
 
 TERRAIN = 'rejected terrain maps'
 VENT = 'rejected vent observations'
@@ -188,15 +189,12 @@ class BadInputs(NodeTest):
         flood.elevation = [good.elevation[r * w + c] + 5.0 for r in range(3) for c in range(3)]
         before = h.diag_int(TERRAIN)
         dropped = h.diag_int('terrain maps dropped (flood)')
-        pub = rospy.Publisher('terrain', type(flood), queue_size=200)
-        h.wait(lambda: pub.get_num_connections() > 0, 10, 'the flood publisher to connect')
-        t0 = time.time()
-        for _ in range(int(10 * rate)):
-            pub.publish(flood)
-            time.sleep(0.1 / rate)
-        # Nominally 1 s. The token bucket admits at most rate * (T + 1) of the 10 * rate maps sent in T seconds, so
-        # any T under 9 s still floods it; 5 s leaves room for a busy 2-core machine (2.09 s was seen once).
-        self.assertLess(time.time() - t0, 5.0, 'the flood took too long to send')
+        with FloodSender('terrain', [flood] * int(10 * rate), 1.0) as sender:
+            sender.start()
+            seconds = sender.finish()
+        # The token bucket admits at most rate * (T + 1) of the 10 * rate maps sent in T seconds, so any T under 9 s
+        # still floods it.
+        self.assertLess(seconds, 5.0, 'the flood took %.2f s to send' % seconds)
         h.wait(lambda: h.diag_int('terrain maps dropped (flood)') > dropped, 10, 'dropped terrain maps in diagnostics')
         self.assertGreater(h.diag_int(TERRAIN), before)
         n = h.count()

@@ -3,14 +3,12 @@
 drops the excess (~max_vent_rate) with a warning, keeps forecasting, answers its services within seconds, and
 never forecasts a state that no accepted observation described; the last accepted rate holds afterwards."""
 import math
-import threading
 import time
 
 import rospy
 import rostest
-from lava_forecast.msg import VentObservation
 
-from lava_test_support import CRATER, FLANK, NODE, NodeTest, budget_error, relative
+from lava_test_support import CRATER, FLANK, NODE, FloodSender, NodeTest, budget_error, relative
 
 N = 1000
 RATES = (20.0, 30.0)   # alternating on vent 'flood'
@@ -38,36 +36,23 @@ class Flood(NodeTest):
             else:
                 m = h.vent('flood', CRATER, RATES[i % 2], publish=False)
             msgs.append(m)
-        pub = rospy.Publisher('vents', VentObservation, queue_size=N)
-        h.wait(lambda: pub.get_num_connections() > 0, 10, 'the flood publisher to connect')
-        dropped0 = h.diag_int('vent observations dropped (flood)')
-        n = h.count()
-        sent = {}
-
-        def flood():
-            t0 = time.time()
-            for i, m in enumerate(msgs):
-                pub.publish(m)
-                delay = t0 + (i + 1) * 1.0 / N - time.time()
-                if delay > 0:
-                    time.sleep(delay)
-            sent['seconds'] = time.time() - t0
-
-        th = threading.Thread(target=flood)
-        th.start()
-        time.sleep(0.5)
-        res, took = h.service('run_forecast')   # in the middle of the flood
-        self.assertTrue(res.success, res.message)
-        self.assertLess(took, 3.0, '~run_forecast took %.2f s during the flood' % took)
-        th.join()
-        # The harness shares the CPU with the node and decodes its forecasts of a few MB each, so on two cores the
-        # flood takes longer than its second to send. The gate admits at most its rate * (1 + seconds) of it; the
-        # flood must outrun that by far for its drops to show, and at least half of the excess is dropped
-        # (subscriber queues may lose some before the gate counts them).
+        with FloodSender('vents', msgs, 1.0) as sender:
+            dropped0 = h.diag_int('vent observations dropped (flood)')
+            n = h.count()
+            sender.start()
+            time.sleep(0.5)
+            res, took = h.service('run_forecast')   # in the middle of the flood
+            self.assertTrue(res.success, res.message)
+            self.assertLess(took, 3.0, '~run_forecast took %.2f s during the flood' % took)
+            seconds = sender.finish()  # [s] it took to send the flood
+        # The sender shares two cores with the node and the harness, so the flood may take longer than its second.
+        # The gate admits at most its rate * (1 + seconds) of it; the flood must outrun that by far for its drops to
+        # show, and at least half of the excess is dropped (subscriber queues may lose some before the gate counts
+        # them).
         gate = rospy.get_param(NODE + '/max_vent_rate')  # [1/s], a token bucket with bursts of as many
-        admitted = gate * (1.0 + sent['seconds'])
+        admitted = gate * (1.0 + seconds)
         self.assertLess(admitted, 0.75 * N, 'the flood took %.2f s to send: no flood for a gate of %g/s'
-                        % (sent['seconds'], gate))
+                        % (seconds, gate))
         must_drop = int((N - admitted) / 2)
 
         # Forecasts still come; each describes a state of accepted observations only.
@@ -77,7 +62,7 @@ class Flood(NodeTest):
         self.assertTrue(res.success, res.message)
         self.assertLess(took, 3.0, '~run_forecast took %.2f s after the flood' % took)
         h.wait(lambda: h.diag_int('vent observations dropped (flood)') > dropped0 + must_drop, 10,
-               'more than %d of the flood (sent in %.2f s) dropped (diagnostics)' % (must_drop, sent['seconds']))
+               'more than %d of the flood (sent in %.2f s) dropped (diagnostics)' % (must_drop, seconds))
         self.assertIn('flood', h.diag.get('last rejection', ''))
         time.sleep(1.5)  # the token bucket refills
         with h.lock:
