@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 
+#include "lava_forecast/core/number_text.hpp"
 #include "lava_forecast/core/terrain.hpp"
 
 namespace lava {
@@ -60,20 +60,16 @@ namespace {
 void require(bool ok, const std::string& what) {
   if (!ok) throw InputError(what);
 }
-std::string num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
 }  // namespace
 
 void validateScene(const Scene& s) {
-  require(std::isfinite(s.duration) && s.duration > 0, "duration must be a positive number of seconds (got " +
-                                                           num(s.duration) + ")");
+  require(std::isfinite(s.duration) && s.duration > 0,
+          "duration must be a positive number of seconds (got " + numberText(s.duration) + ")");
   const LavaProperties& l = s.lava;
-  require(std::isfinite(l.density) && l.density > 0, "lava.density must be positive [kg/m3] (got " + num(l.density) + ")");
+  require(std::isfinite(l.density) && l.density > 0,
+          "lava.density must be positive [kg/m3] (got " + numberText(l.density) + ")");
   require(std::isfinite(l.viscosity) && l.viscosity > 0,
-          "lava.viscosity must be positive [Pa s] (got " + num(l.viscosity) + ")");
+          "lava.viscosity must be positive [Pa s] (got " + numberText(l.viscosity) + ")");
   require(std::isfinite(l.gravity) && l.gravity > 0, "gravity must be positive");
   for (const Vent& v : s.vents) {
     const std::string who = "vent '" + v.id + "'";
@@ -90,7 +86,7 @@ void validateScene(const Scene& s) {
       require(std::isfinite(p.first), who + ": schedule time is not finite");
       require(p.first > last, who + ": schedule times must increase strictly");
       require(std::isfinite(p.second), who + ": effusion rate is not finite");
-      require(p.second >= 0, who + ": negative effusion rate " + num(p.second) + " m3/s");
+      require(p.second >= 0, who + ": negative effusion rate " + numberText(p.second) + " m3/s");
       last = p.first;
     }
   }
@@ -158,14 +154,14 @@ void validateVents(const Scene& s, const Terrain& t) {
     std::string at = "vent '" + v.id + "'";
     if (v.givenByLonLat()) {
       require(std::isfinite(v.position.x) && std::isfinite(v.position.y),
-              at + " is given by latitude " + num(v.lonlat.y) + ", longitude " + num(v.lonlat.x) +
+              at + " is given by latitude " + numberText(v.lonlat.y) + ", longitude " + numberText(v.lonlat.x) +
                   " [deg] and has not been placed on the map");
-      at += " (latitude " + num(v.lonlat.y) + ", longitude " + num(v.lonlat.x) + " [deg])";
+      at += " (latitude " + numberText(v.lonlat.y) + ", longitude " + numberText(v.lonlat.x) + " [deg])";
     }
-    at += " at (" + num(v.position.x) + ", " + num(v.position.y) + ")";
-    require(g.contains(v.position.x, v.position.y),
-            at + " is outside the map (x " + num(g.x_min) + " .. " + num(g.xMax()) + ", y " + num(g.yMin()) +
-                " .. " + num(g.y_max) + ")");
+    at += " at (" + numberText(v.position.x) + ", " + numberText(v.position.y) + ")";
+    require(g.contains(v.position.x, v.position.y), at + " is outside the map (x " + numberText(g.x_min) + " .. " +
+                                                        numberText(g.xMax()) + ", y " + numberText(g.yMin()) + " .. " +
+                                                        numberText(g.y_max) + ")");
     require(t.valid(v.position.x, v.position.y), at + " is on a nodata cell of the map");
   }
 }

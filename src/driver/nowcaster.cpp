@@ -3,20 +3,14 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <sstream>
 #include <utility>
 
+#include "lava_forecast/core/number_text.hpp"
 #include "lava_forecast/driver/resolution.hpp"
 
 namespace lava {
 
 namespace {
-std::string num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
-
 bool sameValue(double a, double b) { return a == b || (std::isnan(a) && std::isnan(b)); }
 
 bool sameVent(const VentObservation& a, const VentObservation& b) {
@@ -32,12 +26,12 @@ void checkObservation(const VentObservation& o) {
   if (!o.active) return;
   const double q = o.rate();
   if (v.rate.points.size() != 1 || !std::isfinite(q) || q < 0)
-    throw InputError("effusion rate must be finite and >= 0 m3/s (got " + num(q) + ")");
+    throw InputError("effusion rate must be finite and >= 0 m3/s (got " + numberText(q) + ")");
   if (!std::isfinite(v.rate_stddev) || v.rate_stddev < 0)
-    throw InputError("effusion rate stddev must be finite and >= 0 m3/s (got " + num(v.rate_stddev) + ")");
+    throw InputError("effusion rate stddev must be finite and >= 0 m3/s (got " + numberText(v.rate_stddev) + ")");
   if (!std::isnan(v.temperature) && !(std::isfinite(v.temperature) && v.temperature >= 0))
     throw InputError("temperature must be finite and positive [K], or 0 when not observed (got " +
-                     num(v.temperature) + ")");
+                     numberText(v.temperature) + ")");
 }
 
 // ------------------------------------------------------------------------------------------ NowcastInputs --
@@ -356,7 +350,7 @@ void Nowcaster::setForecastSettings(const ForecastSettings& f) { settings_ = wit
 
 Scene withForecastSettings(Scene s, const ForecastSettings& f) {
   if (!(f.horizon > 0 && std::isfinite(f.horizon)))
-    throw InputError("horizon must be positive [s] (got " + num(f.horizon) + ")");
+    throw InputError("horizon must be positive [s] (got " + numberText(f.horizon) + ")");
   s.duration = f.horizon;
   s.output.arrival_threshold = f.arrival_threshold;
   s.ensemble.members = f.members;

@@ -3,17 +3,11 @@
 #include <cmath>
 #include <sstream>
 
+#include "lava_forecast/core/number_text.hpp"
 #include "lava_forecast/core/types.hpp"
 
 namespace lava {
 namespace {
-
-std::string num(double v) {
-  std::ostringstream s;
-  s.precision(15);
-  s << v;
-  return s.str();
-}
 
 /// "3.2 days", "5.1 h", "12 min", "40 s": how far apart two times are, for a person.
 std::string gap(double s) {
@@ -30,19 +24,19 @@ std::string gap(double s) {
 
 StampedTime stampedTime(double stamp, double now, const StampLimits& limits) {
   StampedTime out;
-  if (!std::isfinite(stamp)) throw InputError("stamp " + num(stamp) + " is not a time");
+  if (!std::isfinite(stamp)) throw InputError("stamp " + numberText(stamp, 15) + " is not a time");
   if (stamp == 0.0) {
     out.time = now;
     return out;
   }
   if (stamp > now + limits.max_future)
-    throw InputError("stamp " + num(stamp) + " is " + num(stamp - now) + " s in the future (limit ~max_future_stamp = " +
-                     num(limits.max_future) + " s)");
+    throw InputError("stamp " + numberText(stamp, 15) + " is " + numberText(stamp - now, 15) +
+                     " s in the future (limit ~max_future_stamp = " + numberText(limits.max_future, 15) + " s)");
   if (limits.max_past > 0 && stamp < now - limits.max_past) {
     out.time = now;
     out.clamped = true;
-    out.warning = "stamp " + num(stamp) + " is " + gap(now - stamp) + " before the clock (" + num(now) +
-                  "; limit ~max_past_stamp = " + num(limits.max_past) +
+    out.warning = "stamp " + numberText(stamp, 15) + " is " + gap(now - stamp) + " before the clock (" +
+                  numberText(now, 15) + "; limit ~max_past_stamp = " + numberText(limits.max_past, 15) +
                   " s): taken as now, not simulated as a gap (a bag played without --clock?)";
     return out;
   }
@@ -53,7 +47,8 @@ StampedTime stampedTime(double stamp, double now, const StampLimits& limits) {
 std::string ClockWatch::observe(double now) {
   std::string warning;
   if (now < latest_ - tolerance_)
-    warning = "the clock went back " + gap(latest_ - now) + " (from " + num(latest_) + " to " + num(now) +
+    warning = "the clock went back " + gap(latest_ - now) + " (from " + numberText(latest_, 15) + " to " +
+              numberText(now, 15) +
               "; a bag played again or a simulator reset?): inputs take effect at the nowcast's time, which never "
               "runs backwards; ~reset restarts the nowcast at the clock's time";
   latest_ = now;

@@ -4,22 +4,15 @@
 #include <cctype>
 #include <cmath>
 #include <optional>
-#include <sstream>
 #include <utility>
 
+#include "lava_forecast/core/number_text.hpp"
 #include "lava_forecast/core/types.hpp"
 #include "lava_forecast/io/crs.hpp"
 #include "lava_forecast/io/gdal_raster.hpp"
 
 namespace lava {
 namespace {
-
-std::string num(double v, int precision = 6) {
-  std::ostringstream s;
-  s.precision(precision);
-  s << v;
-  return s.str();
-}
 
 std::string lower(std::string s) {
   for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
@@ -52,7 +45,7 @@ bool looksLikeDegrees(const RasterGeometry& g) {
 void append(std::string& note, const std::string& line) { note += (note.empty() ? "" : "; ") + line; }
 
 std::string describeGrid(const RasterGeometry& g) {
-  return std::to_string(g.cols) + " x " + std::to_string(g.rows) + " cells of " + num(g.dx, 4) + " m";
+  return std::to_string(g.cols) + " x " + std::to_string(g.rows) + " cells of " + numberText(g.dx, 4) + " m";
 }
 
 /// The grid in degrees, warped onto WGS 84 / UTM of its centre.
@@ -84,9 +77,10 @@ MetricDem metricDem(Grid<double> dem, const std::string& elevation_unit, const s
 
   if (g.crs.empty()) {
     if (looksLikeDegrees(g))
-      throw InputError("DEM '" + source + "' names no CRS, and its cells of " + num(g.dx) +
-                       " look like degrees (extent x " + num(g.x_min) + " .. " + num(g.xMax()) + ", y " +
-                       num(g.yMin()) + " .. " + num(g.y_max) + "): give the file its CRS (e.g. gdal_edit -a_srs "
+      throw InputError("DEM '" + source + "' names no CRS, and its cells of " + numberText(g.dx) +
+                       " look like degrees (extent x " + numberText(g.x_min) + " .. " + numberText(g.xMax()) + ", y " +
+                       numberText(g.yMin()) + " .. " + numberText(g.y_max) +
+                       "): give the file its CRS (e.g. gdal_edit -a_srs "
                        "EPSG:4326) so that it can be brought into metres");
     append(out.note, "DEM '" + source + "' names no CRS: its coordinates are taken as metres");
   } else {
@@ -141,8 +135,8 @@ void placeVents(std::vector<Vent>& vents, const RasterGeometry& dem) {
   std::optional<CrsTransform> to_map;
   for (Vent& v : vents) {
     if (!v.givenByLonLat()) continue;
-    const std::string who = "vent '" + v.id + "' (latitude " + num(v.lonlat.y, 9) + ", longitude " +
-                            num(v.lonlat.x, 10) + " [deg])";
+    const std::string who = "vent '" + v.id + "' (latitude " + numberText(v.lonlat.y, 9) + ", longitude " +
+                            numberText(v.lonlat.x, 10) + " [deg])";
     if (dem.crs.empty())
       throw InputError(who + ": the DEM names no CRS, so a latitude/longitude cannot be placed on it; give the "
                              "vent's x and y in map coordinates, or a DEM with a CRS");

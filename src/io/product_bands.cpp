@@ -1,7 +1,7 @@
 #include "product_bands.hpp"
 
-#include <sstream>
 
+#include "lava_forecast/core/number_text.hpp"
 #include "lava_forecast/formats/utc_time.hpp"
 
 namespace lava {
@@ -35,13 +35,6 @@ const Layer* find(const std::string& name) {
   return nullptr;
 }
 
-std::string num(double v) {
-  std::ostringstream s;
-  s.precision(15);
-  s << v;
-  return s.str();
-}
-
 }  // namespace
 
 BandInfo productBand(const std::string& layer, const ProductTimes& t) {
@@ -62,8 +55,8 @@ MetadataItems productMetadata(const std::string& layer, const ProductTimes& t, c
   const std::string start = isoUtc(t.start_unix), end = isoUtc(t.start_unix + t.horizon);
   MetadataItems m = {{"FORECAST_START_UTC", start},
                      {"FORECAST_END_UTC", end},
-                     {"FORECAST_HORIZON_S", num(t.horizon)},
-                     {"ARRIVAL_THRESHOLD_M", num(t.threshold)},
+                     {"FORECAST_HORIZON_S", numberText(t.horizon, 15)},
+                     {"ARRIVAL_THRESHOLD_M", numberText(t.threshold, 15)},
                      {"PRODUCER", "lava_forecast " + version}};
   const Layer* l = find(layer);
   m.push_back({"VALID_TIME_UTC", l && l->at_end ? end : start + "/" + end});

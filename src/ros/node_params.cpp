@@ -3,10 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
-#include <sstream>
 
 #include <yaml-cpp/yaml.h>
 
+#include "lava_forecast/core/number_text.hpp"
 #include "lava_forecast/core/types.hpp"
 #include "lava_forecast/io/scene_yaml.hpp"
 
@@ -166,10 +166,7 @@ std::string scalarText(const XmlRpcValue& v) {
       const double d = v;
       if (std::isnan(d)) return ".nan";
       if (std::isinf(d)) return d > 0 ? ".inf" : "-.inf";
-      std::ostringstream s;
-      s.precision(17);
-      s << d;
-      return s.str();
+      return numberText(d, 17);  // reads back as the same double
     }
     case XmlRpcValue::TypeString: return static_cast<std::string>(v);
     default: return "";

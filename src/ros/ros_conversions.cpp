@@ -6,21 +6,13 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
-#include <sstream>
 
 #include <sensor_msgs/PointField.h>
 
+#include "lava_forecast/core/number_text.hpp"
 #include "lava_forecast/core/types.hpp"
 
 namespace lava::rosconv {
-
-namespace {
-std::string num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
-}  // namespace
 
 RasterGeometry geometryFromInfo(const nav_msgs::MapMetaData& info) {
   if (info.width == 0 || info.height == 0)
@@ -30,7 +22,8 @@ RasterGeometry geometryFromInfo(const nav_msgs::MapMetaData& info) {
     throw InputError("map of " + std::to_string(info.width) + " x " + std::to_string(info.height) +
                      " cells: a side exceeds " + std::to_string(kMaxSide) + " cells");
   if (!std::isfinite(info.resolution) || !(info.resolution > 0))
-    throw InputError("map resolution must be a positive number of metres per cell (got " + num(info.resolution) + ")");
+    throw InputError("map resolution must be a positive number of metres per cell (got " + numberText(info.resolution) +
+                     ")");
   const auto& p = info.origin.position;
   if (!std::isfinite(p.x) || !std::isfinite(p.y)) throw InputError("map origin is not finite");
   const auto& q = info.origin.orientation;
@@ -139,7 +132,7 @@ VentObservation ventFromMsg(const lava_forecast::VentObservation& m, const tf2::
   VentObservation v;
   if (m.geographic) {
     if (!(m.latitude >= -90.0 && m.latitude <= 90.0) || !(m.longitude >= -180.0 && m.longitude <= 180.0))
-      throw InputError("latitude " + num(m.latitude) + ", longitude " + num(m.longitude) +
+      throw InputError("latitude " + numberText(m.latitude) + ", longitude " + numberText(m.longitude) +
                        " [deg] is off the globe (latitude in [-90, 90], longitude in [-180, 180])");
     if (!from_wgs84)
       throw InputError("the position is a latitude/longitude but the DEM names no CRS to place it in: send it in "

@@ -26,10 +26,10 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 
+#include "lava_forecast/core/number_text.hpp"
 #include "lava_forecast/core/terrain.hpp"
 
 namespace lava {
@@ -43,12 +43,6 @@ constexpr std::uint8_t kValid = 1, kVentCell = 2, kBorder = 4;  // kBorder: besi
 void require(bool ok, const std::string& what) {
   if (!ok) throw InputError(what);
 }
-std::string num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
-
 /// Face thickness h_f [m] (mobility h_f^3) of lava leaving `donor` (the side of higher S) towards `acceptor`;
 /// `behind` is the cell beyond the donor. Upwind-biased, van Leer limited: between donor and acceptor, 0 for a
 /// dry donor. All thicknesses [m], >= 0.
@@ -73,13 +67,13 @@ GridLubrication::GridLubrication(std::shared_ptr<const Terrain> dem, int refine,
   require(dem_ != nullptr, "grid lubrication: no terrain");
   require(refine_ >= 1, "grid lubrication: refine must be at least 1 (got " + std::to_string(refine_) + ")");
   require(std::isfinite(lava.density) && lava.density > 0,
-          "grid lubrication: lava density must be positive [kg/m3] (got " + num(lava.density) + ")");
+          "grid lubrication: lava density must be positive [kg/m3] (got " + numberText(lava.density) + ")");
   require(std::isfinite(lava.viscosity) && lava.viscosity > 0,
-          "grid lubrication: lava viscosity must be positive [Pa s] (got " + num(lava.viscosity) + ")");
+          "grid lubrication: lava viscosity must be positive [Pa s] (got " + numberText(lava.viscosity) + ")");
   require(std::isfinite(lava.gravity) && lava.gravity > 0,
-          "grid lubrication: gravity must be positive [m/s2] (got " + num(lava.gravity) + ")");
+          "grid lubrication: gravity must be positive [m/s2] (got " + numberText(lava.gravity) + ")");
   require(std::isfinite(threshold_) && threshold_ > 0,
-          "grid lubrication: arrival threshold must be positive [m] (got " + num(threshold_) + ")");
+          "grid lubrication: arrival threshold must be positive [m] (got " + numberText(threshold_) + ")");
 
   const RasterGeometry& d = dem_->geometry();
   geo_ = d;
@@ -120,14 +114,14 @@ GridLubrication::GridLubrication(std::shared_ptr<const Terrain> dem, int refine,
   for (std::size_t k = 0; k < vents.size(); ++k) {
     const GridVent& v = vents[k];
     const std::string who =
-        "grid vent " + std::to_string(k) + " at (" + num(v.position.x) + ", " + num(v.position.y) + ")";
+        "grid vent " + std::to_string(k) + " at (" + numberText(v.position.x) + ", " + numberText(v.position.y) + ")";
     require(std::isfinite(v.position.x) && std::isfinite(v.position.y), who + ": position is not finite");
-    require(d.contains(v.position.x, v.position.y), who + " is outside the map (x " + num(d.x_min) + " .. " +
-                                                        num(d.xMax()) + ", y " + num(d.yMin()) + " .. " + num(d.y_max) +
-                                                        ")");
+    require(d.contains(v.position.x, v.position.y), who + " is outside the map (x " + numberText(d.x_min) + " .. " +
+                                                        numberText(d.xMax()) + ", y " + numberText(d.yMin()) + " .. " +
+                                                        numberText(d.y_max) + ")");
     require(dem_->valid(v.position.x, v.position.y), who + " is on a nodata cell of the map");
     require(std::isfinite(v.radius) && v.radius >= 0,
-            who + ": radius must be finite and >= 0 [m] (got " + num(v.radius) + ")");
+            who + ": radius must be finite and >= 0 [m] (got " + numberText(v.radius) + ")");
     const RateSchedule& s = v.rate;
     require(!s.points.empty(), who + ": no effusion rate given");
     require(std::isfinite(s.start) && !std::isnan(s.end) && s.end > s.start, who + ": end must come after start");
@@ -135,7 +129,7 @@ GridLubrication::GridLubrication(std::shared_ptr<const Terrain> dem, int refine,
     for (const auto& p : s.points) {
       require(std::isfinite(p.first) && p.first > last, who + ": schedule times must be finite and increase strictly");
       require(std::isfinite(p.second) && p.second >= 0,
-              who + ": effusion rate must be finite and >= 0 [m3/s] (got " + num(p.second) + ")");
+              who + ": effusion rate must be finite and >= 0 [m3/s] (got " + numberText(p.second) + ")");
       last = p.first;
     }
 
@@ -196,10 +190,10 @@ void GridLubrication::setWindowFromWet() {
 void GridLubrication::setThickness(const Grid<double>& h) {
   require(h.geo.sameGrid(geo_) && h.data.size() == geo_.size(),
           "grid lubrication: setThickness needs the solver's fine geometry (" + std::to_string(nx_) + " x " +
-              std::to_string(ny_) + " cells of " + num(dx_) + " m)");
+              std::to_string(ny_) + " cells of " + numberText(dx_) + " m)");
   for (std::size_t i = 0; i < h_.size(); ++i)
     if ((valid_[i] & kValid) && !(std::isfinite(h.data[i]) && h.data[i] >= 0))
-      throw InputError("grid lubrication: thickness must be finite and >= 0 [m] (got " + num(h.data[i]) + ")");
+      throw InputError("grid lubrication: thickness must be finite and >= 0 [m] (got " + numberText(h.data[i]) + ")");
   double before = 0, after = 0;
   for (std::size_t i = 0; i < h_.size(); ++i) {
     if (!(valid_[i] & kValid)) continue;
@@ -245,7 +239,7 @@ void GridLubrication::advance(double t_end) {
     dt = std::min(dt, t_next - t_);
     dt = std::min(dt, sourceStep(t_, dt));
     if (!(dt > 0) || t_ + dt == t_)
-      throw std::runtime_error("grid lubrication: the time step collapsed at t = " + num(t_) + " s");
+      throw std::runtime_error("grid lubrication: the time step collapsed at t = " + numberText(t_) + " s");
     const bool clipped = t_ + dt >= t_next;
     step(clipped ? t_next - t_ : dt);
     t_ = clipped ? t_next : t_ + dt;

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "error_of.hpp"
 #include "test_worlds.hpp"
 
 using namespace lava;
@@ -17,6 +18,18 @@ TEST(Terrain, BilinearIsExactForAPlaneIncludingEdges) {
   EXPECT_FALSE(t->valid(99.9, 210));
   EXPECT_FALSE(t->valid(150, 250.1));
   EXPECT_TRUE(std::isnan(t->height(201, 210)));
+}
+
+TEST(Terrain, AVentOffTheMapIsNamedWithItsCoordinatesToTheCentimetre) {
+  // UTM coordinates of seven digits: six significant digits would give 5.11637e+06, ten give the centimetre.
+  auto t = testing_worlds::makeTerrain(10, 10, 30.0, 557955.0, 5108085.0, [](double, double) { return 1000.0; });
+  Scene s;
+  s.vents.push_back({"crater", {562650.25, 5116370.75}, RateSchedule::constant(1.0)});
+  const std::string e = testing_worlds::errorOf([&] { validateVents(s, *t); });
+  EXPECT_NE(e.find("vent 'crater' at (562650.25, 5116370.75) is outside the map (x 557955 .. 558255, y 5108085 .. "
+                   "5108385)"),
+            std::string::npos)
+      << e;
 }
 
 TEST(Terrain, NodataCellsAreOutsideTheDomain) {

@@ -1,5 +1,6 @@
-// Numbers in error and log messages: ten significant digits, enough to tell map coordinates apart to the
-// millimetre and short for small values.
+// Numbers in error and log messages: ten significant digits by default, enough to tell map coordinates apart to
+// the millimetre and short for small values; 15 where a value must read back as the same double (times, GDAL
+// metadata).
 #pragma once
 
 #include <sstream>
@@ -7,9 +8,9 @@
 
 namespace lava {
 
-inline std::string numberText(double v) {
+inline std::string numberText(double v, int significant_digits = 10) {
   std::ostringstream s;
-  s.precision(10);
+  s.precision(significant_digits);
   s << v;
   return s.str();
 }
