@@ -7,6 +7,7 @@
 #include <iterator>
 #include <limits>
 #include <sstream>
+#include <string_view>
 #include <type_traits>
 
 #include "lava_forecast/core/scene.hpp"
@@ -18,7 +19,7 @@ namespace {
 constexpr char kMagic[] = "lava_forecast nowcast checkpoint\n";
 constexpr std::uint32_t kVersion = 1;
 
-std::uint64_t fnv1a(const std::string& s) {
+std::uint64_t fnv1a(std::string_view s) {
   std::uint64_t h = 1469598103934665603ull;
   for (unsigned char c : s) {
     h ^= c;
@@ -67,7 +68,9 @@ class Writer {
 
 class Reader {
  public:
-  explicit Reader(const std::string& s) : p_(s.data()), end_(s.data() + s.size()) {}
+  /// Reads `s` in place: the bytes must outlive the Reader, so a temporary string is refused.
+  explicit Reader(std::string_view s) : p_(s.data()), end_(s.data() + s.size()) {}
+  explicit Reader(std::string&&) = delete;
   template <class T>
   T raw() {
     if (static_cast<std::size_t>(end_ - p_) < sizeof(T)) throw InputError("checkpoint: its payload is truncated");
@@ -232,7 +235,8 @@ NowcastSnapshot readCheckpoint(const std::string& path) {
   const std::string all((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
   const std::size_t m = sizeof kMagic - 1;
   if (all.compare(0, m, kMagic) != 0) throw InputError("checkpoint: '" + path + "' is not a lava_forecast checkpoint");
-  Reader head(all.substr(m, sizeof(std::uint32_t) + sizeof(std::uint64_t)));
+  const std::string_view bytes(all);
+  Reader head(bytes.substr(m, sizeof(std::uint32_t) + sizeof(std::uint64_t)));
   const auto version = head.raw<std::uint32_t>();
   if (version != kVersion)
     throw InputError("checkpoint: '" + path + "' has format version " + std::to_string(version) + ", this build reads " +
@@ -241,8 +245,8 @@ NowcastSnapshot readCheckpoint(const std::string& path) {
   const std::size_t start = m + sizeof(std::uint32_t) + sizeof(std::uint64_t);
   if (all.size() != start + size + sizeof(std::uint64_t))
     throw InputError("checkpoint: '" + path + "' is truncated or has trailing bytes");
-  const std::string payload = all.substr(start, size);
-  Reader tail(all.substr(start + size));
+  const std::string_view payload = bytes.substr(start, size);
+  Reader tail(bytes.substr(start + size));
   if (tail.u64() != fnv1a(payload)) throw InputError("checkpoint: '" + path + "' is corrupt (its checksum does not match)");
 
   Reader r(payload);
