@@ -124,6 +124,8 @@ function(lava_add_fuzz_target name)
     target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)
   endif()
 endfunction()
+# The nowcast's checkpoints: ~load_state reads any file a user names.
+lava_add_fuzz_target(checkpoint lava_driver)
 
 set(LAVA_HAVE_IO OFF)
 if(LAVA_WITH_GDAL)

@@ -249,6 +249,10 @@ NowcastSnapshot readCheckpoint(const std::string& path) {
   Reader tail(bytes.substr(start + size));
   if (tail.u64() != fnv1a(payload)) throw InputError("checkpoint: '" + path + "' is corrupt (its checksum does not match)");
 
+  return decodeCheckpointPayload(payload, "'" + path + "'");
+}
+
+NowcastSnapshot decodeCheckpointPayload(std::string_view payload, const std::string& name) {
   Reader r(payload);
   NowcastSnapshot s;
   s.epoch = r.f64();
@@ -272,7 +276,7 @@ NowcastSnapshot readCheckpoint(const std::string& path) {
   d.arrival_time = r.grid<float>();
   d.last_sample = r.grid<float>();
   d.last_sample_since = r.raw<float>();
-  if (!r.done()) throw InputError("checkpoint: '" + path + "' has bytes past its state");
+  if (!r.done()) throw InputError("checkpoint: " + name + " has bytes past its state");
   return s;
 }
 

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <string>
+#include <string_view>
 
 #include "lava_forecast/driver/nowcaster.hpp"
 
@@ -17,5 +18,9 @@ void writeCheckpoint(const std::string& path, const NowcastSnapshot& s);
 /// Reads a checkpoint. Throws InputError naming the problem: a missing or unreadable file, not a checkpoint
 /// (another file), another format version, a checksum that does not match (corrupt), a truncated payload.
 NowcastSnapshot readCheckpoint(const std::string& path);
+/// The decoder behind readCheckpoint's envelope: a payload (what the checksum covers) to a snapshot; `name` (the
+/// file) goes into the errors. Throws InputError on a truncated payload, a grid whose cells do not match its size,
+/// or bytes past the state. Also the checkpoint fuzz target's entry, which a checksum would otherwise stop.
+NowcastSnapshot decodeCheckpointPayload(std::string_view payload, const std::string& name);
 
 }  // namespace lava
