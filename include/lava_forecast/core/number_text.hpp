@@ -1,6 +1,6 @@
 // Numbers in error and log messages: ten significant digits by default, enough to tell map coordinates apart to
-// the millimetre and short for small values; 15 where a value must read back as the same double (times, GDAL
-// metadata).
+// the millimetre and short for small values; 15 for Unix times and GDAL metadata; 17 where text must read back as
+// the same double (parameters echoed as YAML).
 #pragma once
 
 #include <sstream>
