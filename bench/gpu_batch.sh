@@ -90,8 +90,8 @@ stage_ensemble() {
     envs=(); [ "$set" = default ] || read -ra envs <<< "$set"
     for k in ${threads//,/ }; do
       echo "-- ensemble ${ENSEMBLE_ARGS:-} --ensemble-threads $k, $set" >> "$OUT/ensemble.log"
-      (cd "$B" && env "${envs[@]}" timeout ${ENSEMBLE_TIMEOUT:-120} ./lava_scene_bench --backends cuda --ensemble-only \
-          ${ENSEMBLE_ARGS:-} --ensemble-threads $k 2>&1) >> "$OUT/ensemble.log"
+      inb ${ENSEMBLE_TIMEOUT:-120} env "${envs[@]}" ./lava_scene_bench --backends cuda --ensemble-only \
+          ${ENSEMBLE_ARGS:-} --ensemble-threads $k >> "$OUT/ensemble.log"
       echo "$set: $(grep -E "^# cuda ensemble \(" "$OUT/ensemble.log" | tail -1)"
     done
   done
